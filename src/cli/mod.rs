@@ -1,0 +1,41 @@
+//! Argument parsing and wiring only; all logic lives in the library.
+
+mod simulate;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// dpbench — robustness benchmark and leaderboard for the acrobot and the pendubot.
+#[derive(Parser, Debug)]
+#[command(version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run one simulation, write its trace, print the v1/v2 success and the swing-up time.
+    Simulate(simulate::Args),
+}
+
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Simulate(args) => simulate::run(args),
+    }
+}
+
+/// Parse `a,b,c,...` into exactly `N` numbers.
+pub fn parse_list<const N: usize>(s: &str) -> Result<[f64; N], String> {
+    let values: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>().map_err(|_| format!("`{p}` is not a number")))
+        .collect::<Result<_, _>>()?;
+    let n = values.len();
+    let arr: [f64; N] = values.try_into().map_err(|_| format!("expected {N} comma-separated numbers, found {n}"))?;
+    if arr.iter().any(|v| !v.is_finite()) {
+        return Err("values must be finite".into());
+    }
+    Ok(arr)
+}

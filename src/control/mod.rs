@@ -1,0 +1,51 @@
+//! Controllers: the `Controller` interface, controller-side filters, and the controller types.
+//!
+//! A controller is two things: a [`ControllerSpec`] (immutable, `Sync`, loaded once from TOML
+//! with its artifacts) and a [`Controller`] built fresh for every run (per-run state and RNG).
+
+mod filter;
+mod load;
+mod replay;
+mod zero;
+
+pub use filter::{Filter, FilterSpec};
+pub use load::{controller_name, load_controller, ControllerError, DesignContext, LoadedController};
+pub use replay::{ReplaySpec, TorqueTable};
+pub use zero::ZeroSpec;
+
+use crate::{State, Torque};
+
+/// A controller instance for one run.
+pub trait Controller: Send {
+    /// Torque `[u1, u2]` for the measured state at time `t` (s).
+    fn control(&mut self, t: f64, x: &State) -> Torque;
+}
+
+/// An immutable controller description that builds a fresh [`Controller`] per run.
+pub trait ControllerSpec: Send + Sync + std::fmt::Debug {
+    /// A new instance, reset, whose random draws (if any) come from `seed`.
+    fn build(&self, seed: u64) -> Box<dyn Controller>;
+}
+
+/// A control law behind its filter stage, as the reference's `AbstractController` does: the
+/// filter sees the raw measurement and the controller's previous output.
+pub struct Filtered {
+    pub filter: Filter,
+    pub inner: Box<dyn Controller>,
+    u_prev: Torque,
+}
+
+impl Filtered {
+    pub fn new(filter: Filter, inner: Box<dyn Controller>) -> Self {
+        Filtered { filter, inner, u_prev: Torque::zeros() }
+    }
+}
+
+impl Controller for Filtered {
+    fn control(&mut self, t: f64, x: &State) -> Torque {
+        let y = self.filter.apply(x, &self.u_prev);
+        let u = self.inner.control(t, &y);
+        self.u_prev = u;
+        u
+    }
+}

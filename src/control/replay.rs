@@ -1,0 +1,135 @@
+use std::path::Path;
+
+use super::{Controller, ControllerSpec};
+use crate::{State, Torque};
+
+/// Times within this tolerance (s) of a grid point count as having reached it, so accumulated
+/// simulator time (which drifts a few ulps below `k·dt`) picks the intended row.
+pub const TIME_TOLERANCE: f64 = 1e-9;
+
+/// Recorded torques on their own time grid, played with a zero-order hold.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TorqueTable {
+    pub t: Vec<f64>,
+    pub u: Vec<Torque>,
+}
+
+impl TorqueTable {
+    /// Read a CSV with one of three column sets, in order of precedence:
+    /// dpbench traces (`t`, `u1_cmd`, `u2_cmd`), open-loop recordings (`t`, `u1`, `u2`) and the
+    /// reference's trajectory files (`time`, `tau1`, `tau2`). Rows with a `nan` torque are
+    /// skipped; times must increase strictly.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let file = path.display();
+        let mut reader = csv::Reader::from_path(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+        let header = reader.headers().map_err(|e| format!("{file}: cannot read the header: {e}"))?.clone();
+        let col = |name: &str| header.iter().position(|h| h.trim() == name);
+        let time = col("t").or_else(|| col("time")).ok_or_else(|| format!("{file}: no `t` or `time` column"))?;
+        let (c1, c2) = [("u1_cmd", "u2_cmd"), ("u1", "u2"), ("tau1", "tau2")]
+            .iter()
+            .find_map(|(a, b)| Some((col(a)?, col(b)?)))
+            .ok_or_else(|| format!("{file}: no torque columns (`u1_cmd,u2_cmd`, `u1,u2` or `tau1,tau2`)"))?;
+        let mut table = TorqueTable { t: Vec::new(), u: Vec::new() };
+        for (i, record) in reader.records().enumerate() {
+            let row = i + 2;
+            let record = record.map_err(|e| format!("{file}: row {row}: {e}"))?;
+            let num = |c: usize| -> Result<f64, String> {
+                let s = record.get(c).unwrap_or("").trim();
+                s.parse::<f64>().map_err(|_| format!("{file}: row {row}, column `{}`: expected a number, found `{s}`", &header[c]))
+            };
+            let (t, u1, u2) = (num(time)?, num(c1)?, num(c2)?);
+            if u1.is_nan() || u2.is_nan() {
+                continue;
+            }
+            if !t.is_finite() {
+                return Err(format!("{file}: row {row}: time `{t}` is not finite"));
+            }
+            if let Some(&prev) = table.t.last() {
+                if t <= prev {
+                    return Err(format!("{file}: row {row}: time {t} does not increase (previous {prev})"));
+                }
+            }
+            table.t.push(t);
+            table.u.push(Torque::new(u1, u2));
+        }
+        if table.t.is_empty() {
+            return Err(format!("{file}: no rows with torques"));
+        }
+        Ok(table)
+    }
+
+    /// Check that the first torque is not after the run's start `t0`.
+    pub fn check_start(&self, t0: f64, file: &str) -> Result<(), String> {
+        if self.t[0] > t0 + TIME_TOLERANCE {
+            return Err(format!("{file}: first torque at t = {} s, after the run's start t = {t0} s", self.t[0]));
+        }
+        Ok(())
+    }
+}
+
+/// `type = "replay"`: plays a [`TorqueTable`] with a zero-order hold; the last torque is held to
+/// the end of the run.
+#[derive(Debug, Clone)]
+pub struct ReplaySpec {
+    pub table: std::sync::Arc<TorqueTable>,
+}
+
+struct Replay {
+    table: std::sync::Arc<TorqueTable>,
+    cursor: usize,
+}
+
+impl Controller for Replay {
+    fn control(&mut self, t: f64, _: &State) -> Torque {
+        let times = &self.table.t;
+        if t + TIME_TOLERANCE < times[self.cursor] {
+            // time went backwards (not in a normal run): restart the search
+            self.cursor = 0;
+        }
+        while self.cursor + 1 < times.len() && times[self.cursor + 1] <= t + TIME_TOLERANCE {
+            self.cursor += 1;
+        }
+        self.table.u[self.cursor]
+    }
+}
+
+impl ControllerSpec for ReplaySpec {
+    fn build(&self, _: u64) -> Box<dyn Controller> {
+        Box::new(Replay { table: self.table.clone(), cursor: 0 })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn table_from(text: &str) -> Result<TorqueTable, String> {
+        let mut f = tempfile::NamedTempFile::new().unwrap();
+        f.write_all(text.as_bytes()).unwrap();
+        TorqueTable::load(f.path())
+    }
+
+    #[test]
+    fn column_sets_and_precedence() {
+        let t = table_from("t,u1,u2,u1_cmd,u2_cmd\n0,9,9,1,2\n0.5,9,9,3,4\n1,nan,nan,nan,nan\n").unwrap();
+        assert_eq!(t.u, vec![Torque::new(1.0, 2.0), Torque::new(3.0, 4.0)]);
+        let t = table_from("time,pos1,pos2,vel1,vel2,tau1,tau2\n0,0,0,0,0,0.5,0\n0.005,0,0,0,0,0.7,0\n").unwrap();
+        assert_eq!(t.t, vec![0.0, 0.005]);
+        let spec = ReplaySpec { table: std::sync::Arc::new(t) };
+        let mut c = spec.build(0);
+        assert_eq!(c.control(0.0, &State::zeros())[0], 0.5);
+        assert_eq!(c.control(0.004999999999999, &State::zeros())[0], 0.7);
+        assert_eq!(c.control(0.0049, &State::zeros())[0], 0.5, "an earlier time restarts the search");
+        assert_eq!(c.control(5.0, &State::zeros())[0], 0.7, "last torque held");
+    }
+
+    #[test]
+    fn bad_tables_are_errors() {
+        assert!(table_from("t,u1,u2\n0,1,1\n0,1,1\n").unwrap_err().contains("does not increase"));
+        assert!(table_from("t,x\n0,1\n").unwrap_err().contains("no torque columns"));
+        assert!(table_from("t,u1,u2\n0,a,1\n").unwrap_err().contains("column `u1`"));
+        let t = table_from("t,u1,u2\n0.1,1,1\n").unwrap();
+        assert!(t.check_start(0.0, "f.csv").unwrap_err().contains("after the run's start"));
+    }
+}

@@ -1,0 +1,17 @@
+//! dpbench — robustness benchmarking and leaderboard harness for the underactuated double pendulum
+//! (acrobot and pendubot) of the AI Olympics / RealAIGym competitions.
+//!
+//! The pipeline flows one way: model parameters → plant → simulator (with the competition's
+//! imperfections) → traces → success tests and scores. See `docs/` and the README.
+
+pub mod control;
+pub mod model;
+pub mod report;
+pub mod seed;
+pub mod toml_reader;
+pub mod sim;
+
+/// State `x = [q1, q2, q̇1, q̇2]` (rad, rad, rad/s, rad/s); angles are never wrapped in the plant.
+pub type State = nalgebra::Vector4<f64>;
+/// Torque vector `u = [u1, u2]` (N·m), both entries always present.
+pub type Torque = nalgebra::Vector2<f64>;

@@ -1,0 +1,13 @@
+//! The double-pendulum model: parameters, robot variants, plant equations, linearisation and
+//! angle wrapping (spec `plant-and-simulator.md` §1–2).
+
+mod linearize;
+mod params;
+mod plant;
+mod robot;
+pub mod wrap;
+
+pub use linearize::Linearization;
+pub use params::{ModelError, ModelParams, PARAM_KEYS};
+pub use plant::{end_effector_height, Plant};
+pub use robot::Robot;

@@ -1,0 +1,93 @@
+use super::{Integrator, Perturbation};
+use crate::State;
+
+/// Which part of the measured state is delayed (spec §4.3 step 1.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DelayMode {
+    /// No delay, whatever the delay value.
+    #[default]
+    None,
+    /// Positions and velocities come from the past state.
+    Posvel,
+    /// Only velocities come from the past state; positions are current.
+    Vel,
+}
+
+impl std::str::FromStr for DelayMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "posvel" => Ok(DelayMode::Posvel),
+            "vel" => Ok(DelayMode::Vel),
+            "none" => Ok(DelayMode::None),
+            other => Err(format!("unknown delay mode `{other}`: expected `posvel`, `vel` or `none`")),
+        }
+    }
+}
+
+/// The imperfections of the robustness benchmark. The default is the ideal simulator.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Imperfections {
+    /// Standard deviation of Gaussian noise added to each measured state component.
+    pub meas_noise_sigma: [f64; 4],
+    /// Measurement delay (s); rounded down to whole steps, `trunc(delay/dt)`.
+    pub delay_s: f64,
+    pub delay_mode: DelayMode,
+    /// Standard deviation of Gaussian torque noise per joint (added before clipping).
+    pub torque_noise_sigma: [f64; 2],
+    /// Torque responsiveness `k` in `u = u_last + k·(u_cmd − u_last)`; 1 is ideal.
+    pub response: f64,
+    /// Additive torque pulses (after clipping).
+    pub perturbation: Option<Perturbation>,
+}
+
+impl Default for Imperfections {
+    fn default() -> Self {
+        Imperfections {
+            meas_noise_sigma: [0.0; 4],
+            delay_s: 0.0,
+            delay_mode: DelayMode::None,
+            torque_noise_sigma: [0.0; 2],
+            response: 1.0,
+            perturbation: None,
+        }
+    }
+}
+
+/// Settings of one simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimConfig {
+    pub integrator: Integrator,
+    /// Step (s).
+    pub dt: f64,
+    /// Start time (s); the loop runs while the accumulated time is below `t_final`.
+    pub t0: f64,
+    pub t_final: f64,
+    pub x0: State,
+    pub imperfections: Imperfections,
+}
+
+impl SimConfig {
+    /// The leaderboards' settings: RK4, dt 0.002 s, 10 s, from hanging down, no imperfection.
+    pub fn leaderboard() -> Self {
+        SimConfig {
+            integrator: Integrator::Rk4,
+            dt: 0.002,
+            t0: 0.0,
+            t_final: 10.0,
+            x0: State::zeros(),
+            imperfections: Imperfections::default(),
+        }
+    }
+
+    /// Delay in whole steps, `trunc(delay/dt)`, or 0 when the mode is `None`.
+    pub fn delay_steps(&self) -> usize {
+        let imp = &self.imperfections;
+        if imp.delay_mode == DelayMode::None || !(imp.delay_s > 0.0) {
+            0
+        } else {
+            (imp.delay_s / self.dt).trunc() as usize
+        }
+    }
+}

@@ -1,0 +1,46 @@
+use super::Observer;
+use crate::{State, Torque};
+
+/// The recorded time series of one run. `t` and `x` have one entry more than the other columns:
+/// the final time and true state, which have no measurement and no torque.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trace {
+    pub t: Vec<f64>,
+    pub x_meas: Vec<State>,
+    pub x: Vec<State>,
+    pub u_cmd: Vec<Torque>,
+    pub u: Vec<Torque>,
+}
+
+impl Trace {
+    /// An empty trace with room for `steps` steps, so recording does not allocate.
+    pub fn with_capacity(steps: usize) -> Self {
+        Trace {
+            t: Vec::with_capacity(steps + 1),
+            x_meas: Vec::with_capacity(steps),
+            x: Vec::with_capacity(steps + 1),
+            u_cmd: Vec::with_capacity(steps),
+            u: Vec::with_capacity(steps),
+        }
+    }
+
+    /// Number of steps (rows with a torque).
+    pub fn steps(&self) -> usize {
+        self.u.len()
+    }
+}
+
+impl Observer for Trace {
+    fn step(&mut self, t: f64, x_meas: &State, x: &State, u_cmd: &Torque, u: &Torque) {
+        self.t.push(t);
+        self.x_meas.push(*x_meas);
+        self.x.push(*x);
+        self.u_cmd.push(*u_cmd);
+        self.u.push(*u);
+    }
+
+    fn finish(&mut self, t: f64, x: &State) {
+        self.t.push(t);
+        self.x.push(*x);
+    }
+}

@@ -1,0 +1,177 @@
+//! Strict reading of TOML tables: every value is checked for its type, every error names the file
+//! and the key, and keys nobody asked for are an error (never silently ignored).
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+/// One error line: `file: key `k`: problem`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}: {}{problem}", if key.is_empty() { String::new() } else { format!("key `{key}`: ") })]
+pub struct KeyError {
+    pub file: String,
+    pub key: String,
+    pub problem: String,
+}
+
+/// Reads one table of a TOML file, remembering which keys were consumed.
+pub struct TableReader<'a> {
+    pub file: String,
+    /// Dotted prefix of this table inside the file (empty at the top level).
+    pub prefix: String,
+    table: &'a toml::Table,
+    used: BTreeSet<String>,
+}
+
+/// Parse a TOML file into a table.
+pub fn read_table(path: &Path) -> Result<toml::Table, KeyError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| KeyError { file: file.clone(), key: String::new(), problem: format!("cannot read: {e}") })?;
+    text.parse::<toml::Table>().map_err(|e| KeyError {
+        file,
+        key: String::new(),
+        problem: format!("not valid TOML: {}", e.message()),
+    })
+}
+
+impl<'a> TableReader<'a> {
+    pub fn new(file: impl Into<String>, table: &'a toml::Table) -> Self {
+        TableReader { file: file.into(), prefix: String::new(), table, used: BTreeSet::new() }
+    }
+
+    /// The full dotted key name for messages.
+    pub fn key_name(&self, key: &str) -> String {
+        if self.prefix.is_empty() {
+            key.to_string()
+        } else {
+            format!("{}.{key}", self.prefix)
+        }
+    }
+
+    pub fn error(&self, key: &str, problem: impl Into<String>) -> KeyError {
+        KeyError { file: self.file.clone(), key: self.key_name(key), problem: problem.into() }
+    }
+
+    fn get(&mut self, key: &str) -> Option<&'a toml::Value> {
+        self.used.insert(key.to_string());
+        self.table.get(key)
+    }
+
+    pub fn has(&self, key: &str) -> bool {
+        self.table.contains_key(key)
+    }
+
+    fn number(&self, key: &str, v: &toml::Value) -> Result<f64, KeyError> {
+        match v {
+            toml::Value::Float(f) if f.is_finite() => Ok(*f),
+            toml::Value::Float(f) => Err(self.error(key, format!("expected a finite number, found {f}"))),
+            toml::Value::Integer(i) => Ok(*i as f64),
+            other => Err(self.error(key, format!("expected a number, found {}", other.type_str()))),
+        }
+    }
+
+    pub fn opt_f64(&mut self, key: &str) -> Result<Option<f64>, KeyError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(v) => self.number(key, v).map(Some),
+        }
+    }
+
+    pub fn f64(&mut self, key: &str) -> Result<f64, KeyError> {
+        self.opt_f64(key)?.ok_or_else(|| self.error(key, "missing (expected a number)"))
+    }
+
+    pub fn opt_u64(&mut self, key: &str) -> Result<Option<u64>, KeyError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(toml::Value::Integer(i)) if *i >= 0 => Ok(Some(*i as u64)),
+            Some(other) => Err(self.error(key, format!("expected a non-negative integer, found {other}"))),
+        }
+    }
+
+    pub fn opt_str(&mut self, key: &str) -> Result<Option<&'a str>, KeyError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(toml::Value::String(s)) => Ok(Some(s.as_str())),
+            Some(other) => Err(self.error(key, format!("expected a string, found {}", other.type_str()))),
+        }
+    }
+
+    pub fn str(&mut self, key: &str) -> Result<&'a str, KeyError> {
+        self.opt_str(key)?.ok_or_else(|| self.error(key, "missing (expected a string)"))
+    }
+
+    pub fn opt_bool(&mut self, key: &str) -> Result<Option<bool>, KeyError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(toml::Value::Boolean(b)) => Ok(Some(*b)),
+            Some(other) => Err(self.error(key, format!("expected true or false, found {}", other.type_str()))),
+        }
+    }
+
+    /// An array of numbers, of length `len` when given.
+    pub fn opt_f64_array(&mut self, key: &str, len: Option<usize>) -> Result<Option<Vec<f64>>, KeyError> {
+        let Some(v) = self.get(key) else { return Ok(None) };
+        let toml::Value::Array(items) = v else {
+            return Err(self.error(key, format!("expected an array of numbers, found {}", v.type_str())));
+        };
+        let values = items.iter().map(|item| self.number(key, item)).collect::<Result<Vec<_>, _>>()?;
+        if let Some(n) = len {
+            if values.len() != n {
+                return Err(self.error(key, format!("expected {n} numbers, found {}", values.len())));
+            }
+        }
+        Ok(Some(values))
+    }
+
+    pub fn opt_str_array(&mut self, key: &str) -> Result<Option<Vec<&'a str>>, KeyError> {
+        let Some(v) = self.get(key) else { return Ok(None) };
+        let err = || self.error(key, format!("expected an array of strings, found {v}"));
+        let toml::Value::Array(items) = v else { return Err(err()) };
+        items.iter().map(|i| i.as_str().ok_or_else(err)).collect::<Result<Vec<_>, _>>().map(Some)
+    }
+
+    /// A sub-table, read by its own strict reader.
+    pub fn opt_table(&mut self, key: &str) -> Result<Option<TableReader<'a>>, KeyError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(toml::Value::Table(t)) => {
+                Ok(Some(TableReader { file: self.file.clone(), prefix: self.key_name(key), table: t, used: BTreeSet::new() }))
+            }
+            Some(other) => Err(self.error(key, format!("expected a table, found {}", other.type_str()))),
+        }
+    }
+
+    pub fn table(&self) -> &'a toml::Table {
+        self.table
+    }
+
+    /// Fail on any key that was not read.
+    pub fn finish(self) -> Result<(), KeyError> {
+        match self.table.keys().find(|k| !self.used.contains(*k)) {
+            Some(k) => Err(self.error(k, "unknown key")),
+            None => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strict_reading() {
+        let t: toml::Table = "a = 1\nb = \"x\"\nc = [1, 2.5]\n[f]\nalpha = 0.3\n".parse().unwrap();
+        let mut r = TableReader::new("c.toml", &t);
+        assert_eq!(r.f64("a").unwrap(), 1.0);
+        assert_eq!(r.f64("b").unwrap_err().to_string(), "c.toml: key `b`: expected a number, found string");
+        assert_eq!(r.opt_f64_array("c", Some(3)).unwrap_err().to_string(), "c.toml: key `c`: expected 3 numbers, found 2");
+        let mut f = r.opt_table("f").unwrap().unwrap();
+        assert_eq!(f.f64("beta").unwrap_err().to_string(), "c.toml: key `f.beta`: missing (expected a number)");
+        assert_eq!(f.finish().unwrap_err().to_string(), "c.toml: key `f.alpha`: unknown key");
+        assert!(r.finish().is_ok());
+        let mut r = TableReader::new("c.toml", &t);
+        r.f64("a").unwrap();
+        assert!(r.finish().unwrap_err().to_string().contains("unknown key"));
+    }
+}
