@@ -4,6 +4,7 @@
 //! The pipeline flows one way: model parameters → plant → simulator (with the competition's
 //! imperfections) → traces → success tests and scores. See `docs/` and the README.
 
+pub mod bench;
 pub mod control;
 pub mod model;
 pub mod report;

@@ -57,6 +57,11 @@ impl<'a> TableReader<'a> {
         self.table.get(key)
     }
 
+    /// The raw value at `key`, marking it as read.
+    pub fn raw(&mut self, key: &str) -> Option<&'a toml::Value> {
+        self.get(key)
+    }
+
     pub fn has(&self, key: &str) -> bool {
         self.table.contains_key(key)
     }

@@ -1,5 +1,6 @@
 //! Argument parsing and wiring only; all logic lives in the library.
 
+mod run;
 mod simulate;
 
 use std::process::ExitCode;
@@ -16,12 +17,15 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Run a scenario: every run in parallel, then Parquet results, scores, tables and plots.
+    Run(run::Args),
     /// Run one simulation, write its trace, print the v1/v2 success and the swing-up time.
     Simulate(simulate::Args),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
+        Command::Run(args) => run::run(args),
         Command::Simulate(args) => simulate::run(args),
     }
 }

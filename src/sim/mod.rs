@@ -3,6 +3,7 @@
 
 mod config;
 mod integrator;
+mod observers;
 mod perturbation;
 mod simulator;
 pub mod success;

@@ -1,0 +1,105 @@
+//! The parallel runner: rayon across runs, results in plan order, independent of thread count.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::SeedableRng;
+use rayon::prelude::*;
+
+use super::{variation, Criterion, CriterionKind, RunRecord, RunSpec, Scenario};
+use crate::score::MetricsTracker;
+use crate::sim::{simulate, step_count, Perturbation, SimConfig, System, Trace};
+use crate::{seed, State};
+
+/// Everything a sweep produces.
+#[derive(Debug, Clone)]
+pub struct SweepResult {
+    pub records: Vec<RunRecord>,
+    /// Traces of the nominal runs: (robot index, controller index, trace).
+    pub traces: Vec<(usize, usize, Trace)>,
+}
+
+/// Run one planned run. The controller designs on the nominal model; only the simulated plant
+/// or simulator carries the imperfection.
+pub fn run_one(s: &Scenario, spec: &RunSpec, keep_trace: bool) -> (RunRecord, Option<Trace>) {
+    let start = Instant::now();
+    let entry = &s.robots[spec.robot];
+    let controller = &entry.controllers[spec.controller];
+    let mut cfg = SimConfig { imperfections: Default::default(), ..s.sim.clone() };
+    let mut params = entry.model;
+    if let Some(ci) = spec.criterion_index {
+        let criterion = &s.criteria[ci];
+        cfg.imperfections = criterion.imperfections(spec.value, entry.robot.actuated_joint());
+        match criterion {
+            Criterion::Model { .. } => {
+                params = variation::vary(&entry.model, &spec.parameter, spec.value)
+                    .expect("parameter names are validated when the scenario is loaded");
+            }
+            Criterion::Perturbation { pulses, .. } => {
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed::stream(spec.seed, "perturbation"));
+                cfg.imperfections.perturbation = Some(Perturbation::random_gauss(
+                    &mut rng, cfg.t_final, cfg.dt, pulses.per_joint, pulses.min_t_dist, pulses.sigma, pulses.amplitude,
+                ));
+            }
+            _ => {}
+        }
+    }
+    let system = System::for_robot(params, entry.robot);
+    let mut instance = controller.spec.build(seed::stream(spec.seed, "controller"));
+    let goal = State::from(s.success.goal);
+    let tracker = s.success.tracker();
+    let metrics = MetricsTracker::new(params.l1, params.l2, cfg.t_final, goal);
+    let trace = keep_trace.then(|| Trace::with_capacity(step_count(cfg.t0, cfg.t_final, cfg.dt)));
+    let mut obs = ((tracker, metrics), trace);
+    let outcome = simulate(&system, &cfg, instance.as_mut(), spec.seed, &mut obs);
+    let ((tracker, metrics), trace) = obs;
+    let failure_reason = outcome.divergence.map(|d| format!("diverged at t = {:.4} s: {}", d.t, d.reason));
+    let record = RunRecord {
+        robot: entry.robot,
+        controller: Arc::from(controller.name.as_str()),
+        criterion: spec.criterion,
+        parameter: spec.parameter.clone(),
+        value: spec.value,
+        value_index: spec.value_index,
+        repetition: spec.repetition,
+        seed: spec.seed,
+        success: failure_reason.is_none() && tracker.success(),
+        metrics: metrics.metrics(),
+        failure_reason,
+        wall_time_s: start.elapsed().as_secs_f64(),
+    };
+    (record, trace)
+}
+
+/// Run the plan on `threads` threads (0: all cores) with a progress bar on stderr (hidden when
+/// stderr is not a terminal). Rows come out in plan order whatever the thread count.
+pub fn run_plan(s: &Scenario, plan: &[RunSpec], threads: usize) -> anyhow::Result<SweepResult> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let bar = ProgressBar::new(plan.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {pos}/{len} runs, {per_sec}, ETA {eta}")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(s.name.clone());
+    let results: Vec<(RunRecord, Option<Trace>)> = pool.install(|| {
+        plan.par_iter()
+            .map(|spec| {
+                let out = run_one(s, spec, spec.criterion == CriterionKind::Nominal);
+                bar.inc(1);
+                out
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let mut records = Vec::with_capacity(results.len());
+    let mut traces = Vec::new();
+    for ((record, trace), spec) in results.into_iter().zip(plan) {
+        if let Some(t) = trace {
+            traces.push((spec.robot, spec.controller, t));
+        }
+        records.push(record);
+    }
+    Ok(SweepResult { records, traces })
+}

@@ -1,0 +1,328 @@
+//! Scenario files: data only, validated strictly (docs/formats.md).
+
+use std::path::{Path, PathBuf};
+
+use super::criterion::{NoiseMode, PulseSettings};
+use super::{variation, Criterion, CriterionKind, Grid};
+use crate::control::{load_controller, DesignContext, LoadedController};
+use crate::model::{ModelParams, Robot};
+use crate::sim::success::{Check, SuccessTest};
+use crate::sim::{DelayMode, Integrator, SimConfig};
+use crate::toml_reader::{read_table, KeyError, TableReader};
+use crate::State;
+
+/// Score version: v1 (IJCAI 2023) or v2 (later rounds).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Version {
+    V1,
+    V2,
+}
+
+impl Version {
+    pub fn key(self) -> &'static str {
+        match self {
+            Version::V1 => "v1",
+            Version::V2 => "v2",
+        }
+    }
+    pub fn from_key(s: &str) -> Option<Self> {
+        match s {
+            "v1" => Some(Version::V1),
+            "v2" => Some(Version::V2),
+            _ => None,
+        }
+    }
+}
+
+/// One robot of a scenario: its nominal model and its controllers (built on that model).
+#[derive(Debug, Clone)]
+pub struct RobotEntry {
+    pub robot: Robot,
+    pub model_path: PathBuf,
+    pub model: ModelParams,
+    pub controllers: Vec<LoadedController>,
+}
+
+/// A loaded, validated scenario.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// File stem.
+    pub name: String,
+    pub path: PathBuf,
+    pub version: Version,
+    pub seed: u64,
+    /// Simulation settings (no imperfection).
+    pub sim: SimConfig,
+    pub success: SuccessTest,
+    pub robots: Vec<RobotEntry>,
+    pub criteria: Vec<Criterion>,
+    /// Robustness weights per criterion key (`None`: the version's).
+    pub weights: Option<Vec<(CriterionKind, f64)>>,
+}
+
+/// Error loading a scenario: one line naming the file and the key.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error(transparent)]
+    Key(#[from] KeyError),
+    #[error(transparent)]
+    Model(#[from] crate::model::ModelError),
+    #[error(transparent)]
+    Controller(#[from] crate::control::ControllerError),
+}
+
+impl Scenario {
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let table = read_table(path)?;
+        let file = path.display().to_string();
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let mut r = TableReader::new(file.clone(), &table);
+        let version_key = r.str("version")?;
+        let version = Version::from_key(version_key)
+            .ok_or_else(|| r.error("version", format!("expected \"v1\" or \"v2\", found \"{version_key}\"")))?;
+        let seed = r.opt_u64("seed")?.ok_or_else(|| r.error("seed", "missing (expected a non-negative integer)"))?;
+        let repetitions = r.opt_u64("repetitions")?.unwrap_or(10) as usize;
+        if repetitions == 0 {
+            return Err(r.error("repetitions", "expected an integer >= 1").into());
+        }
+        let sim = read_simulation(&mut r)?;
+        let success = read_success(&mut r, version)?;
+        let criteria = match r.opt_table("criteria")? {
+            None => Vec::new(),
+            Some(c) => read_criteria(c, repetitions)?,
+        };
+        let weights = match r.opt_table("scores")? {
+            None => None,
+            Some(mut s) => {
+                let w = match s.opt_table("weights")? {
+                    None => None,
+                    Some(w) => Some(read_weights(w)?),
+                };
+                s.finish()?;
+                w
+            }
+        };
+        let robots = read_robots(&mut r, dir, &sim)?;
+        r.finish()?;
+        for c in &criteria {
+            if let Criterion::Model { parameters } = c {
+                for (name, grid) in parameters {
+                    for entry in &robots {
+                        let nominal = variation::nominal(&entry.model, name);
+                        grid.values(nominal).map_err(|e| KeyError {
+                            file: file.clone(),
+                            key: format!("criteria.model.grids.{name}"),
+                            problem: format!("{e} ({} model {})", entry.robot, entry.model_path.display()),
+                        })?;
+                    }
+                }
+            }
+        }
+        let name = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+        Ok(Scenario { name, path: path.to_path_buf(), version, seed, sim, success, robots, criteria, weights })
+    }
+}
+
+fn read_simulation(r: &mut TableReader<'_>) -> Result<SimConfig, KeyError> {
+    let mut sim = SimConfig::leaderboard();
+    if let Some(mut s) = r.opt_table("simulation")? {
+        if let Some(name) = s.opt_str("integrator")? {
+            sim.integrator = name.parse::<Integrator>().map_err(|e| s.error("integrator", e))?;
+        }
+        if let Some(dt) = s.opt_f64("dt")? {
+            if dt <= 0.0 {
+                return Err(s.error("dt", format!("expected a number > 0, found {dt}")));
+            }
+            sim.dt = dt;
+        }
+        if let Some(tf) = s.opt_f64("t_final")? {
+            if tf <= 0.0 {
+                return Err(s.error("t_final", format!("expected a number > 0, found {tf}")));
+            }
+            sim.t_final = tf;
+        }
+        if let Some(x0) = s.opt_f64_array("x0", Some(4))? {
+            sim.x0 = State::from_column_slice(&x0);
+        }
+        s.finish()?;
+    }
+    Ok(sim)
+}
+
+fn read_success(r: &mut TableReader<'_>, version: Version) -> Result<SuccessTest, KeyError> {
+    let mut test = match version {
+        Version::V1 => SuccessTest::v1(),
+        Version::V2 => SuccessTest::v2(),
+    };
+    if let Some(mut s) = r.opt_table("success")? {
+        match s.opt_str("check")? {
+            None => {}
+            Some("any_state") => test.check = Check::AnyState,
+            Some("final_state") => test.check = Check::FinalState,
+            Some(other) => return Err(s.error("check", format!("expected \"any_state\" or \"final_state\", found \"{other}\""))),
+        }
+        if let Some(eps) = s.opt_f64_array("eps", Some(4))? {
+            if eps.iter().any(|e| *e <= 0.0) {
+                return Err(s.error("eps", "expected numbers > 0"));
+            }
+            test.eps = [eps[0], eps[1], eps[2], eps[3]];
+        }
+        if let Some(goal) = s.opt_f64_array("goal", Some(4))? {
+            test.goal = State::from_column_slice(&goal);
+        }
+        s.finish()?;
+    }
+    Ok(test)
+}
+
+fn read_reps(t: &mut TableReader<'_>, default: usize) -> Result<usize, KeyError> {
+    match t.opt_u64("repetitions")? {
+        None => Ok(default),
+        Some(0) => Err(t.error("repetitions", "expected an integer >= 1")),
+        Some(n) => Ok(n as usize),
+    }
+}
+
+fn read_criteria(mut c: TableReader<'_>, default_reps: usize) -> Result<Vec<Criterion>, KeyError> {
+    let mut out = Vec::new();
+    let keys: Vec<String> = c.table().keys().cloned().collect();
+    for key in &keys {
+        if CriterionKind::from_key(key).is_none_or(|k| k == CriterionKind::Nominal) {
+            return Err(c.error(key, "unknown criterion; expected model, measurement_noise, u_noise, u_responsiveness, delay or perturbation"));
+        }
+    }
+    for kind in CriterionKind::ROBUSTNESS {
+        let Some(mut t) = c.opt_table(kind.key())? else { continue };
+        let criterion = match kind {
+            CriterionKind::Model => {
+                let names = t.opt_str_array("parameters")?.ok_or_else(|| t.error("parameters", "missing (expected an array of parameter names)"))?;
+                if names.is_empty() {
+                    return Err(t.error("parameters", "empty list"));
+                }
+                let mut grids = t.opt_table("grids")?.ok_or_else(|| t.error("grids", "missing (expected a table of grids, one per parameter)"))?;
+                let mut parameters = Vec::new();
+                for name in names {
+                    if !variation::is_variable(name) {
+                        return Err(t.error("parameters", format!("unknown model parameter `{name}`")));
+                    }
+                    parameters.push((name.to_string(), Grid::read(&mut grids, name)?));
+                }
+                grids.finish()?;
+                Criterion::Model { parameters }
+            }
+            CriterionKind::MeasurementNoise => {
+                let values = Grid::read(&mut t, "values")?;
+                let mode = match t.opt_str("mode")?.unwrap_or("vel") {
+                    "vel" => NoiseMode::Vel,
+                    "posvel" => NoiseMode::Posvel,
+                    other => return Err(t.error("mode", format!("expected \"vel\" or \"posvel\", found \"{other}\""))),
+                };
+                Criterion::MeasurementNoise { values, mode, repetitions: read_reps(&mut t, default_reps)? }
+            }
+            CriterionKind::UNoise => Criterion::UNoise { values: Grid::read(&mut t, "values")?, repetitions: read_reps(&mut t, default_reps)? },
+            CriterionKind::UResponsiveness => Criterion::UResponsiveness { values: Grid::read(&mut t, "values")? },
+            CriterionKind::Delay => {
+                let values = Grid::read(&mut t, "values")?;
+                let mode = match t.opt_str("mode")?.unwrap_or("posvel") {
+                    "posvel" => DelayMode::Posvel,
+                    "vel" => DelayMode::Vel,
+                    other => return Err(t.error("mode", format!("expected \"posvel\" or \"vel\", found \"{other}\""))),
+                };
+                Criterion::Delay { values, mode }
+            }
+            CriterionKind::Perturbation => {
+                let pair = |t: &mut TableReader<'_>, key: &str, default: [f64; 2]| -> Result<[f64; 2], KeyError> {
+                    let v = t.opt_f64_array(key, Some(2))?.map_or(default, |v| [v[0], v[1]]);
+                    if !(0.0 < v[0] && v[0] <= v[1]) {
+                        return Err(t.error(key, "expected [min, max] with 0 < min <= max"));
+                    }
+                    Ok(v)
+                };
+                let pulses = PulseSettings {
+                    per_joint: t.opt_u64("per_joint")?.unwrap_or(3) as usize,
+                    min_t_dist: t.opt_f64("min_t_dist")?.unwrap_or(1.0),
+                    sigma: pair(&mut t, "sigma", [0.05, 0.1])?,
+                    amplitude: pair(&mut t, "amplitude", [0.5, 5.0])?,
+                };
+                if pulses.per_joint == 0 || pulses.min_t_dist < 0.0 {
+                    return Err(t.error("per_joint", "expected per_joint >= 1 and min_t_dist >= 0"));
+                }
+                Criterion::Perturbation { repetitions: read_reps(&mut t, 50)?, pulses }
+            }
+            CriterionKind::Nominal => unreachable!("not in ROBUSTNESS"),
+        };
+        t.finish()?;
+        out.push(criterion);
+    }
+    c.finish()?;
+    Ok(out)
+}
+
+fn read_weights(w: TableReader<'_>) -> Result<Vec<(CriterionKind, f64)>, KeyError> {
+    let mut out = Vec::new();
+    for (key, value) in w.table() {
+        let kind = CriterionKind::from_key(key)
+            .filter(|k| *k != CriterionKind::Nominal)
+            .ok_or_else(|| w.error(key, "unknown criterion"))?;
+        let v = match value {
+            toml::Value::Float(f) if f.is_finite() && *f >= 0.0 => *f,
+            toml::Value::Integer(i) if *i >= 0 => *i as f64,
+            other => return Err(w.error(key, format!("expected a number >= 0, found {other}"))),
+        };
+        out.push((kind, v));
+    }
+    Ok(out)
+}
+
+fn read_robots(r: &mut TableReader<'_>, dir: &Path, sim: &SimConfig) -> Result<Vec<RobotEntry>, ScenarioError> {
+    let Some(toml::Value::Array(items)) = r.raw("robots") else {
+        return Err(r.error("robots", "missing (expected [[robots]] tables)").into());
+    };
+    let mut out: Vec<RobotEntry> = Vec::new();
+    for (i, item) in items.iter().enumerate() {
+        let key = format!("robots[{i}]");
+        let toml::Value::Table(t) = item else { return Err(r.error(&key, "expected a table").into()) };
+        let mut t = TableReader::new(r.file.clone(), t);
+        t.prefix = key.clone();
+        let name = t.str("robot")?;
+        let robot: Robot = name.parse().map_err(|e: String| t.error("robot", e))?;
+        if out.iter().any(|e| e.robot == robot) {
+            return Err(t.error("robot", format!("{robot} listed twice")).into());
+        }
+        let model_path = dir.join(t.str("model")?);
+        let model = ModelParams::load(&model_path)?;
+        let patterns = t.opt_str_array("controllers")?.ok_or_else(|| t.error("controllers", "missing (expected an array of controller files)"))?;
+        let mut files = Vec::new();
+        for pattern in patterns {
+            let full = dir.join(pattern);
+            let matches = expand_glob(&full).map_err(|e| t.error("controllers", e))?;
+            if matches.is_empty() {
+                return Err(t.error("controllers", format!("no controller file matches `{}`", full.display())).into());
+            }
+            files.extend(matches);
+        }
+        let ctx = DesignContext { model, robot, t0: sim.t0 };
+        let mut controllers: Vec<LoadedController> = Vec::new();
+        for f in files {
+            let c = load_controller(&f, &ctx)?;
+            if controllers.iter().any(|o| o.name == c.name) {
+                return Err(t.error("controllers", format!("two controllers named `{}` for the {robot}", c.name)).into());
+            }
+            controllers.push(c);
+        }
+        t.finish()?;
+        out.push(RobotEntry { robot, model_path, model, controllers });
+    }
+    Ok(out)
+}
+
+/// Files matching `path`; a path without glob characters must exist as given.
+fn expand_glob(path: &Path) -> Result<Vec<PathBuf>, String> {
+    let s = path.to_string_lossy();
+    if !s.contains(['*', '?', '[']) {
+        return if path.is_file() { Ok(vec![path.to_path_buf()]) } else { Err(format!("file `{s}` not found")) };
+    }
+    let mut v: Vec<PathBuf> = glob::glob(&s).map_err(|e| format!("bad pattern `{s}`: {e}"))?.filter_map(Result::ok).collect();
+    v.sort();
+    Ok(v)
+}

@@ -1,0 +1,53 @@
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use dpbench::bench::{expand, filter, run_plan, Only, Scenario};
+use dpbench::report::{runs_dataframe, timings_dataframe, traces_dataframe, write_parquet};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Write results and report into this folder instead of results/<scenario>/ and report/<scenario>/.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Only runs with robot=…, controller=… or criterion=… (repeatable; the same key twice means either).
+    #[arg(long, value_parser = clap::value_parser!(Only))]
+    only: Vec<Only>,
+}
+
+/// Output folders: `results/<scenario>/` and `report/<scenario>/`, or both `--out`.
+pub fn output_dirs(name: &str, out: &Option<PathBuf>) -> (PathBuf, PathBuf) {
+    match out {
+        Some(dir) => (dir.clone(), dir.clone()),
+        None => (PathBuf::from("results").join(name), PathBuf::from("report").join(name)),
+    }
+}
+
+pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+    let start = Instant::now();
+    let scenario = Scenario::load(&a.scenario)?;
+    let plan = filter(expand(&scenario), &scenario, &a.only);
+    anyhow::ensure!(!plan.is_empty(), "{}: no run matches the --only filters", a.scenario.display());
+    let sweep = run_plan(&scenario, &plan, a.threads)?;
+    let (results, report) = output_dirs(&scenario.name, &a.out);
+    let mut runs = runs_dataframe(&scenario, &sweep.records)?;
+    write_parquet(&mut runs, &results.join("runs.parquet"))?;
+    write_parquet(&mut traces_dataframe(&scenario, &sweep.traces)?, &results.join("traces.parquet"))?;
+    write_parquet(&mut timings_dataframe(&sweep.records)?, &results.join("timings.parquet"))?;
+    let failed = sweep.records.iter().filter(|r| r.failure_reason.is_some()).count();
+    eprintln!(
+        "{}: {} runs in {:.2} s ({} diverged); results in {}, report in {}",
+        scenario.name,
+        plan.len(),
+        start.elapsed().as_secs_f64(),
+        failed,
+        results.display(),
+        report.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}

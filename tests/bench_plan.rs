@@ -1,0 +1,94 @@
+//! Scenario expansion exactly as the reference (benchmark-and-scores.md §1.5–1.6), seeds and the
+//! runner's independence of thread count.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use dpbench::bench::{expand, filter, run_plan, CriterionKind, Only, Scenario};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/scenarios").join(name)
+}
+
+fn counts(s: &Scenario) -> BTreeMap<(usize, &'static str), usize> {
+    let mut m = BTreeMap::new();
+    for r in expand(s) {
+        *m.entry((r.robot, r.criterion.key())).or_insert(0) += 1;
+    }
+    m
+}
+
+#[test]
+fn v1_expands_to_672_runs_plus_nominal_per_robot_and_controller() {
+    let s = Scenario::load(&fixture("robustness_v1_zero.toml")).unwrap();
+    let plan = expand(&s);
+    assert_eq!(plan.len(), 2 * (672 + 1));
+    let c = counts(&s);
+    for robot in 0..2 {
+        assert_eq!(c[&(robot, "nominal")], 1);
+        assert_eq!(c[&(robot, "model")], 210);
+        assert_eq!(c[&(robot, "measurement_noise")], 210);
+        assert_eq!(c[&(robot, "u_noise")], 210);
+        assert_eq!(c[&(robot, "u_responsiveness")], 21);
+        assert_eq!(c[&(robot, "delay")], 21);
+        assert!(!c.contains_key(&(robot, "perturbation")));
+    }
+    // the pendubot's m1·r1 grid (spec §1.6): 0.12586063840706352 … 0.20976773067843923, nominal at index 10
+    let m1r1: Vec<f64> = plan.iter().filter(|r| r.robot == 0 && &*r.parameter == "m1r1").map(|r| r.value).collect();
+    assert_eq!(m1r1.len(), 21);
+    assert!((m1r1[0] - 0.12586063840706352).abs() < 1e-16 && (m1r1[20] - 0.20976773067843923).abs() < 1e-16);
+    assert_eq!(m1r1[10], 0.5593806151425046 * 0.3);
+    // the acrobot's I2 grid: 0.04040859722223816 … 0.0673476620370636
+    let i2: Vec<f64> = plan.iter().filter(|r| r.robot == 1 && &*r.parameter == "I2").map(|r| r.value).collect();
+    assert!((i2[0] - 0.04040859722223816).abs() < 1e-16 && (i2[20] - 0.0673476620370636).abs() < 1e-16);
+    // order: Ir, m1r1, I1, b1, cf1, m2r2, m2, I2, b2, cf2 within the model criterion
+    let mut order: Vec<&str> = Vec::new();
+    for r in plan.iter().filter(|r| r.robot == 0 && r.criterion == CriterionKind::Model) {
+        if order.last() != Some(&&*r.parameter) {
+            order.push(&r.parameter);
+        }
+    }
+    assert_eq!(order, ["Ir", "m1r1", "I1", "b1", "cf1", "m2r2", "m2", "I2", "b2", "cf2"]);
+}
+
+#[test]
+fn v2_expands_to_722_runs_plus_nominal() {
+    let s = Scenario::load(&fixture("robustness_v2_zero.toml")).unwrap();
+    assert_eq!(expand(&s).len(), 2 * (722 + 1));
+    assert_eq!(counts(&s)[&(0, "perturbation")], 50);
+    // v2 m1·r1 range on design C.1 (spec §1.6): 0.07851903453465406 … 0.13086505755775676
+    let v: Vec<f64> = expand(&s).iter().filter(|r| r.robot == 0 && &*r.parameter == "m1r1").map(|r| r.value).collect();
+    assert!((v[0] - 0.07851903453465406).abs() < 1e-16 && (v[20] - 0.13086505755775676).abs() < 1e-16);
+}
+
+#[test]
+fn seeds_are_unique_per_run_identity_and_shared_across_controllers() {
+    let s = Scenario::load(&fixture("robustness_v2_zero.toml")).unwrap();
+    let plan = expand(&s);
+    let mut seen = std::collections::HashSet::new();
+    for r in &plan {
+        assert!(seen.insert(r.seed), "duplicate seed for {r:?}");
+    }
+    // the same identity gives the same seed whatever the plan around it
+    let only: Vec<Only> = vec!["criterion=u_noise".parse().unwrap(), "robot=acrobot".parse().unwrap()];
+    let sub = filter(expand(&s), &s, &only);
+    assert_eq!(sub.len(), 210);
+    for r in &sub {
+        assert!(plan.iter().any(|p| p == r));
+    }
+}
+
+#[test]
+fn rows_are_identical_for_one_and_two_threads() {
+    let s = Scenario::load(&fixture("robustness_v2_zero.toml")).unwrap();
+    let only: Vec<Only> = vec!["criterion=measurement_noise".parse().unwrap(), "criterion=perturbation".parse().unwrap()];
+    let plan = filter(expand(&s), &s, &only);
+    let one = run_plan(&s, &plan, 1).unwrap();
+    let two = run_plan(&s, &plan, 2).unwrap();
+    // compare bit patterns (NaN values of perturbation rows compare unequal otherwise), without timings
+    let key = |v: &[dpbench::bench::RunRecord]| {
+        v.iter().map(|r| format!("{:?}", dpbench::bench::RunRecord { wall_time_s: 0.0, ..r.clone() })).collect::<Vec<_>>()
+    };
+    assert!(key(&one.records) == key(&two.records), "1 and 2 threads give different rows");
+    assert_eq!(one.records.len(), 2 * (210 + 50));
+}
