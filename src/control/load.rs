@@ -1,7 +1,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::{Controller, ControllerSpec, Filter, FilterSpec, Filtered, ReplaySpec, TorqueTable, ZeroSpec};
+use super::{load_classical, Controller, ControllerSpec, Filter, FilterSpec, Filtered, LqrSpec, ReplaySpec, TorqueTable, ZeroSpec};
 use crate::model::{ModelParams, Robot};
 use crate::toml_reader::{read_table, KeyError, TableReader};
 
@@ -54,6 +54,10 @@ pub fn controller_name(path: &Path) -> String {
 
 /// Load `path` (a controller TOML). Paths inside it are relative to the file.
 pub fn load_controller(path: &Path, ctx: &DesignContext) -> Result<LoadedController, ControllerError> {
+    Ok(load_file(path, ctx)?.0)
+}
+
+fn load_file(path: &Path, ctx: &DesignContext) -> Result<(LoadedController, Option<LqrSpec>), ControllerError> {
     let table = read_table(path)?;
     let file = path.display().to_string();
     let dir = path.parent().unwrap_or(Path::new("."));
@@ -76,22 +80,76 @@ pub fn load_controller(path: &Path, ctx: &DesignContext) -> Result<LoadedControl
         None => None,
         Some(f) => Some(read_filter(f)?),
     };
-    let inner: Arc<dyn ControllerSpec> = match kind.as_str() {
-        "zero" => Arc::new(ZeroSpec),
-        "replay" => {
-            let trace = dir.join(r.str("trace")?);
-            let table = TorqueTable::load(&trace).map_err(ControllerError::Artifact)?;
-            table.check_start(ctx.t0, &trace.display().to_string()).map_err(ControllerError::Artifact)?;
-            Arc::new(ReplaySpec { table: Arc::new(table) })
-        }
-        other => return Err(r.error("type", format!("unknown controller type `{other}`; expected one of zero, replay")).into()),
-    };
+    let built = build_spec(&kind, &mut r, dir, ctx)?;
+    let inner = built.spec;
     r.finish()?;
     let spec = match filter {
         None => inner,
         Some((spec, cut)) => Arc::new(WithFilter { filter: spec, velocity_cut: cut, inner }),
     };
-    Ok(LoadedController { name: controller_name(path), path: path.to_path_buf(), kind, robots, username, description, spec })
+    let loaded = LoadedController { name: controller_name(path), path: path.to_path_buf(), kind, robots, username, description, spec };
+    Ok((loaded, built.lqr))
+}
+
+/// What a controller table builds: the spec, and the design itself when the type is `lqr` (a
+/// combined controller's cost-to-go condition and the region-of-attraction estimate need `S`).
+#[derive(Debug, Clone)]
+pub struct BuiltSpec {
+    pub spec: Arc<dyn ControllerSpec>,
+    pub lqr: Option<LqrSpec>,
+}
+
+impl BuiltSpec {
+    pub fn new(spec: Arc<dyn ControllerSpec>) -> Self {
+        BuiltSpec { spec, lqr: None }
+    }
+}
+
+/// The controller types, as named by the `type` key.
+pub const CONTROLLER_TYPES: &str = "zero, replay, lqr, combined";
+
+/// Build the spec of a controller table of type `kind` (its type-specific keys; the common keys
+/// belong to the file). `dir` is the folder paths are relative to. Nested controller tables (the
+/// children of `combined`) are read by the same function.
+pub fn build_spec(kind: &str, r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Result<BuiltSpec, ControllerError> {
+    Ok(match kind {
+        "zero" => BuiltSpec::new(Arc::new(ZeroSpec)),
+        "replay" => {
+            let trace = dir.join(r.str("trace")?);
+            let table = TorqueTable::load(&trace).map_err(ControllerError::Artifact)?;
+            table.check_start(ctx.t0, &trace.display().to_string()).map_err(ControllerError::Artifact)?;
+            BuiltSpec::new(Arc::new(ReplaySpec { table: Arc::new(table) }))
+        }
+        "lqr" => {
+            let lqr = load_classical::read_lqr(r, dir, ctx)?;
+            BuiltSpec { spec: Arc::new(lqr), lqr: Some(lqr) }
+        }
+        "combined" => BuiltSpec::new(Arc::new(load_classical::read_combined(r, dir, ctx)?)),
+        other => return Err(r.error("type", format!("unknown controller type `{other}`; expected one of {CONTROLLER_TYPES}")).into()),
+    })
+}
+
+/// A nested controller table `key` (with its own `type`), read strictly.
+pub fn read_child(r: &mut TableReader<'_>, key: &str, dir: &Path, ctx: &DesignContext) -> Result<BuiltSpec, ControllerError> {
+    let mut c = r.opt_table(key)?.ok_or_else(|| r.error(key, "missing (expected a controller table with a `type` key)"))?;
+    let kind = c.str("type")?;
+    let built = build_spec(kind, &mut c, dir, ctx)?;
+    c.finish()?;
+    Ok(built)
+}
+
+/// Load an LQR controller file (`type = "lqr"`) and return its design, e.g. for the
+/// region-of-attraction estimate.
+pub fn load_lqr(path: &Path, ctx: &DesignContext) -> Result<(LoadedController, LqrSpec), ControllerError> {
+    match load_file(path, ctx)? {
+        (loaded, Some(lqr)) => Ok((loaded, lqr)),
+        (loaded, None) => Err(KeyError {
+            file: path.display().to_string(),
+            key: "type".into(),
+            problem: format!("expected an `lqr` controller, found `{}`", loaded.kind),
+        }
+        .into()),
+    }
 }
 
 /// `[filter]`: `type = "identity" | "lowpass" | "running_mean"`, `velocity_cut` (default 0,

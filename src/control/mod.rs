@@ -3,13 +3,22 @@
 //! A controller is two things: a [`ControllerSpec`] (immutable, `Sync`, loaded once from TOML
 //! with its artifacts) and a [`Controller`] built fresh for every run (per-run state and RNG).
 
+pub mod combined;
 mod filter;
 mod load;
+mod load_classical;
+pub mod lqr;
 mod replay;
+pub mod riccati;
 mod zero;
 
 pub use filter::{Filter, FilterSpec};
-pub use load::{controller_name, load_controller, ControllerError, DesignContext, LoadedController};
+pub use combined::{Combined, CombinedSpec, Condition, ErrorWrap, Region};
+pub use load::{
+    build_spec, controller_name, load_controller, load_lqr, read_child, BuiltSpec, ControllerError, DesignContext,
+    LoadedController, CONTROLLER_TYPES,
+};
+pub use lqr::{LqrSpec, LqrWeights};
 pub use replay::{ReplaySpec, TorqueTable};
 pub use zero::ZeroSpec;
 
