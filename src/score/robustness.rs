@@ -1,0 +1,172 @@
+//! Robustness scores (`benchmark-and-scores.md` §3).
+//!
+//! Per criterion `c` of one robot and controller, with runs `r` of success `s_r ∈ {0, 1}`:
+//!
+//! * `model` and `perturbation` pool all their runs: `R_c = Σ_r s_r / n` (model: all parameters ×
+//!   values; perturbation: successes / draws);
+//! * the other criteria score each value (a level, indexed by `value_index`) by the reference's
+//!   majority rule over its repetitions — the level passes iff strictly more than half of them
+//!   succeed (`2 Σ s > reps`, so 5 of 10 fails, 6 of 10 passes; with one repetition it is the run's
+//!   success) — and `R_c` = passed levels / levels.
+//!
+//! Overall: `R = Σ_c w_c R_c / Σ_c w_c` over the criteria that ran with `w_c > 0`. With all of a
+//! version's criteria run this is the reference's `0.2 Σ R_c` (v1) or `(1/6) Σ R_c` (v2); when a
+//! scenario runs only some criteria it is their weighted mean. Combined: `½ (RealAI + R)`, the rule
+//! inferred from the seed paper's numbers (no code in the reference combines them).
+
+use anyhow::{bail, Result};
+use polars::prelude::*;
+
+use super::runs_table::{check_runs, strings, KEY_COLUMNS};
+use super::Weights;
+
+/// Criterion keys (the reference's score keys) in the canonical order of the benchmark.
+pub const CRITERIA: [&str; 6] = ["model", "measurement_noise", "u_noise", "u_responsiveness", "delay", "perturbation"];
+
+/// The criterion of the ideal run, which supplies the performance metrics.
+pub const NOMINAL: &str = "nominal";
+
+/// Criteria scored by pooling all runs instead of the majority rule per value.
+const POOLED: [&str; 2] = ["model", "perturbation"];
+
+/// Per-criterion robustness of every (scenario, version, robot, controller) in the run table:
+/// columns `scenario, version, robot, controller, criterion` (str) and `value` (f64), sorted by
+/// the key columns and the criterion name. Unknown criteria are an error.
+pub fn criterion_robustness(runs: &DataFrame) -> Result<DataFrame> {
+    check_runs(runs)?;
+    let criteria = runs.column("criterion")?.as_materialized_series().unique()?;
+    for c in strings(&criteria.into_frame(), "criterion")? {
+        if c != NOMINAL && !CRITERIA.contains(&c.as_str()) {
+            bail!("runs table: unknown criterion `{c}` in column `criterion`; expected `nominal` or one of {}", CRITERIA.join(", "));
+        }
+    }
+    let keys: Vec<Expr> = KEY_COLUMNS.iter().chain(&["criterion"]).map(|c| col(*c)).collect();
+    let mut level_keys = keys.clone();
+    level_keys.extend([col("parameter"), col("value_index")]);
+    let pooled = POOLED.iter().fold(lit(false), |acc, c| acc.or(col("criterion").eq(lit(*c))));
+    let out = runs
+        .clone()
+        .lazy()
+        .filter(col("criterion").neq(lit(NOMINAL)))
+        .group_by(level_keys)
+        .agg([
+            col("success").cast(DataType::Float64).sum().alias("n_success"),
+            len().cast(DataType::Float64).alias("n"),
+        ])
+        .group_by(keys)
+        .agg([
+            (col("n_success").sum() / col("n").sum()).alias("pooled"),
+            (col("n_success") * lit(2.0)).gt(col("n")).cast(DataType::Float64).mean().alias("majority"),
+        ])
+        .with_column(when(pooled).then(col("pooled")).otherwise(col("majority")).alias("value"))
+        .select([col("scenario"), col("version"), col("robot"), col("controller"), col("criterion"), col("value")])
+        .sort(["scenario", "version", "robot", "controller", "criterion"], SortMultipleOptions::default())
+        .collect()?;
+    Ok(out)
+}
+
+/// Overall robustness `Σ w_c R_c / Σ w_c` over the given `(criterion, R_c)` with `w_c > 0`;
+/// `None` when no weighted criterion is among them.
+pub fn overall_robustness(scores: &[(&str, f64)], weights: &Weights) -> Option<f64> {
+    let (num, den) = scores
+        .iter()
+        .map(|(c, r)| (weights.robustness_weight(c), *r))
+        .filter(|(w, _)| *w > 0.0)
+        .fold((0.0, 0.0), |(n, d), (w, r)| (n + w * r, d + w));
+    (den > 0.0).then(|| num / den)
+}
+
+/// Combined competition score `½ (RealAI + robustness)` (inferred from the seed paper).
+pub fn combined_score(realai: f64, robustness: f64) -> f64 {
+    0.5 * (realai + robustness)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::score::testing::{run, runs};
+
+    fn scores_of(df: &DataFrame) -> Vec<(String, String, f64)> {
+        let c = strings(df, "controller").unwrap();
+        let k = strings(df, "criterion").unwrap();
+        let v = df.column("value").unwrap().f64().unwrap().into_no_null_iter().collect::<Vec<_>>();
+        c.into_iter().zip(k).zip(v).map(|((c, k), v)| (c, k, v)).collect()
+    }
+
+    #[test]
+    fn majority_rule_five_of_ten_fails_six_of_ten_passes() {
+        // u_noise: level 0 has 6/10 successes (passes), level 1 5/10 (fails), level 2 10/10
+        let mut rows = Vec::new();
+        for (level, wins) in [(0u32, 6), (1, 5), (2, 10)] {
+            for rep in 0..10u32 {
+                rows.push(run("lqr", "u_noise", "u_noise", level, rep, rep < wins));
+            }
+        }
+        let df = criterion_robustness(&runs(rows)).unwrap();
+        assert_eq!(scores_of(&df), vec![("lqr".into(), "u_noise".into(), 2.0 / 3.0)]);
+    }
+
+    #[test]
+    fn model_pools_parameters_and_values_and_perturbation_is_a_fraction() {
+        let mut rows = Vec::new();
+        // 2 parameters × 3 values, 4 of 6 successes → 4/6 (a per-parameter majority would differ)
+        for (p, wins) in [("m2", [true, true, true]), ("I2", [false, true, false])] {
+            for (i, s) in wins.into_iter().enumerate() {
+                rows.push(run("lqr", "model", p, i as u32, 0, s));
+            }
+        }
+        // perturbation: 50 draws, 39 successes, value_index = repetition
+        for d in 0..50u32 {
+            rows.push(run("lqr", "perturbation", "perturbation", d, d, d < 39));
+        }
+        rows.push(run("lqr", "nominal", "nominal", 0, 0, true));
+        let got = scores_of(&criterion_robustness(&runs(rows)).unwrap());
+        assert_eq!(got, vec![("lqr".into(), "model".into(), 4.0 / 6.0), ("lqr".into(), "perturbation".into(), 0.78)]);
+    }
+
+    #[test]
+    fn single_repetition_criteria_count_successes_and_controllers_stay_apart() {
+        let mut rows = Vec::new();
+        for i in 0..21u32 {
+            rows.push(run("a", "delay", "delay", i, 0, i < 5));
+            rows.push(run("b", "delay", "delay", i, 0, i < 16));
+        }
+        let got = scores_of(&criterion_robustness(&runs(rows)).unwrap());
+        assert_eq!(got, vec![("a".into(), "delay".into(), 5.0 / 21.0), ("b".into(), "delay".into(), 16.0 / 21.0)]);
+    }
+
+    #[test]
+    fn unknown_criterion_is_an_error_naming_it() {
+        let e = criterion_robustness(&runs(vec![run("a", "dealy", "dealy", 0, 0, true)])).unwrap_err();
+        assert!(e.to_string().contains("unknown criterion `dealy`"), "{e}");
+    }
+
+    #[test]
+    fn overall_reproduces_the_published_acrobot_v2_tvlqr_row() {
+        // spec §3 cross-check: scores.yml of acrobot v2 TVLQR → 0.6070
+        let s = [
+            ("delay", 0.23809523809523808),
+            ("measurement_noise", 0.19047619047619047),
+            ("model", 0.48095238095238096),
+            ("perturbation", 0.78),
+            ("u_noise", 1.0),
+            ("u_responsiveness", 0.9523809523809523),
+        ];
+        let r = overall_robustness(&s, &Weights::v2()).unwrap();
+        let exact = s.iter().map(|(_, v)| v).sum::<f64>() / 6.0;
+        assert!((r - exact).abs() < 1e-15);
+        assert_eq!(format!("{r:.3}"), "0.607");
+        // v1 ignores perturbation: acrobot v1 TVLQR 59.0/95.2/100/100/76.2 → 0.861
+        let v1 = [("model", 0.590), ("measurement_noise", 0.952), ("u_noise", 1.0), ("u_responsiveness", 1.0), ("delay", 0.762), ("perturbation", 0.0)];
+        assert_eq!(format!("{:.3}", overall_robustness(&v1, &Weights::v1()).unwrap()), "0.861");
+    }
+
+    #[test]
+    fn overall_of_a_partial_run_is_the_weighted_mean_and_none_without_weighted_criteria() {
+        let r = overall_robustness(&[("delay", 0.5), ("model", 1.0)], &Weights::v1()).unwrap();
+        assert!((r - 0.75).abs() < 1e-15, "{r}");
+        assert_eq!(overall_robustness(&[("perturbation", 0.5)], &Weights::v1()), None);
+        assert_eq!(overall_robustness(&[], &Weights::v2()), None);
+        assert!((combined_score(0.801, 0.916) - 0.8585).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,99 @@
+//! One row of the run table (`runs.parquet`) as a typed record, and the record → DataFrame
+//! conversion with the columns, names and types of `docs/formats.md`.
+
+use polars::prelude::*;
+
+use super::Metrics;
+
+/// One run's result: a row of `runs.parquet`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRow {
+    pub scenario: String,
+    pub version: String,
+    pub robot: String,
+    pub controller: String,
+    pub criterion: String,
+    pub parameter: String,
+    /// The varied value; NaN for `nominal` and `perturbation`.
+    pub value: f64,
+    pub value_index: u32,
+    pub repetition: u32,
+    pub seed: u64,
+    /// The scenario's success test.
+    pub success: bool,
+    pub metrics: Metrics,
+    pub failure_reason: Option<String>,
+}
+
+/// The run table of `docs/formats.md` from rows, in the given row order.
+pub fn runs_dataframe(rows: &[RunRow]) -> PolarsResult<DataFrame> {
+    let s = |f: fn(&RunRow) -> &str| rows.iter().map(f).collect::<Vec<&str>>();
+    let m = |f: fn(&Metrics) -> f64| rows.iter().map(|r| f(&r.metrics)).collect::<Vec<f64>>();
+    let columns = vec![
+        Column::new("scenario".into(), s(|r| &r.scenario)),
+        Column::new("version".into(), s(|r| &r.version)),
+        Column::new("robot".into(), s(|r| &r.robot)),
+        Column::new("controller".into(), s(|r| &r.controller)),
+        Column::new("criterion".into(), s(|r| &r.criterion)),
+        Column::new("parameter".into(), s(|r| &r.parameter)),
+        Column::new("value".into(), rows.iter().map(|r| r.value).collect::<Vec<f64>>()),
+        Column::new("value_index".into(), rows.iter().map(|r| r.value_index).collect::<Vec<u32>>()),
+        Column::new("repetition".into(), rows.iter().map(|r| r.repetition).collect::<Vec<u32>>()),
+        Column::new("seed".into(), rows.iter().map(|r| r.seed).collect::<Vec<u64>>()),
+        Column::new("success".into(), rows.iter().map(|r| r.success).collect::<Vec<bool>>()),
+        Column::new("swingup_success".into(), rows.iter().map(|r| r.metrics.swingup_success).collect::<Vec<bool>>()),
+        Column::new("swingup_time_s".into(), m(|m| m.swingup_time_s)),
+        Column::new("energy_j".into(), m(|m| m.energy_j)),
+        Column::new("max_torque_nm".into(), m(|m| m.max_torque_nm)),
+        Column::new("integrated_torque_nms".into(), m(|m| m.integrated_torque_nms)),
+        Column::new("torque_cost_n2m2s".into(), m(|m| m.torque_cost)),
+        Column::new("torque_smoothness_nm".into(), m(|m| m.torque_smoothness_nm)),
+        Column::new("velocity_cost_rad2_s".into(), m(|m| m.velocity_cost)),
+        Column::new("cost".into(), m(|m| m.cost)),
+        Column::new("failure_reason".into(), rows.iter().map(|r| r.failure_reason.as_deref()).collect::<Vec<Option<&str>>>()),
+    ];
+    DataFrame::new(rows.len(), columns)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::score::runs_table::check_runs;
+
+    #[test]
+    fn the_frame_has_the_documented_columns_and_passes_the_checks() {
+        let metrics = Metrics {
+            swingup_success: true,
+            swingup_time_s: 2.5,
+            energy_j: 10.0,
+            max_torque_nm: 6.0,
+            integrated_torque_nms: 12.0,
+            torque_cost: 30.0,
+            torque_smoothness_nm: 0.1,
+            velocity_cost: 100.0,
+            cost: 7.0,
+        };
+        let row = RunRow {
+            scenario: "s".into(),
+            version: "v1".into(),
+            robot: "acrobot".into(),
+            controller: "lqr".into(),
+            criterion: "nominal".into(),
+            parameter: "nominal".into(),
+            value: f64::NAN,
+            value_index: 0,
+            repetition: 0,
+            seed: u64::MAX,
+            success: true,
+            metrics,
+            failure_reason: None,
+        };
+        let df = runs_dataframe(&[row.clone(), RunRow { failure_reason: Some("blow-up".into()), ..row }]).unwrap();
+        assert_eq!(df.width(), 21);
+        assert_eq!(df.height(), 2);
+        check_runs(&df).unwrap();
+        assert_eq!(df.column("seed").unwrap().u64().unwrap().get(0), Some(u64::MAX));
+        assert_eq!(df.column("failure_reason").unwrap().null_count(), 1);
+        assert_eq!(df.column("torque_cost_n2m2s").unwrap().f64().unwrap().get(1), Some(30.0));
+    }
+}

@@ -1,0 +1,43 @@
+//! Hand-built run tables for unit tests.
+
+use polars::prelude::DataFrame;
+
+use super::{runs_dataframe, Metrics, RunRow};
+
+/// Metrics of a run that swung up at `t` s (`f64::INFINITY` = no swing-up).
+pub fn metrics(swingup_time_s: f64) -> Metrics {
+    Metrics {
+        swingup_success: swingup_time_s.is_finite(),
+        swingup_time_s,
+        energy_j: 10.0,
+        max_torque_nm: 5.0,
+        integrated_torque_nms: 8.0,
+        torque_cost: 2.0,
+        torque_smoothness_nm: 0.02,
+        velocity_cost: 100.0,
+        cost: 3.0,
+    }
+}
+
+/// An acrobot v1 run of scenario `test`.
+pub fn run(controller: &str, criterion: &str, parameter: &str, value_index: u32, repetition: u32, success: bool) -> RunRow {
+    RunRow {
+        scenario: "test".into(),
+        version: "v1".into(),
+        robot: "acrobot".into(),
+        controller: controller.into(),
+        criterion: criterion.into(),
+        parameter: parameter.into(),
+        value: if criterion == "nominal" || criterion == "perturbation" { f64::NAN } else { value_index as f64 * 0.1 },
+        value_index,
+        repetition,
+        seed: 17,
+        success,
+        metrics: metrics(if success { 3.0 } else { f64::INFINITY }),
+        failure_reason: None,
+    }
+}
+
+pub fn runs(rows: Vec<RunRow>) -> DataFrame {
+    runs_dataframe(&rows).unwrap()
+}

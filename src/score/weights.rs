@@ -1,0 +1,102 @@
+//! Score weights of a leaderboard version: the robustness weights of the overall robustness score
+//! (`benchmark-and-scores.md` §3) and the RealAI weights and normalisations (§4.3).
+
+use super::realai::{RealAiWeights, ScoreVersion};
+use super::robustness::CRITERIA;
+
+/// All weights a scores table is computed with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Weights {
+    pub version: ScoreVersion,
+    /// `(criterion key, weight)` in the canonical order of [`CRITERIA`]; criteria without a
+    /// weight are absent (weight 0).
+    robustness: Vec<(&'static str, f64)>,
+    pub realai: RealAiWeights,
+}
+
+impl Weights {
+    /// Robustness v1 (IJCAI 2023): 0.2 on each of model, measurement_noise, u_noise,
+    /// u_responsiveness, delay; RealAI v1.
+    pub fn v1() -> Self {
+        Weights {
+            version: ScoreVersion::V1,
+            robustness: CRITERIA[..5].iter().map(|c| (*c, 0.2)).collect(),
+            realai: RealAiWeights::v1(),
+        }
+    }
+
+    /// Robustness v2: 1/6 on each of the six criteria (with perturbation); RealAI v2.
+    pub fn v2() -> Self {
+        Weights {
+            version: ScoreVersion::V2,
+            robustness: CRITERIA.iter().map(|c| (*c, 1.0 / 6.0)).collect(),
+            realai: RealAiWeights::v2(),
+        }
+    }
+
+    /// The leaderboard weights of a version.
+    pub fn for_version(version: ScoreVersion) -> Self {
+        match version {
+            ScoreVersion::V1 => Self::v1(),
+            ScoreVersion::V2 => Self::v2(),
+        }
+    }
+
+    /// Replace the robustness weights (e.g. by a scenario's `[scores] weights`). Keys must be
+    /// criterion keys, each at most once; weights finite and ≥ 0. The error names the key.
+    pub fn with_robustness<'a>(mut self, weights: impl IntoIterator<Item = (&'a str, f64)>) -> Result<Self, String> {
+        let mut given: Vec<(&'static str, f64)> = Vec::new();
+        for (key, w) in weights {
+            let Some(c) = CRITERIA.iter().find(|c| **c == key) else {
+                return Err(format!("unknown criterion `{key}`; expected one of {}", CRITERIA.join(", ")));
+            };
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(format!("weight of `{key}` is {w}; expected a finite number ≥ 0"));
+            }
+            if given.iter().any(|(g, _)| g == c) {
+                return Err(format!("criterion `{key}` is given twice"));
+            }
+            given.push((c, w));
+        }
+        given.sort_by_key(|(c, _)| CRITERIA.iter().position(|k| k == c));
+        self.robustness = given;
+        Ok(self)
+    }
+
+    /// Weight of a criterion in the overall robustness score (0 when it has none).
+    pub fn robustness_weight(&self, criterion: &str) -> f64 {
+        self.robustness.iter().find(|(c, _)| *c == criterion).map_or(0.0, |(_, w)| *w)
+    }
+
+    /// `(criterion, weight)` pairs in canonical order.
+    pub fn robustness_weights(&self) -> &[(&'static str, f64)] {
+        &self.robustness
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn version_weights() {
+        let v1 = Weights::v1();
+        assert_eq!(v1.robustness_weight("delay"), 0.2);
+        assert_eq!(v1.robustness_weight("perturbation"), 0.0);
+        assert_eq!(v1.realai, RealAiWeights::v1());
+        let v2 = Weights::for_version(ScoreVersion::V2);
+        assert_eq!(v2.robustness_weights().len(), 6);
+        assert_eq!(v2.robustness_weight("perturbation"), 1.0 / 6.0);
+    }
+
+    #[test]
+    fn custom_weights_are_validated_and_ordered() {
+        let w = Weights::v1().with_robustness([("delay", 0.5), ("model", 0.5)]).unwrap();
+        assert_eq!(w.robustness_weights(), &[("model", 0.5), ("delay", 0.5)]);
+        assert_eq!(w.robustness_weight("u_noise"), 0.0);
+        assert!(Weights::v1().with_robustness([("modle", 1.0)]).unwrap_err().contains("unknown criterion `modle`"));
+        assert!(Weights::v1().with_robustness([("delay", -1.0)]).unwrap_err().contains("`delay`"));
+        assert!(Weights::v1().with_robustness([("delay", f64::NAN)]).is_err());
+        assert!(Weights::v1().with_robustness([("delay", 1.0), ("delay", 1.0)]).unwrap_err().contains("twice"));
+    }
+}
