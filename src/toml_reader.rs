@@ -41,8 +41,8 @@ impl<'a> TableReader<'a> {
 
     /// The full dotted key name for messages.
     pub fn key_name(&self, key: &str) -> String {
-        if self.prefix.is_empty() {
-            key.to_string()
+        if self.prefix.is_empty() || key.is_empty() {
+            format!("{}{key}", self.prefix)
         } else {
             format!("{}.{key}", self.prefix)
         }

@@ -86,9 +86,7 @@ fn rows_are_identical_for_one_and_two_threads() {
     let one = run_plan(&s, &plan, 1).unwrap();
     let two = run_plan(&s, &plan, 2).unwrap();
     // compare bit patterns (NaN values of perturbation rows compare unequal otherwise), without timings
-    let key = |v: &[dpbench::bench::RunRecord]| {
-        v.iter().map(|r| format!("{:?}", dpbench::bench::RunRecord { wall_time_s: 0.0, ..r.clone() })).collect::<Vec<_>>()
-    };
-    assert!(key(&one.records) == key(&two.records), "1 and 2 threads give different rows");
-    assert_eq!(one.records.len(), 2 * (210 + 50));
+    let key = |v: &[dpbench::score::RunRow]| v.iter().map(|r| format!("{r:?}")).collect::<Vec<_>>();
+    assert!(key(&one.rows) == key(&two.rows), "1 and 2 threads give different rows");
+    assert_eq!(one.rows.len(), 2 * (210 + 50));
 }

@@ -3,7 +3,6 @@
 mod criterion;
 mod grid;
 mod plan;
-mod record;
 mod runner;
 mod scenario;
 pub mod variation;
@@ -11,6 +10,5 @@ pub mod variation;
 pub use criterion::{Criterion, CriterionKind, NoiseMode, PulseSettings};
 pub use grid::{linspace, Grid};
 pub use plan::{expand, filter, run_seed, Only, RunSpec};
-pub use record::RunRecord;
 pub use runner::{run_one, run_plan, SweepResult};
-pub use scenario::{RobotEntry, Scenario, ScenarioError, Version};
+pub use scenario::{RobotEntry, Scenario, ScenarioError};

@@ -1,28 +1,31 @@
 //! The parallel runner: rayon across runs, results in plan order, independent of thread count.
 
-use std::sync::Arc;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 use rayon::prelude::*;
 
-use super::{variation, Criterion, CriterionKind, RunRecord, RunSpec, Scenario};
-use crate::score::MetricsTracker;
+use super::{variation, Criterion, CriterionKind, RunSpec, Scenario};
+use crate::score::{MetricsTracker, RunRow};
 use crate::sim::{simulate, step_count, Perturbation, SimConfig, System, Trace};
 use crate::{seed, State};
 
 /// Everything a sweep produces.
 #[derive(Debug, Clone)]
 pub struct SweepResult {
-    pub records: Vec<RunRecord>,
+    /// The rows of `runs.parquet`, in plan order.
+    pub rows: Vec<RunRow>,
+    /// Wall time of each run (s), for `timings.parquet` only.
+    pub wall_times_s: Vec<f64>,
     /// Traces of the nominal runs: (robot index, controller index, trace).
     pub traces: Vec<(usize, usize, Trace)>,
 }
 
 /// Run one planned run. The controller designs on the nominal model; only the simulated plant
 /// or simulator carries the imperfection.
-pub fn run_one(s: &Scenario, spec: &RunSpec, keep_trace: bool) -> (RunRecord, Option<Trace>) {
+/// Returns the row, the wall time (s) and, if asked for, the trace.
+pub fn run_one(s: &Scenario, spec: &RunSpec, keep_trace: bool) -> (RunRow, f64, Option<Trace>) {
     let start = Instant::now();
     let entry = &s.robots[spec.robot];
     let controller = &entry.controllers[spec.controller];
@@ -55,21 +58,22 @@ pub fn run_one(s: &Scenario, spec: &RunSpec, keep_trace: bool) -> (RunRecord, Op
     let outcome = simulate(&system, &cfg, instance.as_mut(), spec.seed, &mut obs);
     let ((tracker, metrics), trace) = obs;
     let failure_reason = outcome.divergence.map(|d| format!("diverged at t = {:.4} s: {}", d.t, d.reason));
-    let record = RunRecord {
-        robot: entry.robot,
-        controller: Arc::from(controller.name.as_str()),
-        criterion: spec.criterion,
-        parameter: spec.parameter.clone(),
+    let row = RunRow {
+        scenario: s.name.clone(),
+        version: s.version.name().to_string(),
+        robot: entry.robot.name().to_string(),
+        controller: controller.name.clone(),
+        criterion: spec.criterion.key().to_string(),
+        parameter: spec.parameter.to_string(),
         value: spec.value,
-        value_index: spec.value_index,
-        repetition: spec.repetition,
+        value_index: spec.value_index as u32,
+        repetition: spec.repetition as u32,
         seed: spec.seed,
         success: failure_reason.is_none() && tracker.success(),
         metrics: metrics.metrics(),
         failure_reason,
-        wall_time_s: start.elapsed().as_secs_f64(),
     };
-    (record, trace)
+    (row, start.elapsed().as_secs_f64(), trace)
 }
 
 /// Run the plan on `threads` threads (0: all cores) with a progress bar on stderr (hidden when
@@ -83,7 +87,7 @@ pub fn run_plan(s: &Scenario, plan: &[RunSpec], threads: usize) -> anyhow::Resul
             .progress_chars("=> "),
     );
     bar.set_message(s.name.clone());
-    let results: Vec<(RunRecord, Option<Trace>)> = pool.install(|| {
+    let results: Vec<(RunRow, f64, Option<Trace>)> = pool.install(|| {
         plan.par_iter()
             .map(|spec| {
                 let out = run_one(s, spec, spec.criterion == CriterionKind::Nominal);
@@ -93,13 +97,13 @@ pub fn run_plan(s: &Scenario, plan: &[RunSpec], threads: usize) -> anyhow::Resul
             .collect()
     });
     bar.finish_and_clear();
-    let mut records = Vec::with_capacity(results.len());
-    let mut traces = Vec::new();
-    for ((record, trace), spec) in results.into_iter().zip(plan) {
+    let mut sweep = SweepResult { rows: Vec::with_capacity(plan.len()), wall_times_s: Vec::with_capacity(plan.len()), traces: Vec::new() };
+    for ((row, wall, trace), spec) in results.into_iter().zip(plan) {
         if let Some(t) = trace {
-            traces.push((spec.robot, spec.controller, t));
+            sweep.traces.push((spec.robot, spec.controller, t));
         }
-        records.push(record);
+        sweep.rows.push(row);
+        sweep.wall_times_s.push(wall);
     }
-    Ok(SweepResult { records, traces })
+    Ok(sweep)
 }

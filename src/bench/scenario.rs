@@ -6,33 +6,11 @@ use super::criterion::{NoiseMode, PulseSettings};
 use super::{variation, Criterion, CriterionKind, Grid};
 use crate::control::{load_controller, DesignContext, LoadedController};
 use crate::model::{ModelParams, Robot};
+use crate::score::{ScoreVersion, Weights};
 use crate::sim::success::{Check, SuccessTest};
 use crate::sim::{DelayMode, Integrator, SimConfig};
 use crate::toml_reader::{read_table, KeyError, TableReader};
 use crate::State;
-
-/// Score version: v1 (IJCAI 2023) or v2 (later rounds).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Version {
-    V1,
-    V2,
-}
-
-impl Version {
-    pub fn key(self) -> &'static str {
-        match self {
-            Version::V1 => "v1",
-            Version::V2 => "v2",
-        }
-    }
-    pub fn from_key(s: &str) -> Option<Self> {
-        match s {
-            "v1" => Some(Version::V1),
-            "v2" => Some(Version::V2),
-            _ => None,
-        }
-    }
-}
 
 /// One robot of a scenario: its nominal model and its controllers (built on that model).
 #[derive(Debug, Clone)]
@@ -49,15 +27,15 @@ pub struct Scenario {
     /// File stem.
     pub name: String,
     pub path: PathBuf,
-    pub version: Version,
+    pub version: ScoreVersion,
     pub seed: u64,
     /// Simulation settings (no imperfection).
     pub sim: SimConfig,
     pub success: SuccessTest,
     pub robots: Vec<RobotEntry>,
     pub criteria: Vec<Criterion>,
-    /// Robustness weights per criterion key (`None`: the version's).
-    pub weights: Option<Vec<(CriterionKind, f64)>>,
+    /// Score weights: the version's, with the robustness weights of `[scores] weights` if given.
+    pub weights: Weights,
 }
 
 /// Error loading a scenario: one line naming the file and the key.
@@ -78,8 +56,7 @@ impl Scenario {
         let dir = path.parent().unwrap_or(Path::new("."));
         let mut r = TableReader::new(file.clone(), &table);
         let version_key = r.str("version")?;
-        let version = Version::from_key(version_key)
-            .ok_or_else(|| r.error("version", format!("expected \"v1\" or \"v2\", found \"{version_key}\"")))?;
+        let version = ScoreVersion::parse(version_key).map_err(|e| r.error("version", e))?;
         let seed = r.opt_u64("seed")?.ok_or_else(|| r.error("seed", "missing (expected a non-negative integer)"))?;
         let repetitions = r.opt_u64("repetitions")?.unwrap_or(10) as usize;
         if repetitions == 0 {
@@ -91,17 +68,13 @@ impl Scenario {
             None => Vec::new(),
             Some(c) => read_criteria(c, repetitions)?,
         };
-        let weights = match r.opt_table("scores")? {
-            None => None,
-            Some(mut s) => {
-                let w = match s.opt_table("weights")? {
-                    None => None,
-                    Some(w) => Some(read_weights(w)?),
-                };
-                s.finish()?;
-                w
+        let mut weights = Weights::for_version(version);
+        if let Some(mut s) = r.opt_table("scores")? {
+            if let Some(w) = s.opt_table("weights")? {
+                weights = read_weights(w, weights)?;
             }
-        };
+            s.finish()?;
+        }
         let robots = read_robots(&mut r, dir, &sim)?;
         r.finish()?;
         for c in &criteria {
@@ -149,10 +122,10 @@ fn read_simulation(r: &mut TableReader<'_>) -> Result<SimConfig, KeyError> {
     Ok(sim)
 }
 
-fn read_success(r: &mut TableReader<'_>, version: Version) -> Result<SuccessTest, KeyError> {
+fn read_success(r: &mut TableReader<'_>, version: ScoreVersion) -> Result<SuccessTest, KeyError> {
     let mut test = match version {
-        Version::V1 => SuccessTest::v1(),
-        Version::V2 => SuccessTest::v2(),
+        ScoreVersion::V1 => SuccessTest::v1(),
+        ScoreVersion::V2 => SuccessTest::v2(),
     };
     if let Some(mut s) = r.opt_table("success")? {
         match s.opt_str("check")? {
@@ -258,20 +231,17 @@ fn read_criteria(mut c: TableReader<'_>, default_reps: usize) -> Result<Vec<Crit
     Ok(out)
 }
 
-fn read_weights(w: TableReader<'_>) -> Result<Vec<(CriterionKind, f64)>, KeyError> {
-    let mut out = Vec::new();
+fn read_weights(w: TableReader<'_>, base: Weights) -> Result<Weights, KeyError> {
+    let mut pairs = Vec::new();
     for (key, value) in w.table() {
-        let kind = CriterionKind::from_key(key)
-            .filter(|k| *k != CriterionKind::Nominal)
-            .ok_or_else(|| w.error(key, "unknown criterion"))?;
         let v = match value {
-            toml::Value::Float(f) if f.is_finite() && *f >= 0.0 => *f,
-            toml::Value::Integer(i) if *i >= 0 => *i as f64,
+            toml::Value::Float(f) => *f,
+            toml::Value::Integer(i) => *i as f64,
             other => return Err(w.error(key, format!("expected a number >= 0, found {other}"))),
         };
-        out.push((kind, v));
+        pairs.push((key.as_str(), v));
     }
-    Ok(out)
+    base.with_robustness(pairs).map_err(|e| w.error("", e))
 }
 
 fn read_robots(r: &mut TableReader<'_>, dir: &Path, sim: &SimConfig) -> Result<Vec<RobotEntry>, ScenarioError> {

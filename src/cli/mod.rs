@@ -1,6 +1,7 @@
 //! Argument parsing and wiring only; all logic lives in the library.
 
 mod run;
+mod score;
 mod simulate;
 
 use std::process::ExitCode;
@@ -19,6 +20,8 @@ pub struct Cli {
 enum Command {
     /// Run a scenario: every run in parallel, then Parquet results, scores, tables and plots.
     Run(run::Args),
+    /// Recompute scores, tables and plots from a runs.parquet, without simulating.
+    Score(score::Args),
     /// Run one simulation, write its trace, print the v1/v2 success and the swing-up time.
     Simulate(simulate::Args),
 }
@@ -26,6 +29,7 @@ enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Run(args) => run::run(args),
+        Command::Score(args) => score::run(args),
         Command::Simulate(args) => simulate::run(args),
     }
 }

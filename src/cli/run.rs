@@ -3,7 +3,8 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use dpbench::bench::{expand, filter, run_plan, Only, Scenario};
-use dpbench::report::{runs_dataframe, timings_dataframe, traces_dataframe, write_parquet};
+use dpbench::report::{timings_dataframe, traces_dataframe, write_parquet};
+use dpbench::score::{runs_dataframe, score_runs};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -35,11 +36,12 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(!plan.is_empty(), "{}: no run matches the --only filters", a.scenario.display());
     let sweep = run_plan(&scenario, &plan, a.threads)?;
     let (results, report) = output_dirs(&scenario.name, &a.out);
-    let mut runs = runs_dataframe(&scenario, &sweep.records)?;
+    let mut runs = runs_dataframe(&sweep.rows)?;
     write_parquet(&mut runs, &results.join("runs.parquet"))?;
     write_parquet(&mut traces_dataframe(&scenario, &sweep.traces)?, &results.join("traces.parquet"))?;
-    write_parquet(&mut timings_dataframe(&sweep.records)?, &results.join("timings.parquet"))?;
-    let failed = sweep.records.iter().filter(|r| r.failure_reason.is_some()).count();
+    write_parquet(&mut score_runs(&runs, &scenario.weights)?, &results.join("scores.parquet"))?;
+    write_parquet(&mut timings_dataframe(&sweep.rows, &sweep.wall_times_s)?, &results.join("timings.parquet"))?;
+    let failed = sweep.rows.iter().filter(|r| r.failure_reason.is_some()).count();
     eprintln!(
         "{}: {} runs in {:.2} s ({} diverged); results in {}, report in {}",
         scenario.name,

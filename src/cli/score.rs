@@ -1,0 +1,41 @@
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+
+use dpbench::bench::Scenario;
+use dpbench::report::{read_parquet, write_parquet};
+use dpbench::score::{score_runs, ScoreVersion, Weights};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// A runs.parquet written by `dpbench run`.
+    runs: PathBuf,
+    /// Take the score weights from this scenario (default: the weights of the runs' version).
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Write scores.parquet and the report here (default: beside runs.parquet).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// Recompute scores, tables and plots from a run table, without simulating.
+pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+    let runs = read_parquet(&a.runs)?;
+    let weights = match &a.scenario {
+        Some(path) => Scenario::load(path)?.weights,
+        None => {
+            let version = runs
+                .column("version")
+                .ok()
+                .and_then(|c| c.str().ok().and_then(|s| s.get(0).map(str::to_string)))
+                .with_context(|| format!("{}: no `version` column", a.runs.display()))?;
+            Weights::for_version(ScoreVersion::parse(&version).map_err(|e| anyhow::anyhow!("{}: {e}", a.runs.display()))?)
+        }
+    };
+    let mut scores = score_runs(&runs, &weights).with_context(|| format!("scoring {}", a.runs.display()))?;
+    let dir = a.out.clone().unwrap_or_else(|| a.runs.parent().map(PathBuf::from).unwrap_or_default());
+    write_parquet(&mut scores, &dir.join("scores.parquet"))?;
+    println!("{scores}");
+    Ok(ExitCode::SUCCESS)
+}
