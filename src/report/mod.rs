@@ -1,11 +1,16 @@
 //! Output files: atomic writing, trace files (CSV, Parquet), the leaderboard, SVG plots, baselines.
 
 mod atomic;
+mod baseline;
 mod labels;
 mod leaderboard_md;
 mod trace_file;
 
 pub use atomic::{write_atomic, write_atomic_with};
+pub use baseline::{
+    compare_with_baseline, has_regression, read_baseline, render_differences, write_baseline, baseline_rows, BaselineRow, Difference, Status,
+    BASELINE_HEADER,
+};
 pub use labels::{criterion_axis, criterion_column, criterion_short, criterion_title, robot_title};
 pub use leaderboard_md::{leaderboard_markdown, write_leaderboard_md, ControllerInfo, ControllerInfos};
 pub use trace_file::{trace_dataframe, write_trace, write_trace_csv, TRACE_COLUMNS};
