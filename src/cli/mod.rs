@@ -1,5 +1,7 @@
 //! Argument parsing and wiring only; all logic lives in the library.
 
+mod check;
+mod report_outputs;
 mod run;
 mod score;
 mod simulate;
@@ -20,6 +22,8 @@ pub struct Cli {
 enum Command {
     /// Run a scenario: every run in parallel, then Parquet results, scores, tables and plots.
     Run(run::Args),
+    /// Compare scores with a baseline: exit 1 if any score dropped or is missing.
+    Check(check::Args),
     /// Recompute scores, tables and plots from a runs.parquet, without simulating.
     Score(score::Args),
     /// Run one simulation, write its trace, print the v1/v2 success and the swing-up time.
@@ -29,6 +33,7 @@ enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Run(args) => run::run(args),
+        Command::Check(args) => check::run(args),
         Command::Score(args) => score::run(args),
         Command::Simulate(args) => simulate::run(args),
     }

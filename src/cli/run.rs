@@ -39,8 +39,10 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let mut runs = runs_dataframe(&sweep.rows)?;
     write_parquet(&mut runs, &results.join("runs.parquet"))?;
     write_parquet(&mut traces_dataframe(&scenario, &sweep.traces)?, &results.join("traces.parquet"))?;
-    write_parquet(&mut score_runs(&runs, &scenario.weights)?, &results.join("scores.parquet"))?;
+    let mut scores = score_runs(&runs, &scenario.weights)?;
+    write_parquet(&mut scores, &results.join("scores.parquet"))?;
     write_parquet(&mut timings_dataframe(&sweep.rows, &sweep.wall_times_s)?, &results.join("timings.parquet"))?;
+    super::report_outputs::write_report(&report, &scores, &runs, &scenario.weights, &super::report_outputs::controller_infos(&scenario))?;
     let failed = sweep.rows.iter().filter(|r| r.failure_reason.is_some()).count();
     eprintln!(
         "{}: {} runs in {:.2} s ({} diverged); results in {}, report in {}",

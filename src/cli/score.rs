@@ -22,8 +22,10 @@ pub struct Args {
 /// Recompute scores, tables and plots from a run table, without simulating.
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let runs = read_parquet(&a.runs)?;
-    let weights = match &a.scenario {
-        Some(path) => Scenario::load(path)?.weights,
+    let scenario = a.scenario.as_deref().map(Scenario::load).transpose()?;
+    let infos = scenario.as_ref().map(super::report_outputs::controller_infos).unwrap_or_default();
+    let weights = match scenario {
+        Some(s) => s.weights,
         None => {
             let version = runs
                 .column("version")
@@ -36,6 +38,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let mut scores = score_runs(&runs, &weights).with_context(|| format!("scoring {}", a.runs.display()))?;
     let dir = a.out.clone().unwrap_or_else(|| a.runs.parent().map(PathBuf::from).unwrap_or_default());
     write_parquet(&mut scores, &dir.join("scores.parquet"))?;
+    super::report_outputs::write_report(&dir, &scores, &runs, &weights, &infos)?;
     println!("{scores}");
     Ok(ExitCode::SUCCESS)
 }

@@ -1,0 +1,24 @@
+//! The report of a scored run table, shared by `dpbench run` and `dpbench score`.
+
+use std::path::Path;
+
+use polars::prelude::DataFrame;
+
+use dpbench::bench::Scenario;
+use dpbench::report::{write_leaderboard_md, ControllerInfo, ControllerInfos};
+use dpbench::score::Weights;
+
+/// Username and description of every controller of a scenario.
+pub fn controller_infos(s: &Scenario) -> ControllerInfos {
+    s.robots
+        .iter()
+        .flat_map(|r| &r.controllers)
+        .map(|c| (c.name.clone(), ControllerInfo { username: c.username.clone(), description: c.description.clone() }))
+        .collect()
+}
+
+/// Write `leaderboard.md` and the SVG plots into `dir`.
+pub fn write_report(dir: &Path, scores: &DataFrame, runs: &DataFrame, weights: &Weights, infos: &ControllerInfos) -> anyhow::Result<()> {
+    write_leaderboard_md(dir, scores, runs, weights, infos)?;
+    Ok(())
+}
