@@ -10,6 +10,7 @@ pub mod report;
 pub mod seed;
 pub mod toml_reader;
 pub mod sim;
+pub mod trajopt;
 
 /// State `x = [q1, q2, q̇1, q̇2]` (rad, rad, rad/s, rad/s); angles are never wrapped in the plant.
 pub type State = nalgebra::Vector4<f64>;

@@ -1,6 +1,8 @@
 //! Argument parsing and wiring only; all logic lives in the library.
 
+mod roa;
 mod simulate;
+mod trajopt;
 
 use std::process::ExitCode;
 
@@ -18,11 +20,17 @@ pub struct Cli {
 enum Command {
     /// Run one simulation, write its trace, print the v1/v2 success and the swing-up time.
     Simulate(simulate::Args),
+    /// Optimise a swing-up trajectory with iLQR; write it (reference CSV format) and its provenance.
+    Trajopt(trajopt::Args),
+    /// Estimate the region of attraction ρ of an LQR controller by closed-loop simulation.
+    Roa(roa::Args),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
+        Command::Trajopt(args) => trajopt::run(args),
+        Command::Roa(args) => roa::run(args),
     }
 }
 

@@ -106,7 +106,7 @@ impl BuiltSpec {
 }
 
 /// The controller types, as named by the `type` key.
-pub const CONTROLLER_TYPES: &str = "zero, replay, lqr, combined";
+pub const CONTROLLER_TYPES: &str = "zero, replay, lqr, tvlqr, combined";
 
 /// Build the spec of a controller table of type `kind` (its type-specific keys; the common keys
 /// belong to the file). `dir` is the folder paths are relative to. Nested controller tables (the
@@ -124,6 +124,7 @@ pub fn build_spec(kind: &str, r: &mut TableReader<'_>, dir: &Path, ctx: &DesignC
             let lqr = load_classical::read_lqr(r, dir, ctx)?;
             BuiltSpec { spec: Arc::new(lqr), lqr: Some(lqr) }
         }
+        "tvlqr" => BuiltSpec::new(load_classical::read_tvlqr(r, dir, ctx)?),
         "combined" => BuiltSpec::new(Arc::new(load_classical::read_combined(r, dir, ctx)?)),
         other => return Err(r.error("type", format!("unknown controller type `{other}`; expected one of {CONTROLLER_TYPES}")).into()),
     })

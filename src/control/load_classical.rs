@@ -1,11 +1,17 @@
-//! TOML readers of the classical controller types: `lqr`, `combined` (and `tvlqr`). Every key is
+//! TOML readers of the classical controller types: `lqr`, `tvlqr`, `combined`. Every key is
 //! documented in `docs/controllers.md`; errors name the file and the key.
 
 use std::path::Path;
+use std::sync::Arc;
+
+use nalgebra::{Matrix2, Matrix4};
 
 use super::combined::{CombinedSpec, Condition, ErrorWrap, Region};
 use super::load::{read_child, BuiltSpec, ControllerError, DesignContext};
 use super::lqr::{LqrSpec, LqrWeights, DEFAULT_COST_TO_GO_CUT, UPRIGHT};
+use super::trajectory::Trajectory;
+use super::tvlqr::{TvlqrSpec, TvlqrWeights, NUM_BREAK};
+use super::ControllerSpec;
 use crate::model::ModelParams;
 use crate::toml_reader::TableReader;
 use crate::State;
@@ -142,4 +148,58 @@ pub fn read_condition(c: &mut TableReader<'_>, children: [&BuiltSpec; 2]) -> Res
                 .into())
         }
     })
+}
+
+/// `type = "tvlqr"`: `trajectory` (reference-format CSV, required), `model`, `Q` (default
+/// (4, 4, 0.1, 0.1)), `R` (default 2), `Qf` (4 numbers, or `"lqr"`: the `S` of the LQR stage;
+/// default `Q`), `num_break` (default 40), and the optional `[lqr]` stage (`Q`, `R`,
+/// `cost_to_go_cut`, `failure_value`, `goal`, and `switch_box`, required: switch once to the LQR
+/// when `max_i(|wrap_top(x)_i − x*_i| − ε_i) ≤ 0`). Without `[lqr]` the TVLQR holds its final
+/// reference and gains after the trajectory.
+pub fn read_tvlqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Result<Arc<dyn ControllerSpec>, ControllerError> {
+    let params = design_model(r, dir, ctx)?;
+    let traj_path = dir.join(r.str("trajectory")?);
+    let traj = Trajectory::load(&traj_path).map_err(|e| r.error("trajectory", e))?;
+    let q = read_diagonal(r, "Q")?.unwrap_or([4.0, 4.0, 0.1, 0.1]);
+    let rr = if r.has("R") { read_r(r, "R")? } else { 2.0 };
+    let num_break = match r.opt_u64("num_break")? {
+        None => NUM_BREAK,
+        Some(0) => return Err(r.error("num_break", "expected an integer >= 1").into()),
+        Some(n) => n as usize,
+    };
+    let lqr = match r.opt_table("lqr")? {
+        None => None,
+        Some(mut l) => {
+            let goal = read_goal(&mut l)?;
+            let w = read_lqr_weights(&mut l)?;
+            let eps = read_diagonal(&mut l, "switch_box")?
+                .ok_or_else(|| l.error("switch_box", "missing (expected 4 numbers: the box around the top that starts the LQR)"))?;
+            let spec = LqrSpec::design(&params, ctx.robot, goal, &w).map_err(|e| l.error("Q", format!("LQR design failed: {e}")))?;
+            l.finish()?;
+            Some((spec, eps))
+        }
+    };
+    let qf = match r.table().get("Qf") {
+        Some(toml::Value::String(_)) => match r.str("Qf")? {
+            "lqr" => match &lqr {
+                Some((l, _)) => l.s,
+                None => return Err(r.error("Qf", "`lqr` needs an [lqr] stage").into()),
+            },
+            other => return Err(r.error("Qf", format!("expected 4 numbers or \"lqr\", found \"{other}\"")).into()),
+        },
+        _ => Matrix4::from_diagonal(&State::from(read_diagonal(r, "Qf")?.unwrap_or(q))),
+    };
+    let w = TvlqrWeights { q: Matrix4::from_diagonal(&State::from(q)), r: Matrix2::identity() * rr, qf };
+    let tvlqr = TvlqrSpec::design(&params, ctx.robot, &traj, &w, num_break).map_err(|e| r.error("trajectory", e))?;
+    Ok(match lqr {
+        None => Arc::new(tvlqr),
+        Some((l, eps)) => Arc::new(switch_to_lqr_in_box(Arc::new(tvlqr), l, eps)),
+    })
+}
+
+/// A one-way switch to an LQR stage inside a box around the top, as the reference's TVLQR+LQR
+/// controllers do: `max_i(|wrap_top(x)_i − x*_i| − ε_i) ≤ 0`.
+pub fn switch_to_lqr_in_box(first: Arc<dyn ControllerSpec>, lqr: LqrSpec, eps: [f64; 4]) -> CombinedSpec {
+    let region = Region::Box { goal: UPRIGHT, eps, wrap: ErrorWrap::Top };
+    CombinedSpec::one_way(first, Arc::new(lqr), Condition::Inside(region))
 }

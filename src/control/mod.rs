@@ -10,6 +10,10 @@ mod load_classical;
 pub mod lqr;
 mod replay;
 pub mod riccati;
+pub mod roa;
+pub mod trajectory;
+pub mod tvlqr;
+pub mod pcw_polynomial;
 mod zero;
 
 pub use filter::{Filter, FilterSpec};
@@ -19,6 +23,8 @@ pub use load::{
     LoadedController, CONTROLLER_TYPES,
 };
 pub use lqr::{LqrSpec, LqrWeights};
+pub use trajectory::Trajectory;
+pub use tvlqr::{TvlqrSpec, TvlqrWeights};
 pub use replay::{ReplaySpec, TorqueTable};
 pub use zero::ZeroSpec;
 
