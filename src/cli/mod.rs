@@ -2,9 +2,11 @@
 
 mod check;
 mod report_outputs;
+mod roa;
 mod run;
 mod score;
 mod simulate;
+mod trajopt;
 
 use std::process::ExitCode;
 
@@ -28,6 +30,10 @@ enum Command {
     Score(score::Args),
     /// Run one simulation, write its trace, print the v1/v2 success and the swing-up time.
     Simulate(simulate::Args),
+    /// Optimise a swing-up trajectory with iLQR; write it (reference CSV format) and its provenance.
+    Trajopt(trajopt::Args),
+    /// Estimate the region of attraction ρ of an LQR controller by closed-loop simulation.
+    Roa(roa::Args),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -36,6 +42,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Check(args) => check::run(args),
         Command::Score(args) => score::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Trajopt(args) => trajopt::run(args),
+        Command::Roa(args) => roa::run(args),
     }
 }
 
