@@ -1,16 +1,21 @@
 //! Output files: atomic writing, trace files (CSV, Parquet), the leaderboard, SVG plots, baselines.
 
 mod atomic;
+mod bar_chart;
 mod baseline;
+mod criterion_plot;
 mod labels;
 mod leaderboard_md;
+mod svg;
 mod trace_file;
 
 pub use atomic::{write_atomic, write_atomic_with};
+pub use bar_chart::{robustness_bar_chart_svg, write_robustness_bar_charts};
 pub use baseline::{
     compare_with_baseline, has_regression, read_baseline, render_differences, write_baseline, baseline_rows, BaselineRow, Difference, Status,
     BASELINE_HEADER,
 };
+pub use criterion_plot::{criterion_curves, criterion_plot_svg, write_criterion_plots, Curve};
 pub use labels::{criterion_axis, criterion_column, criterion_short, criterion_title, robot_title};
 pub use leaderboard_md::{leaderboard_markdown, write_leaderboard_md, ControllerInfo, ControllerInfos};
 pub use trace_file::{trace_dataframe, write_trace, write_trace_csv, TRACE_COLUMNS};
