@@ -84,13 +84,13 @@ pub fn criterion_curves(runs: &DataFrame, robot: &str, criterion: &str) -> Resul
 /// Tick label for `v` on an axis spanning `span`: plain decimals sized to the span, or
 /// scientific notation for tiny spans.
 fn tick(v: f64, span: f64) -> String {
-    if v == 0.0 {
+    if v.abs() <= 1e-9 * span {
         return "0".into();
     }
     if span < 1e-2 {
         return format!("{v:.1e}");
     }
-    let decimals = (2.0 - span.log10().floor()).clamp(0.0, 4.0) as usize;
+    let decimals = (1.0 - span.log10().floor()).clamp(0.0, 4.0) as usize;
     format!("{v:.decimals$}")
 }
 
@@ -138,8 +138,9 @@ fn draw_panel(area: &Area, panel: &Panel) -> Result<()> {
     for (j, c) in panel.curves.iter().enumerate() {
         let color = series_color(panel.colors[j]);
         let radius = (base + step * (n - 1 - j) as i32).min(if panel.small { 7 } else { 11 });
-        chart.draw_series(LineSeries::new(c.points.iter().map(|p| (p.0, p.1)), color.stroke_width(2)))?;
-        chart.draw_series(c.points.iter().map(|p| Circle::new((p.0, p.1), radius, color.stroke_width(2))))?;
+        let width = if panel.small { 1 } else { 2 };
+        chart.draw_series(LineSeries::new(c.points.iter().map(|p| (p.0, p.1)), color.stroke_width(width)))?;
+        chart.draw_series(c.points.iter().map(|p| Circle::new((p.0, p.1), radius, color.stroke_width(width + 1))))?;
     }
     Ok(())
 }
@@ -287,8 +288,10 @@ mod tests {
         let e = criterion_curves(&runs(rows), "acrobot", "delay").unwrap_err().to_string();
         assert!(e.contains("column `value` is NaN"), "{e}");
         assert_eq!(tick(5e-5, 1e-4), "5.0e-5");
-        assert_eq!(tick(0.025, 0.5), "0.025");
-        assert_eq!(tick(1.5, 1.9), "1.50");
+        assert_eq!(tick(0.25, 0.5), "0.25");
+        assert_eq!(tick(0.14, 0.09), "0.140");
+        assert_eq!(tick(1.5, 1.9), "1.5");
         assert_eq!(tick(0.0, 1.0), "0");
+        assert_eq!(tick(-1e-17, 0.2), "0");
     }
 }
