@@ -93,3 +93,22 @@ fn a_small_scenario_writes_its_tables() {
     let leftovers: Vec<_> = std::fs::read_dir(&out).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp")).collect();
     assert!(leftovers.is_empty(), "no temporary files left");
 }
+
+#[test]
+fn a_diverging_run_is_a_recorded_failure_with_its_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    // strongly negative damping injects energy until the state blows up (from a start off the rest)
+    let path = scenario(dir.path(), "div.toml", "[simulation]\nx0 = [0.1, 0.0, 0.0, 0.0]\n[criteria.model]\nparameters = [\"b1\"]\n[criteria.model.grids]\nb1 = [-50.0, 0.0]\n");
+    let out = dir.path().join("out");
+    let o = dpbench(&["run", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("(1 diverged)"));
+    let runs = dpbench::report::read_parquet(&out.join("runs.parquet")).unwrap();
+    let reasons = runs.column("failure_reason").unwrap().str().unwrap().clone();
+    let values = runs.column("value").unwrap().f64().unwrap().clone();
+    let success = runs.column("success").unwrap().bool().unwrap().clone();
+    let i = (0..runs.height()).find(|&i| values.get(i) == Some(-50.0)).unwrap();
+    assert!(reasons.get(i).is_some_and(|r| r.contains("diverged")), "{:?}", reasons.get(i));
+    assert_eq!(success.get(i), Some(false));
+    assert_eq!(reasons.null_count(), runs.height() - 1);
+}
