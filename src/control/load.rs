@@ -84,7 +84,8 @@ pub fn load_controller(path: &Path, ctx: &DesignContext) -> Result<LoadedControl
             table.check_start(ctx.t0, &trace.display().to_string()).map_err(ControllerError::Artifact)?;
             Arc::new(ReplaySpec { table: Arc::new(table) })
         }
-        other => return Err(r.error("type", format!("unknown controller type `{other}`; expected one of zero, replay")).into()),
+        "sac" => Arc::new(super::policy::SacPolicySpec::from_toml(&mut r, dir, ctx.robot)?),
+        other => return Err(r.error("type", format!("unknown controller type `{other}`; expected one of zero, replay, sac")).into()),
     };
     r.finish()?;
     let spec = match filter {

@@ -5,6 +5,7 @@
 
 mod filter;
 mod load;
+pub mod policy;
 mod replay;
 mod zero;
 

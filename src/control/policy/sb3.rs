@@ -1,0 +1,104 @@
+//! Reading an SB3 SAC actor from a safetensors file holding SB3's state-dict names, e.g. the
+//! output of `safetensors.torch.save_file(model.policy.state_dict(), "policy.safetensors")`.
+//!
+//! Tensors read (PyTorch row-major `(out, in)` weights, `f32` or `f64`):
+//! `actor.latent_pi.{0,2,4,…}.{weight,bias}` (the `Linear` layers of the `Sequential`, ReLUs at
+//! the odd indices; any number and width, read from the shapes; none for `net_arch = []`),
+//! `actor.mu.{weight,bias}` and `actor.log_std.{weight,bias}`. Critic tensors (`critic.*`,
+//! `critic_target.*`) and anything outside `actor.` are ignored; any other `actor.*` tensor is an
+//! error, because it would mean a network this reader does not evaluate (a feature extractor
+//! with parameters, gSDE's `actor.log_std` parameter, a gap in `latent_pi`).
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use safetensors::{Dtype, SafeTensors};
+
+use super::actor::{Dense, SacActor};
+
+/// Load the actor from `path`. Errors are one line naming the file and the tensor.
+pub fn load_sb3_actor(path: &Path) -> Result<SacActor, String> {
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| format!("{file}: cannot read the policy: {e}"))?;
+    sb3_actor_from_bytes(&bytes, &file)
+}
+
+/// Parse the actor from the bytes of a safetensors file; `file` names it in errors.
+pub fn sb3_actor_from_bytes(bytes: &[u8], file: &str) -> Result<SacActor, String> {
+    let st = SafeTensors::deserialize(bytes).map_err(|e| format!("{file}: not a safetensors file: {e}"))?;
+    let mut reader = Reader { st: &st, file, used: BTreeSet::new() };
+    let names = st.names();
+    if !names.iter().any(|n| n.starts_with("actor.")) {
+        let hint = if names.iter().any(|n| n.starts_with("latent_pi.") || n.starts_with("mu.")) {
+            " (its names lack the `actor.` prefix: save `model.policy.state_dict()`, not `model.actor.state_dict()`)"
+        } else {
+            ""
+        };
+        return Err(format!("{file}: no `actor.*` tensors; expected an SB3 SAC policy state dict{hint}"));
+    }
+
+    let mut hidden = Vec::new();
+    let mut width: Option<usize> = None;
+    let mut k = 0;
+    while st.tensor(&format!("actor.latent_pi.{k}.weight")).is_ok() {
+        let layer = reader.linear(&format!("actor.latent_pi.{k}"), None, width)?;
+        width = Some(layer.out_dim());
+        hidden.push(layer);
+        k += 2;
+    }
+    let found = if k == 0 { "no layer 0".to_string() } else { format!("layers 0 to {} read", k - 2) };
+    if let Some(extra) = names.iter().find(|n| n.starts_with("actor.latent_pi.") && !reader.used.contains(**n)) {
+        return Err(format!(
+            "{file}: unexpected tensor `{extra}`: a latent_pi layer out of sequence ({found}; SB3 numbers its Linear layers 0, 2, 4, … without gaps)"
+        ));
+    }
+    if st.tensor("actor.log_std").is_ok() {
+        return Err(format!("{file}: tensor `actor.log_std` is a gSDE parameter (use_sde=True), which is not supported"));
+    }
+    let mu = reader.linear("actor.mu", None, width)?;
+    let log_std = reader.linear("actor.log_std", Some(mu.out_dim()), Some(mu.in_dim()))?;
+    if let Some(extra) = names.iter().find(|n| n.starts_with("actor.") && !reader.used.contains(**n)) {
+        return Err(format!(
+            "{file}: unexpected tensor `{extra}`: a part of the actor this reader does not evaluate (only latent_pi, mu and log_std are)"
+        ));
+    }
+    SacActor::new(hidden, mu, log_std).map_err(|e| format!("{file}: {e}"))
+}
+
+struct Reader<'a, 'd> {
+    st: &'a SafeTensors<'d>,
+    file: &'a str,
+    used: BTreeSet<String>,
+}
+
+impl Reader<'_, '_> {
+    /// `{prefix}.weight` of shape `(out, in)` and `{prefix}.bias` of shape `(out,)`, with `out`
+    /// and `in` checked when given.
+    fn linear(&mut self, prefix: &str, out: Option<usize>, inp: Option<usize>) -> Result<Dense, String> {
+        let file = self.file;
+        let (w, wshape) = self.tensor(&format!("{prefix}.weight"))?;
+        let want = format!("[{}, {}]", out.map_or("out".into(), |o| o.to_string()), inp.map_or("in".into(), |i| i.to_string()));
+        if wshape.len() != 2 || out.is_some_and(|o| o != wshape[0]) || inp.is_some_and(|i| i != wshape[1]) {
+            return Err(format!("{file}: tensor `{prefix}.weight`: expected shape {want}, found {wshape:?}"));
+        }
+        let (b, bshape) = self.tensor(&format!("{prefix}.bias"))?;
+        if bshape != [wshape[0]] {
+            return Err(format!("{file}: tensor `{prefix}.bias`: expected shape [{}], found {bshape:?}", wshape[0]));
+        }
+        Dense::from_row_major(wshape[0], wshape[1], &w, &b).map_err(|e| format!("{file}: tensor `{prefix}.*`: {e}"))
+    }
+
+    /// The values (widened to `f64`) and shape of tensor `name`.
+    fn tensor(&mut self, name: &str) -> Result<(Vec<f64>, Vec<usize>), String> {
+        let file = self.file;
+        let view = self.st.tensor(name).map_err(|_| format!("{file}: missing tensor `{name}`"))?;
+        self.used.insert(name.to_string());
+        let data = view.data();
+        let values: Vec<f64> = match view.dtype() {
+            Dtype::F32 => data.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap()) as f64).collect(),
+            Dtype::F64 => data.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect(),
+            other => return Err(format!("{file}: tensor `{name}`: dtype {other:?}, expected F32 or F64")),
+        };
+        Ok((values, view.shape().to_vec()))
+    }
+}
