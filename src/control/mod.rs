@@ -11,7 +11,11 @@ pub mod lqr;
 pub mod policy;
 mod replay;
 pub mod riccati;
+pub mod roa;
 pub mod sac_lqr;
+pub mod trajectory;
+pub mod tvlqr;
+pub mod pcw_polynomial;
 mod zero;
 
 pub use filter::{Filter, FilterSpec};
@@ -21,6 +25,8 @@ pub use load::{
     LoadedController, CONTROLLER_TYPES,
 };
 pub use lqr::{LqrSpec, LqrWeights};
+pub use trajectory::Trajectory;
+pub use tvlqr::{TvlqrSpec, TvlqrWeights};
 pub use replay::{ReplaySpec, TorqueTable};
 pub use zero::ZeroSpec;
 
