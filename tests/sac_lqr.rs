@@ -276,3 +276,31 @@ fn acrobot_reference_policy_swings_up_and_balances() {
         eprintln!("{what}: swing-up {:.3} s, hand-over {h:.3} s, metrics {:.3?}", r.swingup, metrics(&r.trace));
     }
 }
+
+/// `rho_file`: the output of `dpbench roa` on the same LQR stage supplies ρ and its source; an
+/// output for another S is refused.
+#[test]
+fn rho_from_a_dpbench_roa_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let lqr_file = dir.path().join("lqr.toml");
+    std::fs::write(&lqr_file, format!("type = \"lqr\"\nrobots = [\"pendubot\"]\n{}", lqr_table(Robot::Pendubot).replace("[lqr]\n", ""))).unwrap();
+    let roa = dir.path().join("roa.toml");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_dpbench"))
+        .args(["roa", "--controller", lqr_file.to_str().unwrap(), "--samples", "20", "--t-final", "2", "--out", roa.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let rho = read_table(&roa).unwrap()["rho"].as_float().unwrap();
+    let (_d, spec) = synthetic(Robot::Pendubot, &format!("rho_file = {:?}\n{}", roa.display().to_string(), lqr_table(Robot::Pendubot)));
+    let spec = spec.unwrap();
+    assert_eq!(spec.rho, rho);
+    assert!(spec.rho_source.starts_with("dpbench roa output") && spec.rho_source.contains("--samples 20"), "{}", spec.rho_source);
+    let other = format!("rho_file = {:?}\n[lqr]\nQ = [1, 1, 1, 1]\nR = 0.82\n", roa.display().to_string());
+    let e = synthetic(Robot::Pendubot, &other).1.unwrap_err();
+    assert!(e.contains("key `rho_file`") && e.contains("is not the [lqr] stage's"), "{e}");
+    let both = format!("rho_file = \"roa.toml\"\nrho = 0.1\nrho_source = \"x\"\n{}", lqr_table(Robot::Pendubot));
+    assert!(synthetic(Robot::Pendubot, &both).1.unwrap_err().contains("either `rho_file` or `rho`"));
+    let missing = format!("rho_file = \"nowhere.toml\"\n{}", lqr_table(Robot::Pendubot));
+    assert!(synthetic(Robot::Pendubot, &missing).1.unwrap_err().contains("cannot read"));
+}

@@ -121,9 +121,9 @@ impl ControllerSpec for SacLqrSpec {
 }
 
 /// Keys: the policy keys of `type = "sac"` (`policy`, `actions`, `torque_scale`,
-/// `velocity_scale`), `[lqr]` (the keys of `type = "lqr"` without `type`), `rho` and
-/// `rho_source` (both or neither; neither: the reference's value, allowed only when the LQR
-/// stage's `S` is the reference's to 1e-6 relative per entry).
+/// `velocity_scale`), `[lqr]` (the keys of `type = "lqr"` without `type`), and the level, one of:
+/// `rho` with `rho_source`; `rho_file` (a `dpbench roa` output, whose `S` must be the LQR stage's);
+/// or nothing (the reference's value, allowed only when the LQR stage's `S` is the reference's).
 pub fn read_sac_lqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Result<SacLqrSpec, ControllerError> {
     let policy = SacPolicySpec::from_toml(r, dir, ctx.robot)?;
     let mut t = r.opt_table("lqr")?.ok_or_else(|| r.error("lqr", "missing (expected the LQR stage: Q, R, cost_to_go_cut, ...)"))?;
@@ -131,8 +131,13 @@ pub fn read_sac_lqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) ->
     t.finish()?;
     let rho = r.opt_f64("rho")?;
     let source = r.opt_str("rho_source")?;
-    let (rho, source) = match (rho, source) {
-        (Some(rho), Some(source)) => {
+    let file = r.opt_str("rho_file")?;
+    let (rho, source) = match (rho, source, file) {
+        (None, None, Some(f)) => read_rho_file(&dir.join(f), &lqr.s).map_err(|e| r.error("rho_file", e))?,
+        (_, _, Some(_)) => {
+            return Err(r.error("rho_file", "give either `rho_file` or `rho` with `rho_source`, not both").into());
+        }
+        (Some(rho), Some(source), None) => {
             if !(rho > 0.0) {
                 return Err(r.error("rho", format!("expected a number > 0, found {rho}")).into());
             }
@@ -141,18 +146,17 @@ pub fn read_sac_lqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) ->
             }
             (rho, source.to_string())
         }
-        (Some(_), None) => return Err(r.error("rho_source", "missing: say where `rho` comes from").into()),
-        (None, Some(_)) => return Err(r.error("rho", "missing: `rho_source` is given without `rho`").into()),
-        (None, None) => {
+        (Some(_), None, None) => return Err(r.error("rho_source", "missing: say where `rho` comes from").into()),
+        (None, Some(_), None) => return Err(r.error("rho", "missing: `rho_source` is given without `rho`").into()),
+        (None, None, None) => {
             let (rho, s_ref) = reference_rho(ctx.robot);
-            let same = (0..16).all(|k| (lqr.s[k] - s_ref[k]).abs() <= 1e-6 * s_ref[k].abs());
-            if !same {
+            if !same_s(&lqr.s, &s_ref) {
                 return Err(r
                     .error(
                         "rho",
                         format!(
                             "missing; the default (the reference's {} value {rho}) belongs to the reference's LQR design, \
-                             and this [lqr] stage has another S (S11 = {:.6}, the reference's {:.6}): give `rho` and `rho_source`",
+                             and this [lqr] stage has another S (S11 = {:.6}, the reference's {:.6}): give `rho` and `rho_source`, or `rho_file`",
                             ctx.robot,
                             lqr.s[(0, 0)],
                             s_ref[(0, 0)]
@@ -164,4 +168,41 @@ pub fn read_sac_lqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) ->
         }
     };
     Ok(SacLqrSpec::new(policy, lqr, rho, source))
+}
+
+/// Equal to 1e-6 relative per entry.
+fn same_s(a: &Matrix4<f64>, b: &Matrix4<f64>) -> bool {
+    (0..16).all(|k| (a[k] - b[k]).abs() <= 1e-6 * b[k].abs())
+}
+
+/// `rho`, `S` (4 rows of 4) and `command` of a `dpbench roa` output file; its `S` must be `s`.
+/// The recorded source names the file and the command.
+fn read_rho_file(path: &Path, s: &Matrix4<f64>) -> Result<(f64, String), String> {
+    let name = path.display();
+    let table = crate::toml_reader::read_table(path).map_err(|e| e.to_string())?;
+    let rho = table.get("rho").and_then(|v| v.as_float()).ok_or_else(|| format!("{name}: key `rho`: missing (expected a number)"))?;
+    if !(rho > 0.0 && rho.is_finite()) {
+        return Err(format!("{name}: key `rho`: expected a number > 0, found {rho}"));
+    }
+    let command = table.get("command").and_then(|v| v.as_str()).ok_or_else(|| format!("{name}: key `command`: missing (expected a string)"))?;
+    let rows = table.get("S").and_then(|v| v.as_array()).filter(|a| a.len() == 4);
+    let file_s = rows.and_then(|rows| {
+        let mut m = Matrix4::zeros();
+        for (i, row) in rows.iter().enumerate() {
+            let row = row.as_array().filter(|r| r.len() == 4)?;
+            for (j, v) in row.iter().enumerate() {
+                m[(i, j)] = v.as_float().or_else(|| v.as_integer().map(|k| k as f64))?;
+            }
+        }
+        Some(m)
+    });
+    let file_s = file_s.ok_or_else(|| format!("{name}: key `S`: missing or not 4 rows of 4 numbers"))?;
+    if !same_s(s, &file_s) {
+        return Err(format!(
+            "{name}: its S (S11 = {:.6}) is not the [lqr] stage's (S11 = {:.6}): the level belongs to another LQR design",
+            file_s[(0, 0)],
+            s[(0, 0)]
+        ));
+    }
+    Ok((rho, format!("dpbench roa output {name} ({command})")))
 }
