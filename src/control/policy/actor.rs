@@ -17,7 +17,7 @@ pub const LOG_STD_MAX: f64 = 2.0;
 /// contiguous blocks of weights, and inputs with `x_j = 0` — most of them after a ReLU — are
 /// skipped. Skipping is exact because the weights are finite (checked at construction):
 /// `y + 0·w = y`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct Dense {
     in_dim: usize,
     out_dim: usize,
@@ -157,7 +157,7 @@ impl Scratch {
 
 /// The actor: `L ≥ 0` hidden ReLU layers and the `μ`/`log σ` heads, fused into one layer of
 /// `2·act_dim` outputs (`μ` first).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct SacActor {
     hidden: Vec<Dense>,
     heads: Dense,
@@ -246,6 +246,23 @@ impl SacActor {
     }
 }
 
+/// Shapes only (a policy has ~10⁵ weights).
+impl std::fmt::Debug for Dense {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Dense({}→{})", self.in_dim, self.out_dim)
+    }
+}
+
+impl std::fmt::Debug for SacActor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "SacActor({}", self.obs_dim)?;
+        for l in &self.hidden {
+            write!(f, "→{}", l.out_dim)?;
+        }
+        write!(f, "→{} mu, {} log_std)", self.act_dim, self.act_dim)
+    }
+}
+
 /// `log σ` clamped to SB3's range.
 #[inline]
 pub fn clamp_log_std(log_std: f64) -> f64 {
@@ -282,6 +299,7 @@ mod tests {
         assert_eq!(clamp_log_std(38.5), 2.0);
         assert_eq!(clamp_log_std(-30.0), -20.0);
         assert_eq!(a.hidden_widths(), vec![3, 2]);
+        assert_eq!(format!("{a:?}"), "SacActor(2→3→2→1 mu, 1 log_std)");
     }
 
     #[test]
