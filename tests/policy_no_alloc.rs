@@ -1,0 +1,60 @@
+//! The SAC actor, the `sac` controller and SAC+LQR allocate nothing per call: a counting global
+//! allocator (this test binary only) sees zero allocations over many calls after construction.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use common::sb3_files::{linear, values};
+use dpbench::control::lqr::{LqrSpec, LqrWeights, UPRIGHT};
+use dpbench::control::policy::{sb3_actor_from_bytes, ActionMode, SacPolicySpec, Scaling};
+use dpbench::control::sac_lqr::{SacLqrSpec, REFERENCE_RHO_PENDUBOT};
+use dpbench::control::Controller;
+use dpbench::model::{ModelParams, Robot};
+use dpbench::State;
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn no_allocation_per_call() {
+    let mut t = linear("actor.latent_pi.0", 64, 4, &values(256, 1), &values(64, 2));
+    t.extend(linear("actor.latent_pi.2", 48, 64, &values(64 * 48, 3), &values(48, 4)));
+    t.extend(linear("actor.mu", 1, 48, &values(48, 5), &values(1, 6)));
+    t.extend(linear("actor.log_std", 1, 48, &values(48, 7), &values(1, 8)));
+    let actor = sb3_actor_from_bytes(&common::sb3_files::bytes(&t), "p.safetensors").unwrap();
+    let model = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/models/design_A.0_model_2.0_leaderboard.toml");
+    let params = ModelParams::load(&model).unwrap();
+    let policy = SacPolicySpec::new(actor, Robot::Pendubot, ActionMode::Sampled, Scaling::default()).unwrap();
+    let w = LqrWeights::diagonal([1.92, 1.92, 0.3, 0.3], 0.82, 100.0, 0.0);
+    let lqr = LqrSpec::design(&params, Robot::Pendubot, UPRIGHT, &w).unwrap();
+    let spec = SacLqrSpec::new(policy.clone(), lqr, REFERENCE_RHO_PENDUBOT, "reference".into());
+    let mut sac = policy.instance(1);
+    let mut both = spec.instance(2);
+    let states: Vec<State> = (0..200).map(|k| State::new(0.03 * k as f64, -0.02 * k as f64, 0.1 * (k % 7) as f64, -0.3)).collect();
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let mut sum = 0.0;
+    for x in &states {
+        sum += sac.control(0.0, x)[0] + both.control(0.0, x)[0];
+        sum += both.control(0.0, &State::new(std::f64::consts::PI + 0.01, 0.0, 0.0, 0.0))[0];
+    }
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    assert!(before > 0, "the counter sees the construction's allocations");
+    assert!(sum.is_finite());
+    assert!(both.switches() >= 2, "both children exercised");
+    assert_eq!(after - before, 0, "allocations during 600 controller calls");
+}
