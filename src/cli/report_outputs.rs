@@ -5,7 +5,7 @@ use std::path::Path;
 use polars::prelude::DataFrame;
 
 use dpbench::bench::Scenario;
-use dpbench::report::{write_leaderboard_md, ControllerInfo, ControllerInfos};
+use dpbench::report::{write_criterion_plots, write_leaderboard_md, write_robustness_bar_charts, ControllerInfo, ControllerInfos};
 use dpbench::score::Weights;
 
 /// Username and description of every controller of a scenario.
@@ -20,5 +20,7 @@ pub fn controller_infos(s: &Scenario) -> ControllerInfos {
 /// Write `leaderboard.md` and the SVG plots into `dir`.
 pub fn write_report(dir: &Path, scores: &DataFrame, runs: &DataFrame, weights: &Weights, infos: &ControllerInfos) -> anyhow::Result<()> {
     write_leaderboard_md(dir, scores, runs, weights, infos)?;
+    write_robustness_bar_charts(dir, scores)?;
+    write_criterion_plots(dir, runs)?;
     Ok(())
 }
