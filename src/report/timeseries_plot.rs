@@ -1,0 +1,257 @@
+//! The standard time-series plot of one run (like the reference's `plot_timeseries`): joint
+//! positions, velocities and torques against time in three stacked panels, the goal drawn as
+//! dashed lines and the swing-up time as a dashed vertical line. SVG only (plotters' SVG backend
+//! writes text as `<text>` elements, so no font files are needed).
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::write_atomic;
+use crate::sim::Trace;
+use crate::{State, Torque};
+
+/// What to mark on the plot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeseriesOptions {
+    pub title: String,
+    /// Goal state (dashed lines in the position and velocity panels).
+    pub goal: State,
+    /// Swing-up time (s) and what it means (legend text), if any.
+    pub swingup: Option<(f64, String)>,
+    /// Torque limits (dashed lines in the torque panel), if any.
+    pub torque_limit: Option<Torque>,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Default for TimeseriesOptions {
+    fn default() -> Self {
+        TimeseriesOptions {
+            title: String::new(),
+            goal: State::new(std::f64::consts::PI, 0.0, 0.0, 0.0),
+            swingup: None,
+            torque_limit: None,
+            width: 1000,
+            height: 900,
+        }
+    }
+}
+
+/// At most this many points per drawn series (min–max decimation keeps spikes).
+const MAX_POINTS: usize = 2000;
+
+/// Min–max decimation: per bucket of samples, its smallest and largest value in time order.
+fn decimate(t: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+    let n = t.len().min(y.len());
+    let bucket = n.div_ceil(MAX_POINTS / 2).max(1);
+    if bucket <= 1 {
+        return (0..n).map(|i| (t[i], y[i])).collect();
+    }
+    let mut out = Vec::with_capacity(2 * n / bucket + 2);
+    for start in (0..n).step_by(bucket) {
+        let end = (start + bucket).min(n);
+        let (mut lo, mut hi) = (start, start);
+        for i in start..end {
+            if y[i] < y[lo] {
+                lo = i;
+            }
+            if y[i] > y[hi] {
+                hi = i;
+            }
+        }
+        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        out.push((t[a], y[a]));
+        if b != a {
+            out.push((t[b], y[b]));
+        }
+    }
+    out
+}
+
+fn range_of(series: &[&[f64]], extra: &[f64]) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in series.iter().flat_map(|s| s.iter()).chain(extra) {
+        if v.is_finite() {
+            lo = lo.min(*v);
+            hi = hi.max(*v);
+        }
+    }
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.06).max(1e-3);
+    (lo - pad, hi + pad)
+}
+
+const C1: RGBColor = RGBColor(31, 119, 180);
+const C2: RGBColor = RGBColor(214, 39, 40);
+const GOAL: RGBColor = RGBColor(90, 90, 90);
+const SWINGUP: RGBColor = RGBColor(44, 160, 44);
+
+/// One panel: two series (joint 1, joint 2) with dashed reference levels and the swing-up line.
+#[allow(clippy::too_many_arguments)]
+fn panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    t: &[f64],
+    t_range: (f64, f64),
+    ys: [&[f64]; 2],
+    labels: [&str; 2],
+    y_label: &str,
+    levels: &[(f64, &str)],
+    swingup: Option<&(f64, String)>,
+    x_label: Option<&str>,
+) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let level_values: Vec<f64> = levels.iter().map(|l| l.0).collect();
+    let (lo, hi) = range_of(&ys, &level_values);
+    let (w, _) = area.dim_in_pixel();
+    let (plot_area, legend_area) = area.split_horizontally(w.saturating_sub(LEGEND_WIDTH));
+    let mut legend: Vec<(String, RGBColor, bool)> = Vec::new();
+    let mut chart = ChartBuilder::on(&plot_area)
+        .margin_left(10)
+        .margin_right(25)
+        .margin_top(8)
+        .margin_bottom(4)
+        .x_label_area_size(if x_label.is_some() { 45 } else { 25 })
+        .y_label_area_size(70)
+        .build_cartesian_2d(t_range.0..t_range.1, lo..hi)
+        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    let mut mesh = chart.configure_mesh();
+    mesh.y_desc(y_label).label_style(("sans-serif", 15)).axis_desc_style(("sans-serif", 17)).light_line_style(WHITE.mix(0.0));
+    if let Some(x) = x_label {
+        mesh.x_desc(x);
+    }
+    mesh.draw().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    for (i, (&y, label)) in ys.iter().zip(labels).enumerate() {
+        let color = if i == 0 { C1 } else { C2 };
+        chart.draw_series(LineSeries::new(decimate(t, y), color.stroke_width(2))).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        legend.push((label.to_string(), color, false));
+    }
+    for (level, label) in levels {
+        chart
+            .draw_series(DashedLineSeries::new(vec![(t_range.0, *level), (t_range.1, *level)], 6, 5, GOAL.stroke_width(1)))
+            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        if !label.is_empty() {
+            legend.push((label.to_string(), GOAL, true));
+        }
+    }
+    if let Some((ts, label)) = swingup {
+        chart
+            .draw_series(DashedLineSeries::new(vec![(*ts, lo), (*ts, hi)], 6, 5, SWINGUP.stroke_width(2)))
+            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        legend.push((label.clone(), SWINGUP, true));
+    }
+    draw_legend(&legend_area, &legend)
+}
+
+/// The legend in its own area right of the plot: one line per entry, a 24-px line sample
+/// (dashed for reference lines) and the label (long labels wrap at a space).
+fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, entries: &[(String, RGBColor, bool)]) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let font = ("sans-serif", 14).into_font().color(&BLACK);
+    let mut y = 18;
+    for (label, color, dashed) in entries {
+        let style = color.stroke_width(2);
+        if *dashed {
+            area.draw(&PathElement::new(vec![(0, y), (8, y)], style)).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+            area.draw(&PathElement::new(vec![(14, y), (22, y)], style)).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        } else {
+            area.draw(&PathElement::new(vec![(0, y), (22, y)], style)).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        }
+        for (k, line) in wrap_label(label, LEGEND_CHARS).iter().enumerate() {
+            area.draw(&Text::new(line.clone(), (30, y - 7 + 17 * k as i32), font.clone())).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+            if k > 0 {
+                y += 17;
+            }
+        }
+        y += 24;
+    }
+    Ok(())
+}
+
+/// Split `s` at spaces into lines of at most `width` characters (a longer word stays whole).
+fn wrap_label(s: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in s.split(' ') {
+        match lines.last_mut() {
+            Some(l) if l.chars().count() + 1 + word.chars().count() <= width => {
+                l.push(' ');
+                l.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
+}
+
+/// Width of the legend column (px) and its characters per line.
+const LEGEND_WIDTH: u32 = 170;
+const LEGEND_CHARS: usize = 18;
+
+/// Draw the time series of `trace` (true states and applied torques) into an SVG at `path`
+/// (written atomically).
+pub fn plot_timeseries(trace: &Trace, opts: &TimeseriesOptions, path: &Path) -> anyhow::Result<()> {
+    anyhow::ensure!(trace.t.len() >= 2, "plot: the trace has fewer than 2 rows");
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (opts.width, opts.height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        let body = if opts.title.is_empty() {
+            root.clone()
+        } else {
+            root.titled(&opts.title, ("sans-serif", 22)).map_err(|e| anyhow::anyhow!("plot: {e}"))?
+        };
+        let panels = body.split_evenly((3, 1));
+        let t = &trace.t;
+        let t_range = (t[0], t[t.len() - 1]);
+        let col = |i: usize| trace.x.iter().map(|x| x[i]).collect::<Vec<f64>>();
+        let (q1, q2, v1, v2) = (col(0), col(1), col(2), col(3));
+        let u1: Vec<f64> = trace.u.iter().map(|u| u[0]).collect();
+        let u2: Vec<f64> = trace.u.iter().map(|u| u[1]).collect();
+        let g = &opts.goal;
+        let swingup = opts.swingup.as_ref();
+        let pos_levels = [(g[0], "goal"), (g[1], "")];
+        panel(&panels[0], t, t_range, [&q1, &q2], ["q1", "q2"], "position [rad]", &pos_levels, swingup, None)?;
+        let vel_levels = [(g[2], "goal"), (g[3], "")];
+        panel(&panels[1], t, t_range, [&v1, &v2], ["dq1", "dq2"], "velocity [rad/s]", &vel_levels, swingup, None)?;
+        let limits: Vec<(f64, &str)> = match opts.torque_limit {
+            Some(l) => {
+                let a = l.amax();
+                vec![(a, "torque limit"), (-a, "")]
+            }
+            None => Vec::new(),
+        };
+        panel(&panels[2], &t[..u1.len()], t_range, [&u1, &u2], ["u1", "u2"], "torque [N·m]", &limits, swingup, Some("time [s]"))?;
+        root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    }
+    write_atomic(path, svg.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn legend_labels_wrap_at_spaces() {
+        assert_eq!(wrap_label("swing-up (height) 4.810 s", 18), vec!["swing-up (height)", "4.810 s"]);
+        assert_eq!(wrap_label("q1", 18), vec!["q1"]);
+    }
+
+    #[test]
+    fn decimation_keeps_extremes_and_bounds_size() {
+        let t: Vec<f64> = (0..10_000).map(|i| i as f64).collect();
+        let mut y = vec![0.0; 10_000];
+        y[4321] = 5.0;
+        y[777] = -3.0;
+        let d = decimate(&t, &y);
+        assert!(d.len() <= MAX_POINTS + 2);
+        assert!(d.contains(&(4321.0, 5.0)) && d.contains(&(777.0, -3.0)));
+        assert!(d.windows(2).all(|w| w[0].0 < w[1].0), "time order");
+        assert_eq!(decimate(&t[..10], &y[..10]).len(), 10);
+    }
+}

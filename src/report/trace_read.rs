@@ -1,0 +1,78 @@
+use std::path::Path;
+
+use super::TRACE_COLUMNS;
+use crate::sim::Trace;
+use crate::{State, Torque};
+
+/// Read a trace CSV written by [`write_trace_csv`](super::write_trace_csv) (columns
+/// [`TRACE_COLUMNS`], found by name; the last row holds only `t` and the true state).
+pub fn read_trace_csv(path: &Path) -> Result<Trace, String> {
+    let file = path.display();
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+    let header = reader.headers().map_err(|e| format!("{file}: cannot read the header: {e}"))?.clone();
+    let mut cols = [0usize; 13];
+    for (slot, name) in cols.iter_mut().zip(TRACE_COLUMNS) {
+        *slot = header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| format!("{file}: no `{name}` column (expected a dpbench trace: {})", TRACE_COLUMNS.join(",")))?;
+    }
+    let mut trace = Trace::default();
+    let mut ended = false;
+    for (i, record) in reader.records().enumerate() {
+        let row = i + 2;
+        let record = record.map_err(|e| format!("{file}: row {row}: {e}"))?;
+        if ended {
+            return Err(format!("{file}: row {row}: rows after the final row (the one without torques)"));
+        }
+        let v: Vec<f64> = cols
+            .iter()
+            .map(|&c| {
+                let s = record.get(c).unwrap_or("");
+                s.parse::<f64>().map_err(|_| format!("{file}: row {row}, column `{}`: expected a number, found `{s}`", &header[c]))
+            })
+            .collect::<Result<_, _>>()?;
+        if !v[0].is_finite() || v[5..9].iter().any(|x| !x.is_finite()) {
+            return Err(format!("{file}: row {row}: time and true state must be finite"));
+        }
+        trace.t.push(v[0]);
+        trace.x.push(State::new(v[5], v[6], v[7], v[8]));
+        if v[11].is_nan() && v[12].is_nan() {
+            ended = true;
+        } else {
+            trace.x_meas.push(State::new(v[1], v[2], v[3], v[4]));
+            trace.u_cmd.push(Torque::new(v[9], v[10]));
+            trace.u.push(Torque::new(v[11], v[12]));
+        }
+    }
+    if trace.t.len() < 2 {
+        return Err(format!("{file}: expected at least 2 rows, found {}", trace.t.len()));
+    }
+    Ok(trace)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trips_a_written_trace() {
+        let mut tr = Trace::default();
+        for k in 0..3 {
+            let x = State::new(k as f64, 0.5, -0.25, 1e-17);
+            tr.t.push(k as f64 * 0.002);
+            tr.x.push(x);
+            tr.x_meas.push(x * 2.0);
+            tr.u_cmd.push(Torque::new(0.1, 0.0));
+            tr.u.push(Torque::new(0.1, -0.0));
+        }
+        tr.t.push(0.006);
+        tr.x.push(State::new(3.0, 0.0, 0.0, 0.0));
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.csv");
+        crate::report::write_trace_csv(&tr, &p).unwrap();
+        assert_eq!(read_trace_csv(&p).unwrap(), tr);
+        std::fs::write(&p, "t,q1\n0,0\n").unwrap();
+        assert!(read_trace_csv(&p).unwrap_err().contains("no `q1_meas` column"));
+    }
+}
