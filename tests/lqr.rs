@@ -111,3 +111,29 @@ fn combined_from_toml_switches_two_way() {
     let e = load_err("type = \"combined\"\n[first]\ntype = \"zero\"\n[second]\ntype = \"zero\"\nextra = 1\n[to_second]\ncondition = \"time_after\"\ntime = 1\n", Robot::Pendubot);
     assert!(e.contains("key `second.extra`: unknown key"), "{e}");
 }
+
+/// Random starts inside the shipped simulation estimate of the region of attraction
+/// (`controllers/<robot>/lqr/roa.toml`, uniform in the ellipsoid `x̄ᵀ S x̄ < ρ`) end at the top.
+#[test]
+fn lqr_holds_from_random_states_inside_the_estimated_roa() {
+    use rand::{Rng, SeedableRng};
+    for robot in Robot::ALL {
+        let (_, lqr) = load_lqr(&root().join(format!("controllers/{robot}/lqr.toml")), &ctx(robot)).unwrap();
+        let roa: toml::Table = std::fs::read_to_string(root().join(format!("controllers/{robot}/lqr/roa.toml"))).unwrap().parse().unwrap();
+        let rho = roa["rho"].as_float().unwrap();
+        let l_inv_t = lqr.s.cholesky().unwrap().l().try_inverse().unwrap().transpose();
+        let system = System::for_robot(v1_model(robot), robot);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..40 {
+            let g = State::from_fn(|_, _| rng.sample::<f64, _>(rand_distr::StandardNormal));
+            // uniform in the 4-ball: radius ∝ U^(1/4)
+            let level = rho * rng.random::<f64>().sqrt();
+            let x0 = lqr.goal + l_inv_t * (g / g.norm()) * level.sqrt();
+            assert!(lqr.cost_to_go(&x0) < rho);
+            let cfg = SimConfig { x0, ..SimConfig::leaderboard() };
+            let mut c = lqr;
+            let out = simulate(&system, &cfg, &mut c, 0, &mut ());
+            assert!(out.divergence.is_none() && final_error_ok(&out.x_end), "{robot}: from {x0:?} ended at {:?}", out.x_end);
+        }
+    }
+}
