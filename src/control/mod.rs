@@ -2,18 +2,22 @@
 //!
 //! A controller is two things: a [`ControllerSpec`] (immutable, `Sync`, loaded once from TOML
 //! with its artifacts) and a [`Controller`] built fresh for every run (per-run state and RNG).
+//!
+//! Classical controllers: [`lqr`] (on the CARE solver of [`riccati`]), [`tvlqr`] along
+//! [`trajectory`] files (fits in [`pcw_polynomial`]), the switching [`combined`] controller, and
+//! the simulation estimate of an LQR's region of attraction in [`roa`].
 
 pub mod combined;
 mod filter;
 mod load;
-mod load_classical;
+pub mod load_classical;
 pub mod lqr;
+pub mod pcw_polynomial;
 mod replay;
 pub mod riccati;
 pub mod roa;
 pub mod trajectory;
 pub mod tvlqr;
-pub mod pcw_polynomial;
 mod zero;
 
 pub use filter::{Filter, FilterSpec};

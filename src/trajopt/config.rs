@@ -94,6 +94,9 @@ impl TrajoptConfig {
             line_search_steps: r.opt_u64("line_search_steps")?.unwrap_or(d.line_search_steps as u64).max(1) as usize,
         };
         let init_torque_amplitude = r.opt_f64("init_torque_amplitude")?.unwrap_or(1e-4);
+        if init_torque_amplitude < 0.0 {
+            return Err(r.error("init_torque_amplitude", format!("expected a number >= 0, found {init_torque_amplitude}")));
+        }
         r.finish()?;
         let problem = IlqrProblem {
             plant: Plant::for_robot(model, robot),
