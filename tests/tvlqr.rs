@@ -129,7 +129,7 @@ fn reference_trajectories_give_the_reference_gains() {
         let k = riccati_gains(&Plant::for_robot(params, Robot::Pendubot), &traj, &TvlqrWeights { q, r, qf: lqr.s }).unwrap();
         for (i, want) in [(0, ["-0.6215", "-0.7411", "0.4891", "-0.1081"]), (2999, ["0.1705", "1.261", "0.6219", "0.06863"]), (5997, ["-0.00661", "-0.00638", "-0.00156", "-0.00093"])] {
             for j in 0..4 {
-                assert!(close(k[i][(0, j)], &want[j]), "pendubot K_{i}[{j}] = {} vs {}", k[i][(0, j)], want[j]);
+                assert!(close(k[i][(0, j)], want[j]), "pendubot K_{i}[{j}] = {} vs {}", k[i][(0, j)], want[j]);
                 assert_eq!(k[i][(1, j)], 0.0);
             }
         }
@@ -141,7 +141,7 @@ fn reference_trajectories_give_the_reference_gains() {
         let k = riccati_gains(&Plant::for_robot(params, Robot::Acrobot), &traj, &TvlqrWeights { q, r, qf: q * 100.0 }).unwrap();
         for (i, want) in [(0, ["-2.026", "-0.7062", "0.1408", "0.3556"]), (1000, ["-69.31", "-29.91", "-14.20", "-6.895"]), (1998, ["-0.4077", "0.6250", "-1.128", "0.6255"])] {
             for j in 0..4 {
-                assert!(close(k[i][(1, j)], &want[j]), "acrobot K_{i}[{j}] = {} vs {}", k[i][(1, j)], want[j]);
+                assert!(close(k[i][(1, j)], want[j]), "acrobot K_{i}[{j}] = {} vs {}", k[i][(1, j)], want[j]);
             }
         }
     }

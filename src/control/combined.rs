@@ -104,6 +104,9 @@ impl Region {
     }
 }
 
+/// A custom switching rule `(t, x) ↦ bool`.
+pub type ConditionFn = Arc<dyn Fn(f64, &State) -> bool + Send + Sync>;
+
 /// A switching condition, a function of `(t, x)` (time first, as the reference's).
 #[derive(Clone)]
 pub enum Condition {
@@ -116,7 +119,7 @@ pub enum Condition {
     /// Fires from time `t ≥ t_switch` (s) on.
     After(f64),
     /// Any other rule.
-    Custom(Arc<dyn Fn(f64, &State) -> bool + Send + Sync>),
+    Custom(ConditionFn),
 }
 
 impl Condition {
