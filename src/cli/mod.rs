@@ -1,6 +1,7 @@
 //! Argument parsing and wiring only; all logic lives in the library.
 
 mod check;
+mod plot;
 mod report_outputs;
 mod roa;
 mod run;
@@ -34,6 +35,8 @@ enum Command {
     Trajopt(trajopt::Args),
     /// Estimate the region of attraction ρ of an LQR controller by closed-loop simulation.
     Roa(roa::Args),
+    /// Draw a trace's time series (positions, velocities, torques) as SVG.
+    Plot(plot::Args),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -44,6 +47,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Simulate(args) => simulate::run(args),
         Command::Trajopt(args) => trajopt::run(args),
         Command::Roa(args) => roa::run(args),
+        Command::Plot(args) => plot::run(args),
     }
 }
 

@@ -8,7 +8,9 @@ mod labels;
 mod leaderboard_md;
 mod runs_table;
 mod svg;
+pub mod timeseries_plot;
 mod trace_file;
+mod trace_read;
 
 pub use atomic::{write_atomic, write_atomic_with};
 pub use bar_chart::{robustness_bar_chart_svg, write_robustness_bar_charts};
@@ -19,5 +21,7 @@ pub use baseline::{
 pub use criterion_plot::{criterion_curves, criterion_plot_svg, write_criterion_plots, Curve};
 pub use labels::{criterion_axis, criterion_column, criterion_short, criterion_title, robot_title};
 pub use leaderboard_md::{leaderboard_markdown, write_leaderboard_md, ControllerInfo, ControllerInfos};
+pub use timeseries_plot::{plot_timeseries, TimeseriesOptions};
+pub use trace_read::read_trace_csv;
 pub use trace_file::{trace_dataframe, write_trace, write_trace_csv, TRACE_COLUMNS};
 pub use runs_table::{read_parquet, timings_dataframe, traces_dataframe, write_parquet};
