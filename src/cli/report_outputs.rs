@@ -5,7 +5,9 @@ use std::path::Path;
 use polars::prelude::DataFrame;
 
 use dpbench::bench::Scenario;
-use dpbench::report::{write_criterion_plots, write_leaderboard_md, write_robustness_bar_charts, ControllerInfo, ControllerInfos};
+use dpbench::report::{
+    write_criterion_plots, write_leaderboard_md, write_robustness_bar_charts, write_timeseries_plots, ControllerInfo, ControllerInfos,
+};
 use dpbench::score::Weights;
 
 /// Username and description of every controller of a scenario.
@@ -17,10 +19,20 @@ pub fn controller_infos(s: &Scenario) -> ControllerInfos {
         .collect()
 }
 
-/// Write `leaderboard.md` and the SVG plots into `dir`.
-pub fn write_report(dir: &Path, scores: &DataFrame, runs: &DataFrame, weights: &Weights, infos: &ControllerInfos) -> anyhow::Result<()> {
+/// Write `leaderboard.md` and the SVG plots into `dir` (time series only when traces are given).
+pub fn write_report(
+    dir: &Path,
+    scores: &DataFrame,
+    runs: &DataFrame,
+    traces: Option<&DataFrame>,
+    weights: &Weights,
+    infos: &ControllerInfos,
+) -> anyhow::Result<()> {
     write_leaderboard_md(dir, scores, runs, weights, infos)?;
     write_robustness_bar_charts(dir, scores)?;
     write_criterion_plots(dir, runs)?;
+    if let Some(traces) = traces {
+        write_timeseries_plots(dir, runs, traces)?;
+    }
     Ok(())
 }

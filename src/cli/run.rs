@@ -38,11 +38,12 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let (results, report) = output_dirs(&scenario.name, &a.out);
     let mut runs = runs_dataframe(&sweep.rows)?;
     write_parquet(&mut runs, &results.join("runs.parquet"))?;
-    write_parquet(&mut traces_dataframe(&scenario, &sweep.traces)?, &results.join("traces.parquet"))?;
+    let mut traces = traces_dataframe(&scenario, &sweep.traces)?;
+    write_parquet(&mut traces, &results.join("traces.parquet"))?;
     let mut scores = score_runs(&runs, &scenario.weights)?;
     write_parquet(&mut scores, &results.join("scores.parquet"))?;
     write_parquet(&mut timings_dataframe(&sweep.rows, &sweep.wall_times_s)?, &results.join("timings.parquet"))?;
-    super::report_outputs::write_report(&report, &scores, &runs, &scenario.weights, &super::report_outputs::controller_infos(&scenario))?;
+    super::report_outputs::write_report(&report, &scores, &runs, Some(&traces), &scenario.weights, &super::report_outputs::controller_infos(&scenario))?;
     let failed = sweep.rows.iter().filter(|r| r.failure_reason.is_some()).count();
     eprintln!(
         "{}: {} runs in {:.2} s ({} diverged); results in {}, report in {}",

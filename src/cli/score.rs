@@ -38,7 +38,9 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let mut scores = score_runs(&runs, &weights).with_context(|| format!("scoring {}", a.runs.display()))?;
     let dir = a.out.clone().unwrap_or_else(|| a.runs.parent().map(PathBuf::from).unwrap_or_default());
     write_parquet(&mut scores, &dir.join("scores.parquet"))?;
-    super::report_outputs::write_report(&dir, &scores, &runs, &weights, &infos)?;
+    let traces_path = a.runs.with_file_name("traces.parquet");
+    let traces = if traces_path.is_file() { Some(read_parquet(&traces_path)?) } else { None };
+    super::report_outputs::write_report(&dir, &scores, &runs, traces.as_ref(), &weights, &infos)?;
     println!("{scores}");
     Ok(ExitCode::SUCCESS)
 }

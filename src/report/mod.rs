@@ -9,6 +9,7 @@ mod leaderboard_md;
 mod runs_table;
 mod svg;
 pub mod timeseries_plot;
+mod timeseries_outputs;
 mod trace_file;
 mod trace_read;
 
@@ -22,6 +23,7 @@ pub use criterion_plot::{criterion_curves, criterion_plot_svg, write_criterion_p
 pub use labels::{criterion_axis, criterion_column, criterion_short, criterion_title, robot_title};
 pub use leaderboard_md::{leaderboard_markdown, write_leaderboard_md, ControllerInfo, ControllerInfos};
 pub use timeseries_plot::{plot_timeseries, TimeseriesOptions};
+pub use timeseries_outputs::{traces_from_dataframe, write_timeseries_plots};
 pub use trace_read::read_trace_csv;
 pub use trace_file::{trace_dataframe, write_trace, write_trace_csv, TRACE_COLUMNS};
 pub use runs_table::{read_parquet, timings_dataframe, traces_dataframe, write_parquet};

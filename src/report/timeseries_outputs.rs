@@ -1,0 +1,56 @@
+//! `timeseries_<robot>_<controller>.svg` for every nominal run, from `traces.parquet` and the run
+//! table (for the swing-up time), so `dpbench score` can redraw them without simulating.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use polars::prelude::*;
+
+use super::{plot_timeseries, TimeseriesOptions, TRACE_COLUMNS};
+use crate::score::{nominal_runs, PerformanceMetric};
+use crate::sim::Trace;
+use crate::{State, Torque};
+
+/// Split a stacked `traces.parquet` frame into `(robot, controller, trace)` in row order.
+pub fn traces_from_dataframe(df: &DataFrame) -> Result<Vec<(String, String, Trace)>> {
+    let robots = df.column("robot")?.str()?.clone();
+    let controllers = df.column("controller")?.str()?.clone();
+    let cols: Vec<Float64Chunked> =
+        TRACE_COLUMNS.iter().map(|c| Ok(df.column(c)?.f64()?.clone())).collect::<Result<_>>()?;
+    let v = |c: usize, i: usize| cols[c].get(i).unwrap_or(f64::NAN);
+    let mut out: Vec<(String, String, Trace)> = Vec::new();
+    for i in 0..df.height() {
+        let (robot, controller) = (robots.get(i).unwrap_or(""), controllers.get(i).unwrap_or(""));
+        if out.last().is_none_or(|(r, c, _)| r != robot || c != controller) {
+            out.push((robot.to_string(), controller.to_string(), Trace::default()));
+        }
+        let trace = &mut out.last_mut().expect("pushed above").2;
+        trace.t.push(v(0, i));
+        trace.x.push(State::new(v(5, i), v(6, i), v(7, i), v(8, i)));
+        // the final row of each trace has NaN measurement and torques
+        if !v(11, i).is_nan() || !v(12, i).is_nan() {
+            trace.x_meas.push(State::new(v(1, i), v(2, i), v(3, i), v(4, i)));
+            trace.u_cmd.push(Torque::new(v(9, i), v(10, i)));
+            trace.u.push(Torque::new(v(11, i), v(12, i)));
+        }
+    }
+    Ok(out)
+}
+
+/// Write one time-series SVG per nominal trace into `dir`, marking the swing-up time of the run
+/// table's nominal row when it swung up. Returns the paths.
+pub fn write_timeseries_plots(dir: &Path, runs: &DataFrame, traces: &DataFrame) -> Result<Vec<PathBuf>> {
+    let nominal = nominal_runs(runs)?;
+    let mut written = Vec::new();
+    for (robot, controller, trace) in traces_from_dataframe(traces)? {
+        let swingup = nominal
+            .iter()
+            .find(|n| n.robot == robot && n.controller == controller && n.performance.swingup_success)
+            .map(|n| (n.performance.get(PerformanceMetric::SwingupTime), "swing-up".to_string()));
+        let opts = TimeseriesOptions { title: format!("{robot} — {controller}, nominal run"), swingup, ..Default::default() };
+        let path = dir.join(format!("timeseries_{robot}_{controller}.svg"));
+        plot_timeseries(&trace, &opts, &path)?;
+        written.push(path);
+    }
+    Ok(written)
+}
