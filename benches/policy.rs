@@ -46,8 +46,11 @@ fn bench(c: &mut Criterion) {
     let obs = [0.3, -0.8, 0.1, -0.05];
     let actor = random_actor();
     let mut ws = actor.workspace();
-    c.bench_function("sac_actor_4_256_256_1_dense_random", |b| b.iter(|| actor.forward(black_box(&obs), &mut ws).mu[0]));
-    let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference-data/pendubot_design_A.0_model_2.0_sac_policy.safetensors");
+    c.bench_function("sac_actor_4_256_256_1_dense_random", |b| {
+        b.iter(|| actor.forward(black_box(&obs), &mut ws).mu[0])
+    });
+    let reference = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/reference-data/pendubot_design_A.0_model_2.0_sac_policy.safetensors");
     if reference.exists() {
         let actor = load_sb3_actor(&reference).unwrap();
         let mut ws = actor.workspace();

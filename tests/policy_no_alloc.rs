@@ -37,7 +37,8 @@ fn no_allocation_per_call() {
     t.extend(linear("actor.mu", 1, 48, &values(48, 5), &values(1, 6)));
     t.extend(linear("actor.log_std", 1, 48, &values(48, 7), &values(1, 8)));
     let actor = sb3_actor_from_bytes(&common::sb3_files::bytes(&t), "p.safetensors").unwrap();
-    let model = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/models/design_A.0_model_2.0_leaderboard.toml");
+    let model =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/models/design_A.0_model_2.0_leaderboard.toml");
     let params = ModelParams::load(&model).unwrap();
     let policy = SacPolicySpec::new(actor, Robot::Pendubot, ActionMode::Sampled, Scaling::default()).unwrap();
     let w = LqrWeights::diagonal([1.92, 1.92, 0.3, 0.3], 0.82, 100.0, 0.0);
@@ -45,7 +46,8 @@ fn no_allocation_per_call() {
     let spec = SacLqrSpec::new(policy.clone(), lqr, REFERENCE_RHO_PENDUBOT, "reference".into());
     let mut sac = policy.instance(1);
     let mut both = spec.instance(2);
-    let states: Vec<State> = (0..200).map(|k| State::new(0.03 * k as f64, -0.02 * k as f64, 0.1 * (k % 7) as f64, -0.3)).collect();
+    let states: Vec<State> =
+        (0..200).map(|k| State::new(0.03 * k as f64, -0.02 * k as f64, 0.1 * (k % 7) as f64, -0.3)).collect();
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     let mut sum = 0.0;
     for x in &states {

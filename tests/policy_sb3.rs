@@ -17,7 +17,13 @@ use safetensors::Dtype;
 /// 4 → 3 → 2 → (μ, log σ), values exact in f32, plus critic tensors that must be ignored.
 fn tiny_policy() -> Vec<T> {
     let mut v = Vec::new();
-    v.extend(linear("actor.latent_pi.0", 3, 4, &[1.0, 0.0, 0.0, 0.5, -1.0, 2.0, 0.0, 0.0, 0.25, 0.25, -1.0, 1.0], &[0.0, 0.5, -0.25]));
+    v.extend(linear(
+        "actor.latent_pi.0",
+        3,
+        4,
+        &[1.0, 0.0, 0.0, 0.5, -1.0, 2.0, 0.0, 0.0, 0.25, 0.25, -1.0, 1.0],
+        &[0.0, 0.5, -0.25],
+    ));
     v.extend(linear("actor.latent_pi.2", 2, 3, &[1.0, -1.0, 2.0, 0.5, 0.5, 0.5], &[0.125, -0.5]));
     v.extend(linear("actor.mu", 1, 2, &[0.75, -0.5], &[0.0625]));
     v.extend(linear("actor.log_std", 1, 2, &[1.0, 1.0], &[-2.0]));
@@ -112,15 +118,26 @@ fn replaced(name: &str, new: T) -> Vec<T> {
 
 #[test]
 fn malformed_files_are_clear_errors() {
-    assert!(sb3_actor_from_bytes(b"not a safetensors file", "p.safetensors").unwrap_err().contains("not a safetensors file"));
+    assert!(sb3_actor_from_bytes(b"not a safetensors file", "p.safetensors")
+        .unwrap_err()
+        .contains("not a safetensors file"));
     fails(&without("actor.mu.bias"), &["missing tensor `actor.mu.bias`"]);
     fails(&without("actor.log_std.weight"), &["missing tensor `actor.log_std.weight`"]);
     fails(&without("actor.latent_pi.2.bias"), &["missing tensor `actor.latent_pi.2.bias`"]);
     // layer 2 expects 3 inputs (layer 0's width)
-    fails(&replaced("actor.latent_pi.2.weight", t("", &[2, 4], &[0.0; 8])), &["`actor.latent_pi.2.weight`", "expected shape [out, 3], found [2, 4]"]);
-    fails(&replaced("actor.latent_pi.0.bias", t("", &[4], &[0.0; 4])), &["`actor.latent_pi.0.bias`", "expected shape [3], found [4]"]);
+    fails(
+        &replaced("actor.latent_pi.2.weight", t("", &[2, 4], &[0.0; 8])),
+        &["`actor.latent_pi.2.weight`", "expected shape [out, 3], found [2, 4]"],
+    );
+    fails(
+        &replaced("actor.latent_pi.0.bias", t("", &[4], &[0.0; 4])),
+        &["`actor.latent_pi.0.bias`", "expected shape [3], found [4]"],
+    );
     fails(&replaced("actor.mu.weight", t("", &[2], &[0.0; 2])), &["`actor.mu.weight`", "found [2]"]);
-    fails(&replaced("actor.log_std.weight", t("", &[1, 3], &[0.0; 3])), &["`actor.log_std.weight`", "expected shape [1, 2], found [1, 3]"]);
+    fails(
+        &replaced("actor.log_std.weight", t("", &[1, 3], &[0.0; 3])),
+        &["`actor.log_std.weight`", "expected shape [1, 2], found [1, 3]"],
+    );
     let mut ints = t("", &[1], &[0.0]);
     ints.dtype = Dtype::I32;
     fails(&replaced("actor.mu.bias", ints), &["`actor.mu.bias`", "dtype I32, expected F32 or F64"]);
@@ -170,7 +187,8 @@ fn sac_controller_deterministic_is_scaled_tanh_mu() {
     // acrobot: the torque goes to joint 2; other scales
     let mut ctx = pendubot_ctx();
     ctx.robot = Robot::Acrobot;
-    let c = load_controller(&sac_file(dir.path(), &tiny_policy(), "torque_scale = 2.0\nvelocity_scale = 25.0\n"), &ctx).unwrap();
+    let c = load_controller(&sac_file(dir.path(), &tiny_policy(), "torque_scale = 2.0\nvelocity_scale = 25.0\n"), &ctx)
+        .unwrap();
     let u = c.spec.build(0).control(0.0, &State::new(1.5 * PI, 0.5 * PI, 6.25, 25.0));
     assert!(u[0] == 0.0 && (u[1] - 2.0 * TINY_MU.tanh()).abs() < 1e-12, "{u:?}");
 }
@@ -186,7 +204,9 @@ fn constant_policy(log_std: f64) -> Vec<T> {
 /// `z = atanh(u/5) − μ = σξ` of `n` sampled calls.
 fn sampled_noise(log_std: f64, seed: u64, n: usize) -> Vec<f64> {
     let dir = tempfile::tempdir().unwrap();
-    let c = load_controller(&sac_file(dir.path(), &constant_policy(log_std), "actions = \"sampled\"\n"), &pendubot_ctx()).unwrap();
+    let c =
+        load_controller(&sac_file(dir.path(), &constant_policy(log_std), "actions = \"sampled\"\n"), &pendubot_ctx())
+            .unwrap();
     let mut inst = c.spec.build(seed);
     (0..n).map(|_| (inst.control(0.0, &State::zeros())[0] / 5.0).atanh() - 0.3f32 as f64).collect()
 }
@@ -212,7 +232,9 @@ fn sampled_actions_are_seeded_and_use_the_clamped_sigma() {
 fn sac_toml_errors_name_the_file_and_key() {
     let dir = tempfile::tempdir().unwrap();
     let ctx = pendubot_ctx();
-    let err = |policy: &[T], extra: &str| load_controller(&sac_file(dir.path(), policy, extra), &ctx).unwrap_err().to_string();
+    let err = |policy: &[T], extra: &str| {
+        load_controller(&sac_file(dir.path(), policy, extra), &ctx).unwrap_err().to_string()
+    };
     let e = err(&tiny_policy(), "actions = \"greedy\"\n");
     assert!(e.contains("sac.toml: key `actions`: expected \"deterministic\" or \"sampled\""), "{e}");
     let e = err(&tiny_policy(), "torque_scale = -1\n");

@@ -8,7 +8,9 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 use common::sb3_files::{linear, reference_data, write, T};
-use dpbench::control::sac_lqr::{read_sac_lqr, SacLqrSpec, REFERENCE_RHO_ACROBOT, REFERENCE_RHO_PENDUBOT, REFERENCE_RHO_SOURCE};
+use dpbench::control::sac_lqr::{
+    read_sac_lqr, SacLqrSpec, REFERENCE_RHO_ACROBOT, REFERENCE_RHO_PENDUBOT, REFERENCE_RHO_SOURCE,
+};
 use dpbench::control::{load_controller, Combined, Controller, DesignContext};
 use dpbench::model::{ModelParams, Robot};
 use dpbench::sim::success::{in_goal, swingup_success, swingup_time, SuccessTest};
@@ -94,11 +96,20 @@ fn rho_defaults_to_the_reference_and_records_its_source() {
 fn sac_lqr_toml_errors_name_the_key() {
     let cases: [(String, &str); 7] = [
         (format!("rho = 0.2\n{}", lqr_table(Robot::Pendubot)), "key `rho_source`: missing: say where `rho` comes from"),
-        (format!("rho_source = \"x\"\n{}", lqr_table(Robot::Pendubot)), "key `rho`: missing: `rho_source` is given without `rho`"),
+        (
+            format!("rho_source = \"x\"\n{}", lqr_table(Robot::Pendubot)),
+            "key `rho`: missing: `rho_source` is given without `rho`",
+        ),
         (format!("rho = -0.2\nrho_source = \"x\"\n{}", lqr_table(Robot::Pendubot)), "key `rho`: expected a number > 0"),
-        (format!("rho = 0.2\nrho_source = \" \"\n{}", lqr_table(Robot::Pendubot)), "key `rho_source`: expected where rho comes from"),
+        (
+            format!("rho = 0.2\nrho_source = \" \"\n{}", lqr_table(Robot::Pendubot)),
+            "key `rho_source`: expected where rho comes from",
+        ),
         // another Q: the reference's ρ does not belong to this S
-        ("[lqr]\nQ = [1, 1, 1, 1]\nR = 0.82\n".into(), "key `rho`: missing; the default (the reference's pendubot value"),
+        (
+            "[lqr]\nQ = [1, 1, 1, 1]\nR = 0.82\n".into(),
+            "key `rho`: missing; the default (the reference's pendubot value",
+        ),
         (String::new(), "key `lqr`: missing"),
         (format!("{}typo = 1\n", lqr_table(Robot::Pendubot)), "key `lqr.typo`: unknown key"),
     ];
@@ -283,19 +294,40 @@ fn acrobot_reference_policy_swings_up_and_balances() {
 fn rho_from_a_dpbench_roa_file() {
     let dir = tempfile::tempdir().unwrap();
     let lqr_file = dir.path().join("lqr.toml");
-    std::fs::write(&lqr_file, format!("type = \"lqr\"\nrobots = [\"pendubot\"]\n{}", lqr_table(Robot::Pendubot).replace("[lqr]\n", ""))).unwrap();
+    std::fs::write(
+        &lqr_file,
+        format!("type = \"lqr\"\nrobots = [\"pendubot\"]\n{}", lqr_table(Robot::Pendubot).replace("[lqr]\n", "")),
+    )
+    .unwrap();
     let roa = dir.path().join("roa.toml");
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_dpbench"))
-        .args(["roa", "--controller", lqr_file.to_str().unwrap(), "--samples", "20", "--t-final", "2", "--out", roa.to_str().unwrap()])
+        .args([
+            "roa",
+            "--controller",
+            lqr_file.to_str().unwrap(),
+            "--samples",
+            "20",
+            "--t-final",
+            "2",
+            "--out",
+            roa.to_str().unwrap(),
+        ])
         .stdout(std::process::Stdio::null())
         .status()
         .unwrap();
     assert!(status.success());
     let rho = read_table(&roa).unwrap()["rho"].as_float().unwrap();
-    let (_d, spec) = synthetic(Robot::Pendubot, &format!("rho_file = {:?}\n{}", roa.display().to_string(), lqr_table(Robot::Pendubot)));
+    let (_d, spec) = synthetic(
+        Robot::Pendubot,
+        &format!("rho_file = {:?}\n{}", roa.display().to_string(), lqr_table(Robot::Pendubot)),
+    );
     let spec = spec.unwrap();
     assert_eq!(spec.rho, rho);
-    assert!(spec.rho_source.starts_with("dpbench roa output") && spec.rho_source.contains("--samples 20"), "{}", spec.rho_source);
+    assert!(
+        spec.rho_source.starts_with("dpbench roa output") && spec.rho_source.contains("--samples 20"),
+        "{}",
+        spec.rho_source
+    );
     let other = format!("rho_file = {:?}\n[lqr]\nQ = [1, 1, 1, 1]\nR = 0.82\n", roa.display().to_string());
     let e = synthetic(Robot::Pendubot, &other).1.unwrap_err();
     assert!(e.contains("key `rho_file`") && e.contains("is not the [lqr] stage's"), "{e}");

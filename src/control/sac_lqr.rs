@@ -95,9 +95,12 @@ impl SacLqrSpec {
     pub fn new(policy: SacPolicySpec, lqr: LqrSpec, rho: f64, rho_source: String) -> Self {
         let switching = Switching::for_robot(policy.robot);
         let region = |level: f64, wrap: ErrorWrap| Region::CostToGo { s: lqr.s, goal: lqr.goal, level, wrap };
-        let (sac, stage): (Arc<dyn ControllerSpec>, Arc<dyn ControllerSpec>) = (Arc::new(policy.clone()), Arc::new(lqr));
+        let (sac, stage): (Arc<dyn ControllerSpec>, Arc<dyn ControllerSpec>) =
+            (Arc::new(policy.clone()), Arc::new(lqr));
         let combined = match switching {
-            Switching::OneWay { enter, wrap } => CombinedSpec::one_way(sac, stage, Condition::Inside(region(enter * rho, wrap))),
+            Switching::OneWay { enter, wrap } => {
+                CombinedSpec::one_way(sac, stage, Condition::Inside(region(enter * rho, wrap)))
+            }
             Switching::Hysteresis { enter, leave, wrap } => CombinedSpec::two_way(
                 sac,
                 stage,
@@ -126,7 +129,9 @@ impl ControllerSpec for SacLqrSpec {
 /// or nothing (the reference's value, allowed only when the LQR stage's `S` is the reference's).
 pub fn read_sac_lqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Result<SacLqrSpec, ControllerError> {
     let policy = SacPolicySpec::from_toml(r, dir, ctx.robot)?;
-    let mut t = r.opt_table("lqr")?.ok_or_else(|| r.error("lqr", "missing (expected the LQR stage: Q, R, cost_to_go_cut, ...)"))?;
+    let mut t = r
+        .opt_table("lqr")?
+        .ok_or_else(|| r.error("lqr", "missing (expected the LQR stage: Q, R, cost_to_go_cut, ...)"))?;
     let lqr = read_lqr(&mut t, dir, ctx)?;
     t.finish()?;
     let rho = r.opt_f64("rho")?;
@@ -142,7 +147,12 @@ pub fn read_sac_lqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) ->
                 return Err(r.error("rho", format!("expected a number > 0, found {rho}")).into());
             }
             if source.trim().is_empty() {
-                return Err(r.error("rho_source", "expected where rho comes from (e.g. the `dpbench roa` command), found an empty string").into());
+                return Err(r
+                    .error(
+                        "rho_source",
+                        "expected where rho comes from (e.g. the `dpbench roa` command), found an empty string",
+                    )
+                    .into());
             }
             (rho, source.to_string())
         }
@@ -180,11 +190,17 @@ fn same_s(a: &Matrix4<f64>, b: &Matrix4<f64>) -> bool {
 fn read_rho_file(path: &Path, s: &Matrix4<f64>) -> Result<(f64, String), String> {
     let name = path.display();
     let table = crate::toml_reader::read_table(path).map_err(|e| e.to_string())?;
-    let rho = table.get("rho").and_then(|v| v.as_float()).ok_or_else(|| format!("{name}: key `rho`: missing (expected a number)"))?;
+    let rho = table
+        .get("rho")
+        .and_then(|v| v.as_float())
+        .ok_or_else(|| format!("{name}: key `rho`: missing (expected a number)"))?;
     if !(rho > 0.0 && rho.is_finite()) {
         return Err(format!("{name}: key `rho`: expected a number > 0, found {rho}"));
     }
-    let command = table.get("command").and_then(|v| v.as_str()).ok_or_else(|| format!("{name}: key `command`: missing (expected a string)"))?;
+    let command = table
+        .get("command")
+        .and_then(|v| v.as_str())
+        .ok_or_else(|| format!("{name}: key `command`: missing (expected a string)"))?;
     let rows = table.get("S").and_then(|v| v.as_array()).filter(|a| a.len() == 4);
     let file_s = rows.and_then(|rows| {
         let mut m = Matrix4::zeros();

@@ -2,10 +2,11 @@
 //! `h_{k+1} = ReLU(W_k h_k + b_k)` from the observation `h_0 = o`, then two linear heads
 //! `μ = W_μ h_L + b_μ` and `log σ = W_σ h_L + b_σ` (SB3's `latent_pi`, `mu`, `log_std`).
 //!
-//! Arithmetic is `f64` on the stored (usually `f32`) weights widened exactly at load time, so the
-//! result does not depend on the machine's SIMD width and matches the spec's test vectors, which
-//! were computed the same way. (PyTorch evaluates the same network in `f32`; the two differ by
-//! ~1e-6 relative, far below anything the closed loop can resolve.)
+//! Arithmetic is `f64` on the stored weights, widened exactly (weights that are `f32` values —
+//! all of an SB3 file's — stay in memory as `f32`, halving the traffic, and are widened as they
+//! are read), so the result does not depend on the machine's SIMD width and matches the spec's
+//! test vectors, which were computed the same way. (PyTorch evaluates the same network in `f32`;
+//! the two differ by ~1e-6 relative, far below anything the closed loop can resolve.)
 
 /// SB3's clamp of the `log_std` head, `log σ ∈ [−20, 2]`.
 pub const LOG_STD_MIN: f64 = -20.0;
@@ -22,8 +23,32 @@ pub struct Dense {
     in_dim: usize,
     out_dim: usize,
     /// `w_t[j·out + i] = W[i][j]`.
-    w_t: Vec<f64>,
+    w_t: Weights,
     b: Vec<f64>,
+}
+
+/// Transposed weights, as `f32` when every value is exactly an `f32`.
+#[derive(Clone, PartialEq)]
+enum Weights {
+    F32(Vec<f32>),
+    F64(Vec<f64>),
+}
+
+impl Weights {
+    fn new(w: Vec<f64>) -> Self {
+        if w.iter().all(|&v| (v as f32) as f64 == v) {
+            Weights::F32(w.iter().map(|&v| v as f32).collect())
+        } else {
+            Weights::F64(w)
+        }
+    }
+
+    fn to_f64(&self) -> Vec<f64> {
+        match self {
+            Weights::F32(w) => w.iter().map(|&v| v as f64).collect(),
+            Weights::F64(w) => w.clone(),
+        }
+    }
 }
 
 impl Dense {
@@ -49,7 +74,7 @@ impl Dense {
                 w_t[j * out_dim + i] = w[i * in_dim + j];
             }
         }
-        Ok(Dense { in_dim, out_dim, w_t, b: b.to_vec() })
+        Ok(Dense { in_dim, out_dim, w_t: Weights::new(w_t), b: b.to_vec() })
     }
 
     pub fn in_dim(&self) -> usize {
@@ -68,49 +93,13 @@ impl Dense {
     /// computes the same bits.
     #[inline]
     pub fn apply(&self, x: &[f64], y: &mut [f64], scratch: &mut Scratch) {
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { self.apply_avx2(x, y, scratch) };
-        }
-        self.apply_blocked::<16>(x, y, scratch)
-    }
-
-    /// [`Dense::apply`] compiled for AVX2 (wider registers, same operations: AVX2 does not
-    /// enable FMA, so the bits are those of the portable path).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn apply_avx2(&self, x: &[f64], y: &mut [f64], scratch: &mut Scratch) {
-        self.apply_blocked::<32>(x, y, scratch)
-    }
-
-    /// The kernel: blocks of `BLOCK` outputs in registers (8 SSE2 or AVX2 registers, enough
-    /// independent sums to hide the adder's latency).
-    #[inline(always)]
-    fn apply_blocked<const BLOCK: usize>(&self, x: &[f64], y: &mut [f64], scratch: &mut Scratch) {
         debug_assert_eq!(x.len(), self.in_dim);
         debug_assert_eq!(y.len(), self.out_dim);
         let n = scratch.gather(x);
         let (idx, val) = (&scratch.idx[..n], &scratch.val[..n]);
-        let out = self.out_dim;
-        let blocks = out / BLOCK;
-        for blk in 0..blocks {
-            let i0 = blk * BLOCK;
-            let mut acc: [f64; BLOCK] = self.b[i0..i0 + BLOCK].try_into().unwrap();
-            for (&j, &xj) in idx.iter().zip(val) {
-                let w: &[f64; BLOCK] = self.w_t[j * out + i0..j * out + i0 + BLOCK].try_into().unwrap();
-                for c in 0..BLOCK {
-                    acc[c] += w[c] * xj;
-                }
-            }
-            y[i0..i0 + BLOCK].copy_from_slice(&acc);
-        }
-        for i in blocks * BLOCK..out {
-            let mut s = self.b[i];
-            for (&j, &xj) in idx.iter().zip(val) {
-                s += self.w_t[j * out + i] * xj;
-            }
-            y[i] = s;
+        match &self.w_t {
+            Weights::F32(w) => dispatch(w, &self.b, idx, val, y),
+            Weights::F64(w) => dispatch(w, &self.b, idx, val, y),
         }
     }
 
@@ -119,12 +108,75 @@ impl Dense {
         assert_eq!(self.in_dim, other.in_dim);
         let out_dim = self.out_dim + other.out_dim;
         let mut w_t = Vec::with_capacity(out_dim * self.in_dim);
-        for (a, b) in self.w_t.chunks_exact(self.out_dim).zip(other.w_t.chunks_exact(other.out_dim)) {
+        let (wa, wb) = (self.w_t.to_f64(), other.w_t.to_f64());
+        for (a, b) in wa.chunks_exact(self.out_dim).zip(wb.chunks_exact(other.out_dim)) {
             w_t.extend_from_slice(a);
             w_t.extend_from_slice(b);
         }
         let b = self.b.iter().chain(&other.b).copied().collect();
-        Dense { in_dim: self.in_dim, out_dim, w_t, b }
+        Dense { in_dim: self.in_dim, out_dim, w_t: Weights::new(w_t), b }
+    }
+}
+
+/// A weight type widened exactly to `f64`.
+trait Weight: Copy + Into<f64> {}
+impl Weight for f32 {}
+impl Weight for f64 {}
+
+/// `y = b + Σ_{j ∈ idx} val_j W[:, j]` on the best kernel for this CPU.
+#[inline]
+fn dispatch<W: Weight>(w_t: &[W], b: &[f64], idx: &[usize], val: &[f64], y: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU supports AVX-512F (checked just above).
+        return unsafe { kernel_avx512(w_t, b, idx, val, y) };
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return unsafe { kernel_avx2(w_t, b, idx, val, y) };
+    }
+    kernel::<16, W>(w_t, b, idx, val, y)
+}
+
+/// [`kernel`] compiled for AVX2 (wider registers, same operations: AVX2 does not enable FMA, so
+/// the bits are those of the portable path).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn kernel_avx2<W: Weight>(w_t: &[W], b: &[f64], idx: &[usize], val: &[f64], y: &mut [f64]) {
+    kernel::<32, W>(w_t, b, idx, val, y)
+}
+
+/// [`kernel`] compiled for AVX-512F (no FMA either; 8 registers of 8 sums).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn kernel_avx512<W: Weight>(w_t: &[W], b: &[f64], idx: &[usize], val: &[f64], y: &mut [f64]) {
+    kernel::<64, W>(w_t, b, idx, val, y)
+}
+
+/// The kernel: blocks of `BLOCK` outputs accumulated in registers (8 SSE2, AVX2 or AVX-512 registers,
+/// enough independent sums to hide the adder's latency) over the gathered nonzero inputs.
+#[inline(always)]
+fn kernel<const BLOCK: usize, W: Weight>(w_t: &[W], b: &[f64], idx: &[usize], val: &[f64], y: &mut [f64]) {
+    let out = b.len();
+    let blocks = out / BLOCK;
+    for blk in 0..blocks {
+        let i0 = blk * BLOCK;
+        let mut acc: [f64; BLOCK] = b[i0..i0 + BLOCK].try_into().unwrap();
+        for (&j, &xj) in idx.iter().zip(val) {
+            let w: &[W; BLOCK] = w_t[j * out + i0..j * out + i0 + BLOCK].try_into().unwrap();
+            for c in 0..BLOCK {
+                acc[c] += w[c].into() * xj;
+            }
+        }
+        y[i0..i0 + BLOCK].copy_from_slice(&acc);
+    }
+    for i in blocks * BLOCK..out {
+        let mut s = b[i];
+        for (&j, &xj) in idx.iter().zip(val) {
+            s += w_t[j * out + i].into() * xj;
+        }
+        y[i] = s;
     }
 }
 
@@ -189,13 +241,19 @@ impl SacActor {
         let mut width = obs_dim;
         for (k, layer) in hidden.iter().enumerate() {
             if layer.in_dim != width {
-                return Err(format!("hidden layer {k} takes {} inputs, the previous layer gives {width}", layer.in_dim));
+                return Err(format!(
+                    "hidden layer {k} takes {} inputs, the previous layer gives {width}",
+                    layer.in_dim
+                ));
             }
             width = layer.out_dim;
         }
         for (name, head) in [("mu", &mu), ("log_std", &log_std)] {
             if head.in_dim != width {
-                return Err(format!("the {name} head takes {} inputs, the last hidden layer gives {width}", head.in_dim));
+                return Err(format!(
+                    "the {name} head takes {} inputs, the last hidden layer gives {width}",
+                    head.in_dim
+                ));
             }
         }
         if mu.out_dim != log_std.out_dim {
@@ -221,7 +279,12 @@ impl SacActor {
     /// Buffers sized for this actor.
     pub fn workspace(&self) -> ActorWorkspace {
         let w = self.hidden.iter().map(|l| l.out_dim).max().unwrap_or(0).max(self.obs_dim);
-        ActorWorkspace { ping: vec![0.0; w], pong: vec![0.0; w], out: vec![0.0; 2 * self.act_dim], scratch: Scratch::new(w) }
+        ActorWorkspace {
+            ping: vec![0.0; w],
+            pong: vec![0.0; w],
+            out: vec![0.0; 2 * self.act_dim],
+            scratch: Scratch::new(w),
+        }
     }
 
     /// `μ(o)` and the unclamped `log σ(o)`. Panics if `obs.len() != obs_dim` or the workspace
@@ -302,26 +365,48 @@ mod tests {
         assert_eq!(format!("{a:?}"), "SacActor(2→3→2→1 mu, 1 log_std)");
     }
 
+    fn w_t_f64(d: &Dense) -> Vec<f64> {
+        d.w_t.to_f64()
+    }
+
     #[test]
     fn every_kernel_computes_the_same_bits() {
-        // 40 → 70 outputs (two 32-blocks and a remainder of 6), a third of the inputs zero
-        let (out, inp) = (70, 40);
+        // 40 → 140 outputs (two 64-blocks and a remainder of 12), a third of the inputs zero
+        let (out, inp) = (140, 40);
         let v = |k: usize| ((k * 7919 % 1000) as f64 - 500.0) / 337.0;
         let w: Vec<f64> = (0..out * inp).map(v).collect();
         let b: Vec<f64> = (0..out).map(|k| v(k + 13)).collect();
         let x: Vec<f64> = (0..inp).map(|j| if j % 3 == 0 { 0.0 } else { v(j + 101) }).collect();
         let d = Dense::from_row_major(out, inp, &w, &b).unwrap();
-        let naive: Vec<f64> = (0..out)
-            .map(|i| (0..inp).filter(|&j| x[j] != 0.0).fold(b[i], |s, j| s + w[i * inp + j] * x[j]))
-            .collect();
+        let naive: Vec<f64> =
+            (0..out).map(|i| (0..inp).filter(|&j| x[j] != 0.0).fold(b[i], |s, j| s + w[i * inp + j] * x[j])).collect();
         let mut sc = Scratch::new(inp);
         let mut y = vec![0.0; out];
         d.apply(&x, &mut y, &mut sc);
-        assert_eq!(y, naive, "dispatching kernel");
-        for run in [Dense::apply_blocked::<1>, Dense::apply_blocked::<16>, Dense::apply_blocked::<32>] {
+        assert_eq!(y, naive, "dispatching kernel, f64 weights");
+        assert!(matches!(d.w_t, Weights::F64(_)));
+        let n = sc.gather(&x);
+        let (idx, val) = (sc.idx[..n].to_vec(), sc.val[..n].to_vec());
+        let (idx, val) = (&idx[..], &val[..]);
+        for run in [kernel::<1, f64>, kernel::<16, f64>, kernel::<32, f64>, kernel::<64, f64>] {
             let mut y = vec![0.0; out];
-            run(&d, &x, &mut y, &mut sc);
+            run(&w_t_f64(&d), &b, idx, val, &mut y);
             assert_eq!(y, naive);
+        }
+        // weights that are f32 values are stored as f32 and give the same bits
+        let w32: Vec<f64> = w.iter().map(|&v| v as f32 as f64).collect();
+        let d32 = Dense::from_row_major(out, inp, &w32, &b).unwrap();
+        assert!(matches!(d32.w_t, Weights::F32(_)));
+        let naive32: Vec<f64> = (0..out)
+            .map(|i| (0..inp).filter(|&j| x[j] != 0.0).fold(b[i], |s, j| s + w32[i * inp + j] * x[j]))
+            .collect();
+        d32.apply(&x, &mut y, &mut sc);
+        assert_eq!(y, naive32, "dispatching kernel, f32 weights");
+        let Weights::F32(wt32) = &d32.w_t else { unreachable!() };
+        for run in [kernel::<1, f32>, kernel::<16, f32>, kernel::<32, f32>, kernel::<64, f32>] {
+            let mut y = vec![0.0; out];
+            run(wt32, &b, idx, val, &mut y);
+            assert_eq!(y, naive32);
         }
     }
 

@@ -63,7 +63,9 @@ impl SacPolicySpec {
         let mode = match r.opt_str("actions")? {
             None | Some("deterministic") => ActionMode::Deterministic,
             Some("sampled") => ActionMode::Sampled,
-            Some(other) => return Err(r.error("actions", format!("expected \"deterministic\" or \"sampled\", found \"{other}\""))),
+            Some(other) => {
+                return Err(r.error("actions", format!("expected \"deterministic\" or \"sampled\", found \"{other}\"")))
+            }
         };
         let mut scaling = Scaling::default();
         for (key, slot) in [("torque_scale", &mut scaling.torque), ("velocity_scale", &mut scaling.velocity)] {
@@ -75,7 +77,8 @@ impl SacPolicySpec {
             }
         }
         let actor = load_sb3_actor(&path).map_err(|e| r.error("policy", e))?;
-        SacPolicySpec::new(actor, robot, mode, scaling).map_err(|e| r.error("policy", format!("{}: {e}", path.display())))
+        SacPolicySpec::new(actor, robot, mode, scaling)
+            .map_err(|e| r.error("policy", format!("{}: {e}", path.display())))
     }
 
     /// A fresh instance; its action noise (sampled mode) comes from `seed`.

@@ -53,7 +53,9 @@ pub fn sb3_actor_from_bytes(bytes: &[u8], file: &str) -> Result<SacActor, String
         ));
     }
     if st.tensor("actor.log_std").is_ok() {
-        return Err(format!("{file}: tensor `actor.log_std` is a gSDE parameter (use_sde=True), which is not supported"));
+        return Err(format!(
+            "{file}: tensor `actor.log_std` is a gSDE parameter (use_sde=True), which is not supported"
+        ));
     }
     let mu = reader.linear("actor.mu", None, width)?;
     let log_std = reader.linear("actor.log_std", Some(mu.out_dim()), Some(mu.in_dim()))?;
@@ -77,7 +79,11 @@ impl Reader<'_, '_> {
     fn linear(&mut self, prefix: &str, out: Option<usize>, inp: Option<usize>) -> Result<Dense, String> {
         let file = self.file;
         let (w, wshape) = self.tensor(&format!("{prefix}.weight"))?;
-        let want = format!("[{}, {}]", out.map_or("out".into(), |o| o.to_string()), inp.map_or("in".into(), |i| i.to_string()));
+        let want = format!(
+            "[{}, {}]",
+            out.map_or("out".into(), |o| o.to_string()),
+            inp.map_or("in".into(), |i| i.to_string())
+        );
         if wshape.len() != 2 || out.is_some_and(|o| o != wshape[0]) || inp.is_some_and(|i| i != wshape[1]) {
             return Err(format!("{file}: tensor `{prefix}.weight`: expected shape {want}, found {wshape:?}"));
         }
