@@ -336,3 +336,32 @@ fn rho_from_a_dpbench_roa_file() {
     let missing = format!("rho_file = \"nowhere.toml\"\n{}", lqr_table(Robot::Pendubot));
     assert!(synthetic(Robot::Pendubot, &missing).1.unwrap_err().contains("cannot read"));
 }
+
+/// End to end through `dpbench simulate`: the README's "For SB3 users" file shape, pointing at the
+/// reference's pendubot policy, swings up (printed v1 success and swing-up time 0.65 ± 0.02 s).
+#[test]
+fn simulate_cli_runs_a_sac_lqr_file() {
+    let Some(dir) = reference_data("simulate_cli_runs_a_sac_lqr_file") else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let policy = dir.join("pendubot_design_A.0_model_2.0_sac_policy.safetensors");
+    let body = format!("robots = [\"pendubot\"]\nactions = \"sampled\"\n{}", lqr_table(Robot::Pendubot));
+    let file = sac_lqr_file(tmp.path(), &policy, &body);
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/models/design_A.0_model_2.0_leaderboard.toml");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dpbench"))
+        .args(["simulate", "--robot", "pendubot", "--seed", "5", "--model"])
+        .arg(&model)
+        .arg("--controller")
+        .arg(&file)
+        .arg("--out")
+        .arg(tmp.path().join("trace.csv"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("success v1 (any state in the goal box): true"), "{stdout}");
+    let t: f64 = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("swing-up time: ")?.strip_suffix(" s")?.parse().ok())
+        .unwrap_or_else(|| panic!("no swing-up time in {stdout}"));
+    assert!((t - 0.65).abs() <= 0.02, "{t}");
+}
