@@ -94,7 +94,7 @@ fn combined_from_toml_switches_two_way() {
     let text = format!(
         "type = \"combined\"\n[first]\ntype = \"zero\"\n[second]\n{}\n[to_second]\ncondition = \"cost_to_go_below\"\n\
          level = 0.1690673829091186575\nwrap = \"diff\"\n[to_first]\ncondition = \"cost_to_go_above\"\nlevel = 0.18597412\nwrap = \"diff\"\n",
-        std::fs::read_to_string(&lqr).unwrap().lines().filter(|l| !l.starts_with("robots") && !l.starts_with("description")).collect::<Vec<_>>().join("\n")
+        std::fs::read_to_string(&lqr).unwrap().lines().filter(|l| !l.starts_with("robots") && !l.starts_with("description") && !l.starts_with("username")).collect::<Vec<_>>().join("\n")
     );
     std::fs::write(&f, text).unwrap();
     let loaded = load_controller(&f, &ctx(Robot::Pendubot)).unwrap();

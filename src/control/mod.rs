@@ -6,6 +6,9 @@
 //! Classical controllers: [`lqr`] (on the CARE solver of [`riccati`]), [`tvlqr`] along
 //! [`trajectory`] files (fits in [`pcw_polynomial`]), the switching [`combined`] controller, and
 //! the simulation estimate of an LQR's region of attraction in [`roa`].
+//!
+//! Learned: SB3 SAC actors from safetensors files in [`policy`], and the seed paper's SAC+LQR in
+//! [`sac_lqr`].
 
 pub mod combined;
 mod filter;
