@@ -202,6 +202,9 @@ pub fn leaderboard_markdown(scores: &ScoreTable, nominal: &[NominalRun], weights
 /// Write `dir/leaderboard.md` atomically from the scores and run tables; returns its path.
 pub fn write_leaderboard_md(dir: &Path, scores: &DataFrame, runs: &DataFrame, weights: &Weights, infos: &ControllerInfos) -> Result<PathBuf> {
     let table = ScoreTable::from_frame(scores)?;
+    if !table.version.is_empty() && table.version != weights.version.name() {
+        anyhow::bail!("scores table: version `{}` does not match the {} weights the leaderboard is rendered with", table.version, weights.version);
+    }
     let nominal = nominal_runs(runs)?;
     let path = dir.join("leaderboard.md");
     write_atomic(&path, leaderboard_markdown(&table, &nominal, weights, infos).as_bytes())?;
@@ -276,5 +279,7 @@ mod tests {
         assert_eq!(path, dir.path().join("report/leaderboard.md"));
         assert!(std::fs::read_to_string(&path).unwrap().starts_with("# Leaderboard: test"));
         assert_eq!(std::fs::read_dir(dir.path().join("report")).unwrap().count(), 1, "no temporary file left");
+        let e = write_leaderboard_md(dir.path(), &scores, &runs, &Weights::v2(), &ControllerInfos::new()).unwrap_err();
+        assert!(e.to_string().contains("version `v1` does not match the v2 weights"), "{e}");
     }
 }

@@ -6,6 +6,7 @@ mod baseline;
 mod criterion_plot;
 mod labels;
 mod leaderboard_md;
+mod report_set;
 mod svg;
 mod trace_file;
 
@@ -18,4 +19,5 @@ pub use baseline::{
 pub use criterion_plot::{criterion_curves, criterion_plot_svg, write_criterion_plots, Curve};
 pub use labels::{criterion_axis, criterion_column, criterion_short, criterion_title, robot_title};
 pub use leaderboard_md::{leaderboard_markdown, write_leaderboard_md, ControllerInfo, ControllerInfos};
+pub use report_set::write_report;
 pub use trace_file::{trace_dataframe, write_trace, write_trace_csv, TRACE_COLUMNS};

@@ -1,0 +1,42 @@
+//! All report outputs of a scenario at once: `leaderboard.md`, the robustness bar charts and the
+//! criterion plots, each written atomically into one directory. (Time series plots and the
+//! Parquet tables are written by their own writers.)
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use polars::prelude::DataFrame;
+
+use super::{write_criterion_plots, write_leaderboard_md, write_robustness_bar_charts, ControllerInfos};
+use crate::score::Weights;
+
+/// Write the leaderboard and the SVG plots of `scores` and `runs` into `dir`; returns the paths
+/// written, leaderboard first.
+pub fn write_report(dir: &Path, scores: &DataFrame, runs: &DataFrame, weights: &Weights, infos: &ControllerInfos) -> Result<Vec<PathBuf>> {
+    let mut written = vec![write_leaderboard_md(dir, scores, runs, weights, infos)?];
+    written.extend(write_robustness_bar_charts(dir, scores)?);
+    written.extend(write_criterion_plots(dir, runs)?);
+    Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::score::testing::{run, runs};
+    use crate::score::score_runs;
+
+    #[test]
+    fn writes_leaderboard_bar_chart_and_criterion_plots() {
+        let mut rows = vec![run("lqr", "nominal", "nominal", 0, 0, true)];
+        for i in 0..3 {
+            rows.push(run("lqr", "delay", "delay", i, 0, i < 2));
+        }
+        let runs = runs(rows);
+        let scores = score_runs(&runs, &Weights::v1()).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let written = write_report(dir.path(), &scores, &runs, &Weights::v1(), &ControllerInfos::new()).unwrap();
+        let names: Vec<String> = written.iter().map(|p| p.file_name().unwrap().to_string_lossy().into()).collect();
+        assert_eq!(names, ["leaderboard.md", "robustness_acrobot.svg", "criterion_acrobot_delay.svg"]);
+        assert!(written.iter().all(|p| p.starts_with(dir.path()) && p.exists()));
+    }
+}
