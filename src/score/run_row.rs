@@ -96,4 +96,17 @@ mod tests {
         assert_eq!(df.column("failure_reason").unwrap().null_count(), 1);
         assert_eq!(df.column("torque_cost_n2m2s").unwrap().f64().unwrap().get(1), Some(30.0));
     }
+
+    #[test]
+    fn a_parquet_round_trip_keeps_the_types_the_scorer_checks() {
+        let mut df = crate::score::testing::runs(vec![
+            crate::score::testing::run("lqr", "nominal", "nominal", 0, 0, true),
+            crate::score::testing::run("lqr", "delay", "delay", 3, 0, false),
+        ]);
+        let mut bytes = Vec::new();
+        ParquetWriter::new(&mut bytes).finish(&mut df).unwrap();
+        let back = ParquetReader::new(std::io::Cursor::new(bytes)).finish().unwrap();
+        check_runs(&back).unwrap();
+        assert!(back.equals_missing(&df));
+    }
 }
