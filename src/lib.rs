@@ -4,6 +4,7 @@
 //! The pipeline flows one way: model parameters → plant → simulator (with the competition's
 //! imperfections) → traces → success tests and scores. See `docs/` and the README.
 
+pub mod bench;
 pub mod control;
 pub mod model;
 pub mod report;
@@ -11,6 +12,7 @@ pub mod score;
 pub mod seed;
 pub mod toml_reader;
 pub mod sim;
+pub mod trajopt;
 
 /// State `x = [q1, q2, q̇1, q̇2]` (rad, rad, rad/s, rad/s); angles are never wrapped in the plant.
 pub type State = nalgebra::Vector4<f64>;

@@ -41,8 +41,8 @@ impl<'a> TableReader<'a> {
 
     /// The full dotted key name for messages.
     pub fn key_name(&self, key: &str) -> String {
-        if self.prefix.is_empty() {
-            key.to_string()
+        if self.prefix.is_empty() || key.is_empty() {
+            format!("{}{key}", self.prefix)
         } else {
             format!("{}.{key}", self.prefix)
         }
@@ -55,6 +55,11 @@ impl<'a> TableReader<'a> {
     fn get(&mut self, key: &str) -> Option<&'a toml::Value> {
         self.used.insert(key.to_string());
         self.table.get(key)
+    }
+
+    /// The raw value at `key`, marking it as read.
+    pub fn raw(&mut self, key: &str) -> Option<&'a toml::Value> {
+        self.get(key)
     }
 
     pub fn has(&self, key: &str) -> bool {

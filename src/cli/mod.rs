@@ -1,6 +1,12 @@
 //! Argument parsing and wiring only; all logic lives in the library.
 
+mod check;
+mod report_outputs;
+mod roa;
+mod run;
+mod score;
 mod simulate;
+mod trajopt;
 
 use std::process::ExitCode;
 
@@ -16,13 +22,28 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Run a scenario: every run in parallel, then Parquet results, scores, tables and plots.
+    Run(run::Args),
+    /// Compare scores with a baseline: exit 1 if any score dropped or is missing.
+    Check(check::Args),
+    /// Recompute scores, tables and plots from a runs.parquet, without simulating.
+    Score(score::Args),
     /// Run one simulation, write its trace, print the v1/v2 success and the swing-up time.
     Simulate(simulate::Args),
+    /// Optimise a swing-up trajectory with iLQR; write it (reference CSV format) and its provenance.
+    Trajopt(trajopt::Args),
+    /// Estimate the region of attraction ρ of an LQR controller by closed-loop simulation.
+    Roa(roa::Args),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
+        Command::Run(args) => run::run(args),
+        Command::Check(args) => check::run(args),
+        Command::Score(args) => score::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Trajopt(args) => trajopt::run(args),
+        Command::Roa(args) => roa::run(args),
     }
 }
 

@@ -3,13 +3,28 @@
 //! A controller is two things: a [`ControllerSpec`] (immutable, `Sync`, loaded once from TOML
 //! with its artifacts) and a [`Controller`] built fresh for every run (per-run state and RNG).
 
+pub mod combined;
 mod filter;
 mod load;
+mod load_classical;
+pub mod lqr;
 mod replay;
+pub mod riccati;
+pub mod roa;
+pub mod trajectory;
+pub mod tvlqr;
+pub mod pcw_polynomial;
 mod zero;
 
 pub use filter::{Filter, FilterSpec};
-pub use load::{controller_name, load_controller, ControllerError, DesignContext, LoadedController};
+pub use combined::{Combined, CombinedSpec, Condition, ErrorWrap, Region};
+pub use load::{
+    build_spec, controller_name, load_controller, load_lqr, read_child, BuiltSpec, ControllerError, DesignContext,
+    LoadedController, CONTROLLER_TYPES,
+};
+pub use lqr::{LqrSpec, LqrWeights};
+pub use trajectory::Trajectory;
+pub use tvlqr::{TvlqrSpec, TvlqrWeights};
 pub use replay::{ReplaySpec, TorqueTable};
 pub use zero::ZeroSpec;
 

@@ -7,6 +7,7 @@ mod criterion_plot;
 mod labels;
 mod leaderboard_md;
 mod report_set;
+mod runs_table;
 mod svg;
 mod trace_file;
 
@@ -21,3 +22,4 @@ pub use labels::{criterion_axis, criterion_column, criterion_short, criterion_ti
 pub use leaderboard_md::{leaderboard_markdown, write_leaderboard_md, ControllerInfo, ControllerInfos};
 pub use report_set::write_report;
 pub use trace_file::{trace_dataframe, write_trace, write_trace_csv, TRACE_COLUMNS};
+pub use runs_table::{read_parquet, timings_dataframe, traces_dataframe, write_parquet};
