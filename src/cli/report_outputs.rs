@@ -5,7 +5,7 @@ use std::path::Path;
 use polars::prelude::DataFrame;
 
 use dpbench::bench::Scenario;
-use dpbench::report::{write_leaderboard_md, ControllerInfo, ControllerInfos};
+use dpbench::report::{ControllerInfo, ControllerInfos};
 use dpbench::score::Weights;
 
 /// Username and description of every controller of a scenario.
@@ -19,6 +19,6 @@ pub fn controller_infos(s: &Scenario) -> ControllerInfos {
 
 /// Write `leaderboard.md` and the SVG plots into `dir`.
 pub fn write_report(dir: &Path, scores: &DataFrame, runs: &DataFrame, weights: &Weights, infos: &ControllerInfos) -> anyhow::Result<()> {
-    write_leaderboard_md(dir, scores, runs, weights, infos)?;
+    dpbench::report::write_report(dir, scores, runs, weights, infos)?;
     Ok(())
 }
