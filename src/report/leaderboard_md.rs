@@ -29,6 +29,10 @@ pub struct ControllerInfo {
 /// Controller name → its info. A controller without an entry gets empty cells.
 pub type ControllerInfos = BTreeMap<String, ControllerInfo>;
 
+/// A swing-up time at or below this (s) means the pendulum was up from the first examined rows: the
+/// run started upright (e.g. a stabilisation scenario), which the performance table must say.
+const STARTS_UP_S: f64 = 0.01;
+
 /// A markdown table under construction.
 struct Table {
     header: Vec<String>,
@@ -144,6 +148,10 @@ fn performance_section(out: &mut String, robot: &str, nominal: &[&NominalRun], s
         match (&n.failure_reason, p.swingup_success) {
             (Some(reason), _) => notes.push(format!("`{k}` diverged: {}; its RealAI score is 0.", cell(reason))),
             (None, false) => notes.push(format!("`{k}` did not swing up (end effector not above 0.9 (l1 + l2) through the end of the run); its RealAI score is 0.")),
+            (None, true) if p.get(PerformanceMetric::SwingupTime) <= STARTS_UP_S => notes.push(format!(
+                "`{k}` is up from the start (swing-up time {:.3} s): the run starts in the upright region, so its swing-up metrics and RealAI score measure holding the pendulum up, not swinging it up.",
+                p.get(PerformanceMetric::SwingupTime)
+            )),
             (None, true) => {}
         }
     }
@@ -250,6 +258,15 @@ mod tests {
         assert_eq!(lines[at + 4], "| 3 | lqr |  | 0/1 | — | 10.00 | 5.00 | 8.00 | 2.00 | 0.020 | 100.00 | 0.000 |  |");
         assert!(md.contains("`lqr` did not swing up"));
         assert!(md.contains("### Combined") && md.contains("| Combined Score |"));
+        assert!(!md.contains("up from the start"));
+    }
+
+    #[test]
+    fn a_run_that_starts_upright_is_flagged() {
+        let runs = runs(vec![RunRow { metrics: metrics(0.002), ..run("lqr", "nominal", "nominal", 0, 0, true) }]);
+        let scores = score_runs(&runs, &Weights::v1()).unwrap();
+        let md = leaderboard_markdown(&ScoreTable::from_frame(&scores).unwrap(), &nominal_runs(&runs).unwrap(), &Weights::v1(), &ControllerInfos::new());
+        assert!(md.contains("`lqr` is up from the start (swing-up time 0.002 s)"), "{md}");
     }
 
     #[test]
