@@ -7,14 +7,14 @@
 //! is the last time stamp or +∞ there, not a swing-up time), a non-finite metric (diverged run)
 //! "—", and a note under the table says why. Ties keep the controllers' name order.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use polars::prelude::DataFrame;
 
-use super::labels::{criterion_column, robot_title};
+use super::labels::{criterion_column, criterion_short, robot_title};
 use super::write_atomic;
 use crate::score::{nominal_runs, NominalRun, PerformanceMetric, ScoreTable, Weights, CRITERIA};
 
@@ -84,6 +84,33 @@ fn ranked<'a>(controllers: &[&'a str], score: impl Fn(&str) -> Option<f64>) -> V
     out
 }
 
+/// SVG file names present next to the leaderboard, which it links to.
+pub type Figures = BTreeSet<String>;
+
+/// A relative markdown link target (spaces escaped).
+fn target(file: &str) -> String {
+    file.replace(' ', "%20")
+}
+
+/// The robustness bar chart as an image and links to the criterion plots, for those that exist.
+fn figures_section(out: &mut String, robot: &str, figures: &Figures) {
+    let chart = format!("robustness_{robot}.svg");
+    if figures.contains(&chart) {
+        writeln!(out, "![{} robustness]({})
+", robot_title(robot), target(&chart)).unwrap();
+    }
+    let links: Vec<String> = CRITERIA
+        .iter()
+        .filter_map(|c| {
+            let f = format!("criterion_{robot}_{c}.svg");
+            figures.contains(&f).then(|| format!("[{}]({})", criterion_short(c), target(&f)))
+        })
+        .collect();
+    if !links.is_empty() {
+        writeln!(out, "Success against the varied value: {}.\n", links.join(" · ")).unwrap();
+    }
+}
+
 fn info<'a>(infos: &'a ControllerInfos, controller: &str) -> (String, String) {
     infos.get(controller).map_or((String::new(), String::new()), |i: &'a ControllerInfo| (cell(&i.description), cell(&i.username)))
 }
@@ -118,7 +145,7 @@ fn robustness_section(out: &mut String, robot: &str, scores: &ScoreTable, weight
     out.push('\n');
 }
 
-fn performance_section(out: &mut String, robot: &str, nominal: &[&NominalRun], scores: &ScoreTable, weights: &Weights, infos: &ControllerInfos) {
+fn performance_section(out: &mut String, robot: &str, nominal: &[&NominalRun], scores: &ScoreTable, weights: &Weights, infos: &ControllerInfos, figures: &Figures) {
     if nominal.is_empty() {
         return;
     }
@@ -129,6 +156,11 @@ fn performance_section(out: &mut String, robot: &str, nominal: &[&NominalRun], s
     let mut columns = vec![("Rank", true), ("Controller", false), ("Short Controller Description", false), ("Swingup Success", true)];
     columns.extend(metrics.iter().map(|m| (m.label(), true)));
     columns.extend([("RealAI Score", true), ("Username", false)]);
+    let series = |k: &str| format!("timeseries_{robot}_{k}.svg");
+    let linked = nominal.iter().any(|n| figures.contains(&series(&n.controller)));
+    if linked {
+        columns.push(("Data", false));
+    }
     let mut table = Table::new(&columns);
     let names: Vec<&str> = nominal.iter().map(|n| n.controller.as_str()).collect();
     let realai = |k: &str| scores.get(robot, k, "realai");
@@ -144,6 +176,9 @@ fn performance_section(out: &mut String, robot: &str, nominal: &[&NominalRun], s
             row.push(fixed(shown, m.decimals()));
         }
         row.extend([fixed(realai(k), 3), username]);
+        if linked {
+            row.push(if figures.contains(&series(k)) { format!("[time series]({})", target(&series(k))) } else { String::new() });
+        }
         table.rows.push(row);
         match (&n.failure_reason, p.swingup_success) {
             (Some(reason), _) => notes.push(format!("`{k}` diverged: {}; its RealAI score is 0.", cell(reason))),
@@ -186,8 +221,14 @@ fn combined_section(out: &mut String, robot: &str, scores: &ScoreTable, infos: &
 }
 
 /// The leaderboard as markdown: a section per robot (sorted by name), each with the robustness,
-/// performance and combined tables that have data.
+/// performance and combined tables that have data. No figures are linked.
 pub fn leaderboard_markdown(scores: &ScoreTable, nominal: &[NominalRun], weights: &Weights, infos: &ControllerInfos) -> String {
+    leaderboard_markdown_linked(scores, nominal, weights, infos, &Figures::new())
+}
+
+/// [`leaderboard_markdown`], showing the robustness bar chart and linking the criterion plots and
+/// time series among `figures` (file names relative to the leaderboard).
+pub fn leaderboard_markdown_linked(scores: &ScoreTable, nominal: &[NominalRun], weights: &Weights, infos: &ControllerInfos, figures: &Figures) -> String {
     let mut out = String::new();
     writeln!(out, "# Leaderboard: {} (score version {})\n", cell(&scores.scenario), weights.version).unwrap();
     let mut robots: Vec<&str> = scores.scores.keys().map(String::as_str).collect();
@@ -197,8 +238,9 @@ pub fn leaderboard_markdown(scores: &ScoreTable, nominal: &[NominalRun], weights
     for robot in robots {
         writeln!(out, "## {}\n", robot_title(robot)).unwrap();
         robustness_section(&mut out, robot, scores, weights, infos);
+        figures_section(&mut out, robot, figures);
         let nominal: Vec<&NominalRun> = nominal.iter().filter(|n| n.robot == robot).collect();
-        performance_section(&mut out, robot, &nominal, scores, weights, infos);
+        performance_section(&mut out, robot, &nominal, scores, weights, infos, figures);
         combined_section(&mut out, robot, scores, infos);
     }
     while out.ends_with("\n\n") {
@@ -207,15 +249,21 @@ pub fn leaderboard_markdown(scores: &ScoreTable, nominal: &[NominalRun], weights
     out
 }
 
-/// Write `dir/leaderboard.md` atomically from the scores and run tables; returns its path.
+/// Write `dir/leaderboard.md` atomically from the scores and run tables; returns its path. The SVG
+/// files already in `dir` with the names of `docs/formats.md` are shown or linked, so write the plots
+/// first.
 pub fn write_leaderboard_md(dir: &Path, scores: &DataFrame, runs: &DataFrame, weights: &Weights, infos: &ControllerInfos) -> Result<PathBuf> {
     let table = ScoreTable::from_frame(scores)?;
     if !table.version.is_empty() && table.version != weights.version.name() {
         anyhow::bail!("scores table: version `{}` does not match the {} weights the leaderboard is rendered with", table.version, weights.version);
     }
     let nominal = nominal_runs(runs)?;
+    let figures: Figures = match std::fs::read_dir(dir) {
+        Ok(entries) => entries.filter_map(|e| e.ok()?.file_name().into_string().ok()).filter(|n| n.ends_with(".svg")).collect(),
+        Err(_) => Figures::new(),
+    };
     let path = dir.join("leaderboard.md");
-    write_atomic(&path, leaderboard_markdown(&table, &nominal, weights, infos).as_bytes())?;
+    write_atomic(&path, leaderboard_markdown_linked(&table, &nominal, weights, infos, &figures).as_bytes())?;
     Ok(path)
 }
 
@@ -259,6 +307,23 @@ mod tests {
         assert!(md.contains("`lqr` did not swing up"));
         assert!(md.contains("### Combined") && md.contains("| Combined Score |"));
         assert!(!md.contains("up from the start"));
+    }
+
+    #[test]
+    fn existing_figures_are_shown_and_linked() {
+        let (scores, runs) = fixture();
+        let dir = tempfile::tempdir().unwrap();
+        for f in ["robustness_acrobot.svg", "criterion_acrobot_delay.svg", "timeseries_acrobot_lqr.svg"] {
+            std::fs::write(dir.path().join(f), "<svg/>").unwrap();
+        }
+        let md = std::fs::read_to_string(write_leaderboard_md(dir.path(), &scores, &runs, &Weights::v1(), &ControllerInfos::new()).unwrap()).unwrap();
+        assert!(md.contains("![Acrobot robustness](robustness_acrobot.svg)"), "{md}");
+        assert!(md.contains("Success against the varied value: [time delay](criterion_acrobot_delay.svg)."));
+        assert!(md.contains("| RealAI Score | Username | Data |"));
+        assert!(md.contains("| 0.000 |  | [time series](timeseries_acrobot_lqr.svg) |"), "{md}");
+        // without the files: no image, no links, no Data column
+        let plain = leaderboard_markdown(&ScoreTable::from_frame(&scores).unwrap(), &nominal_runs(&runs).unwrap(), &Weights::v1(), &ControllerInfos::new());
+        assert!(!plain.contains("](") && !plain.contains("| Data |"));
     }
 
     #[test]

@@ -13,9 +13,10 @@ use crate::score::Weights;
 /// Write the leaderboard and the SVG plots of `scores` and `runs` into `dir`; returns the paths
 /// written, leaderboard first.
 pub fn write_report(dir: &Path, scores: &DataFrame, runs: &DataFrame, weights: &Weights, infos: &ControllerInfos) -> Result<Vec<PathBuf>> {
-    let mut written = vec![write_leaderboard_md(dir, scores, runs, weights, infos)?];
-    written.extend(write_robustness_bar_charts(dir, scores)?);
+    let mut written = write_robustness_bar_charts(dir, scores)?;
     written.extend(write_criterion_plots(dir, runs)?);
+    // last, so it links the figures (and any time series already in `dir`)
+    written.insert(0, write_leaderboard_md(dir, scores, runs, weights, infos)?);
     Ok(written)
 }
 
@@ -38,5 +39,7 @@ mod tests {
         let names: Vec<String> = written.iter().map(|p| p.file_name().unwrap().to_string_lossy().into()).collect();
         assert_eq!(names, ["leaderboard.md", "robustness_acrobot.svg", "criterion_acrobot_delay.svg"]);
         assert!(written.iter().all(|p| p.starts_with(dir.path()) && p.exists()));
+        let md = std::fs::read_to_string(&written[0]).unwrap();
+        assert!(md.contains("![Acrobot robustness](robustness_acrobot.svg)"));
     }
 }
