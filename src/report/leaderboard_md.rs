@@ -92,15 +92,19 @@ fn target(file: &str) -> String {
     file.replace(' ', "%20")
 }
 
-/// The robustness bar chart as an image and links to the criterion plots, for those that exist.
-fn figures_section(out: &mut String, robot: &str, figures: &Figures) {
+/// The robustness bar chart as an image and links to the criterion plots, for those that exist
+/// and belong to criteria with scores (a stale file of an earlier run is not linked).
+fn figures_section(out: &mut String, robot: &str, scores: &ScoreTable, figures: &Figures) {
+    let controllers = scores.controllers(robot);
+    let ran = |c: &str| controllers.iter().any(|k| scores.get(robot, k, c).is_some());
     let chart = format!("robustness_{robot}.svg");
-    if figures.contains(&chart) {
+    if figures.contains(&chart) && CRITERIA.iter().any(|c| ran(c)) {
         writeln!(out, "![{} robustness]({})
 ", robot_title(robot), target(&chart)).unwrap();
     }
     let links: Vec<String> = CRITERIA
         .iter()
+        .filter(|c| ran(c))
         .filter_map(|c| {
             let f = format!("criterion_{robot}_{c}.svg");
             figures.contains(&f).then(|| format!("[{}]({})", criterion_short(c), target(&f)))
@@ -238,7 +242,7 @@ pub fn leaderboard_markdown_linked(scores: &ScoreTable, nominal: &[NominalRun], 
     for robot in robots {
         writeln!(out, "## {}\n", robot_title(robot)).unwrap();
         robustness_section(&mut out, robot, scores, weights, infos);
-        figures_section(&mut out, robot, figures);
+        figures_section(&mut out, robot, scores, figures);
         let nominal: Vec<&NominalRun> = nominal.iter().filter(|n| n.robot == robot).collect();
         performance_section(&mut out, robot, &nominal, scores, weights, infos, figures);
         combined_section(&mut out, robot, scores, infos);
@@ -313,12 +317,13 @@ mod tests {
     fn existing_figures_are_shown_and_linked() {
         let (scores, runs) = fixture();
         let dir = tempfile::tempdir().unwrap();
-        for f in ["robustness_acrobot.svg", "criterion_acrobot_delay.svg", "timeseries_acrobot_lqr.svg"] {
+        for f in ["robustness_acrobot.svg", "criterion_acrobot_delay.svg", "criterion_acrobot_model.svg", "timeseries_acrobot_lqr.svg"] {
             std::fs::write(dir.path().join(f), "<svg/>").unwrap();
         }
         let md = std::fs::read_to_string(write_leaderboard_md(dir.path(), &scores, &runs, &Weights::v1(), &ControllerInfos::new()).unwrap()).unwrap();
         assert!(md.contains("![Acrobot robustness](robustness_acrobot.svg)"), "{md}");
-        assert!(md.contains("Success against the varied value: [time delay](criterion_acrobot_delay.svg)."));
+        // the model figure is stale (model did not run): not linked
+        assert!(md.contains("Success against the varied value: [time delay](criterion_acrobot_delay.svg)."), "{md}");
         assert!(md.contains("| RealAI Score | Username | Data |"));
         assert!(md.contains("| 0.000 |  | [time series](timeseries_acrobot_lqr.svg) |"), "{md}");
         // without the files: no image, no links, no Data column
