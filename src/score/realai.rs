@@ -218,6 +218,24 @@ mod tests {
     }
 
     #[test]
+    fn v1_reproduces_the_published_pendubot_hardware_rows() {
+        // pendubot real_hardware_v1 leaderboard.csv (spec §6.1), v1 formula with the simulation-v1
+        // weights: metrics of the best experiment → Best RealAI Score. The metrics are published with
+        // 2–3 decimals; their rounding moves the score by at most ≈ 3e-4, the score's own rounding
+        // by 5e-4, hence the tolerance.
+        let rows = [
+            ([1.37, 11.66, 4.99, 3.72, 8.93, 0.54, 84.61], 0.843),
+            ([4.12, 34.02, 5.0, 19.06, 51.88, 0.643, 242.34], 0.695),
+            ([0.67, 37.12, 5.0, 24.87, 78.7, 0.774, 114.04], 0.767),
+        ];
+        for (values, published) in rows {
+            let s = RealAiWeights::v1().score(&perf(true, values));
+            assert!((s - published).abs() < 8e-4, "{s} vs {published}");
+            assert_eq!(format!("{s:.3}"), format!("{published:.3}"));
+        }
+    }
+
+    #[test]
     fn v2_ignores_zero_weight_metrics_and_stays_in_unit_interval() {
         let w = RealAiWeights::v2();
         let a = w.score(&perf(true, [4.0, 10.0, 1.0, 1.0, 2.0, 0.02, 100.0]));
