@@ -38,6 +38,9 @@ fn smoke_run_writes_leaderboard_and_plots_and_score_rewrites_them() {
     let md = std::fs::read_to_string(out.join("leaderboard.md")).unwrap();
     assert!(md.contains("![Acrobot robustness](robustness_acrobot.svg)"), "{md}");
     assert!(md.contains("[model](criterion_pendubot_model.svg)"), "{md}");
+    // the nominal time series are written before the leaderboard, which links them
+    assert!(names.contains(&"timeseries_acrobot_tvlqr.svg".to_string()), "{names:?}");
+    assert!(md.contains("| [time series](timeseries_acrobot_tvlqr.svg) |"), "{md}");
 
     // `dpbench score` recomputes the same report from runs.parquet alone
     let rescored = dir.path().join("rescored");

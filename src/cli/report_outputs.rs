@@ -17,8 +17,15 @@ pub fn controller_infos(s: &Scenario) -> ControllerInfos {
         .collect()
 }
 
-/// Write `leaderboard.md` and the SVG plots into `dir`.
-pub fn write_report(dir: &Path, scores: &DataFrame, runs: &DataFrame, weights: &Weights, infos: &ControllerInfos) -> anyhow::Result<()> {
-    dpbench::report::write_report(dir, scores, runs, weights, infos)?;
+/// Write `leaderboard.md` and the SVG plots into `dir` (time series only when traces are given).
+pub fn write_report(
+    dir: &Path,
+    scores: &DataFrame,
+    runs: &DataFrame,
+    traces: Option<&DataFrame>,
+    weights: &Weights,
+    infos: &ControllerInfos,
+) -> anyhow::Result<()> {
+    dpbench::report::write_report(dir, scores, runs, traces, weights, infos)?;
     Ok(())
 }

@@ -1,20 +1,30 @@
-//! All report outputs of a scenario at once: `leaderboard.md`, the robustness bar charts and the
-//! criterion plots, each written atomically into one directory. (Time series plots and the
-//! Parquet tables are written by their own writers.)
+//! All report outputs of a scenario at once: the robustness bar charts, the criterion plots, the
+//! nominal time series (when traces are given) and `leaderboard.md`, each written atomically into
+//! one directory. (The Parquet tables are written by their own writers.)
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use polars::prelude::DataFrame;
 
-use super::{write_criterion_plots, write_leaderboard_md, write_robustness_bar_charts, ControllerInfos};
+use super::{write_criterion_plots, write_leaderboard_md, write_robustness_bar_charts, write_timeseries_plots, ControllerInfos};
 use crate::score::Weights;
 
-/// Write the leaderboard and the SVG plots of `scores` and `runs` into `dir`; returns the paths
-/// written, leaderboard first.
-pub fn write_report(dir: &Path, scores: &DataFrame, runs: &DataFrame, weights: &Weights, infos: &ControllerInfos) -> Result<Vec<PathBuf>> {
+/// Write the leaderboard and the SVG plots of `scores`, `runs` and (optionally) the nominal
+/// `traces` into `dir`; returns the paths written, leaderboard first.
+pub fn write_report(
+    dir: &Path,
+    scores: &DataFrame,
+    runs: &DataFrame,
+    traces: Option<&DataFrame>,
+    weights: &Weights,
+    infos: &ControllerInfos,
+) -> Result<Vec<PathBuf>> {
     let mut written = write_robustness_bar_charts(dir, scores)?;
     written.extend(write_criterion_plots(dir, runs)?);
+    if let Some(traces) = traces {
+        written.extend(write_timeseries_plots(dir, runs, traces)?);
+    }
     // last, so it links the figures (and any time series already in `dir`)
     written.insert(0, write_leaderboard_md(dir, scores, runs, weights, infos)?);
     Ok(written)
@@ -35,7 +45,7 @@ mod tests {
         let runs = runs(rows);
         let scores = score_runs(&runs, &Weights::v1()).unwrap();
         let dir = tempfile::tempdir().unwrap();
-        let written = write_report(dir.path(), &scores, &runs, &Weights::v1(), &ControllerInfos::new()).unwrap();
+        let written = write_report(dir.path(), &scores, &runs, None, &Weights::v1(), &ControllerInfos::new()).unwrap();
         let names: Vec<String> = written.iter().map(|p| p.file_name().unwrap().to_string_lossy().into()).collect();
         assert_eq!(names, ["leaderboard.md", "robustness_acrobot.svg", "criterion_acrobot_delay.svg"]);
         assert!(written.iter().all(|p| p.starts_with(dir.path()) && p.exists()));
