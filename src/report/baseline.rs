@@ -186,7 +186,7 @@ pub fn render_differences(differences: &[Difference], tolerance: f64) -> String 
             d.score.clone(),
             num(d.baseline),
             num(d.current),
-            d.delta().map_or("—".to_string(), |v| format!("{v:+.3e}")),
+            d.delta().map_or("—".to_string(), |v| if v.abs() >= 1e-4 { format!("{v:+.6}") } else { format!("{v:+.3e}") }),
             d.status.name().to_string(),
         ]);
     }
@@ -280,7 +280,8 @@ mod tests {
         let text = render_differences(&diffs, 1e-9);
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines[0].split_whitespace().collect::<Vec<_>>(), ["robot", "controller", "score", "baseline", "current", "delta", "status"]);
-        assert!(lines[1].contains("0.800000") && lines[1].contains("0.750000") && lines[1].ends_with("REGRESSION"), "{text}");
+        assert!(lines[1].contains("0.800000") && lines[1].contains("0.750000") && lines[1].contains("-0.050000"), "{text}");
+        assert!(lines[1].ends_with("REGRESSION"), "{text}");
         assert!(lines[2].contains("tvlqr") && lines[2].ends_with("MISSING"));
         assert!(lines.last().unwrap().starts_with("FAILED: 5 scores compared"));
         // a looser tolerance forgives the 0.05 drop, not the missing row
