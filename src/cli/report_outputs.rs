@@ -5,9 +5,7 @@ use std::path::Path;
 use polars::prelude::DataFrame;
 
 use dpbench::bench::Scenario;
-use dpbench::report::{
-    write_criterion_plots, write_leaderboard_md, write_robustness_bar_charts, write_timeseries_plots, ControllerInfo, ControllerInfos,
-};
+use dpbench::report::{ControllerInfo, ControllerInfos};
 use dpbench::score::Weights;
 
 /// Username and description of every controller of a scenario.
@@ -28,11 +26,6 @@ pub fn write_report(
     weights: &Weights,
     infos: &ControllerInfos,
 ) -> anyhow::Result<()> {
-    write_leaderboard_md(dir, scores, runs, weights, infos)?;
-    write_robustness_bar_charts(dir, scores)?;
-    write_criterion_plots(dir, runs)?;
-    if let Some(traces) = traces {
-        write_timeseries_plots(dir, runs, traces)?;
-    }
+    dpbench::report::write_report(dir, scores, runs, traces, weights, infos)?;
     Ok(())
 }

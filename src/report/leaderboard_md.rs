@@ -7,14 +7,14 @@
 //! is the last time stamp or +∞ there, not a swing-up time), a non-finite metric (diverged run)
 //! "—", and a note under the table says why. Ties keep the controllers' name order.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use polars::prelude::DataFrame;
 
-use super::labels::{criterion_column, robot_title};
+use super::labels::{criterion_column, criterion_short, robot_title};
 use super::write_atomic;
 use crate::score::{nominal_runs, NominalRun, PerformanceMetric, ScoreTable, Weights, CRITERIA};
 
@@ -28,6 +28,10 @@ pub struct ControllerInfo {
 
 /// Controller name → its info. A controller without an entry gets empty cells.
 pub type ControllerInfos = BTreeMap<String, ControllerInfo>;
+
+/// A swing-up time at or below this (s) means the pendulum was up from the first examined rows: the
+/// run started upright (e.g. a stabilisation scenario), which the performance table must say.
+const STARTS_UP_S: f64 = 0.01;
 
 /// A markdown table under construction.
 struct Table {
@@ -80,6 +84,37 @@ fn ranked<'a>(controllers: &[&'a str], score: impl Fn(&str) -> Option<f64>) -> V
     out
 }
 
+/// SVG file names present next to the leaderboard, which it links to.
+pub type Figures = BTreeSet<String>;
+
+/// A relative markdown link target (spaces escaped).
+fn target(file: &str) -> String {
+    file.replace(' ', "%20")
+}
+
+/// The robustness bar chart as an image and links to the criterion plots, for those that exist
+/// and belong to criteria with scores (a stale file of an earlier run is not linked).
+fn figures_section(out: &mut String, robot: &str, scores: &ScoreTable, figures: &Figures) {
+    let controllers = scores.controllers(robot);
+    let ran = |c: &str| controllers.iter().any(|k| scores.get(robot, k, c).is_some());
+    let chart = format!("robustness_{robot}.svg");
+    if figures.contains(&chart) && CRITERIA.iter().any(|c| ran(c)) {
+        writeln!(out, "![{} robustness]({})
+", robot_title(robot), target(&chart)).unwrap();
+    }
+    let links: Vec<String> = CRITERIA
+        .iter()
+        .filter(|c| ran(c))
+        .filter_map(|c| {
+            let f = format!("criterion_{robot}_{c}.svg");
+            figures.contains(&f).then(|| format!("[{}]({})", criterion_short(c), target(&f)))
+        })
+        .collect();
+    if !links.is_empty() {
+        writeln!(out, "Success against the varied value: {}.\n", links.join(" · ")).unwrap();
+    }
+}
+
 fn info<'a>(infos: &'a ControllerInfos, controller: &str) -> (String, String) {
     infos.get(controller).map_or((String::new(), String::new()), |i: &'a ControllerInfo| (cell(&i.description), cell(&i.username)))
 }
@@ -114,7 +149,7 @@ fn robustness_section(out: &mut String, robot: &str, scores: &ScoreTable, weight
     out.push('\n');
 }
 
-fn performance_section(out: &mut String, robot: &str, nominal: &[&NominalRun], scores: &ScoreTable, weights: &Weights, infos: &ControllerInfos) {
+fn performance_section(out: &mut String, robot: &str, nominal: &[&NominalRun], scores: &ScoreTable, weights: &Weights, infos: &ControllerInfos, figures: &Figures) {
     if nominal.is_empty() {
         return;
     }
@@ -125,6 +160,11 @@ fn performance_section(out: &mut String, robot: &str, nominal: &[&NominalRun], s
     let mut columns = vec![("Rank", true), ("Controller", false), ("Short Controller Description", false), ("Swingup Success", true)];
     columns.extend(metrics.iter().map(|m| (m.label(), true)));
     columns.extend([("RealAI Score", true), ("Username", false)]);
+    let series = |k: &str| format!("timeseries_{robot}_{k}.svg");
+    let linked = nominal.iter().any(|n| figures.contains(&series(&n.controller)));
+    if linked {
+        columns.push(("Data", false));
+    }
     let mut table = Table::new(&columns);
     let names: Vec<&str> = nominal.iter().map(|n| n.controller.as_str()).collect();
     let realai = |k: &str| scores.get(robot, k, "realai");
@@ -140,10 +180,17 @@ fn performance_section(out: &mut String, robot: &str, nominal: &[&NominalRun], s
             row.push(fixed(shown, m.decimals()));
         }
         row.extend([fixed(realai(k), 3), username]);
+        if linked {
+            row.push(if figures.contains(&series(k)) { format!("[time series]({})", target(&series(k))) } else { String::new() });
+        }
         table.rows.push(row);
         match (&n.failure_reason, p.swingup_success) {
             (Some(reason), _) => notes.push(format!("`{k}` diverged: {}; its RealAI score is 0.", cell(reason))),
             (None, false) => notes.push(format!("`{k}` did not swing up (end effector not above 0.9 (l1 + l2) through the end of the run); its RealAI score is 0.")),
+            (None, true) if p.get(PerformanceMetric::SwingupTime) <= STARTS_UP_S => notes.push(format!(
+                "`{k}` is up from the start (swing-up time {:.3} s): the run starts in the upright region, so its swing-up metrics and RealAI score measure holding the pendulum up, not swinging it up.",
+                p.get(PerformanceMetric::SwingupTime)
+            )),
             (None, true) => {}
         }
     }
@@ -178,8 +225,14 @@ fn combined_section(out: &mut String, robot: &str, scores: &ScoreTable, infos: &
 }
 
 /// The leaderboard as markdown: a section per robot (sorted by name), each with the robustness,
-/// performance and combined tables that have data.
+/// performance and combined tables that have data. No figures are linked.
 pub fn leaderboard_markdown(scores: &ScoreTable, nominal: &[NominalRun], weights: &Weights, infos: &ControllerInfos) -> String {
+    leaderboard_markdown_linked(scores, nominal, weights, infos, &Figures::new())
+}
+
+/// [`leaderboard_markdown`], showing the robustness bar chart and linking the criterion plots and
+/// time series among `figures` (file names relative to the leaderboard).
+pub fn leaderboard_markdown_linked(scores: &ScoreTable, nominal: &[NominalRun], weights: &Weights, infos: &ControllerInfos, figures: &Figures) -> String {
     let mut out = String::new();
     writeln!(out, "# Leaderboard: {} (score version {})\n", cell(&scores.scenario), weights.version).unwrap();
     let mut robots: Vec<&str> = scores.scores.keys().map(String::as_str).collect();
@@ -189,8 +242,9 @@ pub fn leaderboard_markdown(scores: &ScoreTable, nominal: &[NominalRun], weights
     for robot in robots {
         writeln!(out, "## {}\n", robot_title(robot)).unwrap();
         robustness_section(&mut out, robot, scores, weights, infos);
+        figures_section(&mut out, robot, scores, figures);
         let nominal: Vec<&NominalRun> = nominal.iter().filter(|n| n.robot == robot).collect();
-        performance_section(&mut out, robot, &nominal, scores, weights, infos);
+        performance_section(&mut out, robot, &nominal, scores, weights, infos, figures);
         combined_section(&mut out, robot, scores, infos);
     }
     while out.ends_with("\n\n") {
@@ -199,12 +253,21 @@ pub fn leaderboard_markdown(scores: &ScoreTable, nominal: &[NominalRun], weights
     out
 }
 
-/// Write `dir/leaderboard.md` atomically from the scores and run tables; returns its path.
+/// Write `dir/leaderboard.md` atomically from the scores and run tables; returns its path. The SVG
+/// files already in `dir` with the names of `docs/formats.md` are shown or linked, so write the plots
+/// first.
 pub fn write_leaderboard_md(dir: &Path, scores: &DataFrame, runs: &DataFrame, weights: &Weights, infos: &ControllerInfos) -> Result<PathBuf> {
     let table = ScoreTable::from_frame(scores)?;
+    if !table.version.is_empty() && table.version != weights.version.name() {
+        anyhow::bail!("scores table: version `{}` does not match the {} weights the leaderboard is rendered with", table.version, weights.version);
+    }
     let nominal = nominal_runs(runs)?;
+    let figures: Figures = match std::fs::read_dir(dir) {
+        Ok(entries) => entries.filter_map(|e| e.ok()?.file_name().into_string().ok()).filter(|n| n.ends_with(".svg")).collect(),
+        Err(_) => Figures::new(),
+    };
     let path = dir.join("leaderboard.md");
-    write_atomic(&path, leaderboard_markdown(&table, &nominal, weights, infos).as_bytes())?;
+    write_atomic(&path, leaderboard_markdown_linked(&table, &nominal, weights, infos, &figures).as_bytes())?;
     Ok(path)
 }
 
@@ -247,6 +310,33 @@ mod tests {
         assert_eq!(lines[at + 4], "| 3 | lqr |  | 0/1 | — | 10.00 | 5.00 | 8.00 | 2.00 | 0.020 | 100.00 | 0.000 |  |");
         assert!(md.contains("`lqr` did not swing up"));
         assert!(md.contains("### Combined") && md.contains("| Combined Score |"));
+        assert!(!md.contains("up from the start"));
+    }
+
+    #[test]
+    fn existing_figures_are_shown_and_linked() {
+        let (scores, runs) = fixture();
+        let dir = tempfile::tempdir().unwrap();
+        for f in ["robustness_acrobot.svg", "criterion_acrobot_delay.svg", "criterion_acrobot_model.svg", "timeseries_acrobot_lqr.svg"] {
+            std::fs::write(dir.path().join(f), "<svg/>").unwrap();
+        }
+        let md = std::fs::read_to_string(write_leaderboard_md(dir.path(), &scores, &runs, &Weights::v1(), &ControllerInfos::new()).unwrap()).unwrap();
+        assert!(md.contains("![Acrobot robustness](robustness_acrobot.svg)"), "{md}");
+        // the model figure is stale (model did not run): not linked
+        assert!(md.contains("Success against the varied value: [time delay](criterion_acrobot_delay.svg)."), "{md}");
+        assert!(md.contains("| RealAI Score | Username | Data |"));
+        assert!(md.contains("| 0.000 |  | [time series](timeseries_acrobot_lqr.svg) |"), "{md}");
+        // without the files: no image, no links, no Data column
+        let plain = leaderboard_markdown(&ScoreTable::from_frame(&scores).unwrap(), &nominal_runs(&runs).unwrap(), &Weights::v1(), &ControllerInfos::new());
+        assert!(!plain.contains("](") && !plain.contains("| Data |"));
+    }
+
+    #[test]
+    fn a_run_that_starts_upright_is_flagged() {
+        let runs = runs(vec![RunRow { metrics: metrics(0.002), ..run("lqr", "nominal", "nominal", 0, 0, true) }]);
+        let scores = score_runs(&runs, &Weights::v1()).unwrap();
+        let md = leaderboard_markdown(&ScoreTable::from_frame(&scores).unwrap(), &nominal_runs(&runs).unwrap(), &Weights::v1(), &ControllerInfos::new());
+        assert!(md.contains("`lqr` is up from the start (swing-up time 0.002 s)"), "{md}");
     }
 
     #[test]
@@ -276,5 +366,7 @@ mod tests {
         assert_eq!(path, dir.path().join("report/leaderboard.md"));
         assert!(std::fs::read_to_string(&path).unwrap().starts_with("# Leaderboard: test"));
         assert_eq!(std::fs::read_dir(dir.path().join("report")).unwrap().count(), 1, "no temporary file left");
+        let e = write_leaderboard_md(dir.path(), &scores, &runs, &Weights::v2(), &ControllerInfos::new()).unwrap_err();
+        assert!(e.to_string().contains("version `v1` does not match the v2 weights"), "{e}");
     }
 }

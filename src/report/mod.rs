@@ -6,6 +6,7 @@ mod baseline;
 mod criterion_plot;
 mod labels;
 mod leaderboard_md;
+mod report_set;
 mod runs_table;
 mod svg;
 pub mod timeseries_plot;
@@ -21,7 +22,8 @@ pub use baseline::{
 };
 pub use criterion_plot::{criterion_curves, criterion_plot_svg, write_criterion_plots, Curve};
 pub use labels::{criterion_axis, criterion_column, criterion_short, criterion_title, robot_title};
-pub use leaderboard_md::{leaderboard_markdown, write_leaderboard_md, ControllerInfo, ControllerInfos};
+pub use leaderboard_md::{leaderboard_markdown, leaderboard_markdown_linked, write_leaderboard_md, ControllerInfo, ControllerInfos, Figures};
+pub use report_set::write_report;
 pub use timeseries_plot::{plot_timeseries, TimeseriesOptions};
 pub use timeseries_outputs::{traces_from_dataframe, write_timeseries_plots};
 pub use trace_read::read_trace_csv;
