@@ -40,7 +40,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     write_parquet(&mut scores, &dir.join("scores.parquet"))?;
     let traces_path = a.runs.with_file_name("traces.parquet");
     let traces = if traces_path.is_file() { Some(read_parquet(&traces_path)?) } else { None };
-    super::report_outputs::write_report(&dir, &scores, &runs, traces.as_ref(), &weights, &infos)?;
+    dpbench::report::write_report(&dir, &scores, &runs, traces.as_ref(), &weights, &infos)?;
     println!("{scores}");
     Ok(ExitCode::SUCCESS)
 }
