@@ -207,6 +207,23 @@ mod tests {
         assert!(qdd.norm() < 1e-12);
     }
 
+    /// The frictionless fast path gives the same bits as evaluating the full right-hand side.
+    #[test]
+    fn fast_path_without_friction_gives_the_same_bits() {
+        let plant = Plant::new(p_c1(), Matrix2::identity());
+        assert!(!plant.has_friction);
+        for k in 0..200 {
+            let s = k as f64 * 0.37;
+            let x = State::new(s.sin() * 3.0, (1.3 * s).cos() * 3.0, 7.0 * (0.7 * s).sin(), -6.0 * (0.3 * s).cos());
+            let u = Torque::new(s.cos(), -s.sin());
+            let full = plant.gravity(&x) + plant.b * u - plant.coriolis_times_qd(&x) - plant.friction(&x);
+            let expect = solve2(&plant.mass_matrix(x[1]), &full);
+            let got = plant.forward_dynamics(&x, &u);
+            assert_eq!(got[0].to_bits(), expect[0].to_bits());
+            assert_eq!(got[1].to_bits(), expect[1].to_bits());
+        }
+    }
+
     #[test]
     fn spec_test_vectors_energy_and_kinematics() {
         let plant = Plant::new(p_c1(), Matrix2::identity());
