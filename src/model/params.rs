@@ -166,8 +166,6 @@ mod tests {
         assert!(error_of(&GOOD.replace("I2 = 0.05", "I2 = \"x\"")).contains("key `I2`: expected a number, found string"));
         assert!(error_of(&format!("{GOOD}mass = 1\n")).contains("key `mass`: unknown key"));
         assert!(error_of("m1 = ").starts_with("bad.toml: not valid TOML"));
-        for line in [error_of(&GOOD.replace("r2 = 0.25", "r2 = 0"))] {
-            assert_eq!(line.lines().count(), 1);
-        }
+        assert_eq!(error_of(&GOOD.replace("r2 = 0.25", "r2 = 0")).lines().count(), 1);
     }
 }

@@ -46,6 +46,7 @@ mod tests {
     use std::f64::consts::FRAC_PI_2;
 
     #[test]
+    #[allow(clippy::approx_constant)] // the spec's printed values
     fn spec_case_30_wrap_top() {
         let w = wrap_top(&State::new(-FRAC_PI_2, 3.0 * FRAC_PI_2, 1.0, -2.0));
         assert_eq!(w, State::new(4.71238898038469, -1.5707963267948966, 1.0, -2.0));

@@ -13,7 +13,7 @@ pub const TRACE_COLUMNS: [&str; 13] =
 /// The 13 columns of a trace as vectors (final row padded with NaN).
 fn columns(trace: &Trace) -> Vec<Vec<f64>> {
     let n = trace.t.len();
-    let mut cols = vec![Vec::with_capacity(n); 13];
+    let mut cols: Vec<Vec<f64>> = (0..13).map(|_| Vec::with_capacity(n)).collect();
     for row in 0..n {
         cols[0].push(trace.t[row]);
         let meas = trace.x_meas.get(row);
