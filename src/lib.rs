@@ -7,6 +7,7 @@
 pub mod control;
 pub mod model;
 pub mod report;
+pub mod rl;
 pub mod seed;
 pub mod toml_reader;
 pub mod sim;

@@ -1,6 +1,7 @@
 //! Argument parsing and wiring only; all logic lives in the library.
 
 mod simulate;
+mod train_sac;
 
 use std::process::ExitCode;
 
@@ -18,11 +19,14 @@ pub struct Cli {
 enum Command {
     /// Run one simulation, write its trace, print the v1/v2 success and the swing-up time.
     Simulate(simulate::Args),
+    /// Train a SAC swing-up policy (writes an SB3-format policy, checkpoints and provenance).
+    TrainSac(train_sac::Args),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
+        Command::TrainSac(args) => train_sac::run(args),
     }
 }
 

@@ -1,0 +1,63 @@
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use dpbench::rl::evaluate::TrainEnvEvaluator;
+use dpbench::rl::train::{checkpoint_key, Progress};
+use dpbench::rl::{checkpoint, train, OutPaths, TrainConfig, TrainState};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Training configuration (`controllers/<robot>/sac_lqr/train.toml`).
+    #[arg(long)]
+    config: PathBuf,
+    /// Seed (overrides the configuration's `seed`).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Output directory: policy.safetensors (best evaluation), last_policy.safetensors,
+    /// checkpoint.safetensors, progress.csv, provenance.toml.
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue from `<out>/checkpoint.safetensors` (same configuration and seed).
+    #[arg(long)]
+    resume: bool,
+}
+
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let cfg = TrainConfig::load(&args.config)?;
+    let seed = args.seed.unwrap_or(cfg.seed);
+    let out = OutPaths { dir: args.out.clone() };
+    std::fs::create_dir_all(&out.dir).with_context(|| format!("could not create {}", out.dir.display()))?;
+    let mut state = TrainState::new(&cfg, seed);
+    if args.resume {
+        checkpoint::load(&out.checkpoint(), &mut state, &checkpoint_key(&cfg, seed))?;
+        eprintln!("resumed from {} at {} steps", out.checkpoint().display(), state.steps);
+    } else if out.checkpoint().exists() {
+        anyhow::bail!("{} exists: pass --resume to continue it, or choose another --out", out.checkpoint().display());
+    }
+    let mut evaluator = TrainEnvEvaluator::new(&cfg, &state.sac.actor);
+    let bar = ProgressBar::new(cfg.total_steps);
+    bar.set_style(ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} steps  {msg}").unwrap());
+    bar.set_position(state.steps);
+    let mut report = |p: &Progress<'_>| {
+        let r = p.state.history.last().unwrap();
+        let line = format!(
+            "{:.0} steps/s, {:.0} updates/s, train return {}, eval return {:.4e}, eval success {:.0}%, alpha {:.3e}",
+            p.steps_per_s,
+            p.updates_per_s,
+            p.train_return.map(|r| format!("{r:.4e}")).unwrap_or_else(|| "-".into()),
+            r.mean_return,
+            100.0 * r.success_rate,
+            p.last.alpha,
+        );
+        bar.set_message(line.clone());
+        bar.suspend(|| eprintln!("[{:>9} steps, {:>7} updates, {:>7.1} s] {line}", p.state.steps, p.state.sac.updates, r.wall_s));
+    };
+    let mut tick = |steps: u64| bar.set_position(steps);
+    train(&cfg, seed, &mut state, &mut evaluator, &out, &mut report, &mut tick)?;
+    bar.finish();
+    eprintln!("wrote {} and {}", out.policy().display(), out.provenance().display());
+    Ok(ExitCode::SUCCESS)
+}

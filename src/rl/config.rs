@@ -1,0 +1,203 @@
+//! `train.toml`: every setting of a SAC training, read strictly (unknown keys are errors).
+//!
+//! ```toml
+//! robot = "pendubot"
+//! model = "../../../scenarios/models/design_A.0_model_2.0_leaderboard.toml"  # relative to this file
+//! seed = 0
+//! total_steps = 3000000      # environment steps (all environments together)
+//! n_envs = 16
+//! learning_starts = 1000     # uniform random actions until this many steps
+//! gradient_steps = 1         # updates per vector step
+//! buffer_size = 1000000
+//! time_limit_terminal = false
+//! eval_interval = 2000       # vector steps between evaluations (also checkpoints)
+//! [env]     dt, torque_max, v_max, episode_steps, reset_noise, reset_velocity_offset
+//! [sac]     hidden, learning_rate, gamma, tau, batch_size, target_entropy
+//! [reward]  q, r, r_line, r_vel, r_lqr, v_thresh, height_links, h_line,
+//!           roa_s (16 numbers, row-major), roa_rho, roa_error, velocity_penalty
+//! [eval]    episodes, t_final
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Matrix4;
+
+use super::env::EnvConfig;
+use super::reward::{RewardConfig, RoaError, VelocityPenalty};
+use super::sac::SacConfig;
+use crate::model::{ModelParams, Robot};
+use crate::toml_reader::{read_table, KeyError, TableReader};
+
+/// Evaluation settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalConfig {
+    /// Deterministic episodes per evaluation: the first from rest, the others from the training
+    /// reset distribution (seeded).
+    pub episodes: usize,
+    /// Length of an evaluation run (s).
+    pub t_final: f64,
+}
+
+/// A whole training configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainConfig {
+    pub path: PathBuf,
+    /// The file's text, stored in checkpoints and provenance.
+    pub text: String,
+    pub robot: Robot,
+    pub model_path: PathBuf,
+    pub seed: u64,
+    pub total_steps: u64,
+    pub n_envs: usize,
+    pub learning_starts: u64,
+    pub gradient_steps: usize,
+    pub buffer_size: usize,
+    pub time_limit_terminal: bool,
+    pub eval_interval: u64,
+    pub env: EnvConfig,
+    pub sac: SacConfig,
+    pub reward: RewardConfig,
+    pub eval: EvalConfig,
+}
+
+fn positive(r: &TableReader<'_>, key: &str, v: f64) -> Result<f64, KeyError> {
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(r.error(key, format!("expected a number > 0, found {v}")))
+    }
+}
+
+fn count(r: &mut TableReader<'_>, key: &str) -> Result<u64, KeyError> {
+    match r.opt_u64(key)? {
+        Some(v) if v > 0 => Ok(v),
+        Some(_) => Err(r.error(key, "expected an integer >= 1")),
+        None => Err(r.error(key, "missing (expected an integer >= 1)")),
+    }
+}
+
+impl TrainConfig {
+    pub fn load(path: &Path) -> Result<Self, KeyError> {
+        let table = read_table(path)?;
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).unwrap_or_default();
+        let mut r = TableReader::new(file.clone(), &table);
+        let robot: Robot = r.str("robot")?.parse().map_err(|e: String| r.error("robot", e))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let model_path = dir.join(r.str("model")?);
+        let params = ModelParams::load(&model_path).map_err(|e| r.error("model", e.to_string()))?;
+        let seed = r.opt_u64("seed")?.ok_or_else(|| r.error("seed", "missing (expected a non-negative integer)"))?;
+        let total_steps = count(&mut r, "total_steps")?;
+        let n_envs = count(&mut r, "n_envs")? as usize;
+        let learning_starts = r.opt_u64("learning_starts")?.ok_or_else(|| r.error("learning_starts", "missing"))?;
+        let gradient_steps = count(&mut r, "gradient_steps")? as usize;
+        let buffer_size = count(&mut r, "buffer_size")? as usize;
+        let time_limit_terminal = r.opt_bool("time_limit_terminal")?.ok_or_else(|| r.error("time_limit_terminal", "missing (expected true or false)"))?;
+        let eval_interval = count(&mut r, "eval_interval")?;
+
+        let mut e = r.opt_table("env")?.ok_or_else(|| r.error("env", "missing table"))?;
+        let env = EnvConfig {
+            robot,
+            params: params.frictionless(),
+            dt: { let v = e.f64("dt")?; positive(&e, "dt", v)? },
+            torque_max: { let v = e.f64("torque_max")?; positive(&e, "torque_max", v)? },
+            v_max: { let v = e.f64("v_max")?; positive(&e, "v_max", v)? },
+            episode_steps: count(&mut e, "episode_steps")? as usize,
+            reset_noise: e.f64("reset_noise")?,
+            reset_velocity_offset: e.f64("reset_velocity_offset")?,
+        };
+        e.finish()?;
+
+        let mut s = r.opt_table("sac")?.ok_or_else(|| r.error("sac", "missing table"))?;
+        let hidden = s.opt_f64_array("hidden", None)?.ok_or_else(|| s.error("hidden", "missing (expected an array of layer widths)"))?;
+        if hidden.is_empty() || hidden.iter().any(|&h| h < 1.0 || h.fract() != 0.0) {
+            return Err(s.error("hidden", "expected a non-empty array of positive integers"));
+        }
+        let lr = { let v = s.f64("learning_rate")?; positive(&s, "learning_rate", v)? } as f32;
+        let gamma = s.f64("gamma")?;
+        if !(0.0..1.0).contains(&gamma) {
+            return Err(s.error("gamma", format!("expected a number in [0, 1), found {gamma}")));
+        }
+        let tau = s.f64("tau")?;
+        if !(tau > 0.0 && tau <= 1.0) {
+            return Err(s.error("tau", format!("expected a number in (0, 1], found {tau}")));
+        }
+        let sac = SacConfig {
+            hidden: hidden.iter().map(|&h| h as usize).collect(),
+            lr_actor: lr,
+            lr_critic: lr,
+            lr_alpha: lr,
+            gamma: gamma as f32,
+            tau: tau as f32,
+            batch_size: count(&mut s, "batch_size")? as usize,
+            target_entropy: s.f64("target_entropy")? as f32,
+            init_log_alpha: 0.0,
+        };
+        s.finish()?;
+
+        let mut w = r.opt_table("reward")?.ok_or_else(|| r.error("reward", "missing table"))?;
+        let q = w.opt_f64_array("q", Some(4))?.ok_or_else(|| w.error("q", "missing (expected 4 numbers)"))?;
+        let links = w.opt_f64_array("height_links", Some(2))?.ok_or_else(|| w.error("height_links", "missing (expected 2 numbers)"))?;
+        let s_flat = w.opt_f64_array("roa_s", Some(16))?.ok_or_else(|| w.error("roa_s", "missing (expected 16 numbers, row-major)"))?;
+        let roa_s = Matrix4::from_row_slice(&s_flat);
+        if (roa_s - roa_s.transpose()).amax() > 1e-9 * roa_s.amax() {
+            return Err(w.error("roa_s", "expected a symmetric matrix"));
+        }
+        let roa_error = match w.str("roa_error")? {
+            "reference" => RoaError::Reference,
+            "two_sided" => RoaError::TwoSided,
+            other => return Err(w.error("roa_error", format!("expected `reference` or `two_sided`, found `{other}`"))),
+        };
+        let velocity_penalty = match w.str("velocity_penalty")? {
+            "once" => VelocityPenalty::Once,
+            "per_joint" => VelocityPenalty::PerJoint,
+            other => return Err(w.error("velocity_penalty", format!("expected `once` or `per_joint`, found `{other}`"))),
+        };
+        let reward = RewardConfig {
+            q: q.try_into().unwrap(),
+            r: w.f64("r")?,
+            r_line: w.f64("r_line")?,
+            r_vel: w.f64("r_vel")?,
+            r_lqr: w.f64("r_lqr")?,
+            v_thresh: w.f64("v_thresh")?,
+            height_links: links.try_into().unwrap(),
+            h_line: w.f64("h_line")?,
+            roa_s,
+            roa_rho: { let v = w.f64("roa_rho")?; positive(&w, "roa_rho", v)? },
+            roa_error,
+            velocity_penalty,
+            torque_max: env.torque_max,
+            v_max: env.v_max,
+        };
+        w.finish()?;
+
+        let mut v = r.opt_table("eval")?.ok_or_else(|| r.error("eval", "missing table"))?;
+        let eval = EvalConfig {
+            episodes: count(&mut v, "episodes")? as usize,
+            t_final: { let t = v.f64("t_final")?; positive(&v, "t_final", t)? },
+        };
+        v.finish()?;
+        r.finish()?;
+        if sac.batch_size > buffer_size {
+            return Err(KeyError { file, key: "sac.batch_size".into(), problem: "expected at most buffer_size".into() });
+        }
+        Ok(TrainConfig {
+            path: path.to_path_buf(),
+            text,
+            robot,
+            model_path,
+            seed,
+            total_steps,
+            n_envs,
+            learning_starts,
+            gradient_steps,
+            buffer_size,
+            time_limit_terminal,
+            eval_interval,
+            env,
+            sac,
+            reward,
+            eval,
+        })
+    }
+}

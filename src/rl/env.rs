@@ -1,0 +1,160 @@
+//! The SAC training environment (spec `controllers.md` §6.1, §6.5).
+//!
+//! The environment's state *is* the normalised observation
+//! `o = [((q1 mod 2π) − π)/π, ((q2 mod 2π) − π)/π, clip(q̇1, ±v_max)/v_max, clip(q̇2, ±v_max)/v_max]`.
+//! A step unnormalises (`q = π o + π`, `q̇ = v_max o`), applies the torque `τ_max·a` on the
+//! actuated joint, integrates one RK4 step of `dt` (100 Hz) on the frictionless plant, and
+//! normalises again — so angles are re-wrapped and velocities clipped every step, as in the
+//! reference.
+
+use std::f64::consts::PI;
+
+use rand::Rng;
+
+use crate::model::wrap::wrap_0_2pi;
+use crate::model::{ModelParams, Plant, Robot};
+use crate::sim::Integrator;
+use crate::{State, Torque};
+
+/// Settings of the training environment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvConfig {
+    pub robot: Robot,
+    /// Plant parameters (the loader applies `Ir = b = cf = 0`).
+    pub params: ModelParams,
+    /// Integration step (s); 0.01 in the reference.
+    pub dt: f64,
+    /// Torque per unit action (N·m); 5 in the reference.
+    pub torque_max: f64,
+    /// Velocity normalisation and clip (rad/s); 20 in the reference.
+    pub v_max: f64,
+    /// Episode length (steps) before truncation.
+    pub episode_steps: usize,
+    /// Training reset: `o = [−1, −1, 0, 0] + n`, `n = reset_noise·U[0,1)⁴` with
+    /// `reset_velocity_offset` subtracted from both velocity entries (reference: 0.01, 0.05).
+    pub reset_noise: f64,
+    pub reset_velocity_offset: f64,
+}
+
+/// Normalised observation of a physical state.
+#[inline]
+pub fn normalise(x: &State, v_max: f64) -> [f64; 4] {
+    [
+        (wrap_0_2pi(x[0]) - PI) / PI,
+        (wrap_0_2pi(x[1]) - PI) / PI,
+        x[2].clamp(-v_max, v_max) / v_max,
+        x[3].clamp(-v_max, v_max) / v_max,
+    ]
+}
+
+/// Physical state of an observation: `q = π o + π`, `q̇ = v_max o`.
+#[inline]
+pub fn unnormalise(o: &[f64; 4], v_max: f64) -> State {
+    State::new(PI * o[0] + PI, PI * o[1] + PI, v_max * o[2], v_max * o[3])
+}
+
+/// One training environment.
+#[derive(Debug, Clone)]
+pub struct TrainEnv {
+    pub cfg: EnvConfig,
+    plant: Plant,
+    /// Current observation.
+    pub obs: [f64; 4],
+    /// Steps taken in the current episode.
+    pub t: usize,
+}
+
+impl TrainEnv {
+    pub fn new(cfg: EnvConfig) -> Self {
+        let plant = Plant::for_robot(cfg.params.frictionless(), cfg.robot);
+        TrainEnv { cfg, plant, obs: [-1.0, -1.0, 0.0, 0.0], t: 0 }
+    }
+
+    /// The evaluation start, exactly `[−1, −1, 0, 0]` (hanging down at rest).
+    pub fn reset_exact(&mut self) {
+        self.obs = [-1.0, -1.0, 0.0, 0.0];
+        self.t = 0;
+    }
+
+    /// The randomised training reset.
+    pub fn reset<R: Rng>(&mut self, rng: &mut R) {
+        let n = self.cfg.reset_noise;
+        let mut o = [-1.0, -1.0, 0.0, 0.0];
+        for (i, v) in o.iter_mut().enumerate() {
+            *v += n * rng.random::<f64>();
+            if i >= 2 {
+                *v -= self.cfg.reset_velocity_offset;
+            }
+        }
+        self.obs = o;
+        self.t = 0;
+    }
+
+    /// Torque of an action in `[−1, 1]` on the actuated joint.
+    #[inline]
+    pub fn torque(&self, a: f64) -> Torque {
+        let mut u = Torque::zeros();
+        u[self.cfg.robot.actuated_joint()] = self.cfg.torque_max * a;
+        u
+    }
+
+    /// Advance one step with action `a`; returns whether the episode is truncated (time limit).
+    #[inline]
+    pub fn step(&mut self, a: f64) -> bool {
+        let x = unnormalise(&self.obs, self.cfg.v_max);
+        let x = Integrator::Rk4.step(&self.plant, &x, &self.torque(a), self.cfg.dt);
+        self.obs = normalise(&x, self.cfg.v_max);
+        self.t += 1;
+        self.t >= self.cfg.episode_steps
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    pub(crate) fn pendubot_cfg() -> EnvConfig {
+        let params = ModelParams::load(std::path::Path::new("scenarios/models/design_A.0_model_2.0_leaderboard.toml")).unwrap();
+        EnvConfig {
+            robot: Robot::Pendubot,
+            params,
+            dt: 0.01,
+            torque_max: 5.0,
+            v_max: 20.0,
+            episode_steps: 3,
+            reset_noise: 0.01,
+            reset_velocity_offset: 0.05,
+        }
+    }
+
+    #[test]
+    fn normalisation_round_trip_and_goal() {
+        let goal = normalise(&State::new(PI, 0.0, 0.0, 0.0), 20.0);
+        assert_eq!(goal, [0.0, -1.0, 0.0, 0.0]);
+        let o = [0.25, -0.5, 0.3, -0.7];
+        let back = normalise(&unnormalise(&o, 20.0), 20.0);
+        for i in 0..4 {
+            assert!((back[i] - o[i]).abs() < 1e-15);
+        }
+        assert_eq!(normalise(&State::new(0.0, 0.0, 25.0, -30.0), 20.0)[2..], [1.0, -1.0]);
+    }
+
+    #[test]
+    fn step_is_one_rk4_step_and_truncates() {
+        let cfg = pendubot_cfg();
+        let mut env = TrainEnv::new(cfg.clone());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        env.reset(&mut rng);
+        assert!(env.obs[0] >= -1.0 && env.obs[0] < -0.99 && env.obs[2] >= -0.05 && env.obs[2] < -0.04);
+        env.reset_exact();
+        let plant = Plant::for_robot(cfg.params, Robot::Pendubot);
+        let x1 = Integrator::Rk4.step(&plant, &State::new(PI * -1.0 + PI, 0.0, 0.0, 0.0), &Torque::new(2.5, 0.0), 0.01);
+        assert!(!env.step(0.5));
+        let want = normalise(&x1, 20.0);
+        assert_eq!(env.obs, want);
+        assert!(x1[2] > 0.0, "positive shoulder torque accelerates q1");
+        assert!(!env.step(0.0));
+        assert!(env.step(0.0));
+    }
+}

@@ -1,0 +1,78 @@
+//! Writing the actor as an SB3 policy state dict in safetensors: float32, PyTorch `[out, in]`
+//! weight layout, SB3's names — `actor.latent_pi.{0,2,…}.{weight,bias}` for the hidden layers
+//! and `actor.mu.*`, `actor.log_std.*` for the two heads (rows 0 and 1 of the last layer).
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use safetensors::tensor::{Dtype, TensorView};
+
+use super::mlp::Mlp;
+
+fn bytes(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// `(name, shape, data)` of every tensor of the actor's SB3 state dict.
+pub fn sb3_actor_tensors(actor: &Mlp) -> Vec<(String, Vec<usize>, Vec<f32>)> {
+    let sizes = actor.sizes();
+    let layers = actor.num_layers();
+    assert_eq!(actor.output_size(), 2, "the actor's last layer holds the mu and log_std heads");
+    let mut out = Vec::new();
+    for l in 0..layers - 1 {
+        let (w, b) = actor.layer(l);
+        out.push((format!("actor.latent_pi.{}.weight", 2 * l), vec![sizes[l + 1], sizes[l]], w.to_vec()));
+        out.push((format!("actor.latent_pi.{}.bias", 2 * l), vec![sizes[l + 1]], b.to_vec()));
+    }
+    let (w, b) = actor.layer(layers - 1);
+    let h = sizes[layers - 1];
+    for (row, head) in ["mu", "log_std"].iter().enumerate() {
+        out.push((format!("actor.{head}.weight"), vec![1, h], w[row * h..(row + 1) * h].to_vec()));
+        out.push((format!("actor.{head}.bias"), vec![1], vec![b[row]]));
+    }
+    out
+}
+
+/// Serialise the actor (with string metadata) to safetensors bytes.
+pub fn sb3_actor_bytes(actor: &Mlp, metadata: HashMap<String, String>) -> anyhow::Result<Vec<u8>> {
+    let tensors = sb3_actor_tensors(actor);
+    let data: Vec<(String, Vec<usize>, Vec<u8>)> = tensors.into_iter().map(|(n, s, d)| (n, s, bytes(&d))).collect();
+    let views = data
+        .iter()
+        .map(|(n, s, d)| Ok((n.clone(), TensorView::new(Dtype::F32, s.clone(), d)?)))
+        .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()?;
+    Ok(safetensors::serialize(views, Some(metadata))?)
+}
+
+/// Write the actor atomically to `path`.
+pub fn write_sb3_actor(path: &Path, actor: &Mlp, metadata: HashMap<String, String>) -> anyhow::Result<()> {
+    crate::report::write_atomic(path, &sb3_actor_bytes(actor, metadata)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn names_shapes_and_layout_are_sb3s() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        let actor = Mlp::new(&[4, 8, 6, 2], &mut rng);
+        let bytes = sb3_actor_bytes(&actor, HashMap::new()).unwrap();
+        let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
+        let shape = |n: &str| st.tensor(n).unwrap().shape().to_vec();
+        assert_eq!(shape("actor.latent_pi.0.weight"), vec![8, 4]);
+        assert_eq!(shape("actor.latent_pi.2.weight"), vec![6, 8]);
+        assert_eq!(shape("actor.mu.weight"), vec![1, 6]);
+        assert_eq!(shape("actor.log_std.bias"), vec![1]);
+        assert_eq!(st.len(), 8);
+        // row-major [out, in]: element (1, 2) of latent_pi.0.weight is W0[1][2]
+        let w = st.tensor("actor.latent_pi.0.weight").unwrap();
+        let v = f32::from_le_bytes(w.data()[4 * 6..4 * 7].try_into().unwrap());
+        assert_eq!(v, actor.layer(0).0[4 + 2]);
+        let ls = st.tensor("actor.log_std.weight").unwrap();
+        let v = f32::from_le_bytes(ls.data()[0..4].try_into().unwrap());
+        assert_eq!(v, actor.layer(2).0[6]);
+        assert_eq!(st.tensor("actor.mu.weight").unwrap().dtype(), Dtype::F32);
+    }
+}

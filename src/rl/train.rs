@@ -1,0 +1,258 @@
+//! The training loop: vector steps of the environments, SAC updates, periodic deterministic
+//! evaluations, checkpoints, the best and the last policy, and the provenance file.
+//!
+//! Per vector step (SB3's `train_freq = 1 step`): all `n_envs` environments step once (random
+//! actions until `learning_starts` steps); then, once more than `learning_starts` steps have
+//! been collected, `gradient_steps` SAC updates on uniform minibatches. Every random draw comes
+//! from one of four ChaCha8 streams derived from the seed, and everything runs on one thread,
+//! so a seed reproduces a run bit for bit (also across a checkpoint/resume).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::checkpoint;
+use super::config::TrainConfig;
+use super::evaluate::{EvalResult, Evaluator};
+use super::export::write_sb3_actor;
+use super::replay::{Batch, ReplayBuffer};
+use super::sac::{Sac, UpdateStats, ACT_DIM, OBS_DIM};
+use super::vec_env::VecEnv;
+use crate::seed;
+
+/// The random streams of a training run.
+#[derive(Debug, Clone)]
+pub struct Rngs {
+    pub reset: ChaCha8Rng,
+    pub explore: ChaCha8Rng,
+    pub sample: ChaCha8Rng,
+    pub update: ChaCha8Rng,
+}
+
+/// One periodic evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EvalRecord {
+    pub steps: u64,
+    pub updates: u64,
+    pub wall_s: f64,
+    pub mean_return: f64,
+    pub success_rate: f64,
+}
+
+/// Everything a checkpoint holds.
+pub struct TrainState {
+    pub sac: Sac,
+    pub envs: VecEnv,
+    pub buffer: ReplayBuffer,
+    pub rngs: Rngs,
+    /// Environment steps so far (all environments).
+    pub steps: u64,
+    pub vector_steps: u64,
+    /// Training wall time so far (s), summed over resumed runs.
+    pub wall_s: f64,
+    pub history: Vec<EvalRecord>,
+    /// Index into `history` of the best evaluation (highest success rate, then return).
+    pub best: Option<usize>,
+}
+
+impl TrainState {
+    /// A fresh state for `cfg` with `seed`.
+    pub fn new(cfg: &TrainConfig, seed_value: u64) -> Self {
+        let mut init = ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "init"));
+        let sac = Sac::new(cfg.sac.clone(), &mut init);
+        let mut reset = ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "reset"));
+        let envs = VecEnv::new(&cfg.env, cfg.n_envs, &sac.actor, &mut reset);
+        TrainState {
+            sac,
+            envs,
+            buffer: ReplayBuffer::new(cfg.buffer_size, OBS_DIM, ACT_DIM),
+            rngs: Rngs {
+                reset,
+                explore: ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "explore")),
+                sample: ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "sample")),
+                update: ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "update")),
+            },
+            steps: 0,
+            vector_steps: 0,
+            wall_s: 0.0,
+            history: Vec::new(),
+            best: None,
+        }
+    }
+}
+
+/// Where a run writes.
+pub struct OutPaths {
+    pub dir: PathBuf,
+}
+
+impl OutPaths {
+    pub fn checkpoint(&self) -> PathBuf {
+        self.dir.join("checkpoint.safetensors")
+    }
+    pub fn policy(&self) -> PathBuf {
+        self.dir.join("policy.safetensors")
+    }
+    pub fn last_policy(&self) -> PathBuf {
+        self.dir.join("last_policy.safetensors")
+    }
+    pub fn provenance(&self) -> PathBuf {
+        self.dir.join("provenance.toml")
+    }
+    pub fn progress(&self) -> PathBuf {
+        self.dir.join("progress.csv")
+    }
+}
+
+/// What the loop reports after each evaluation.
+pub struct Progress<'a> {
+    pub state: &'a TrainState,
+    pub total_steps: u64,
+    pub steps_per_s: f64,
+    pub updates_per_s: f64,
+    pub train_return: Option<f64>,
+    pub last: &'a UpdateStats,
+}
+
+/// Run (or continue) a training until `cfg.total_steps`, evaluating and checkpointing every
+/// `eval_interval` vector steps and at the end. `report` is called after each evaluation and
+/// `tick` after every vector step (for the progress bar).
+pub fn train(
+    cfg: &TrainConfig,
+    seed_value: u64,
+    state: &mut TrainState,
+    evaluator: &mut dyn Evaluator,
+    out: &OutPaths,
+    report: &mut dyn FnMut(&Progress<'_>),
+    tick: &mut dyn FnMut(u64),
+) -> anyhow::Result<()> {
+    let mut batch = Batch::new(cfg.sac.batch_size, OBS_DIM, ACT_DIM);
+    let mut last = UpdateStats::default();
+    let mut window_start = (Instant::now(), state.steps, state.sac.updates);
+    let mut session_start = Instant::now();
+    let mut train_return = None;
+    while state.steps < cfg.total_steps {
+        let random = state.steps < cfg.learning_starts;
+        state.envs.step(
+            &state.sac.actor,
+            random,
+            &cfg.reward,
+            &mut state.buffer,
+            cfg.time_limit_terminal,
+            &mut state.rngs.explore,
+            &mut state.rngs.reset,
+        );
+        state.steps += cfg.n_envs as u64;
+        state.vector_steps += 1;
+        if state.steps > cfg.learning_starts {
+            for _ in 0..cfg.gradient_steps {
+                state.buffer.sample(&mut state.rngs.sample, &mut batch);
+                last = state.sac.update(&batch, &mut state.rngs.update);
+            }
+        }
+        tick(state.steps);
+        let done = state.steps >= cfg.total_steps;
+        if state.vector_steps % cfg.eval_interval == 0 || done {
+            if let Some(r) = state.envs.take_finished() {
+                train_return = Some(r);
+            }
+            let now = Instant::now();
+            state.wall_s += now.duration_since(session_start).as_secs_f64();
+            let eval = evaluator.evaluate(&state.sac.actor)?;
+            let rec = EvalRecord {
+                steps: state.steps,
+                updates: state.sac.updates,
+                wall_s: state.wall_s,
+                mean_return: eval.mean_return,
+                success_rate: eval.success_rate,
+            };
+            state.history.push(rec);
+            let better = match state.best.map(|i| state.history[i]) {
+                None => true,
+                Some(b) => (rec.success_rate, rec.mean_return) > (b.success_rate, b.mean_return),
+            };
+            if better {
+                state.best = Some(state.history.len() - 1);
+                write_sb3_actor(&out.policy(), &state.sac.actor, policy_metadata(cfg, seed_value, &rec))?;
+            }
+            write_sb3_actor(&out.last_policy(), &state.sac.actor, policy_metadata(cfg, seed_value, &rec))?;
+            checkpoint::save(&out.checkpoint(), state, &checkpoint_key(cfg, seed_value))?;
+            write_progress(&out.progress(), &state.history)?;
+            write_provenance(&out.provenance(), cfg, seed_value, state, evaluator, &eval)?;
+            let dt = now.duration_since(window_start.0).as_secs_f64().max(1e-9);
+            report(&Progress {
+                state,
+                total_steps: cfg.total_steps,
+                steps_per_s: (state.steps - window_start.1) as f64 / dt,
+                updates_per_s: (state.sac.updates - window_start.2) as f64 / dt,
+                train_return,
+                last: &last,
+            });
+            // evaluation and writing are not training time
+            session_start = Instant::now();
+            window_start = (session_start, state.steps, state.sac.updates);
+        }
+    }
+    Ok(())
+}
+
+/// What a checkpoint must match to be resumed: the configuration text and the seed.
+pub fn checkpoint_key(cfg: &TrainConfig, seed_value: u64) -> String {
+    format!("seed = {seed_value}\n{}", cfg.text)
+}
+
+fn policy_metadata(cfg: &TrainConfig, seed_value: u64, rec: &EvalRecord) -> HashMap<String, String> {
+    HashMap::from([
+        ("format".into(), "sb3-sac-actor".into()),
+        ("producer".into(), format!("dpbench {} train-sac", env!("CARGO_PKG_VERSION"))),
+        ("robot".into(), cfg.robot.to_string()),
+        ("seed".into(), seed_value.to_string()),
+        ("steps".into(), rec.steps.to_string()),
+        ("updates".into(), rec.updates.to_string()),
+        ("observation".into(), format!("[((q1 mod 2pi) - pi)/pi, ((q2 mod 2pi) - pi)/pi, clip(dq1, +-{0})/{0}, clip(dq2, +-{0})/{0}]", cfg.env.v_max)),
+        ("action_scale_nm".into(), cfg.env.torque_max.to_string()),
+    ])
+}
+
+fn write_progress(path: &Path, history: &[EvalRecord]) -> anyhow::Result<()> {
+    let mut s = String::from("steps,updates,wall_s,eval_mean_return,eval_success_rate\n");
+    for r in history {
+        s.push_str(&format!("{},{},{:.3},{:.6e},{}\n", r.steps, r.updates, r.wall_s, r.mean_return, r.success_rate));
+    }
+    crate::report::write_atomic(path, s.as_bytes())
+}
+
+fn toml_str(s: &str) -> String {
+    toml::Value::String(s.to_string()).to_string()
+}
+
+fn write_provenance(
+    path: &Path,
+    cfg: &TrainConfig,
+    seed_value: u64,
+    state: &TrainState,
+    evaluator: &dyn Evaluator,
+    last: &EvalResult,
+) -> anyhow::Result<()> {
+    let best = state.best.map(|i| state.history[i]);
+    let mut s = String::new();
+    s.push_str("# Provenance of a policy trained by `dpbench train-sac` (written by the trainer).\n");
+    s.push_str(&format!("producer = {}\n", toml_str(&format!("dpbench {}", env!("CARGO_PKG_VERSION")))));
+    s.push_str(&format!("command = {}\n", toml_str(&format!("dpbench train-sac --config {} --seed {seed_value} --out <DIR>", cfg.path.display()))));
+    s.push_str(&format!("robot = {}\nseed = {seed_value}\nthreads = 1\n", toml_str(cfg.robot.name())));
+    s.push_str(&format!("steps = {}\nupdates = {}\nepisodes = {}\nwall_time_s = {:.1}\n", state.steps, state.sac.updates, state.envs.episodes, state.wall_s));
+    s.push_str(&format!("alpha = {}\n", state.sac.alpha()));
+    s.push_str(&format!("evaluation = {}\n", toml_str(&evaluator.description())));
+    s.push_str(&format!("\n[last_evaluation]\nsteps = {}\nmean_return = {}\nsuccess_rate = {}\nepisodes = {}\n", state.steps, last.mean_return, last.success_rate, last.episodes));
+    if let Some(b) = best {
+        s.push_str(&format!(
+            "\n# policy.safetensors is the actor of this evaluation; last_policy.safetensors the last one.\n[best_evaluation]\nsteps = {}\nupdates = {}\nwall_time_s = {:.1}\nmean_return = {}\nsuccess_rate = {}\n",
+            b.steps, b.updates, b.wall_s, b.mean_return, b.success_rate
+        ));
+    }
+    s.push_str(&format!("\n[config]\npath = {}\ntext = {}\n", toml_str(&cfg.path.display().to_string()), toml_str(&cfg.text)));
+    crate::report::write_atomic(path, s.as_bytes())
+}
