@@ -23,6 +23,10 @@ pub struct Args {
     /// Continue from `<out>/checkpoint.safetensors` (same configuration and seed).
     #[arg(long)]
     resume: bool,
+    /// Stop (evaluated and checkpointed) once this many environment steps are reached, to be
+    /// continued later with `--resume`.
+    #[arg(long)]
+    stop_at: Option<u64>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
@@ -56,7 +60,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         bar.suspend(|| eprintln!("[{:>9} steps, {:>7} updates, {:>7.1} s] {line}", p.state.steps, p.state.sac.updates, r.wall_s));
     };
     let mut tick = |steps: u64| bar.set_position(steps);
-    train(&cfg, seed, &mut state, &mut evaluator, &out, &mut report, &mut tick)?;
+    train(&cfg, seed, args.stop_at, &mut state, &mut evaluator, &out, &mut report, &mut tick)?;
     bar.finish();
     eprintln!("wrote {} and {}", out.policy().display(), out.provenance().display());
     Ok(ExitCode::SUCCESS)

@@ -88,7 +88,8 @@ pub fn save(path: &Path, state: &TrainState, config_text: &str) -> anyhow::Resul
         .iter()
         .map(|o| Ok((o.name.clone(), TensorView::new(o.dtype, o.shape.clone(), &o.data)?)))
         .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()?;
-    let meta = HashMap::from([("format".to_string(), FORMAT.to_string()), ("config".to_string(), config_text.to_string())]);
+    // one metadata entry (format → configuration), so the bytes are deterministic
+    let meta = HashMap::from([(FORMAT.to_string(), config_text.to_string())]);
     let bytes = safetensors::serialize(views, Some(meta))?;
     crate::report::write_atomic(path, &bytes)
 }
@@ -144,9 +145,9 @@ pub fn load(path: &Path, state: &mut TrainState, config_text: &str) -> anyhow::R
     let mut inner = || -> anyhow::Result<()> {
         let (_, header) = SafeTensors::read_metadata(&bytes)?;
         let meta = header.metadata().clone().unwrap_or_default();
-        anyhow::ensure!(meta.get("format").map(String::as_str) == Some(FORMAT), "not a {FORMAT} file");
+        let Some(stored) = meta.get(FORMAT) else { anyhow::bail!("not a {FORMAT} file") };
         anyhow::ensure!(
-            meta.get("config").map(String::as_str) == Some(config_text),
+            stored == config_text,
             "the checkpoint was written with a different train.toml; resume with the same configuration"
         );
         let st = SafeTensors::deserialize(&bytes)?;

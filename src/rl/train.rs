@@ -117,12 +117,14 @@ pub struct Progress<'a> {
     pub last: &'a UpdateStats,
 }
 
-/// Run (or continue) a training until `cfg.total_steps`, evaluating and checkpointing every
-/// `eval_interval` vector steps and at the end. `report` is called after each evaluation and
-/// `tick` after every vector step (for the progress bar).
+/// Run (or continue) a training until `cfg.total_steps` (or `stop_at`, for a run continued
+/// later), evaluating and checkpointing every `eval_interval` vector steps and at the end.
+/// `report` is called after each evaluation and `tick` after every vector step.
+#[allow(clippy::too_many_arguments)]
 pub fn train(
     cfg: &TrainConfig,
     seed_value: u64,
+    stop_at: Option<u64>,
     state: &mut TrainState,
     evaluator: &mut dyn Evaluator,
     out: &OutPaths,
@@ -134,7 +136,8 @@ pub fn train(
     let mut window_start = (Instant::now(), state.steps, state.sac.updates);
     let mut session_start = Instant::now();
     let mut train_return = None;
-    while state.steps < cfg.total_steps {
+    let end = stop_at.unwrap_or(u64::MAX).min(cfg.total_steps);
+    while state.steps < end {
         let random = state.steps < cfg.learning_starts;
         state.envs.step(
             &state.sac.actor,
@@ -154,7 +157,7 @@ pub fn train(
             }
         }
         tick(state.steps);
-        let done = state.steps >= cfg.total_steps;
+        let done = state.steps >= end;
         if state.vector_steps % cfg.eval_interval == 0 || done {
             if let Some(r) = state.envs.take_finished() {
                 train_return = Some(r);
@@ -204,17 +207,20 @@ pub fn checkpoint_key(cfg: &TrainConfig, seed_value: u64) -> String {
     format!("seed = {seed_value}\n{}", cfg.text)
 }
 
+/// The policy file's metadata: one entry (`dpbench`, a TOML text), so the file's bytes are
+/// deterministic (safetensors writes a map's entries in hash order).
 fn policy_metadata(cfg: &TrainConfig, seed_value: u64, rec: &EvalRecord) -> HashMap<String, String> {
-    HashMap::from([
-        ("format".into(), "sb3-sac-actor".into()),
-        ("producer".into(), format!("dpbench {} train-sac", env!("CARGO_PKG_VERSION"))),
-        ("robot".into(), cfg.robot.to_string()),
-        ("seed".into(), seed_value.to_string()),
-        ("steps".into(), rec.steps.to_string()),
-        ("updates".into(), rec.updates.to_string()),
-        ("observation".into(), format!("[((q1 mod 2pi) - pi)/pi, ((q2 mod 2pi) - pi)/pi, clip(dq1, +-{0})/{0}, clip(dq2, +-{0})/{0}]", cfg.env.v_max)),
-        ("action_scale_nm".into(), cfg.env.torque_max.to_string()),
-    ])
+    let text = format!(
+        "format = \"sb3-sac-actor\"\nproducer = \"dpbench {} train-sac\"\nrobot = \"{}\"\nseed = {seed_value}\nsteps = {}\nupdates = {}\n\
+         observation = \"[((q1 mod 2pi) - pi)/pi, ((q2 mod 2pi) - pi)/pi, clip(dq1, +-{v})/{v}, clip(dq2, +-{v})/{v}]\"\naction_scale_nm = {}\n",
+        env!("CARGO_PKG_VERSION"),
+        cfg.robot,
+        rec.steps,
+        rec.updates,
+        cfg.env.torque_max,
+        v = cfg.env.v_max,
+    );
+    HashMap::from([("dpbench".to_string(), text)])
 }
 
 fn write_progress(path: &Path, history: &[EvalRecord]) -> anyhow::Result<()> {

@@ -1,0 +1,150 @@
+//! SAC end to end: learning on a small task, and `dpbench train-sac` (outputs, SB3 names,
+//! reproducibility for a seed, checkpoint/resume, errors).
+
+use std::path::Path;
+use std::process::Command;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use dpbench::rl::mlp::MlpCache;
+use dpbench::rl::replay::{Batch, ReplayBuffer};
+use dpbench::rl::sac::{Sac, SacConfig, ACT_DIM, OBS_DIM};
+
+/// A contextual task: observation `o ~ U[−1, 1]⁴`, reward `−10 (a − 0.6 o1)²`, next
+/// observation fresh and independent (γ = 0.5 still bootstraps through the target critics).
+/// Its return per step under the deterministic policy `tanh μ(o)` must rise from the random
+/// initial policy's to near the optimum 0.
+#[test]
+fn sac_learns_a_small_task() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let cfg = SacConfig {
+        hidden: vec![32, 32],
+        lr_actor: 3e-3,
+        lr_critic: 3e-3,
+        lr_alpha: 3e-3,
+        gamma: 0.5,
+        tau: 0.02,
+        batch_size: 64,
+        target_entropy: -1.0,
+        init_log_alpha: -3.0,
+    };
+    let mut sac = Sac::new(cfg, &mut rng);
+    let reward = |o: &[f32], a: f32| -10.0 * (a - 0.6 * o[0]).powi(2);
+    let test_obs: Vec<f32> = (0..200 * OBS_DIM).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let mut cache = MlpCache::new(&sac.actor, 200);
+    let mut mean_return = |sac: &Sac| -> f32 {
+        let out = sac.actor.forward(&test_obs, 200, &mut cache).to_vec();
+        (0..200).map(|i| reward(&test_obs[i * OBS_DIM..], out[2 * i].tanh())).sum::<f32>() / 200.0
+    };
+    let before = mean_return(&sac);
+    let mut buffer = ReplayBuffer::new(5000, OBS_DIM, ACT_DIM);
+    let mut batch = Batch::new(64, OBS_DIM, ACT_DIM);
+    let mut o: [f32; 4] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+    for step in 0..3000 {
+        let a: f32 = rng.random_range(-1.0..1.0);
+        let next: [f32; 4] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+        buffer.push(&o, &[a], reward(&o, a), &next, false);
+        o = next;
+        if step >= 200 {
+            buffer.sample(&mut rng, &mut batch);
+            sac.update(&batch, &mut rng);
+        }
+    }
+    let after = mean_return(&sac);
+    eprintln!("mean reward per step: before {before:.4}, after {after:.4}");
+    assert!(before < -0.3, "the random initial policy should be poor ({before})");
+    assert!(after > -0.05, "SAC should learn a ≈ 0.6 o1 (mean reward {after})");
+}
+
+fn dpbench() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dpbench"))
+}
+
+/// A tiny pendubot training config (a few thousand steps).
+fn tiny_config(dir: &Path, total_steps: u64) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/controllers/pendubot/sac_lqr/train.toml")).unwrap();
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/models/design_A.0_model_2.0_leaderboard.toml");
+    let text = text
+        .replace("model = \"../../../scenarios/models/design_A.0_model_2.0_leaderboard.toml\"", &format!("model = {model:?}"))
+        .replace("total_steps = ", &format!("total_steps = {total_steps}\n# was "))
+        .replace("eval_interval = 2500", "eval_interval = 50")
+        .replace("learning_starts = 2000", "learning_starts = 500")
+        .replace("hidden = [64, 64]", "hidden = [16, 16]")
+        .replace("buffer_size = 1000000", "buffer_size = 20000")
+        .replace("t_final = 5.0", "t_final = 1.0");
+    let path = dir.join("train.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn train_sac_writes_an_sb3_policy_and_resumes_bit_identically() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), 3200);
+    let full = tmp.path().join("full");
+    let st = dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "3", "--out"]).arg(&full).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let policy = std::fs::read(full.join("policy.safetensors")).unwrap();
+    let st_ = safetensors::SafeTensors::deserialize(&policy).unwrap();
+    let mut names = st_.names();
+    names.sort();
+    assert_eq!(
+        names,
+        vec![
+            "actor.latent_pi.0.bias", "actor.latent_pi.0.weight", "actor.latent_pi.2.bias", "actor.latent_pi.2.weight",
+            "actor.log_std.bias", "actor.log_std.weight", "actor.mu.bias", "actor.mu.weight"
+        ]
+    );
+    assert_eq!(st_.tensor("actor.latent_pi.0.weight").unwrap().shape(), &[16, 4]);
+    let prov = std::fs::read_to_string(full.join("provenance.toml")).unwrap();
+    let prov: toml::Table = prov.parse().unwrap();
+    assert_eq!(prov["seed"].as_integer(), Some(3));
+    assert_eq!(prov["steps"].as_integer(), Some(3200));
+    assert!(prov["config"]["text"].as_str().unwrap().contains("robot = \"pendubot\""));
+    let progress = std::fs::read_to_string(full.join("progress.csv")).unwrap();
+    assert_eq!(progress.lines().count(), 1 + 4, "an evaluation every 50 vector steps of 16 envs");
+
+    // the same seed again, stopped half way and resumed: the same last policy, bit for bit
+    let part = tmp.path().join("part");
+    let st = dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "3", "--stop-at", "1600", "--out"]).arg(&part).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let again = dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "3", "--out"]).arg(&part).output().unwrap();
+    assert!(!again.status.success(), "an existing checkpoint without --resume is an error");
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
+    let st = dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "3", "--resume", "--out"]).arg(&part).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let same = |name: &str| std::fs::read(full.join(name)).unwrap() == std::fs::read(part.join(name)).unwrap();
+    assert!(same("last_policy.safetensors"), "resumed run differs from the uninterrupted one");
+    // the evaluation history too, except the wall-clock column
+    let history = |dir: &Path| -> Vec<String> {
+        let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap();
+        text.lines().map(|l| l.split(',').enumerate().filter(|(i, _)| *i != 2).map(|(_, c)| c).collect::<Vec<_>>().join(",")).collect()
+    };
+    assert_eq!(history(&full), history(&part));
+
+    // resuming with another seed is refused
+    let st = dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "4", "--resume", "--out"]).arg(&part).output().unwrap();
+    assert!(!st.status.success());
+    assert!(String::from_utf8_lossy(&st.stderr).contains("different train.toml"));
+}
+
+#[test]
+fn bad_config_is_one_line_naming_file_and_key() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tiny_config(tmp.path(), 1000);
+    let text = std::fs::read_to_string(&cfg).unwrap();
+    for (from, to, key) in [
+        ("roa_error = \"two_sided\"", "roa_error = \"both\"", "reward.roa_error"),
+        ("gamma = 0.99", "gamma = 1.5", "sac.gamma"),
+        ("n_envs = 16", "n_envs = 0", "n_envs"),
+        ("[eval]", "[eval]\nepisodez = 3", "eval.episodez"),
+    ] {
+        std::fs::write(&cfg, text.replace(from, to)).unwrap();
+        let out = dpbench().args(["train-sac", "--config"]).arg(&cfg).arg("--out").arg(tmp.path().join("o")).output().unwrap();
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains("train.toml") && err.contains(&format!("`{key}`")), "{err}");
+    }
+}
