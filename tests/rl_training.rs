@@ -72,7 +72,8 @@ fn tiny_config(dir: &Path, total_steps: u64) -> std::path::PathBuf {
         .replace("learning_starts = 2000", "learning_starts = 500")
         .replace("hidden = [64, 64]", "hidden = [16, 16]")
         .replace("buffer_size = 1000000", "buffer_size = 20000")
-        .replace("t_final = 5.0", "t_final = 1.0");
+        .replace("t_final = 10.0", "t_final = 1.0")
+        .replace("controller = \"../sac_lqr.toml\"", &format!("controller = {:?}", concat!(env!("CARGO_MANIFEST_DIR"), "/controllers/pendubot/sac_lqr.toml")));
     let path = dir.join("train.toml");
     std::fs::write(&path, text).unwrap();
     path

@@ -4,7 +4,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use dpbench::rl::evaluate::TrainEnvEvaluator;
+use dpbench::rl::evaluate::SimEvaluator;
 use dpbench::rl::train::{checkpoint_key, Progress};
 use dpbench::rl::{checkpoint, train, OutPaths, TrainConfig, TrainState};
 
@@ -41,7 +41,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else if out.checkpoint().exists() {
         anyhow::bail!("{} exists: pass --resume to continue it, or choose another --out", out.checkpoint().display());
     }
-    let mut evaluator = TrainEnvEvaluator::new(&cfg, &state.sac.actor);
+    let mut evaluator = SimEvaluator::new(&cfg, &state.sac.actor, &out.dir)?;
     let bar = ProgressBar::new(cfg.total_steps);
     bar.set_style(ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} steps  {msg}").unwrap());
     bar.set_position(state.steps);

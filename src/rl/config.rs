@@ -11,11 +11,12 @@
 //! buffer_size = 1000000
 //! time_limit_terminal = false
 //! eval_interval = 2000       # vector steps between evaluations (also checkpoints)
-//! [env]     dt, torque_max, v_max, episode_steps, reset_noise, reset_velocity_offset
+//! [env]     dt, torque_max, v_max, episode_steps, reset_noise, reset_velocity_offset,
+//!           reset_uniform_fraction, reset_uniform_velocity (optional, default 0: the reference)
 //! [sac]     hidden, learning_rate, gamma, tau, batch_size, target_entropy
 //! [reward]  q, r, r_line, r_vel, r_lqr, v_thresh, height_links, h_line,
 //!           roa_s (16 numbers, row-major), roa_rho, roa_error, velocity_penalty
-//! [eval]    episodes, t_final
+//! [eval]    episodes, t_final, controller (the SAC+LQR file, relative to this file)
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -36,6 +37,8 @@ pub struct EvalConfig {
     pub episodes: usize,
     /// Length of an evaluation run (s).
     pub t_final: f64,
+    /// The SAC+LQR controller file evaluated with the current actor (its `policy` is replaced).
+    pub controller: PathBuf,
 }
 
 /// A whole training configuration.
@@ -105,7 +108,15 @@ impl TrainConfig {
             episode_steps: count(&mut e, "episode_steps")? as usize,
             reset_noise: e.f64("reset_noise")?,
             reset_velocity_offset: e.f64("reset_velocity_offset")?,
+            reset_uniform_fraction: e.opt_f64("reset_uniform_fraction")?.unwrap_or(0.0),
+            reset_uniform_velocity: e.opt_f64("reset_uniform_velocity")?.unwrap_or(0.0),
         };
+        if !(0.0..=1.0).contains(&env.reset_uniform_fraction) {
+            return Err(e.error("reset_uniform_fraction", format!("expected a number in [0, 1], found {}", env.reset_uniform_fraction)));
+        }
+        if env.reset_uniform_velocity < 0.0 || env.reset_uniform_velocity > env.v_max {
+            return Err(e.error("reset_uniform_velocity", format!("expected a number in [0, v_max], found {}", env.reset_uniform_velocity)));
+        }
         e.finish()?;
 
         let mut s = r.opt_table("sac")?.ok_or_else(|| r.error("sac", "missing table"))?;
@@ -175,6 +186,7 @@ impl TrainConfig {
         let eval = EvalConfig {
             episodes: count(&mut v, "episodes")? as usize,
             t_final: { let t = v.f64("t_final")?; positive(&v, "t_final", t)? },
+            controller: dir.join(v.str("controller")?),
         };
         v.finish()?;
         r.finish()?;

@@ -34,6 +34,11 @@ pub struct EnvConfig {
     /// `reset_velocity_offset` subtracted from both velocity entries (reference: 0.01, 0.05).
     pub reset_noise: f64,
     pub reset_velocity_offset: f64,
+    /// Fraction of training episodes that start anywhere instead ("exploring starts"; not in
+    /// the reference, whose value is 0): angles uniform over the circle, velocities uniform in
+    /// `±reset_uniform_velocity` rad/s.
+    pub reset_uniform_fraction: f64,
+    pub reset_uniform_velocity: f64,
 }
 
 /// Normalised observation of a physical state.
@@ -76,8 +81,22 @@ impl TrainEnv {
         self.t = 0;
     }
 
-    /// The randomised training reset.
+    /// The randomised training reset: the reference's near-rest start, or with probability
+    /// `reset_uniform_fraction` (one extra draw, only when that fraction is positive) a uniform
+    /// start.
     pub fn reset<R: Rng>(&mut self, rng: &mut R) {
+        self.t = 0;
+        let p = self.cfg.reset_uniform_fraction;
+        if p > 0.0 && rng.random::<f64>() < p {
+            let v = self.cfg.reset_uniform_velocity / self.cfg.v_max;
+            self.obs = [
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                v * rng.random_range(-1.0..1.0),
+                v * rng.random_range(-1.0..1.0),
+            ];
+            return;
+        }
         let n = self.cfg.reset_noise;
         let mut o = [-1.0, -1.0, 0.0, 0.0];
         for (i, v) in o.iter_mut().enumerate() {
@@ -125,6 +144,8 @@ mod tests {
             episode_steps: 3,
             reset_noise: 0.01,
             reset_velocity_offset: 0.05,
+            reset_uniform_fraction: 0.0,
+            reset_uniform_velocity: 0.0,
         }
     }
 

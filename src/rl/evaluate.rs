@@ -1,12 +1,21 @@
-//! Periodic deterministic evaluations of the policy during training.
+//! Periodic deterministic evaluations of the policy during training: SAC+LQR in the real
+//! 500 Hz simulator (success), and the actor alone in the training environment (return).
 
-use rand::SeedableRng;
+use std::path::PathBuf;
+
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::config::TrainConfig;
 use super::env::TrainEnv;
+use super::export::write_sb3_actor;
 use super::mlp::{Mlp, MlpCache};
 use super::reward::{RewardConfig, RoaError};
+use crate::control::{load_controller, DesignContext};
+use crate::model::ModelParams;
+use crate::sim::success::{in_goal, SuccessTest};
+use crate::sim::{simulate, Observer, SimConfig, System};
+use crate::{State, Torque};
 
 /// Result of one evaluation.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -44,6 +53,7 @@ impl TrainEnvEvaluator {
         let steps = (cfg.eval.t_final / cfg.env.dt).round() as usize;
         let mut env_cfg = cfg.env.clone();
         env_cfg.episode_steps = usize::MAX;
+        env_cfg.reset_uniform_fraction = 0.0; // evaluations start near rest, hanging down
         TrainEnvEvaluator {
             env: TrainEnv::new(env_cfg),
             reward: cfg.reward.clone(),
@@ -84,5 +94,109 @@ impl Evaluator for TrainEnvEvaluator {
         }
         let n = self.episodes.max(1) as f64;
         Ok(EvalResult { mean_return: total / n, success_rate: ok as f64 / n, episodes: self.episodes })
+    }
+}
+
+/// SAC+LQR with the current actor, built by the controller loader from the configured
+/// controller file (`[eval] controller`, `type = "sac_lqr"`) with its `policy` replaced by the
+/// actor written to `<out>/eval_policy.safetensors`, simulated on the leaderboard's v1 settings
+/// (RK4, 500 Hz, 10 s unless `[eval] t_final` says otherwise) on the training model. Episode 0
+/// starts hanging down at rest (the leaderboard's start); the others from the training reset
+/// distribution (fixed seed). Success: the v1 success test (a state in the goal box) and the
+/// final state still in the goal box. The mean return is [`TrainEnvEvaluator`]'s.
+pub struct SimEvaluator {
+    returns: TrainEnvEvaluator,
+    controller: toml::Table,
+    controller_file: PathBuf,
+    policy_path: PathBuf,
+    ctx: DesignContext,
+    system: System,
+    sim: SimConfig,
+    starts: Vec<State>,
+}
+
+impl SimEvaluator {
+    pub fn new(cfg: &TrainConfig, actor: &Mlp, out_dir: &std::path::Path) -> anyhow::Result<Self> {
+        let path = cfg.eval.controller.clone();
+        let controller = crate::toml_reader::read_table(&path)?;
+        let params = ModelParams::load(&cfg.model_path)?;
+        let mut sim = SimConfig::leaderboard();
+        sim.t_final = cfg.eval.t_final;
+        let mut rng = ChaCha8Rng::seed_from_u64(crate::seed::stream(cfg.seed, "eval_starts"));
+        let starts = (0..cfg.eval.episodes)
+            .map(|k| {
+                if k == 0 {
+                    State::zeros()
+                } else {
+                    let (n, off, v) = (cfg.env.reset_noise, cfg.env.reset_velocity_offset, cfg.env.v_max);
+                    let mut o = [-1.0f64, -1.0, 0.0, 0.0];
+                    for (i, x) in o.iter_mut().enumerate() {
+                        *x += n * rng.random::<f64>() - if i >= 2 { off } else { 0.0 };
+                    }
+                    super::env::unnormalise(&o, v)
+                }
+            })
+            .collect();
+        Ok(SimEvaluator {
+            returns: TrainEnvEvaluator::new(cfg, actor),
+            controller,
+            controller_file: out_dir.join("eval_controller.toml"),
+            policy_path: out_dir.join("eval_policy.safetensors"),
+            ctx: DesignContext { model: params, robot: cfg.robot, t0: 0.0 },
+            system: System::for_robot(params, cfg.robot),
+            sim,
+            starts,
+        })
+    }
+}
+
+/// Records whether any state, and the final state, are in the v1 goal box.
+struct UpAtEnd {
+    test: SuccessTest,
+    any: bool,
+    last: bool,
+}
+
+impl Observer for UpAtEnd {
+    fn step(&mut self, _: f64, _: &State, x: &State, _: &Torque, _: &Torque) {
+        self.any = self.any || in_goal(x, &self.test.goal, &self.test.eps);
+    }
+    fn finish(&mut self, _: f64, x: &State) {
+        self.last = in_goal(x, &self.test.goal, &self.test.eps);
+        self.any |= self.last;
+    }
+}
+
+impl Evaluator for SimEvaluator {
+    fn description(&self) -> String {
+        format!(
+            "SAC+LQR (deterministic actor) in the simulator, RK4 dt {} s, {} s, {} starts (first at rest); \
+             success = v1 success test and the final state in the v1 goal box; return = {}",
+            self.sim.dt,
+            self.sim.t_final,
+            self.starts.len(),
+            self.returns.description()
+        )
+    }
+
+    fn evaluate(&mut self, actor: &Mlp) -> anyhow::Result<EvalResult> {
+        let mut res = self.returns.evaluate(actor)?;
+        write_sb3_actor(&self.policy_path, actor, Default::default())?;
+        let mut table = self.controller.clone();
+        table.insert("policy".into(), toml::Value::String(std::fs::canonicalize(&self.policy_path)?.display().to_string()));
+        crate::report::write_atomic(&self.controller_file, toml::to_string(&table)?.as_bytes())?;
+        let loaded = load_controller(&self.controller_file, &self.ctx)?;
+        let mut ok = 0usize;
+        for (k, x0) in self.starts.iter().enumerate() {
+            let mut cfg = self.sim.clone();
+            cfg.x0 = *x0;
+            let mut controller = loaded.spec.build(k as u64);
+            let mut obs = UpAtEnd { test: SuccessTest::v1(), any: false, last: false };
+            let out = simulate(&self.system, &cfg, controller.as_mut(), k as u64, &mut obs);
+            ok += (out.divergence.is_none() && obs.any && obs.last) as usize;
+        }
+        res.success_rate = ok as f64 / self.starts.len().max(1) as f64;
+        res.episodes = self.starts.len();
+        Ok(res)
     }
 }
