@@ -1,7 +1,9 @@
 //! Argument parsing and wiring only; all logic lives in the library.
 
+mod roa;
 mod simulate;
 mod train_sac;
+mod trajopt;
 
 use std::process::ExitCode;
 
@@ -21,12 +23,18 @@ enum Command {
     Simulate(simulate::Args),
     /// Train a SAC swing-up policy (writes an SB3-format policy, checkpoints and provenance).
     TrainSac(train_sac::Args),
+    /// Optimise a swing-up trajectory with iLQR; write it (reference CSV format) and its provenance.
+    Trajopt(trajopt::Args),
+    /// Estimate the region of attraction ρ of an LQR controller by closed-loop simulation.
+    Roa(roa::Args),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
         Command::TrainSac(args) => train_sac::run(args),
+        Command::Trajopt(args) => trajopt::run(args),
+        Command::Roa(args) => roa::run(args),
     }
 }
 
