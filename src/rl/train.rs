@@ -184,7 +184,7 @@ pub fn train(
             write_sb3_actor(&out.last_policy(), &state.sac.actor, policy_metadata(cfg, seed_value, &rec))?;
             checkpoint::save(&out.checkpoint(), state, &checkpoint_key(cfg, seed_value))?;
             write_progress(&out.progress(), &state.history)?;
-            write_provenance(&out.provenance(), cfg, seed_value, state, evaluator, &eval)?;
+            write_provenance(&out.provenance(), cfg, seed_value, stop_at, state, evaluator, &eval)?;
             let dt = now.duration_since(window_start.0).as_secs_f64().max(1e-9);
             report(&Progress {
                 state,
@@ -239,15 +239,17 @@ fn write_provenance(
     path: &Path,
     cfg: &TrainConfig,
     seed_value: u64,
+    stop_at: Option<u64>,
     state: &TrainState,
     evaluator: &dyn Evaluator,
     last: &EvalResult,
 ) -> anyhow::Result<()> {
+    let stop = stop_at.map(|s| format!(" --stop-at {s}")).unwrap_or_default();
     let best = state.best.map(|i| state.history[i]);
     let mut s = String::new();
     s.push_str("# Provenance of a policy trained by `dpbench train-sac` (written by the trainer).\n");
     s.push_str(&format!("producer = {}\n", toml_str(&format!("dpbench {}", env!("CARGO_PKG_VERSION")))));
-    s.push_str(&format!("command = {}\n", toml_str(&format!("dpbench train-sac --config {} --seed {seed_value} --out <DIR>", cfg.path.display()))));
+    s.push_str(&format!("command = {}\n", toml_str(&format!("dpbench train-sac --config {} --seed {seed_value}{stop} --out <DIR>", cfg.path.display()))));
     s.push_str(&format!("robot = {}\nseed = {seed_value}\nthreads = 1\n", toml_str(cfg.robot.name())));
     s.push_str(&format!("steps = {}\nupdates = {}\nepisodes = {}\nwall_time_s = {:.1}\n", state.steps, state.sac.updates, state.envs.episodes, state.wall_s));
     s.push_str(&format!("alpha = {}\n", state.sac.alpha()));
