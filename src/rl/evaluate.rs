@@ -68,7 +68,7 @@ impl TrainEnvEvaluator {
 
 impl Evaluator for TrainEnvEvaluator {
     fn description(&self) -> String {
-        format!("deterministic actor in the training environment for {} steps; success = enters the LQR RoA", self.steps)
+        format!("deterministic actor in the training environment for {} steps (success there: enters the LQR RoA)", self.steps)
     }
 
     fn evaluate(&mut self, actor: &Mlp) -> anyhow::Result<EvalResult> {
@@ -171,7 +171,7 @@ impl Evaluator for SimEvaluator {
     fn description(&self) -> String {
         format!(
             "SAC+LQR (deterministic actor) in the simulator, RK4 dt {} s, {} s, {} starts (first at rest); \
-             success = v1 success test and the final state in the v1 goal box; return = {}",
+             success = v1 success test and the final state in the v1 goal box; return: {}",
             self.sim.dt,
             self.sim.t_final,
             self.starts.len(),
