@@ -38,3 +38,8 @@ fn check(robot: Robot, model: &str) {
 fn shipped_pendubot_policy_swings_up_under_sac_lqr() {
     check(Robot::Pendubot, "design_A.0_model_2.0_leaderboard.toml");
 }
+
+#[test]
+fn shipped_acrobot_policy_swings_up_under_sac_lqr() {
+    check(Robot::Acrobot, "design_C.0_model_3.0_leaderboard.toml");
+}
