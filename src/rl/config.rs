@@ -213,3 +213,20 @@ impl TrainConfig {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_configs_load_with_the_seed_paper_constants() {
+        let p = TrainConfig::load(Path::new("controllers/pendubot/sac_lqr/train.toml")).unwrap();
+        assert_eq!((p.robot, p.reward.q, p.reward.r_vel, p.reward.r_lqr), (Robot::Pendubot, [8.0, 5.0, 0.1, 0.1], 0.0, 1e4));
+        assert_eq!((p.env.episode_steps, p.env.reset_uniform_fraction), (500, 0.0));
+        assert!(p.eval.controller.ends_with("sac_lqr.toml"));
+        let a = TrainConfig::load(Path::new("controllers/acrobot/sac_lqr/train.toml")).unwrap();
+        assert_eq!((a.robot, a.reward.q, a.reward.r_vel, a.reward.r_line), (Robot::Acrobot, [10.0, 10.0, 0.2, 0.2], 1e4, 500.0));
+        assert_eq!((a.env.episode_steps, a.env.reset_uniform_fraction), (1000, 0.5));
+        assert_eq!(a.reward.roa_s[(0, 0)], 977.0536750948697);
+    }
+}
