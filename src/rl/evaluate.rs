@@ -118,7 +118,13 @@ pub struct SimEvaluator {
 impl SimEvaluator {
     pub fn new(cfg: &TrainConfig, actor: &Mlp, out_dir: &std::path::Path) -> anyhow::Result<Self> {
         let path = cfg.eval.controller.clone();
-        let controller = crate::toml_reader::read_table(&path)?;
+        let mut controller = crate::toml_reader::read_table(&path)?;
+        // the copy lives in the output directory: make the file's own relative paths absolute
+        let dir = std::fs::canonicalize(path.parent().unwrap_or(std::path::Path::new(".")))?;
+        absolutise(&mut controller, &["rho_file", "model"], &dir);
+        if let Some(toml::Value::Table(lqr)) = controller.get_mut("lqr") {
+            absolutise(lqr, &["model"], &dir);
+        }
         let params = ModelParams::load(&cfg.model_path)?;
         let mut sim = SimConfig::leaderboard();
         sim.t_final = cfg.eval.t_final;
@@ -147,6 +153,17 @@ impl SimEvaluator {
             sim,
             starts,
         })
+    }
+}
+
+/// Replace the relative paths under `keys` by paths inside `dir`.
+fn absolutise(table: &mut toml::Table, keys: &[&str], dir: &std::path::Path) {
+    for key in keys {
+        if let Some(toml::Value::String(p)) = table.get_mut(*key) {
+            if std::path::Path::new(p.as_str()).is_relative() {
+                *p = dir.join(p.as_str()).display().to_string();
+            }
+        }
     }
 }
 
