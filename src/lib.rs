@@ -8,6 +8,7 @@ pub mod bench;
 pub mod control;
 pub mod model;
 pub mod report;
+pub mod rl;
 pub mod score;
 pub mod seed;
 pub mod toml_reader;

@@ -7,6 +7,7 @@ mod roa;
 mod run;
 mod score;
 mod simulate;
+mod train_sac;
 mod trajopt;
 
 use std::process::ExitCode;
@@ -31,6 +32,8 @@ enum Command {
     Score(score::Args),
     /// Run one simulation, write its trace, print the v1/v2 success and the swing-up time.
     Simulate(simulate::Args),
+    /// Train a SAC swing-up policy (writes an SB3-format policy, checkpoints and provenance).
+    TrainSac(train_sac::Args),
     /// Optimise a swing-up trajectory with iLQR; write it (reference CSV format) and its provenance.
     Trajopt(trajopt::Args),
     /// Estimate the region of attraction ρ of an LQR controller by closed-loop simulation.
@@ -45,6 +48,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Check(args) => check::run(args),
         Command::Score(args) => score::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::TrainSac(args) => train_sac::run(args),
         Command::Trajopt(args) => trajopt::run(args),
         Command::Roa(args) => roa::run(args),
         Command::Plot(args) => plot::run(args),

@@ -1,0 +1,219 @@
+//! Periodic deterministic evaluations of the policy during training: SAC+LQR in the real
+//! 500 Hz simulator (success), and the actor alone in the training environment (return).
+
+use std::path::PathBuf;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::config::TrainConfig;
+use super::env::TrainEnv;
+use super::export::write_sb3_actor;
+use super::mlp::{Mlp, MlpCache};
+use super::reward::{RewardConfig, RoaError};
+use crate::control::{load_controller, DesignContext};
+use crate::model::ModelParams;
+use crate::sim::success::{in_goal, SuccessTest};
+use crate::sim::{simulate, Observer, SimConfig, System};
+use crate::{State, Torque};
+
+/// Result of one evaluation.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct EvalResult {
+    /// Mean training-reward return of the deterministic episodes in the training environment.
+    pub mean_return: f64,
+    /// Fraction of successful episodes (see the evaluator).
+    pub success_rate: f64,
+    pub episodes: usize,
+}
+
+/// Evaluates an actor.
+pub trait Evaluator {
+    /// What counts as success, for logs and provenance.
+    fn description(&self) -> String;
+    fn evaluate(&mut self, actor: &Mlp) -> anyhow::Result<EvalResult>;
+}
+
+/// Deterministic actor (`tanh μ`) in the training environment. The first episode starts at
+/// rest, hanging down; the others from the training reset distribution with a fixed seed (the
+/// same starts at every evaluation). Success: the state enters the LQR region of attraction
+/// (two-sided test) — the moment SAC+LQR hands over to LQR.
+pub struct TrainEnvEvaluator {
+    env: TrainEnv,
+    reward: RewardConfig,
+    roa: RewardConfig,
+    episodes: usize,
+    steps: usize,
+    seed: u64,
+    cache: MlpCache,
+}
+
+impl TrainEnvEvaluator {
+    pub fn new(cfg: &TrainConfig, actor: &Mlp) -> Self {
+        let steps = (cfg.eval.t_final / cfg.env.dt).round() as usize;
+        let mut env_cfg = cfg.env.clone();
+        env_cfg.episode_steps = usize::MAX;
+        env_cfg.reset_uniform_fraction = 0.0; // evaluations start near rest, hanging down
+        TrainEnvEvaluator {
+            env: TrainEnv::new(env_cfg),
+            reward: cfg.reward.clone(),
+            roa: RewardConfig { roa_error: RoaError::TwoSided, ..cfg.reward.clone() },
+            episodes: cfg.eval.episodes,
+            steps,
+            seed: crate::seed::stream(cfg.seed, "eval_starts"),
+            cache: MlpCache::new(actor, 1),
+        }
+    }
+}
+
+impl Evaluator for TrainEnvEvaluator {
+    fn description(&self) -> String {
+        format!("deterministic actor in the training environment for {} steps (success there: enters the LQR RoA)", self.steps)
+    }
+
+    fn evaluate(&mut self, actor: &Mlp) -> anyhow::Result<EvalResult> {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let (mut total, mut ok) = (0.0, 0usize);
+        for ep in 0..self.episodes {
+            if ep == 0 {
+                self.env.reset_exact();
+            } else {
+                self.env.reset(&mut rng);
+            }
+            let mut entered = false;
+            for _ in 0..self.steps {
+                let o = self.env.obs.map(|v| v as f32);
+                let a = actor.forward(&o, 1, &mut self.cache)[0].tanh() as f64;
+                self.env.step(a);
+                let terms = self.reward.evaluate(&self.env.obs, a);
+                total += terms.reward;
+                let s = super::env::unnormalise(&self.env.obs, self.env.cfg.v_max);
+                entered |= self.roa.in_roa(&s);
+            }
+            ok += entered as usize;
+        }
+        let n = self.episodes.max(1) as f64;
+        Ok(EvalResult { mean_return: total / n, success_rate: ok as f64 / n, episodes: self.episodes })
+    }
+}
+
+/// SAC+LQR with the current actor, built by the controller loader from the configured
+/// controller file (`[eval] controller`, `type = "sac_lqr"`) with its `policy` replaced by the
+/// actor written to `<out>/eval_policy.safetensors`, simulated on the leaderboard's v1 settings
+/// (RK4, 500 Hz, 10 s unless `[eval] t_final` says otherwise) on the training model. Episode 0
+/// starts hanging down at rest (the leaderboard's start); the others from the training reset
+/// distribution (fixed seed). Success: the v1 success test (a state in the goal box) and the
+/// final state still in the goal box. The mean return is [`TrainEnvEvaluator`]'s.
+pub struct SimEvaluator {
+    returns: TrainEnvEvaluator,
+    controller: toml::Table,
+    controller_file: PathBuf,
+    policy_path: PathBuf,
+    ctx: DesignContext,
+    system: System,
+    sim: SimConfig,
+    starts: Vec<State>,
+}
+
+impl SimEvaluator {
+    pub fn new(cfg: &TrainConfig, actor: &Mlp, out_dir: &std::path::Path) -> anyhow::Result<Self> {
+        let path = cfg.eval.controller.clone();
+        let mut controller = crate::toml_reader::read_table(&path)?;
+        // the copy lives in the output directory: make the file's own relative paths absolute
+        let dir = std::fs::canonicalize(path.parent().unwrap_or(std::path::Path::new(".")))?;
+        absolutise(&mut controller, &["rho_file", "model"], &dir);
+        if let Some(toml::Value::Table(lqr)) = controller.get_mut("lqr") {
+            absolutise(lqr, &["model"], &dir);
+        }
+        let params = ModelParams::load(&cfg.model_path)?;
+        let mut sim = SimConfig::leaderboard();
+        sim.t_final = cfg.eval.t_final;
+        let mut rng = ChaCha8Rng::seed_from_u64(crate::seed::stream(cfg.seed, "eval_starts"));
+        let starts = (0..cfg.eval.episodes)
+            .map(|k| {
+                if k == 0 {
+                    State::zeros()
+                } else {
+                    let (n, off, v) = (cfg.env.reset_noise, cfg.env.reset_velocity_offset, cfg.env.v_max);
+                    let mut o = [-1.0f64, -1.0, 0.0, 0.0];
+                    for (i, x) in o.iter_mut().enumerate() {
+                        *x += n * rng.random::<f64>() - if i >= 2 { off } else { 0.0 };
+                    }
+                    super::env::unnormalise(&o, v)
+                }
+            })
+            .collect();
+        Ok(SimEvaluator {
+            returns: TrainEnvEvaluator::new(cfg, actor),
+            controller,
+            controller_file: out_dir.join("eval_controller.toml"),
+            policy_path: out_dir.join("eval_policy.safetensors"),
+            ctx: DesignContext { model: params, robot: cfg.robot, t0: 0.0 },
+            system: System::for_robot(params, cfg.robot),
+            sim,
+            starts,
+        })
+    }
+}
+
+/// Replace the relative paths under `keys` by paths inside `dir`.
+fn absolutise(table: &mut toml::Table, keys: &[&str], dir: &std::path::Path) {
+    for key in keys {
+        if let Some(toml::Value::String(p)) = table.get_mut(*key) {
+            if std::path::Path::new(p.as_str()).is_relative() {
+                *p = dir.join(p.as_str()).display().to_string();
+            }
+        }
+    }
+}
+
+/// Records whether any state, and the final state, are in the v1 goal box.
+struct UpAtEnd {
+    test: SuccessTest,
+    any: bool,
+    last: bool,
+}
+
+impl Observer for UpAtEnd {
+    fn step(&mut self, _: f64, _: &State, x: &State, _: &Torque, _: &Torque) {
+        self.any = self.any || in_goal(x, &self.test.goal, &self.test.eps);
+    }
+    fn finish(&mut self, _: f64, x: &State) {
+        self.last = in_goal(x, &self.test.goal, &self.test.eps);
+        self.any |= self.last;
+    }
+}
+
+impl Evaluator for SimEvaluator {
+    fn description(&self) -> String {
+        format!(
+            "SAC+LQR (deterministic actor) in the simulator, RK4 dt {} s, {} s, {} starts (first at rest); \
+             success = v1 success test and the final state in the v1 goal box; return: {}",
+            self.sim.dt,
+            self.sim.t_final,
+            self.starts.len(),
+            self.returns.description()
+        )
+    }
+
+    fn evaluate(&mut self, actor: &Mlp) -> anyhow::Result<EvalResult> {
+        let mut res = self.returns.evaluate(actor)?;
+        write_sb3_actor(&self.policy_path, actor, Default::default())?;
+        let mut table = self.controller.clone();
+        table.insert("policy".into(), toml::Value::String(std::fs::canonicalize(&self.policy_path)?.display().to_string()));
+        crate::report::write_atomic(&self.controller_file, toml::to_string(&table)?.as_bytes())?;
+        let loaded = load_controller(&self.controller_file, &self.ctx)?;
+        let mut ok = 0usize;
+        for (k, x0) in self.starts.iter().enumerate() {
+            let mut cfg = self.sim.clone();
+            cfg.x0 = *x0;
+            let mut controller = loaded.spec.build(k as u64);
+            let mut obs = UpAtEnd { test: SuccessTest::v1(), any: false, last: false };
+            let out = simulate(&self.system, &cfg, controller.as_mut(), k as u64, &mut obs);
+            ok += (out.divergence.is_none() && obs.any && obs.last) as usize;
+        }
+        res.success_rate = ok as f64 / self.starts.len().max(1) as f64;
+        res.episodes = self.starts.len();
+        Ok(res)
+    }
+}
