@@ -60,8 +60,12 @@ fn bench(c: &mut Criterion) {
     let scores = score_runs(&runs, &weights).unwrap();
     let table = ScoreTable::from_frame(&scores).unwrap();
     let nominal = nominal_runs(&runs).unwrap();
-    c.bench_function("leaderboard_md_v1_2x4", |b| b.iter(|| leaderboard_markdown(&table, &nominal, &weights, &ControllerInfos::new())));
-    c.bench_function("bar_chart_svg_4_controllers", |b| b.iter(|| robustness_bar_chart_svg(&table, "acrobot").unwrap()));
+    c.bench_function("leaderboard_md_v1_2x4", |b| {
+        b.iter(|| leaderboard_markdown(&table, &nominal, &weights, &ControllerInfos::new()))
+    });
+    c.bench_function("bar_chart_svg_4_controllers", |b| {
+        b.iter(|| robustness_bar_chart_svg(&table, "acrobot").unwrap())
+    });
     let dir = tempfile::tempdir().unwrap();
     c.bench_function("criterion_plots_2x5_svg_files", |b| b.iter(|| write_criterion_plots(dir.path(), &runs).unwrap()));
 }

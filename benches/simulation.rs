@@ -25,7 +25,8 @@ fn bench(c: &mut Criterion) {
         b.iter(|| simulate(&system, &cfg, ZeroSpec.build(0).as_mut(), 0, &mut ()))
     });
     // the acrobot's v1 LQR gain, balancing from goal + (0.05, −0.05, 0, 0)
-    let near_top = SimConfig { x0: State::new(std::f64::consts::PI + 0.05, -0.05, 0.0, 0.0), ..SimConfig::leaderboard() };
+    let near_top =
+        SimConfig { x0: State::new(std::f64::consts::PI + 0.05, -0.05, 0.0, 0.0), ..SimConfig::leaderboard() };
     c.bench_function("sim_10s_rk4_linear_feedback", |b| {
         let k = RowVector4::new(-292.5566, -127.8298, -60.18928, -28.97736);
         b.iter(|| simulate(&system, &near_top, &mut Linear(k), 0, &mut ()))

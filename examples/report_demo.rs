@@ -8,8 +8,8 @@
 use std::path::PathBuf;
 
 use dpbench::report::{
-    compare_with_baseline, read_baseline, render_differences, write_baseline, write_criterion_plots, write_leaderboard_md,
-    write_robustness_bar_charts, ControllerInfo, ControllerInfos,
+    compare_with_baseline, read_baseline, render_differences, write_baseline, write_criterion_plots,
+    write_leaderboard_md, write_robustness_bar_charts, ControllerInfo, ControllerInfos,
 };
 use dpbench::score::{runs_dataframe, score_runs, Metrics, RunRow, Weights};
 use dpbench::seed;
@@ -94,7 +94,16 @@ fn main() -> anyhow::Result<()> {
             };
             rows.push(base.clone());
             let mut push = |criterion: &str, parameter: &str, value: f64, index: usize, rep: u32, d: f64| {
-                let s = seed::derive(2023, &[seed::hash_str(robot), seed::hash_str(criterion), seed::hash_str(parameter), index as u64, rep as u64]);
+                let s = seed::derive(
+                    2023,
+                    &[
+                        seed::hash_str(robot),
+                        seed::hash_str(criterion),
+                        seed::hash_str(parameter),
+                        index as u64,
+                        rep as u64,
+                    ],
+                );
                 let ok = uniform(s ^ seed::hash_str(c.name)) < p_success(d, c.tolerance);
                 rows.push(RunRow {
                     criterion: criterion.into(),
@@ -109,7 +118,11 @@ fn main() -> anyhow::Result<()> {
             };
             for (p, nominal, grid) in &model {
                 for (i, g) in grid.iter().enumerate() {
-                    let (value, d) = if *nominal != 0.0 { (g * nominal, (g - 1.0).abs()) } else { (*g, g.abs() / grid[20].abs().max(1e-12) * 0.3) };
+                    let (value, d) = if *nominal != 0.0 {
+                        (g * nominal, (g - 1.0).abs())
+                    } else {
+                        (*g, g.abs() / grid[20].abs().max(1e-12) * 0.3)
+                    };
                     push("model", p, value, i, 0, d);
                 }
             }
@@ -135,9 +148,21 @@ fn main() -> anyhow::Result<()> {
     let weights = Weights::v1();
     let mut scores = score_runs(&runs, &weights)?;
     let mut infos = ControllerInfos::new();
-    infos.insert("tvlqr".into(), ControllerInfo { username: "fwiebe".into(), description: "TVLQR stabilising an iLQR swing-up trajectory".into() });
-    infos.insert("ilqr_mpc".into(), ControllerInfo { username: "demo".into(), description: "iLQR model-predictive control".into() });
-    infos.insert("lqr".into(), ControllerInfo { username: "demo".into(), description: "LQR around the upright (cannot swing up)".into() });
+    infos.insert(
+        "tvlqr".into(),
+        ControllerInfo {
+            username: "fwiebe".into(),
+            description: "TVLQR stabilising an iLQR swing-up trajectory".into(),
+        },
+    );
+    infos.insert(
+        "ilqr_mpc".into(),
+        ControllerInfo { username: "demo".into(), description: "iLQR model-predictive control".into() },
+    );
+    infos.insert(
+        "lqr".into(),
+        ControllerInfo { username: "demo".into(), description: "LQR around the upright (cannot swing up)".into() },
+    );
 
     std::fs::create_dir_all(&dir)?;
     ParquetWriter::new(std::fs::File::create(dir.join("runs.parquet"))?).finish(&mut runs)?;

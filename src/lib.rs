@@ -11,8 +11,8 @@ pub mod report;
 pub mod rl;
 pub mod score;
 pub mod seed;
-pub mod toml_reader;
 pub mod sim;
+pub mod toml_reader;
 pub mod trajopt;
 
 /// State `x = [q1, q2, q̇1, q̇2]` (rad, rad, rad/s, rad/s); angles are never wrapped in the plant.

@@ -25,8 +25,11 @@ pub struct TableReader<'a> {
 /// Parse a TOML file into a table.
 pub fn read_table(path: &Path) -> Result<toml::Table, KeyError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| KeyError { file: file.clone(), key: String::new(), problem: format!("cannot read: {e}") })?;
+    let text = std::fs::read_to_string(path).map_err(|e| KeyError {
+        file: file.clone(),
+        key: String::new(),
+        problem: format!("cannot read: {e}"),
+    })?;
     text.parse::<toml::Table>().map_err(|e| KeyError {
         file,
         key: String::new(),
@@ -140,9 +143,12 @@ impl<'a> TableReader<'a> {
     pub fn opt_table(&mut self, key: &str) -> Result<Option<TableReader<'a>>, KeyError> {
         match self.get(key) {
             None => Ok(None),
-            Some(toml::Value::Table(t)) => {
-                Ok(Some(TableReader { file: self.file.clone(), prefix: self.key_name(key), table: t, used: BTreeSet::new() }))
-            }
+            Some(toml::Value::Table(t)) => Ok(Some(TableReader {
+                file: self.file.clone(),
+                prefix: self.key_name(key),
+                table: t,
+                used: BTreeSet::new(),
+            })),
             Some(other) => Err(self.error(key, format!("expected a table, found {}", other.type_str()))),
         }
     }
@@ -170,7 +176,10 @@ mod tests {
         let mut r = TableReader::new("c.toml", &t);
         assert_eq!(r.f64("a").unwrap(), 1.0);
         assert_eq!(r.f64("b").unwrap_err().to_string(), "c.toml: key `b`: expected a number, found string");
-        assert_eq!(r.opt_f64_array("c", Some(3)).unwrap_err().to_string(), "c.toml: key `c`: expected 3 numbers, found 2");
+        assert_eq!(
+            r.opt_f64_array("c", Some(3)).unwrap_err().to_string(),
+            "c.toml: key `c`: expected 3 numbers, found 2"
+        );
         let mut f = r.opt_table("f").unwrap().unwrap();
         assert_eq!(f.f64("beta").unwrap_err().to_string(), "c.toml: key `f.beta`: missing (expected a number)");
         assert_eq!(f.finish().unwrap_err().to_string(), "c.toml: key `f.alpha`: unknown key");

@@ -81,7 +81,8 @@ fn seeds_are_unique_per_run_identity_and_shared_across_controllers() {
 #[test]
 fn rows_are_identical_for_one_and_two_threads() {
     let s = Scenario::load(&fixture("robustness_v2_zero.toml")).unwrap();
-    let only: Vec<Only> = vec!["criterion=measurement_noise".parse().unwrap(), "criterion=perturbation".parse().unwrap()];
+    let only: Vec<Only> =
+        vec!["criterion=measurement_noise".parse().unwrap(), "criterion=perturbation".parse().unwrap()];
     let plan = filter(expand(&s), &s, &only);
     let one = run_plan(&s, &plan, 1).unwrap();
     let two = run_plan(&s, &plan, 2).unwrap();

@@ -48,6 +48,7 @@ fn check_fails_on_a_lowered_or_missing_score_and_passes_otherwise() {
     assert!(table.contains("retired") && table.contains("missing"), "{table}");
     // within tolerance: passes
     std::fs::write(&baseline, "robot,controller,score,value\npendubot,lqr,u_responsiveness,1.05\n").unwrap();
-    let o = dpbench(&["check", "--baseline", baseline.to_str().unwrap(), scores.to_str().unwrap(), "--tolerance", "0.1"]);
+    let o =
+        dpbench(&["check", "--baseline", baseline.to_str().unwrap(), scores.to_str().unwrap(), "--tolerance", "0.1"]);
     assert_eq!(o.status.code(), Some(0));
 }

@@ -13,8 +13,11 @@ fn dpbench(args: &[&str]) -> std::process::Output {
 }
 
 fn svgs(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> =
-        std::fs::read_dir(dir).unwrap().filter_map(|e| e.ok()?.file_name().into_string().ok()).filter(|n| n.ends_with(".svg")).collect();
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.ends_with(".svg"))
+        .collect();
     names.sort();
     names
 }
@@ -48,7 +51,11 @@ fn smoke_run_writes_leaderboard_and_plots_and_score_rewrites_them() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(svgs(&rescored), names);
     for n in &names {
-        assert_eq!(std::fs::read(rescored.join(n)).unwrap(), std::fs::read(out.join(n)).unwrap(), "{n} differs after rescoring");
+        assert_eq!(
+            std::fs::read(rescored.join(n)).unwrap(),
+            std::fs::read(out.join(n)).unwrap(),
+            "{n} differs after rescoring"
+        );
     }
     assert!(rescored.join("leaderboard.md").exists());
 }

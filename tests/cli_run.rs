@@ -45,8 +45,14 @@ fn bad_scenarios_are_one_error_line_naming_file_and_key() {
     run_expecting_error("[criteria.delay]\nvalues = \"fast\"\n", "criteria.delay.values");
     run_expecting_error("[criteria.delay]\nvalues = { linspace = [0, 1, 2.5] }\n", "criteria.delay.values");
     run_expecting_error("[criteria.wind]\nvalues = [1]\n", "criteria.wind");
-    run_expecting_error("[criteria.model]\nparameters = [\"mass\"]\n[criteria.model.grids]\nmass = [1]\n", "criteria.model.parameters");
-    run_expecting_error("[criteria.model]\nparameters = [\"b1\"]\n[criteria.model.grids]\nb1 = { relative = [0.5, 1.5, 3] }\n", "criteria.model.grids.b1");
+    run_expecting_error(
+        "[criteria.model]\nparameters = [\"mass\"]\n[criteria.model.grids]\nmass = [1]\n",
+        "criteria.model.parameters",
+    );
+    run_expecting_error(
+        "[criteria.model]\nparameters = [\"b1\"]\n[criteria.model.grids]\nb1 = { relative = [0.5, 1.5, 3] }\n",
+        "criteria.model.grids.b1",
+    );
     run_expecting_error("[simulation]\ndt = -1\n", "simulation.dt");
     run_expecting_error("[simulation]\ncolour = 1\n", "simulation.colour");
     run_expecting_error("repetitions = 0\n", "repetitions");
@@ -90,7 +96,11 @@ fn a_small_scenario_writes_its_tables() {
     assert_eq!(runs.height(), 4, "nominal + 3 delays");
     let traces = dpbench::report::read_parquet(&out.join("traces.parquet")).unwrap();
     assert_eq!(traces.height(), 5001, "one nominal trace of 5000 steps + final row");
-    let leftovers: Vec<_> = std::fs::read_dir(&out).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp")).collect();
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
     assert!(leftovers.is_empty(), "no temporary files left");
 }
 

@@ -20,8 +20,17 @@ fn simulate_writes_a_trace_and_prints_success() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("trace.csv");
     let o = dpbench(&[
-        "simulate", "--model", "scenarios/models/design_A.0_model_2.0_leaderboard.toml", "--robot", "pendubot",
-        "--controller", "controllers/common/zero.toml", "--t-final", "3", "--out", out.to_str().unwrap(),
+        "simulate",
+        "--model",
+        "scenarios/models/design_A.0_model_2.0_leaderboard.toml",
+        "--robot",
+        "pendubot",
+        "--controller",
+        "controllers/common/zero.toml",
+        "--t-final",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
@@ -43,8 +52,21 @@ fn replaying_a_trace_reproduces_it_and_parquet_works() {
     let model = "scenarios/models/design_C.0_model_3.0_leaderboard.toml";
     // a noisy, delayed run of the zero controller: the torques come from noise alone
     let o = dpbench(&[
-        "simulate", "--model", model, "--robot", "acrobot", "--controller", "controllers/common/zero.toml",
-        "--t-final", "2", "--torque-noise", "0.8", "--seed", "5", "--out", first.to_str().unwrap(),
+        "simulate",
+        "--model",
+        model,
+        "--robot",
+        "acrobot",
+        "--controller",
+        "controllers/common/zero.toml",
+        "--t-final",
+        "2",
+        "--torque-noise",
+        "0.8",
+        "--seed",
+        "5",
+        "--out",
+        first.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // replay the commanded torques (all zero) would be trivial; replay a recording of applied torques instead
@@ -59,15 +81,33 @@ fn replaying_a_trace_reproduces_it_and_parquet_works() {
     std::fs::write(&ctl, "type = \"replay\"\ntrace = \"applied.csv\"\n").unwrap();
     let second = dir.path().join("second.parquet");
     let o = dpbench(&[
-        "simulate", "--model", model, "--robot", "acrobot", "--controller", ctl.to_str().unwrap(), "--t-final", "2",
-        "--out", second.to_str().unwrap(),
+        "simulate",
+        "--model",
+        model,
+        "--robot",
+        "acrobot",
+        "--controller",
+        ctl.to_str().unwrap(),
+        "--t-final",
+        "2",
+        "--out",
+        second.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(std::fs::metadata(&second).unwrap().len() > 1000);
     let third = dir.path().join("third.csv");
     let o = dpbench(&[
-        "simulate", "--model", model, "--robot", "acrobot", "--controller", ctl.to_str().unwrap(), "--t-final", "2",
-        "--out", third.to_str().unwrap(),
+        "simulate",
+        "--model",
+        model,
+        "--robot",
+        "acrobot",
+        "--controller",
+        ctl.to_str().unwrap(),
+        "--t-final",
+        "2",
+        "--out",
+        third.to_str().unwrap(),
     ]);
     assert!(o.status.success());
     let replayed = read_rows(&third);
@@ -86,11 +126,24 @@ fn replaying_a_trace_reproduces_it_and_parquet_works() {
 fn bad_input_is_one_error_line_with_exit_code_2() {
     let dir = tempfile::tempdir().unwrap();
     let bad_model = dir.path().join("bad.toml");
-    std::fs::write(&bad_model, std::fs::read_to_string(root().join("scenarios/models/design_C.0_model_3.0.toml")).unwrap().replace("m2 = ", "m2 = -")).unwrap();
+    std::fs::write(
+        &bad_model,
+        std::fs::read_to_string(root().join("scenarios/models/design_C.0_model_3.0.toml"))
+            .unwrap()
+            .replace("m2 = ", "m2 = -"),
+    )
+    .unwrap();
     let out = dir.path().join("t.csv");
     let o = dpbench(&[
-        "simulate", "--model", bad_model.to_str().unwrap(), "--robot", "acrobot", "--controller",
-        "controllers/common/zero.toml", "--out", out.to_str().unwrap(),
+        "simulate",
+        "--model",
+        bad_model.to_str().unwrap(),
+        "--robot",
+        "acrobot",
+        "--controller",
+        "controllers/common/zero.toml",
+        "--out",
+        out.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
@@ -100,8 +153,15 @@ fn bad_input_is_one_error_line_with_exit_code_2() {
     let ctl = dir.path().join("c.toml");
     std::fs::write(&ctl, "type = \"zero\"\ncolour = \"red\"\n").unwrap();
     let o = dpbench(&[
-        "simulate", "--model", "scenarios/models/design_C.0_model_3.0.toml", "--robot", "acrobot", "--controller",
-        ctl.to_str().unwrap(), "--out", out.to_str().unwrap(),
+        "simulate",
+        "--model",
+        "scenarios/models/design_C.0_model_3.0.toml",
+        "--robot",
+        "acrobot",
+        "--controller",
+        ctl.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);

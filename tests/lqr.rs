@@ -119,7 +119,8 @@ fn lqr_holds_from_random_states_inside_the_estimated_roa() {
     use rand::{Rng, SeedableRng};
     for robot in Robot::ALL {
         let (_, lqr) = load_lqr(&root().join(format!("controllers/{robot}/lqr.toml")), &ctx(robot)).unwrap();
-        let roa: toml::Table = std::fs::read_to_string(root().join(format!("controllers/{robot}/lqr/roa.toml"))).unwrap().parse().unwrap();
+        let roa: toml::Table =
+            std::fs::read_to_string(root().join(format!("controllers/{robot}/lqr/roa.toml"))).unwrap().parse().unwrap();
         let rho = roa["rho"].as_float().unwrap();
         let l_inv_t = lqr.s.cholesky().unwrap().l().try_inverse().unwrap().transpose();
         let system = System::for_robot(v1_model(robot), robot);
@@ -133,7 +134,11 @@ fn lqr_holds_from_random_states_inside_the_estimated_roa() {
             let cfg = SimConfig { x0, ..SimConfig::leaderboard() };
             let mut c = lqr;
             let out = simulate(&system, &cfg, &mut c, 0, &mut ());
-            assert!(out.divergence.is_none() && final_error_ok(&out.x_end), "{robot}: from {x0:?} ended at {:?}", out.x_end);
+            assert!(
+                out.divergence.is_none() && final_error_ok(&out.x_end),
+                "{robot}: from {x0:?} ended at {:?}",
+                out.x_end
+            );
         }
     }
 }

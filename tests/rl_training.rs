@@ -63,17 +63,24 @@ fn dpbench() -> Command {
 
 /// A tiny pendubot training config (a few thousand steps).
 fn tiny_config(dir: &Path, total_steps: u64) -> std::path::PathBuf {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/controllers/pendubot/sac_lqr/train.toml")).unwrap();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/controllers/pendubot/sac_lqr/train.toml"))
+        .unwrap();
     let model = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/models/design_A.0_model_2.0_leaderboard.toml");
     let text = text
-        .replace("model = \"../../../scenarios/models/design_A.0_model_2.0_leaderboard.toml\"", &format!("model = {model:?}"))
+        .replace(
+            "model = \"../../../scenarios/models/design_A.0_model_2.0_leaderboard.toml\"",
+            &format!("model = {model:?}"),
+        )
         .replace("total_steps = ", &format!("total_steps = {total_steps}\n# was "))
         .replace("eval_interval = 2500", "eval_interval = 50")
         .replace("learning_starts = 2000", "learning_starts = 500")
         .replace("hidden = [64, 64]", "hidden = [16, 16]")
         .replace("buffer_size = 1000000", "buffer_size = 20000")
         .replace("t_final = 10.0", "t_final = 1.0")
-        .replace("controller = \"../sac_lqr.toml\"", &format!("controller = {:?}", concat!(env!("CARGO_MANIFEST_DIR"), "/controllers/pendubot/sac_lqr.toml")));
+        .replace(
+            "controller = \"../sac_lqr.toml\"",
+            &format!("controller = {:?}", concat!(env!("CARGO_MANIFEST_DIR"), "/controllers/pendubot/sac_lqr.toml")),
+        );
     let path = dir.join("train.toml");
     std::fs::write(&path, text).unwrap();
     path
@@ -84,7 +91,8 @@ fn train_sac_writes_an_sb3_policy_and_resumes_bit_identically() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tiny_config(tmp.path(), 3200);
     let full = tmp.path().join("full");
-    let st = dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "3", "--out"]).arg(&full).output().unwrap();
+    let st =
+        dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "3", "--out"]).arg(&full).output().unwrap();
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
     let policy = std::fs::read(full.join("policy.safetensors")).unwrap();
     let st_ = safetensors::SafeTensors::deserialize(&policy).unwrap();
@@ -93,8 +101,14 @@ fn train_sac_writes_an_sb3_policy_and_resumes_bit_identically() {
     assert_eq!(
         names,
         vec![
-            "actor.latent_pi.0.bias", "actor.latent_pi.0.weight", "actor.latent_pi.2.bias", "actor.latent_pi.2.weight",
-            "actor.log_std.bias", "actor.log_std.weight", "actor.mu.bias", "actor.mu.weight"
+            "actor.latent_pi.0.bias",
+            "actor.latent_pi.0.weight",
+            "actor.latent_pi.2.bias",
+            "actor.latent_pi.2.weight",
+            "actor.log_std.bias",
+            "actor.log_std.weight",
+            "actor.mu.bias",
+            "actor.mu.weight"
         ]
     );
     assert_eq!(st_.tensor("actor.latent_pi.0.weight").unwrap().shape(), &[16, 4]);
@@ -108,24 +122,45 @@ fn train_sac_writes_an_sb3_policy_and_resumes_bit_identically() {
 
     // the same seed again, stopped half way and resumed: the same last policy, bit for bit
     let part = tmp.path().join("part");
-    let st = dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "3", "--stop-at", "1600", "--out"]).arg(&part).output().unwrap();
+    let st = dpbench()
+        .args(["train-sac", "--config"])
+        .arg(&cfg)
+        .args(["--seed", "3", "--stop-at", "1600", "--out"])
+        .arg(&part)
+        .output()
+        .unwrap();
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
-    let again = dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "3", "--out"]).arg(&part).output().unwrap();
+    let again =
+        dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "3", "--out"]).arg(&part).output().unwrap();
     assert!(!again.status.success(), "an existing checkpoint without --resume is an error");
     assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
-    let st = dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "3", "--resume", "--out"]).arg(&part).output().unwrap();
+    let st = dpbench()
+        .args(["train-sac", "--config"])
+        .arg(&cfg)
+        .args(["--seed", "3", "--resume", "--out"])
+        .arg(&part)
+        .output()
+        .unwrap();
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
     let same = |name: &str| std::fs::read(full.join(name)).unwrap() == std::fs::read(part.join(name)).unwrap();
     assert!(same("last_policy.safetensors"), "resumed run differs from the uninterrupted one");
     // the evaluation history too, except the wall-clock column
     let history = |dir: &Path| -> Vec<String> {
         let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap();
-        text.lines().map(|l| l.split(',').enumerate().filter(|(i, _)| *i != 2).map(|(_, c)| c).collect::<Vec<_>>().join(",")).collect()
+        text.lines()
+            .map(|l| l.split(',').enumerate().filter(|(i, _)| *i != 2).map(|(_, c)| c).collect::<Vec<_>>().join(","))
+            .collect()
     };
     assert_eq!(history(&full), history(&part));
 
     // resuming with another seed is refused
-    let st = dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "4", "--resume", "--out"]).arg(&part).output().unwrap();
+    let st = dpbench()
+        .args(["train-sac", "--config"])
+        .arg(&cfg)
+        .args(["--seed", "4", "--resume", "--out"])
+        .arg(&part)
+        .output()
+        .unwrap();
     assert!(!st.status.success());
     assert!(String::from_utf8_lossy(&st.stderr).contains("different train.toml"));
 }
@@ -142,7 +177,13 @@ fn bad_config_is_one_line_naming_file_and_key() {
         ("[eval]", "[eval]\nepisodez = 3", "eval.episodez"),
     ] {
         std::fs::write(&cfg, text.replace(from, to)).unwrap();
-        let out = dpbench().args(["train-sac", "--config"]).arg(&cfg).arg("--out").arg(tmp.path().join("o")).output().unwrap();
+        let out = dpbench()
+            .args(["train-sac", "--config"])
+            .arg(&cfg)
+            .arg("--out")
+            .arg(tmp.path().join("o"))
+            .output()
+            .unwrap();
         assert!(!out.status.success());
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(err.trim().lines().count(), 1, "{err}");

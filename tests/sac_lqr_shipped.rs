@@ -28,7 +28,10 @@ fn check(robot: Robot, model: &str) {
     assert!(in_goal(trace.x.last().unwrap(), &v1.goal, &v1.eps), "{robot}: not in the v1 goal box at the end");
     assert!(t_up < 10.0, "{robot}: no final uninterrupted up stretch");
 
-    let prov: toml::Table = std::fs::read_to_string(root.join(format!("controllers/{robot}/sac_lqr/provenance.toml"))).unwrap().parse().unwrap();
+    let prov: toml::Table = std::fs::read_to_string(root.join(format!("controllers/{robot}/sac_lqr/provenance.toml")))
+        .unwrap()
+        .parse()
+        .unwrap();
     let wall = prov["wall_time_s"].as_float().unwrap();
     assert!(wall <= 3600.0, "{robot}: trained for {wall} s, more than the 60-minute budget");
     assert_eq!(prov["robot"].as_str(), Some(robot.name()));

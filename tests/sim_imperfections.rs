@@ -148,7 +148,10 @@ fn perturbation_uses_the_accumulated_time_index_after_clipping() {
     let n = 5000;
     let rows = [(0..n).map(|i| i as f64 * 1e-6).collect::<Vec<_>>(), vec![1.0; n]];
     let cfg = SimConfig {
-        imperfections: dpbench::sim::Imperfections { perturbation: Some(Perturbation { pulses: vec![], rows }), ..Default::default() },
+        imperfections: dpbench::sim::Imperfections {
+            perturbation: Some(Perturbation { pulses: vec![], rows }),
+            ..Default::default()
+        },
         ..SimConfig::leaderboard()
     };
     let (tr, _) = run(&sys, &cfg, &Const { u: [7.0, 0.0], sine: false }, 0);

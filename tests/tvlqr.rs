@@ -124,10 +124,21 @@ fn reference_trajectories_give_the_reference_gains() {
     };
     if let Some(p) = reference_data("pendubot_design_A.0_model_2.1_ilqr_1_trajectory.csv") {
         let params = v1_model(Robot::Pendubot);
-        let lqr = LqrSpec::design(&params, Robot::Pendubot, State::new(PI, 0.0, 0.0, 0.0), &LqrWeights::diagonal([0.97, 0.93, 0.39, 0.26], 0.11, 1000.0, 0.0)).unwrap();
+        let lqr = LqrSpec::design(
+            &params,
+            Robot::Pendubot,
+            State::new(PI, 0.0, 0.0, 0.0),
+            &LqrWeights::diagonal([0.97, 0.93, 0.39, 0.26], 0.11, 1000.0, 0.0),
+        )
+        .unwrap();
         let traj = Trajectory::load(&p).unwrap();
-        let k = riccati_gains(&Plant::for_robot(params, Robot::Pendubot), &traj, &TvlqrWeights { q, r, qf: lqr.s }).unwrap();
-        for (i, want) in [(0, ["-0.6215", "-0.7411", "0.4891", "-0.1081"]), (2999, ["0.1705", "1.261", "0.6219", "0.06863"]), (5997, ["-0.00661", "-0.00638", "-0.00156", "-0.00093"])] {
+        let k = riccati_gains(&Plant::for_robot(params, Robot::Pendubot), &traj, &TvlqrWeights { q, r, qf: lqr.s })
+            .unwrap();
+        for (i, want) in [
+            (0, ["-0.6215", "-0.7411", "0.4891", "-0.1081"]),
+            (2999, ["0.1705", "1.261", "0.6219", "0.06863"]),
+            (5997, ["-0.00661", "-0.00638", "-0.00156", "-0.00093"]),
+        ] {
             for j in 0..4 {
                 assert!(close(k[i][(0, j)], want[j]), "pendubot K_{i}[{j}] = {} vs {}", k[i][(0, j)], want[j]);
                 assert_eq!(k[i][(1, j)], 0.0);
@@ -138,8 +149,13 @@ fn reference_trajectories_give_the_reference_gains() {
     if let Some(p) = reference_data("acrobot_design_C.0_model_3.1_ilqr_2_trajectory.csv") {
         let params = v1_model(Robot::Acrobot);
         let traj = Trajectory::load(&p).unwrap();
-        let k = riccati_gains(&Plant::for_robot(params, Robot::Acrobot), &traj, &TvlqrWeights { q, r, qf: q * 100.0 }).unwrap();
-        for (i, want) in [(0, ["-2.026", "-0.7062", "0.1408", "0.3556"]), (1000, ["-69.31", "-29.91", "-14.20", "-6.895"]), (1998, ["-0.4077", "0.6250", "-1.128", "0.6255"])] {
+        let k = riccati_gains(&Plant::for_robot(params, Robot::Acrobot), &traj, &TvlqrWeights { q, r, qf: q * 100.0 })
+            .unwrap();
+        for (i, want) in [
+            (0, ["-2.026", "-0.7062", "0.1408", "0.3556"]),
+            (1000, ["-69.31", "-29.91", "-14.20", "-6.895"]),
+            (1998, ["-0.4077", "0.6250", "-1.128", "0.6255"]),
+        ] {
             for j in 0..4 {
                 assert!(close(k[i][(1, j)], want[j]), "acrobot K_{i}[{j}] = {} vs {}", k[i][(1, j)], want[j]);
             }
@@ -162,7 +178,10 @@ fn reference_trajectories_swing_up() {
     for (robot, name, tail) in cases {
         let Some(p) = reference_data(name) else { continue };
         let file = dir.path().join(format!("{robot}.toml"));
-        let text = format!("type = \"tvlqr\"\ntrajectory = {:?}\nQ = [0.64, 0.56, 0.13, 0.037]\nR = 0.82\n{tail}", p.display().to_string());
+        let text = format!(
+            "type = \"tvlqr\"\ntrajectory = {:?}\nQ = [0.64, 0.56, 0.13, 0.037]\nR = 0.82\n{tail}",
+            p.display().to_string()
+        );
         std::fs::write(&file, text).unwrap();
         let trace = run(&file, v1_model(robot), robot);
         assert!(SuccessTest::v1().evaluate(&trace), "{robot}: v1 success on the reference trajectory");
@@ -181,12 +200,14 @@ fn bad_tvlqr_files_name_the_key() {
     };
     let e = err("type = \"tvlqr\"\ntrajectory = \"missing.csv\"\n");
     assert!(e.contains("key `trajectory`:") && e.contains("missing.csv"), "{e}");
-    std::fs::write(dir.path().join("t.csv"), "time,pos1,pos2,vel1,vel2,tau1,tau2\n0,0,0,0,0,0,0\n0.1,0,0,0,0,0,0\n").unwrap();
+    std::fs::write(dir.path().join("t.csv"), "time,pos1,pos2,vel1,vel2,tau1,tau2\n0,0,0,0,0,0,0\n0.1,0,0,0,0,0,0\n")
+        .unwrap();
     let e = err("type = \"tvlqr\"\ntrajectory = \"t.csv\"\nQf = \"lqr\"\n");
     assert!(e.contains("key `Qf`: `lqr` needs an [lqr] stage"), "{e}");
     let e = err("type = \"tvlqr\"\ntrajectory = \"t.csv\"\n[lqr]\nQ = [1, 1, 1, 1]\nR = 1\n");
     assert!(e.contains("key `lqr.switch_box`: missing"), "{e}");
     let e = err("type = \"tvlqr\"\ntrajectory = \"t.csv\"\nnum_break = 0\n");
     assert!(e.contains("key `num_break`"), "{e}");
-    assert!(err("type = \"tvlqr\"\ntrajectory = \"t.csv\"\nQ = [1, 1, 1, 1]\nQf = [1, 1, 1, 1]\ndt = 1\n").contains("key `dt`: unknown key"));
+    assert!(err("type = \"tvlqr\"\ntrajectory = \"t.csv\"\nQ = [1, 1, 1, 1]\nQf = [1, 1, 1, 1]\ndt = 1\n")
+        .contains("key `dt`: unknown key"));
 }

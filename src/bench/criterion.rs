@@ -64,12 +64,29 @@ pub struct PulseSettings {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Criterion {
     /// One model parameter at a time; grids may be relative to the nominal value.
-    Model { parameters: Vec<(String, Grid)> },
-    MeasurementNoise { values: Grid, mode: NoiseMode, repetitions: usize },
-    UNoise { values: Grid, repetitions: usize },
-    UResponsiveness { values: Grid },
-    Delay { values: Grid, mode: DelayMode },
-    Perturbation { repetitions: usize, pulses: PulseSettings },
+    Model {
+        parameters: Vec<(String, Grid)>,
+    },
+    MeasurementNoise {
+        values: Grid,
+        mode: NoiseMode,
+        repetitions: usize,
+    },
+    UNoise {
+        values: Grid,
+        repetitions: usize,
+    },
+    UResponsiveness {
+        values: Grid,
+    },
+    Delay {
+        values: Grid,
+        mode: DelayMode,
+    },
+    Perturbation {
+        repetitions: usize,
+        pulses: PulseSettings,
+    },
 }
 
 impl Criterion {

@@ -7,9 +7,17 @@ use crate::toml_reader::{KeyError, TableReader};
 #[derive(Debug, Clone, PartialEq)]
 pub enum Grid {
     Explicit(Vec<f64>),
-    Linspace { start: f64, stop: f64, n: usize },
+    Linspace {
+        start: f64,
+        stop: f64,
+        n: usize,
+    },
     /// `linspace(min_rel, max_rel, n) · nominal`, `n` bumped to `n + 1` when even (`get_par_list`).
-    Relative { min_rel: f64, max_rel: f64, n: usize },
+    Relative {
+        min_rel: f64,
+        max_rel: f64,
+        n: usize,
+    },
 }
 
 /// NumPy's `linspace(start, stop, n)`: `i·step + start` with `step = (stop − start)/(n − 1)`, the
@@ -39,7 +47,10 @@ impl Grid {
                 ("relative", t.opt_f64_array("relative", Some(3))?)
             };
             let Some(spec) = spec else {
-                return Err(r.error(key, "expected an array of numbers, { linspace = [start, stop, n] } or { relative = [min, max, n] }"));
+                return Err(r.error(
+                    key,
+                    "expected an array of numbers, { linspace = [start, stop, n] } or { relative = [min, max, n] }",
+                ));
             };
             t.finish()?;
             let n = spec[2];

@@ -24,8 +24,18 @@ pub struct RunSpec {
 
 /// The run seed: SplitMix64 chained over (scenario seed, robot, criterion, parameter, value index,
 /// repetition) — deliberately not the controller, so every controller meets the same draws.
-pub fn run_seed(scenario_seed: u64, robot: &str, criterion: &str, parameter: &str, value_index: usize, repetition: usize) -> u64 {
-    derive(scenario_seed, &[hash_str(robot), hash_str(criterion), hash_str(parameter), value_index as u64, repetition as u64])
+pub fn run_seed(
+    scenario_seed: u64,
+    robot: &str,
+    criterion: &str,
+    parameter: &str,
+    value_index: usize,
+    repetition: usize,
+) -> u64 {
+    derive(
+        scenario_seed,
+        &[hash_str(robot), hash_str(criterion), hash_str(parameter), value_index as u64, repetition as u64],
+    )
 }
 
 /// All runs of a scenario, in the reference's order: per robot and controller the nominal run,

@@ -42,7 +42,13 @@ pub fn run_one(s: &Scenario, spec: &RunSpec, keep_trace: bool) -> (RunRow, f64, 
             Criterion::Perturbation { pulses, .. } => {
                 let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed::stream(spec.seed, "perturbation"));
                 cfg.imperfections.perturbation = Some(Perturbation::random_gauss(
-                    &mut rng, cfg.t_final, cfg.dt, pulses.per_joint, pulses.min_t_dist, pulses.sigma, pulses.amplitude,
+                    &mut rng,
+                    cfg.t_final,
+                    cfg.dt,
+                    pulses.per_joint,
+                    pulses.min_t_dist,
+                    pulses.sigma,
+                    pulses.amplitude,
                 ));
             }
             _ => {}
@@ -97,7 +103,11 @@ pub fn run_plan(s: &Scenario, plan: &[RunSpec], threads: usize) -> anyhow::Resul
             .collect()
     });
     bar.finish_and_clear();
-    let mut sweep = SweepResult { rows: Vec::with_capacity(plan.len()), wall_times_s: Vec::with_capacity(plan.len()), traces: Vec::new() };
+    let mut sweep = SweepResult {
+        rows: Vec::with_capacity(plan.len()),
+        wall_times_s: Vec::with_capacity(plan.len()),
+        traces: Vec::new(),
+    };
     for ((row, wall, trace), spec) in results.into_iter().zip(plan) {
         if let Some(t) = trace {
             sweep.traces.push((spec.robot, spec.controller, t));

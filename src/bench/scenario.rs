@@ -132,7 +132,9 @@ fn read_success(r: &mut TableReader<'_>, version: ScoreVersion) -> Result<Succes
             None => {}
             Some("any_state") => test.check = Check::AnyState,
             Some("final_state") => test.check = Check::FinalState,
-            Some(other) => return Err(s.error("check", format!("expected \"any_state\" or \"final_state\", found \"{other}\""))),
+            Some(other) => {
+                return Err(s.error("check", format!("expected \"any_state\" or \"final_state\", found \"{other}\"")))
+            }
         }
         if let Some(eps) = s.opt_f64_array("eps", Some(4))? {
             if eps.iter().any(|e| *e <= 0.0) {
@@ -168,11 +170,15 @@ fn read_criteria(mut c: TableReader<'_>, default_reps: usize) -> Result<Vec<Crit
         let Some(mut t) = c.opt_table(kind.key())? else { continue };
         let criterion = match kind {
             CriterionKind::Model => {
-                let names = t.opt_str_array("parameters")?.ok_or_else(|| t.error("parameters", "missing (expected an array of parameter names)"))?;
+                let names = t
+                    .opt_str_array("parameters")?
+                    .ok_or_else(|| t.error("parameters", "missing (expected an array of parameter names)"))?;
                 if names.is_empty() {
                     return Err(t.error("parameters", "empty list"));
                 }
-                let mut grids = t.opt_table("grids")?.ok_or_else(|| t.error("grids", "missing (expected a table of grids, one per parameter)"))?;
+                let mut grids = t
+                    .opt_table("grids")?
+                    .ok_or_else(|| t.error("grids", "missing (expected a table of grids, one per parameter)"))?;
                 let mut parameters = Vec::new();
                 for name in names {
                     if !variation::is_variable(name) {
@@ -192,7 +198,10 @@ fn read_criteria(mut c: TableReader<'_>, default_reps: usize) -> Result<Vec<Crit
                 };
                 Criterion::MeasurementNoise { values, mode, repetitions: read_reps(&mut t, default_reps)? }
             }
-            CriterionKind::UNoise => Criterion::UNoise { values: Grid::read(&mut t, "values")?, repetitions: read_reps(&mut t, default_reps)? },
+            CriterionKind::UNoise => Criterion::UNoise {
+                values: Grid::read(&mut t, "values")?,
+                repetitions: read_reps(&mut t, default_reps)?,
+            },
             CriterionKind::UResponsiveness => Criterion::UResponsiveness { values: Grid::read(&mut t, "values")? },
             CriterionKind::Delay => {
                 let values = Grid::read(&mut t, "values")?;
@@ -261,7 +270,9 @@ fn read_robots(r: &mut TableReader<'_>, dir: &Path, sim: &SimConfig) -> Result<V
         }
         let model_path = dir.join(t.str("model")?);
         let model = ModelParams::load(&model_path)?;
-        let patterns = t.opt_str_array("controllers")?.ok_or_else(|| t.error("controllers", "missing (expected an array of controller files)"))?;
+        let patterns = t
+            .opt_str_array("controllers")?
+            .ok_or_else(|| t.error("controllers", "missing (expected an array of controller files)"))?;
         let mut files = Vec::new();
         for pattern in patterns {
             let full = dir.join(pattern);
@@ -276,7 +287,9 @@ fn read_robots(r: &mut TableReader<'_>, dir: &Path, sim: &SimConfig) -> Result<V
         for f in files {
             let c = load_controller(&f, &ctx)?;
             if controllers.iter().any(|o| o.name == c.name) {
-                return Err(t.error("controllers", format!("two controllers named `{}` for the {robot}", c.name)).into());
+                return Err(t
+                    .error("controllers", format!("two controllers named `{}` for the {robot}", c.name))
+                    .into());
             }
             controllers.push(c);
         }
@@ -292,7 +305,8 @@ fn expand_glob(path: &Path) -> Result<Vec<PathBuf>, String> {
     if !s.contains(['*', '?', '[']) {
         return if path.is_file() { Ok(vec![path.to_path_buf()]) } else { Err(format!("file `{s}` not found")) };
     }
-    let mut v: Vec<PathBuf> = glob::glob(&s).map_err(|e| format!("bad pattern `{s}`: {e}"))?.filter_map(Result::ok).collect();
+    let mut v: Vec<PathBuf> =
+        glob::glob(&s).map_err(|e| format!("bad pattern `{s}`: {e}"))?.filter_map(Result::ok).collect();
     v.sort();
     Ok(v)
 }

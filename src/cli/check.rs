@@ -1,7 +1,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use dpbench::report::{compare_with_baseline, has_regression, read_baseline, read_parquet, render_differences, write_baseline};
+use dpbench::report::{
+    compare_with_baseline, has_regression, read_baseline, read_parquet, render_differences, write_baseline,
+};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {

@@ -54,8 +54,14 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     if let Some(tl) = a.torque_limit {
         anyhow::ensure!(tl.is_finite() && tl > 0.0, "--torque-limit: expected a number > 0");
     }
-    let title = a.title.unwrap_or_else(|| a.trace.file_name().map(|f| f.to_string_lossy().to_string()).unwrap_or_default());
-    let opts = TimeseriesOptions { title, swingup, torque_limit: a.torque_limit.map(|l| Torque::new(l, l)), ..TimeseriesOptions::default() };
+    let title =
+        a.title.unwrap_or_else(|| a.trace.file_name().map(|f| f.to_string_lossy().to_string()).unwrap_or_default());
+    let opts = TimeseriesOptions {
+        title,
+        swingup,
+        torque_limit: a.torque_limit.map(|l| Torque::new(l, l)),
+        ..TimeseriesOptions::default()
+    };
     plot_timeseries(&trace, &opts, &a.out)?;
     println!("plot: {}", a.out.display());
     Ok(ExitCode::SUCCESS)

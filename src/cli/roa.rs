@@ -90,7 +90,10 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     t.insert("torque_limit".into(), system.torque_limit[robot.actuated_joint()].into());
     t.insert("t_final".into(), a.t_final.into());
     t.insert("converged_below".into(), CONVERGED.into());
-    t.insert("method".into(), "simulation: levels uniform in (0, rho_hi], directions uniform; rho = smallest failing level".into());
+    t.insert(
+        "method".into(),
+        "simulation: levels uniform in (0, rho_hi], directions uniform; rho = smallest failing level".into(),
+    );
     t.insert("command".into(), super::trajopt::command_line().into());
     t.insert("controller".into(), a.controller.display().to_string().into());
     t.insert("model".into(), model_name.into());
@@ -98,7 +101,8 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     t.insert("seed".into(), toml::Value::Integer(a.seed as i64));
     t.insert("dpbench_version".into(), env!("CARGO_PKG_VERSION").into());
     t.insert("wall_time_s".into(), wall.into());
-    let s_rows: Vec<toml::Value> = (0..4).map(|i| toml::Value::Array((0..4).map(|j| lqr.s[(i, j)].into()).collect())).collect();
+    let s_rows: Vec<toml::Value> =
+        (0..4).map(|i| toml::Value::Array((0..4).map(|j| lqr.s[(i, j)].into()).collect())).collect();
     t.insert("S".into(), toml::Value::Array(s_rows));
     write_atomic(&a.out, toml::to_string(&t)?.as_bytes())?;
     println!("rho: {:.6}", est.rho);

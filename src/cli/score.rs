@@ -32,7 +32,9 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
                 .ok()
                 .and_then(|c| c.str().ok().and_then(|s| s.get(0).map(str::to_string)))
                 .with_context(|| format!("{}: no `version` column", a.runs.display()))?;
-            Weights::for_version(ScoreVersion::parse(&version).map_err(|e| anyhow::anyhow!("{}: {e}", a.runs.display()))?)
+            Weights::for_version(
+                ScoreVersion::parse(&version).map_err(|e| anyhow::anyhow!("{}: {e}", a.runs.display()))?,
+            )
         }
     };
     let mut scores = score_runs(&runs, &weights).with_context(|| format!("scoring {}", a.runs.display()))?;

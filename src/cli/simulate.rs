@@ -77,7 +77,13 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let controller = load_controller(&a.controller, &ctx)?;
     let system = System::for_robot(params, a.robot);
 
-    let mut cfg = SimConfig { integrator: a.integrator, dt: a.dt, t_final: a.t_final, x0: State::from(a.x0), ..SimConfig::leaderboard() };
+    let mut cfg = SimConfig {
+        integrator: a.integrator,
+        dt: a.dt,
+        t_final: a.t_final,
+        x0: State::from(a.x0),
+        ..SimConfig::leaderboard()
+    };
     let imp = &mut cfg.imperfections;
     imp.meas_noise_sigma = a.meas_noise.unwrap_or([0.0; 4]);
     imp.delay_s = a.delay;

@@ -57,7 +57,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             p.last.alpha,
         );
         bar.set_message(line.clone());
-        bar.suspend(|| eprintln!("[{:>9} steps, {:>7} updates, {:>7.1} s] {line}", p.state.steps, p.state.sac.updates, r.wall_s));
+        bar.suspend(|| {
+            eprintln!("[{:>9} steps, {:>7} updates, {:>7.1} s] {line}", p.state.steps, p.state.sac.updates, r.wall_s)
+        });
     };
     let mut tick = |steps: u64| bar.set_position(steps);
     train(&cfg, seed, args.stop_at, &mut state, &mut evaluator, &out, &mut report, &mut tick)?;

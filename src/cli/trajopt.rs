@@ -56,7 +56,10 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let u0 = cfg.initial_controls(a.seed);
     let sol = solve(p, &u0, &cfg.options, &mut |info| {
         bar.set_position(info.iteration as u64);
-        bar.set_message(format!("cost {:.6e}  mu {:.2e}  expected reduction {:.2e}", info.cost, info.mu, info.expected_reduction));
+        bar.set_message(format!(
+            "cost {:.6e}  mu {:.2e}  expected reduction {:.2e}",
+            info.cost, info.mu, info.expected_reduction
+        ));
     });
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
@@ -85,7 +88,14 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
 
     println!("iterations: {} ({:?})", sol.iterations, sol.stop);
     println!("final cost: {:.9e}", sol.cost);
-    println!("final state error: [{:.3e}, {:.3e}, {:.3e}, {:.3e}] (norm {:.3e})", err[0], err[1], err[2], err[3], err.norm());
+    println!(
+        "final state error: [{:.3e}, {:.3e}, {:.3e}, {:.3e}] (norm {:.3e})",
+        err[0],
+        err[1],
+        err[2],
+        err[3],
+        err.norm()
+    );
     println!("max |torque|: {max_u:.4} N·m (limit {})", p.u_max);
     println!("wall time: {wall:.1} s");
     println!("trajectory: {}", a.out.display());

@@ -278,13 +278,19 @@ mod tests {
 
     #[test]
     fn one_way_box_and_time() {
-        let boxed = Region::Box { goal: State::new(PI, 0.0, 0.0, 0.0), eps: [0.05, 0.05, 0.1, 0.1], wrap: ErrorWrap::Top };
+        let boxed =
+            Region::Box { goal: State::new(PI, 0.0, 0.0, 0.0), eps: [0.05, 0.05, 0.1, 0.1], wrap: ErrorWrap::Top };
         let spec = CombinedSpec::one_way(Arc::new(Constant(1.0)), Arc::new(Constant(2.0)), Condition::Inside(boxed));
         let mut c = spec.instance(0);
         assert_eq!(c.control(0.0, &State::new(PI + 0.06, 0.0, 0.0, 0.0))[0], 1.0);
-        assert_eq!(c.control(0.0, &State::new(3.0 * PI + 0.049, -0.049, 0.1, -0.1))[0], 2.0, "the velocity edge counts");
+        assert_eq!(
+            c.control(0.0, &State::new(3.0 * PI + 0.049, -0.049, 0.1, -0.1))[0],
+            2.0,
+            "the velocity edge counts"
+        );
         assert_eq!(c.control(0.0, &State::zeros())[0], 2.0, "never back");
-        let mut t = CombinedSpec::one_way(Arc::new(Constant(1.0)), Arc::new(Constant(2.0)), Condition::After(1.0)).instance(0);
+        let mut t =
+            CombinedSpec::one_way(Arc::new(Constant(1.0)), Arc::new(Constant(2.0)), Condition::After(1.0)).instance(0);
         assert_eq!(t.control(0.999, &State::zeros())[0], 1.0);
         assert_eq!(t.control(1.0, &State::zeros())[0], 2.0);
     }

@@ -1,7 +1,10 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::{load_classical, Controller, ControllerSpec, Filter, FilterSpec, Filtered, LqrSpec, ReplaySpec, TorqueTable, ZeroSpec};
+use super::{
+    load_classical, Controller, ControllerSpec, Filter, FilterSpec, Filtered, LqrSpec, ReplaySpec, TorqueTable,
+    ZeroSpec,
+};
 use crate::model::{ModelParams, Robot};
 use crate::toml_reader::{read_table, KeyError, TableReader};
 
@@ -66,12 +69,17 @@ fn load_file(path: &Path, ctx: &DesignContext) -> Result<(LoadedController, Opti
     let robots = match r.opt_str_array("robots")? {
         None => None,
         Some(names) => Some(
-            names.iter().map(|n| n.parse::<Robot>().map_err(|e| r.error("robots", e))).collect::<Result<Vec<_>, _>>()?,
+            names
+                .iter()
+                .map(|n| n.parse::<Robot>().map_err(|e| r.error("robots", e)))
+                .collect::<Result<Vec<_>, _>>()?,
         ),
     };
     if let Some(list) = &robots {
         if !list.contains(&ctx.robot) {
-            return Err(r.error("robots", format!("the controller does not support the {} (it lists {list:?})", ctx.robot)).into());
+            return Err(r
+                .error("robots", format!("the controller does not support the {} (it lists {list:?})", ctx.robot))
+                .into());
         }
     }
     let username = r.opt_str("username")?.unwrap_or("").to_string();
@@ -87,7 +95,15 @@ fn load_file(path: &Path, ctx: &DesignContext) -> Result<(LoadedController, Opti
         None => inner,
         Some((spec, cut)) => Arc::new(WithFilter { filter: spec, velocity_cut: cut, inner }),
     };
-    let loaded = LoadedController { name: controller_name(path), path: path.to_path_buf(), kind, robots, username, description, spec };
+    let loaded = LoadedController {
+        name: controller_name(path),
+        path: path.to_path_buf(),
+        kind,
+        robots,
+        username,
+        description,
+        spec,
+    };
     Ok((loaded, built.lqr))
 }
 
@@ -111,7 +127,12 @@ pub const CONTROLLER_TYPES: &str = "zero, replay, lqr, tvlqr, combined, sac, sac
 /// Build the spec of a controller table of type `kind` (its type-specific keys; the common keys
 /// belong to the file). `dir` is the folder paths are relative to. Nested controller tables (the
 /// children of `combined`) are read by the same function.
-pub fn build_spec(kind: &str, r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Result<BuiltSpec, ControllerError> {
+pub fn build_spec(
+    kind: &str,
+    r: &mut TableReader<'_>,
+    dir: &Path,
+    ctx: &DesignContext,
+) -> Result<BuiltSpec, ControllerError> {
     Ok(match kind {
         "zero" => BuiltSpec::new(Arc::new(ZeroSpec)),
         "replay" => {
@@ -128,13 +149,23 @@ pub fn build_spec(kind: &str, r: &mut TableReader<'_>, dir: &Path, ctx: &DesignC
         "combined" => BuiltSpec::new(Arc::new(load_classical::read_combined(r, dir, ctx)?)),
         "sac" => BuiltSpec::new(Arc::new(super::policy::SacPolicySpec::from_toml(r, dir, ctx.robot)?)),
         "sac_lqr" => BuiltSpec::new(Arc::new(super::sac_lqr::read_sac_lqr(r, dir, ctx)?)),
-        other => return Err(r.error("type", format!("unknown controller type `{other}`; expected one of {CONTROLLER_TYPES}")).into()),
+        other => {
+            return Err(r
+                .error("type", format!("unknown controller type `{other}`; expected one of {CONTROLLER_TYPES}"))
+                .into())
+        }
     })
 }
 
 /// A nested controller table `key` (with its own `type`), read strictly.
-pub fn read_child(r: &mut TableReader<'_>, key: &str, dir: &Path, ctx: &DesignContext) -> Result<BuiltSpec, ControllerError> {
-    let mut c = r.opt_table(key)?.ok_or_else(|| r.error(key, "missing (expected a controller table with a `type` key)"))?;
+pub fn read_child(
+    r: &mut TableReader<'_>,
+    key: &str,
+    dir: &Path,
+    ctx: &DesignContext,
+) -> Result<BuiltSpec, ControllerError> {
+    let mut c =
+        r.opt_table(key)?.ok_or_else(|| r.error(key, "missing (expected a controller table with a `type` key)"))?;
     let kind = c.str("type")?;
     let built = build_spec(kind, &mut c, dir, ctx)?;
     c.finish()?;
@@ -177,7 +208,9 @@ fn read_filter(mut f: TableReader<'_>) -> Result<(FilterSpec, f64), KeyError> {
             }
             FilterSpec::RunningMean { window: window as usize }
         }
-        other => return Err(f.error("type", format!("unknown filter `{other}`; expected identity, lowpass or running_mean"))),
+        other => {
+            return Err(f.error("type", format!("unknown filter `{other}`; expected identity, lowpass or running_mean")))
+        }
     };
     f.finish()?;
     Ok((spec, cut))

@@ -68,7 +68,11 @@ pub fn read_lqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Res
 
 /// `type = "combined"`: `[first]`, `[second]` (controller tables), `[to_second]` (required) and
 /// `[to_first]` (optional; absent: one-way), `compute_both` (default false).
-pub fn read_combined(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Result<CombinedSpec, ControllerError> {
+pub fn read_combined(
+    r: &mut TableReader<'_>,
+    dir: &Path,
+    ctx: &DesignContext,
+) -> Result<CombinedSpec, ControllerError> {
     let first = read_child(r, "first", dir, ctx)?;
     let second = read_child(r, "second", dir, ctx)?;
     let children = [&first, &second];
@@ -156,7 +160,11 @@ pub fn read_condition(c: &mut TableReader<'_>, children: [&BuiltSpec; 2]) -> Res
 /// `cost_to_go_cut`, `failure_value`, `goal`, and `switch_box`, required: switch once to the LQR
 /// when `max_i(|wrap_top(x)_i − x*_i| − ε_i) ≤ 0`). Without `[lqr]` the TVLQR holds its final
 /// reference and gains after the trajectory.
-pub fn read_tvlqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Result<Arc<dyn ControllerSpec>, ControllerError> {
+pub fn read_tvlqr(
+    r: &mut TableReader<'_>,
+    dir: &Path,
+    ctx: &DesignContext,
+) -> Result<Arc<dyn ControllerSpec>, ControllerError> {
     let params = design_model(r, dir, ctx)?;
     let traj_path = dir.join(r.str("trajectory")?);
     let traj = Trajectory::load(&traj_path).map_err(|e| r.error("trajectory", e))?;
@@ -172,9 +180,11 @@ pub fn read_tvlqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> R
         Some(mut l) => {
             let goal = read_goal(&mut l)?;
             let w = read_lqr_weights(&mut l)?;
-            let eps = read_diagonal(&mut l, "switch_box")?
-                .ok_or_else(|| l.error("switch_box", "missing (expected 4 numbers: the box around the top that starts the LQR)"))?;
-            let spec = LqrSpec::design(&params, ctx.robot, goal, &w).map_err(|e| l.error("Q", format!("LQR design failed: {e}")))?;
+            let eps = read_diagonal(&mut l, "switch_box")?.ok_or_else(|| {
+                l.error("switch_box", "missing (expected 4 numbers: the box around the top that starts the LQR)")
+            })?;
+            let spec = LqrSpec::design(&params, ctx.robot, goal, &w)
+                .map_err(|e| l.error("Q", format!("LQR design failed: {e}")))?;
             l.finish()?;
             Some((spec, eps))
         }

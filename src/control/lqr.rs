@@ -84,7 +84,12 @@ impl LqrSpec {
     /// The LQR error `e` (step 1 of the control law).
     #[inline]
     pub fn error(&self, x: &State) -> State {
-        State::new(wrap_pm_pi(x[0] - self.goal[0]), wrap_pm_pi(x[1] - self.goal[1]), x[2] - self.goal[2], x[3] - self.goal[3])
+        State::new(
+            wrap_pm_pi(x[0] - self.goal[0]),
+            wrap_pm_pi(x[1] - self.goal[1]),
+            x[2] - self.goal[2],
+            x[3] - self.goal[3],
+        )
     }
 
     /// Cost-to-go `eᵀ S e`.
@@ -160,7 +165,8 @@ mod tests {
     #[test]
     fn acrobot_v1_s_matrix() {
         let w = LqrWeights::diagonal([0.97, 0.93, 0.39, 0.26], 0.11, 15.0, 0.0);
-        let lqr = LqrSpec::design(&model("design_C.0_model_3.0_leaderboard.toml"), Robot::Acrobot, UPRIGHT, &w).unwrap();
+        let lqr =
+            LqrSpec::design(&model("design_C.0_model_3.0_leaderboard.toml"), Robot::Acrobot, UPRIGHT, &w).unwrap();
         let s = [
             [977.0536750948697, 441.2387317512778, 199.0562043567418, 101.8948893750672],
             [0.0, 199.9223464452055, 89.9590046922645, 46.0528032453164],
@@ -234,7 +240,8 @@ mod tests {
     fn control_law_wraps_cuts_and_clips() {
         let p = model("design_C.0_model_3.0_leaderboard.toml");
         let w = LqrWeights::diagonal([0.97, 0.93, 0.39, 0.26], 0.11, 15.0, 0.0);
-        let lqr = LqrSpec::design(&p, Robot::Acrobot, State::new(3.0 * std::f64::consts::PI, 0.0, 0.0, 0.0), &w).unwrap();
+        let lqr =
+            LqrSpec::design(&p, Robot::Acrobot, State::new(3.0 * std::f64::consts::PI, 0.0, 0.0, 0.0), &w).unwrap();
         assert!((lqr.goal[0] - std::f64::consts::PI).abs() < 1e-15);
         let x = State::new(std::f64::consts::PI + 0.001, -0.002, 0.01, 0.0);
         let u = lqr.torque(&x);

@@ -25,16 +25,16 @@ pub mod trajectory;
 pub mod tvlqr;
 mod zero;
 
-pub use filter::{Filter, FilterSpec};
 pub use combined::{Combined, CombinedSpec, Condition, ErrorWrap, Region};
+pub use filter::{Filter, FilterSpec};
 pub use load::{
     build_spec, controller_name, load_controller, load_lqr, read_child, BuiltSpec, ControllerError, DesignContext,
     LoadedController, CONTROLLER_TYPES,
 };
 pub use lqr::{LqrSpec, LqrWeights};
+pub use replay::{ReplaySpec, TorqueTable};
 pub use trajectory::Trajectory;
 pub use tvlqr::{TvlqrSpec, TvlqrWeights};
-pub use replay::{ReplaySpec, TorqueTable};
 pub use zero::ZeroSpec;
 
 use crate::{State, Torque};

@@ -35,7 +35,8 @@ impl TorqueTable {
             let record = record.map_err(|e| format!("{file}: row {row}: {e}"))?;
             let num = |c: usize| -> Result<f64, String> {
                 let s = record.get(c).unwrap_or("").trim();
-                s.parse::<f64>().map_err(|_| format!("{file}: row {row}, column `{}`: expected a number, found `{s}`", &header[c]))
+                s.parse::<f64>()
+                    .map_err(|_| format!("{file}: row {row}, column `{}`: expected a number, found `{s}`", &header[c]))
             };
             let (t, u1, u2) = (num(time)?, num(c1)?, num(c2)?);
             if u1.is_nan() || u2.is_nan() {

@@ -138,7 +138,8 @@ fn sign_solution(a: &Matrix4<f64>, g: &Matrix4<f64>, q: &Matrix4<f64>) -> Result
     z.fixed_view_mut::<4, 4>(4, 4).copy_from(&(-a.transpose()));
     let no_solution = || {
         RiccatiError::NoStabilisingSolution(
-            "the Hamiltonian has eigenvalues on the imaginary axis (an uncontrollable or unobservable mode there)".into(),
+            "the Hamiltonian has eigenvalues on the imaginary axis (an uncontrollable or unobservable mode there)"
+                .into(),
         )
     };
     let mut converged = false;

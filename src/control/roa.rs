@@ -61,7 +61,14 @@ fn start_on_level(lqr: &LqrSpec, l_inv_t: &nalgebra::Matrix4<f64>, g: &State, rh
 
 /// Does the closed loop converge from `x0`?
 pub fn converges(lqr: &LqrSpec, system: &System, x0: State, s: &RoaSettings) -> bool {
-    let cfg = SimConfig { integrator: Integrator::Rk4, dt: s.dt, t0: 0.0, t_final: s.t_final, x0, ..SimConfig::leaderboard() };
+    let cfg = SimConfig {
+        integrator: Integrator::Rk4,
+        dt: s.dt,
+        t0: 0.0,
+        t_final: s.t_final,
+        x0,
+        ..SimConfig::leaderboard()
+    };
     let mut c = *lqr;
     let out = simulate(system, &cfg, &mut c, 0, &mut ());
     out.divergence.is_none() && lqr.error(&out.x_end).amax() < CONVERGED
@@ -105,8 +112,18 @@ mod tests {
 
     #[test]
     fn starts_lie_on_their_level_set_and_estimate_is_consistent() {
-        let p = ModelParams::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/models/design_A.0_model_2.0_leaderboard.toml"))).unwrap();
-        let lqr = LqrSpec::design(&p, Robot::Pendubot, UPRIGHT, &LqrWeights::diagonal([1.92, 1.92, 0.3, 0.3], 0.82, 100.0, 0.0)).unwrap();
+        let p = ModelParams::load(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scenarios/models/design_A.0_model_2.0_leaderboard.toml"
+        )))
+        .unwrap();
+        let lqr = LqrSpec::design(
+            &p,
+            Robot::Pendubot,
+            UPRIGHT,
+            &LqrWeights::diagonal([1.92, 1.92, 0.3, 0.3], 0.82, 100.0, 0.0),
+        )
+        .unwrap();
         let l_inv_t = lqr.s.cholesky().unwrap().l().try_inverse().unwrap().transpose();
         let x = start_on_level(&lqr, &l_inv_t, &State::new(0.3, -1.0, 2.0, 0.1), 0.25);
         assert!((lqr.cost_to_go(&x) - 0.25).abs() < 1e-12);

@@ -47,7 +47,8 @@ impl Trajectory {
         let col = |name: &str| header.iter().position(|h| h == name);
         let mut base = [0usize; 7];
         for (slot, name) in base.iter_mut().zip(STATE_COLUMNS) {
-            *slot = col(name).ok_or_else(|| format!("{file}: no `{name}` column (expected {})", STATE_COLUMNS.join(",")))?;
+            *slot = col(name)
+                .ok_or_else(|| format!("{file}: no `{name}` column (expected {})", STATE_COLUMNS.join(",")))?;
         }
         let gain_cols: Option<Vec<usize>> = GAIN_COLUMNS.iter().map(|n| col(n)).collect();
         let mut tr = Trajectory::default();
@@ -59,7 +60,10 @@ impl Trajectory {
                 let s = record.get(c).unwrap_or("");
                 match s.parse::<f64>() {
                     Ok(v) if v.is_finite() => Ok(v),
-                    _ => Err(format!("{file}: row {row}, column `{}`: expected a finite number, found `{s}`", &header[c])),
+                    _ => Err(format!(
+                        "{file}: row {row}, column `{}`: expected a finite number, found `{s}`",
+                        &header[c]
+                    )),
                 }
             };
             let v: Vec<f64> = base.iter().map(|&c| num(c)).collect::<Result<_, _>>()?;

@@ -70,7 +70,13 @@ pub struct TvlqrSpec {
 
 impl TvlqrSpec {
     /// Design on `params` for `robot` along `traj` with `num_break` fit pieces.
-    pub fn design(params: &ModelParams, robot: Robot, traj: &Trajectory, w: &TvlqrWeights, num_break: usize) -> Result<Self, String> {
+    pub fn design(
+        params: &ModelParams,
+        robot: Robot,
+        traj: &Trajectory,
+        w: &TvlqrWeights,
+        num_break: usize,
+    ) -> Result<Self, String> {
         let plant = Plant::for_robot(*params, robot);
         let gains = riccati_gains(&plant, traj, w)?;
         let samples: Vec<[f64; 14]> = (0..traj.len())

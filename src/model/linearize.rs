@@ -75,9 +75,23 @@ mod tests {
 
     fn p_c1() -> ModelParams {
         ModelParams {
-            m1: 0.5234602302310271, m2: 0.6255677234174437, l1: 0.2, l2: 0.3, r1: 0.2,
-            r2: 0.25569305436052964, I1: 0.031887199591513114, I2: 0.05086984812807257,
-            b1: 0.0, b2: 0.0, cf1: 0.0, cf2: 0.0, Ir: 0.0, gr: 6.0, g: 9.81, tl1: 6.0, tl2: 6.0,
+            m1: 0.5234602302310271,
+            m2: 0.6255677234174437,
+            l1: 0.2,
+            l2: 0.3,
+            r1: 0.2,
+            r2: 0.25569305436052964,
+            I1: 0.031887199591513114,
+            I2: 0.05086984812807257,
+            b1: 0.0,
+            b2: 0.0,
+            cf1: 0.0,
+            cf2: 0.0,
+            Ir: 0.0,
+            gr: 6.0,
+            g: 9.81,
+            tl1: 6.0,
+            tl2: 6.0,
         }
     }
 
@@ -98,7 +112,8 @@ mod tests {
         assert!(close(lin.b[(2, 1)], -44.27265367757601, 1e-12) && close(lin.b[(3, 1)], 91.7725321717313, 1e-12));
         assert_eq!(lin.b.column(0).norm(), 0.0);
         let friction = ModelParams { b1: 0.001, b2: 0.001, cf1: 0.16, cf2: 0.12, ..p_c1() };
-        let lin = Plant::for_robot(friction, Robot::Acrobot).linearize(&State::new(PI, 0.0, 0.0, 0.0), &Torque::zeros());
+        let lin =
+            Plant::for_robot(friction, Robot::Acrobot).linearize(&State::new(PI, 0.0, 0.0, 0.0), &Torque::zeros());
         let expect = [[-434.9061060860755, 531.3161167845897], [708.4067314948937, -1101.3621585929473]];
         for i in 0..2 {
             for j in 0..2 {

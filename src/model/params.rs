@@ -1,10 +1,8 @@
 use std::path::Path;
 
 /// The model parameter keys, exactly as the reference's `model_parameters.yml` names them.
-pub const PARAM_KEYS: [&str; 17] = [
-    "m1", "m2", "l1", "l2", "r1", "r2", "I1", "I2", "b1", "b2", "cf1", "cf2", "Ir", "gr", "g", "tl1",
-    "tl2",
-];
+pub const PARAM_KEYS: [&str; 17] =
+    ["m1", "m2", "l1", "l2", "r1", "r2", "I1", "I2", "b1", "b2", "cf1", "cf2", "Ir", "gr", "g", "tl1", "tl2"];
 
 /// Error loading or validating a model parameter file. Displays as one line naming the file and key.
 #[derive(Debug, thiserror::Error)]
@@ -79,7 +77,8 @@ impl ModelParams {
 
     /// Validate a TOML table (also used for model tables embedded in other files).
     pub fn from_table(table: &toml::Table, file: &str) -> Result<Self, ModelError> {
-        let err = |key: &str, problem: String| ModelError::Key { file: file.to_string(), key: key.to_string(), problem };
+        let err =
+            |key: &str, problem: String| ModelError::Key { file: file.to_string(), key: key.to_string(), problem };
         if let Some(unknown) = table.keys().find(|k| !PARAM_KEYS.contains(&k.as_str())) {
             return Err(err(unknown, format!("unknown key; expected one of {}", PARAM_KEYS.join(" "))));
         }
@@ -101,8 +100,11 @@ impl ModelParams {
     /// Re-validate after programmatic changes (e.g. a robustness-sweep variation).
     pub fn validate(&self, file: &str) -> Result<(), ModelError> {
         for (key, value) in PARAM_KEYS.iter().zip(self.values()) {
-            check_value(key, value)
-                .map_err(|problem| ModelError::Key { file: file.to_string(), key: key.to_string(), problem })?;
+            check_value(key, value).map_err(|problem| ModelError::Key {
+                file: file.to_string(),
+                key: key.to_string(),
+                problem,
+            })?;
         }
         Ok(())
     }
@@ -158,12 +160,17 @@ mod tests {
 
     #[test]
     fn errors_name_file_and_key() {
-        assert_eq!(error_of(&GOOD.replace("m1 = 0.5", "m1 = -0.5")), "bad.toml: key `m1`: expected a number > 0, found -0.5");
+        assert_eq!(
+            error_of(&GOOD.replace("m1 = 0.5", "m1 = -0.5")),
+            "bad.toml: key `m1`: expected a number > 0, found -0.5"
+        );
         assert!(error_of(&GOOD.replace("Ir = 0", "Ir = -1")).starts_with("bad.toml: key `Ir`: expected a number >= 0"));
         assert!(error_of(&GOOD.replace("tl2 = 0", "tl2 = -6")).contains("key `tl2`"));
         assert!(error_of(&GOOD.replace("g = 9.81", "g = nan")).contains("key `g`: expected a finite number"));
         assert!(error_of(&GOOD.replace("l2 = 0.3\n", "")).contains("key `l2`: missing"));
-        assert!(error_of(&GOOD.replace("I2 = 0.05", "I2 = \"x\"")).contains("key `I2`: expected a number, found string"));
+        assert!(
+            error_of(&GOOD.replace("I2 = 0.05", "I2 = \"x\"")).contains("key `I2`: expected a number, found string")
+        );
         assert!(error_of(&format!("{GOOD}mass = 1\n")).contains("key `mass`: unknown key"));
         assert!(error_of("m1 = ").starts_with("bad.toml: not valid TOML"));
         assert_eq!(error_of(&GOOD.replace("r2 = 0.25", "r2 = 0")).lines().count(), 1);

@@ -30,7 +30,8 @@ fn ranked_controllers<'a>(scores: &'a ScoreTable, robot: &str) -> Vec<&'a str> {
 /// per-criterion robustness score.
 pub fn robustness_bar_chart_svg(scores: &ScoreTable, robot: &str) -> Result<Option<String>> {
     let controllers = ranked_controllers(scores, robot);
-    let criteria: Vec<&str> = CRITERIA.iter().copied().filter(|c| controllers.iter().any(|k| scores.get(robot, k, c).is_some())).collect();
+    let criteria: Vec<&str> =
+        CRITERIA.iter().copied().filter(|c| controllers.iter().any(|k| scores.get(robot, k, c).is_some())).collect();
     if criteria.is_empty() {
         return Ok(None);
     }
@@ -38,7 +39,13 @@ pub fn robustness_bar_chart_svg(scores: &ScoreTable, robot: &str) -> Result<Opti
     bars.push("robustness");
     let entries: Vec<(String, RGBColor, Mark)> = bars
         .iter()
-        .map(|b| (if *b == "robustness" { "overall".to_string() } else { criterion_short(b).to_string() }, criterion_color(b), Mark::Box))
+        .map(|b| {
+            (
+                if *b == "robustness" { "overall".to_string() } else { criterion_short(b).to_string() },
+                criterion_color(b),
+                Mark::Box,
+            )
+        })
         .collect();
     let longest = controllers.iter().map(|c| text_width(c, 13)).max().unwrap_or(0);
     let group_px = (bars.len() as u32 * BAR_PX + 30).max(longest + 16);
@@ -70,7 +77,8 @@ pub fn robustness_bar_chart_svg(scores: &ScoreTable, robot: &str) -> Result<Opti
                 let Some(v) = scores.get(robot, k, b) else { continue };
                 let x0 = i as f64 + 0.1 + j as f64 * slot;
                 let color = criterion_color(b);
-                chart.draw_series(std::iter::once(Rectangle::new([(x0, 0.0), (x0 + slot * 0.92, v)], color.filled())))?;
+                chart
+                    .draw_series(std::iter::once(Rectangle::new([(x0, 0.0), (x0 + slot * 0.92, v)], color.filled())))?;
                 if *b == "robustness" {
                     let (px, py) = chart.backend_coord(&(x0 + slot * 0.46, v));
                     let style = TextStyle::from(font(11.0)).pos(Pos::new(HPos::Center, VPos::Bottom));
@@ -104,8 +112,8 @@ pub fn write_robustness_bar_charts(dir: &Path, scores: &DataFrame) -> Result<Vec
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::score::testing::{run, runs};
     use crate::report::svg::texts;
+    use crate::score::testing::{run, runs};
     use crate::score::{score_runs, Weights};
 
     #[test]
@@ -125,7 +133,17 @@ mod tests {
         let svg = std::fs::read_to_string(&written[0]).unwrap();
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
         let texts = texts(&svg);
-        for text in ["Acrobot robustness — test (v1)", "success score", "tvlqr", "lqr", "model", "time delay", "overall", "0.64", "0.10"] {
+        for text in [
+            "Acrobot robustness — test (v1)",
+            "success score",
+            "tvlqr",
+            "lqr",
+            "model",
+            "time delay",
+            "overall",
+            "0.64",
+            "0.10",
+        ] {
             assert!(texts.iter().any(|t| t == text), "missing {text} in {texts:?}");
         }
         // background + 2 controllers × (2 criteria + overall) bars + 3 legend boxes

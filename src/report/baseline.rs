@@ -34,7 +34,11 @@ pub fn read_baseline(path: &Path) -> Result<Vec<BaselineRow>> {
     let p = path.display();
     let header = reader.headers().map_err(|e| anyhow!("{p}: {e}"))?.clone();
     if header.iter().collect::<Vec<_>>() != BASELINE_HEADER {
-        bail!("{p}: line 1: header is `{}`; expected `{}`", header.iter().collect::<Vec<_>>().join(","), BASELINE_HEADER.join(","));
+        bail!(
+            "{p}: line 1: header is `{}`; expected `{}`",
+            header.iter().collect::<Vec<_>>().join(","),
+            BASELINE_HEADER.join(",")
+        );
     }
     let mut rows: Vec<BaselineRow> = Vec::new();
     for (i, record) in reader.records().enumerate() {
@@ -46,7 +50,10 @@ pub fn read_baseline(path: &Path) -> Result<Vec<BaselineRow>> {
             bail!("{p}: line {line}: columns `robot` and `controller` must not be empty");
         }
         if !SCORE_KEYS.contains(&score.as_str()) {
-            bail!("{p}: line {line}: column `score`: unknown score `{score}`; expected one of {}", SCORE_KEYS.join(", "));
+            bail!(
+                "{p}: line {line}: column `score`: unknown score `{score}`; expected one of {}",
+                SCORE_KEYS.join(", ")
+            );
         }
         let value: f64 = match value.parse::<f64>() {
             Ok(v) if v.is_finite() => v,
@@ -70,7 +77,12 @@ pub fn baseline_rows(scores: &ScoreTable) -> Vec<BaselineRow> {
         for (controller, values) in controllers {
             for key in SCORE_KEYS {
                 if let Some(v) = values.get(key) {
-                    rows.push(BaselineRow { robot: robot.clone(), controller: controller.clone(), score: key.into(), value: *v });
+                    rows.push(BaselineRow {
+                        robot: robot.clone(),
+                        controller: controller.clone(),
+                        score: key.into(),
+                        value: *v,
+                    });
                 }
             }
         }
@@ -155,12 +167,27 @@ pub fn compare_with_baseline(baseline: &[BaselineRow], scores: &DataFrame, toler
             Some(c) if c > b.value + tolerance => Status::Improved,
             Some(_) => Status::Unchanged,
         };
-        out.push(Difference { robot: b.robot.clone(), controller: b.controller.clone(), score: b.score.clone(), baseline: Some(b.value), current, status });
+        out.push(Difference {
+            robot: b.robot.clone(),
+            controller: b.controller.clone(),
+            score: b.score.clone(),
+            baseline: Some(b.value),
+            current,
+            status,
+        });
     }
-    let known: BTreeMap<(&str, &str, &str), ()> = baseline.iter().map(|b| ((b.robot.as_str(), b.controller.as_str(), b.score.as_str()), ())).collect();
+    let known: BTreeMap<(&str, &str, &str), ()> =
+        baseline.iter().map(|b| ((b.robot.as_str(), b.controller.as_str(), b.score.as_str()), ())).collect();
     for r in baseline_rows(&table) {
         if !known.contains_key(&(r.robot.as_str(), r.controller.as_str(), r.score.as_str())) {
-            out.push(Difference { robot: r.robot, controller: r.controller, score: r.score, baseline: None, current: Some(r.value), status: Status::New });
+            out.push(Difference {
+                robot: r.robot,
+                controller: r.controller,
+                score: r.score,
+                baseline: None,
+                current: Some(r.value),
+                status: Status::New,
+            });
         }
     }
     Ok(out)
@@ -186,7 +213,8 @@ pub fn render_differences(differences: &[Difference], tolerance: f64) -> String 
             d.score.clone(),
             num(d.baseline),
             num(d.current),
-            d.delta().map_or("—".to_string(), |v| if v.abs() >= 1e-4 { format!("{v:+.6}") } else { format!("{v:+.3e}") }),
+            d.delta()
+                .map_or("—".to_string(), |v| if v.abs() >= 1e-4 { format!("{v:+.6}") } else { format!("{v:+.3e}") }),
             d.status.name().to_string(),
         ]);
     }
@@ -199,7 +227,11 @@ pub fn render_differences(differences: &[Difference], tolerance: f64) -> String 
                 .enumerate()
                 .map(|(c, s)| {
                     let pad = " ".repeat(widths[c] - s.chars().count());
-                    if (3..6).contains(&c) { format!("{pad}{s}") } else { format!("{s}{pad}") }
+                    if (3..6).contains(&c) {
+                        format!("{pad}{s}")
+                    } else {
+                        format!("{s}{pad}")
+                    }
                 })
                 .collect();
             out.push_str(cells.join("  ").trim_end());
@@ -250,7 +282,10 @@ mod tests {
         let s = scores();
         write_baseline(&path, &s).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
-        assert!(text.starts_with("robot,controller,score,value\nacrobot,lqr,delay,0.75\nacrobot,lqr,robustness,"), "{text}");
+        assert!(
+            text.starts_with("robot,controller,score,value\nacrobot,lqr,delay,0.75\nacrobot,lqr,robustness,"),
+            "{text}"
+        );
         let rows = read_baseline(&path).unwrap();
         assert_eq!(rows.len(), 4);
         let diffs = compare_with_baseline(&rows, &s, 0.0).unwrap();
@@ -264,7 +299,8 @@ mod tests {
             "robot,controller,score,value\nacrobot,lqr,delay,0.80\nacrobot,lqr,realai,0.0\nacrobot,tvlqr,delay,0.5\nacrobot,lqr,robustness,0.7500000001\n",
         );
         let diffs = compare_with_baseline(&read_baseline(&path).unwrap(), &scores(), 1e-9).unwrap();
-        let status: Vec<(&str, &str, Status)> = diffs.iter().map(|d| (d.controller.as_str(), d.score.as_str(), d.status)).collect();
+        let status: Vec<(&str, &str, Status)> =
+            diffs.iter().map(|d| (d.controller.as_str(), d.score.as_str(), d.status)).collect();
         assert_eq!(
             status,
             vec![
@@ -279,8 +315,14 @@ mod tests {
         assert!((diffs[0].delta().unwrap() + 0.05).abs() < 1e-12);
         let text = render_differences(&diffs, 1e-9);
         let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines[0].split_whitespace().collect::<Vec<_>>(), ["robot", "controller", "score", "baseline", "current", "delta", "status"]);
-        assert!(lines[1].contains("0.800000") && lines[1].contains("0.750000") && lines[1].contains("-0.050000"), "{text}");
+        assert_eq!(
+            lines[0].split_whitespace().collect::<Vec<_>>(),
+            ["robot", "controller", "score", "baseline", "current", "delta", "status"]
+        );
+        assert!(
+            lines[1].contains("0.800000") && lines[1].contains("0.750000") && lines[1].contains("-0.050000"),
+            "{text}"
+        );
         assert!(lines[1].ends_with("REGRESSION"), "{text}");
         assert!(lines[2].contains("tvlqr") && lines[2].ends_with("MISSING"));
         assert!(lines.last().unwrap().starts_with("FAILED: 5 scores compared"));
@@ -294,11 +336,23 @@ mod tests {
     #[test]
     fn bad_baselines_name_file_line_and_column() {
         let cases = [
-            ("robot,controller,value\n", "line 1: header is `robot,controller,value`; expected `robot,controller,score,value`"),
-            ("robot,controller,score,value\nacrobot,lqr,delay,abc\n", "line 2: column `value`: `abc` is not a finite number"),
-            ("robot,controller,score,value\nacrobot,lqr,delay,inf\n", "line 2: column `value`: `inf` is not a finite number"),
+            (
+                "robot,controller,value\n",
+                "line 1: header is `robot,controller,value`; expected `robot,controller,score,value`",
+            ),
+            (
+                "robot,controller,score,value\nacrobot,lqr,delay,abc\n",
+                "line 2: column `value`: `abc` is not a finite number",
+            ),
+            (
+                "robot,controller,score,value\nacrobot,lqr,delay,inf\n",
+                "line 2: column `value`: `inf` is not a finite number",
+            ),
             ("robot,controller,score,value\nacrobot,lqr,dealy,1\n", "line 2: column `score`: unknown score `dealy`"),
-            ("robot,controller,score,value\nacrobot,lqr,delay,1\nacrobot,lqr,delay,1\n", "line 3: `acrobot,lqr,delay` appears twice"),
+            (
+                "robot,controller,score,value\nacrobot,lqr,delay,1\nacrobot,lqr,delay,1\n",
+                "line 3: `acrobot,lqr,delay` appears twice",
+            ),
             ("robot,controller,score,value\n", "has no rows"),
             ("robot,controller,score,value\nacrobot,lqr,delay\n", "line 2"),
         ];

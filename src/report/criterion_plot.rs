@@ -112,7 +112,11 @@ fn draw_panel(area: &Area, panel: &Panel) -> Result<()> {
     let pad = 0.04 * (hi - lo);
     let span = hi - lo;
     let mut builder = ChartBuilder::on(area);
-    builder.margin(8).margin_right(16).x_label_area_size(if panel.small { 36 } else { 44 }).y_label_area_size(if panel.small { 44 } else { 60 });
+    builder
+        .margin(8)
+        .margin_right(16)
+        .x_label_area_size(if panel.small { 36 } else { 44 })
+        .y_label_area_size(if panel.small { 44 } else { 60 });
     if let Some(t) = panel.title {
         builder.caption(t, font(14.0));
     }
@@ -147,7 +151,13 @@ fn draw_panel(area: &Area, panel: &Panel) -> Result<()> {
 
 /// The figure of one robot and criterion as SVG text; `None` for `perturbation` and for
 /// criteria without runs. `colors` lists the robot's controllers in colour order.
-pub fn criterion_plot_svg(runs: &DataFrame, robot: &str, criterion: &str, caption: &str, colors: &[String]) -> Result<Option<String>> {
+pub fn criterion_plot_svg(
+    runs: &DataFrame,
+    robot: &str,
+    criterion: &str,
+    caption: &str,
+    colors: &[String],
+) -> Result<Option<String>> {
     if criterion == "perturbation" {
         return Ok(None);
     }
@@ -155,15 +165,22 @@ pub fn criterion_plot_svg(runs: &DataFrame, robot: &str, criterion: &str, captio
     if panels.is_empty() {
         return Ok(None);
     }
-    let controllers: Vec<&str> = colors.iter().map(String::as_str).filter(|k| panels.iter().any(|(_, cs)| cs.iter().any(|c| c.controller == *k))).collect();
+    let controllers: Vec<&str> = colors
+        .iter()
+        .map(String::as_str)
+        .filter(|k| panels.iter().any(|(_, cs)| cs.iter().any(|c| c.controller == *k)))
+        .collect();
     let color_of = |k: &str| colors.iter().position(|c| c == k).unwrap_or(0);
-    let max_reps = panels.iter().flat_map(|(_, cs)| cs.iter().flat_map(|c| c.points.iter().map(|p| p.2))).max().unwrap_or(1);
-    let mut entries: Vec<(String, RGBColor, Mark)> = controllers.iter().map(|k| (k.to_string(), series_color(color_of(k)), Mark::Line)).collect();
+    let max_reps =
+        panels.iter().flat_map(|(_, cs)| cs.iter().flat_map(|c| c.points.iter().map(|p| p.2))).max().unwrap_or(1);
+    let mut entries: Vec<(String, RGBColor, Mark)> =
+        controllers.iter().map(|k| (k.to_string(), series_color(color_of(k)), Mark::Line)).collect();
     if max_reps > 1 {
         entries.push(("majority threshold".into(), RGBColor(120, 120, 120), Mark::Dashed));
     }
     let legend_px = legend_width(Some("controller"), entries.iter().map(|e| e.0.clone()));
-    let y_desc = if max_reps > 1 { format!("success fraction ({max_reps} repetitions)") } else { "success".to_string() };
+    let y_desc =
+        if max_reps > 1 { format!("success fraction ({max_reps} repetitions)") } else { "success".to_string() };
     let model = criterion == "model";
     let cols = if model && panels.len() > 1 { 2 } else { 1 };
     let rows = panels.len().div_ceil(cols);
@@ -196,18 +213,30 @@ pub fn criterion_plot_svg(runs: &DataFrame, robot: &str, criterion: &str, captio
 /// (atomically, except perturbation: see the module doc); returns the paths written.
 pub fn write_criterion_plots(dir: &Path, runs: &DataFrame) -> Result<Vec<PathBuf>> {
     check_runs(runs)?;
-    let keys = runs.clone().lazy().select([col("scenario"), col("version"), col("robot"), col("controller"), col("criterion")]).unique(None, UniqueKeepStrategy::Any).collect()?;
-    let get = |name: &str| -> Result<Vec<String>> { Ok(keys.column(name)?.str()?.iter().map(|v| v.unwrap_or_default().to_string()).collect()) };
-    let (scenario, version, robot, controller, criterion) = (get("scenario")?, get("version")?, get("robot")?, get("controller")?, get("criterion")?);
+    let keys = runs
+        .clone()
+        .lazy()
+        .select([col("scenario"), col("version"), col("robot"), col("controller"), col("criterion")])
+        .unique(None, UniqueKeepStrategy::Any)
+        .collect()?;
+    let get = |name: &str| -> Result<Vec<String>> {
+        Ok(keys.column(name)?.str()?.iter().map(|v| v.unwrap_or_default().to_string()).collect())
+    };
+    let (scenario, version, robot, controller, criterion) =
+        (get("scenario")?, get("version")?, get("robot")?, get("controller")?, get("criterion")?);
     let mut robots = robot.clone();
     robots.sort();
     robots.dedup();
     let mut written = Vec::new();
     for r in &robots {
-        let mut colors: Vec<String> = (0..keys.height()).filter(|i| &robot[*i] == r).map(|i| controller[i].clone()).collect();
+        let mut colors: Vec<String> =
+            (0..keys.height()).filter(|i| &robot[*i] == r).map(|i| controller[i].clone()).collect();
         colors.sort();
         colors.dedup();
-        let label = (0..keys.height()).find(|i| &robot[*i] == r).map(|i| format!("{} ({})", scenario[i], version[i])).unwrap_or_default();
+        let label = (0..keys.height())
+            .find(|i| &robot[*i] == r)
+            .map(|i| format!("{} ({})", scenario[i], version[i]))
+            .unwrap_or_default();
         for c in CRITERIA {
             if !(0..keys.height()).any(|i| &robot[i] == r && criterion[i] == c) {
                 continue;
@@ -269,9 +298,19 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let written = write_criterion_plots(dir.path(), &fixture()).unwrap();
         let names: Vec<String> = written.iter().map(|p| p.file_name().unwrap().to_string_lossy().to_string()).collect();
-        assert_eq!(names, ["criterion_acrobot_model.svg", "criterion_acrobot_u_noise.svg", "criterion_acrobot_delay.svg"]);
+        assert_eq!(
+            names,
+            ["criterion_acrobot_model.svg", "criterion_acrobot_u_noise.svg", "criterion_acrobot_delay.svg"]
+        );
         let noise = texts(&std::fs::read_to_string(&written[1]).unwrap());
-        for t in ["Acrobot — Torque Noise Robustness, test (v1)", "torque noise σ [Nm]", "success fraction (4 repetitions)", "majority threshold", "lqr", "tvlqr"] {
+        for t in [
+            "Acrobot — Torque Noise Robustness, test (v1)",
+            "torque noise σ [Nm]",
+            "success fraction (4 repetitions)",
+            "majority threshold",
+            "lqr",
+            "tvlqr",
+        ] {
             assert!(noise.iter().any(|x| x == t), "missing {t} in {noise:?}");
         }
         let model = texts(&std::fs::read_to_string(&written[0]).unwrap());

@@ -42,7 +42,11 @@ struct Table {
 
 impl Table {
     fn new(columns: &[(&str, bool)]) -> Self {
-        Table { header: columns.iter().map(|c| c.0.to_string()).collect(), right: columns.iter().map(|c| c.1).collect(), rows: vec![] }
+        Table {
+            header: columns.iter().map(|c| c.0.to_string()).collect(),
+            right: columns.iter().map(|c| c.1).collect(),
+            rows: vec![],
+        }
     }
     fn render(&self, out: &mut String) {
         let line = |cells: &[String]| format!("| {} |\n", cells.join(" | "));
@@ -99,8 +103,14 @@ fn figures_section(out: &mut String, robot: &str, scores: &ScoreTable, figures: 
     let ran = |c: &str| controllers.iter().any(|k| scores.get(robot, k, c).is_some());
     let chart = format!("robustness_{robot}.svg");
     if figures.contains(&chart) && CRITERIA.iter().any(|c| ran(c)) {
-        writeln!(out, "![{} robustness]({})
-", robot_title(robot), target(&chart)).unwrap();
+        writeln!(
+            out,
+            "![{} robustness]({})
+",
+            robot_title(robot),
+            target(&chart)
+        )
+        .unwrap();
     }
     let links: Vec<String> = CRITERIA
         .iter()
@@ -116,7 +126,9 @@ fn figures_section(out: &mut String, robot: &str, scores: &ScoreTable, figures: 
 }
 
 fn info<'a>(infos: &'a ControllerInfos, controller: &str) -> (String, String) {
-    infos.get(controller).map_or((String::new(), String::new()), |i: &'a ControllerInfo| (cell(&i.description), cell(&i.username)))
+    infos
+        .get(controller)
+        .map_or((String::new(), String::new()), |i: &'a ControllerInfo| (cell(&i.description), cell(&i.username)))
 }
 
 fn robustness_section(out: &mut String, robot: &str, scores: &ScoreTable, weights: &Weights, infos: &ControllerInfos) {
@@ -142,14 +154,23 @@ fn robustness_section(out: &mut String, robot: &str, scores: &ScoreTable, weight
     }
     writeln!(out, "### Robustness\n").unwrap();
     table.render(out);
-    let missing: Vec<&str> = criteria.iter().copied().filter(|c| controllers.iter().all(|k| scores.get(robot, k, c).is_none())).collect();
+    let missing: Vec<&str> =
+        criteria.iter().copied().filter(|c| controllers.iter().all(|k| scores.get(robot, k, c).is_none())).collect();
     if !missing.is_empty() {
         writeln!(out, "\n\"—\": criterion not run in this scenario ({}); the overall score is the weighted mean of the criteria that ran.", missing.join(", ")).unwrap();
     }
     out.push('\n');
 }
 
-fn performance_section(out: &mut String, robot: &str, nominal: &[&NominalRun], scores: &ScoreTable, weights: &Weights, infos: &ControllerInfos, figures: &Figures) {
+fn performance_section(
+    out: &mut String,
+    robot: &str,
+    nominal: &[&NominalRun],
+    scores: &ScoreTable,
+    weights: &Weights,
+    infos: &ControllerInfos,
+    figures: &Figures,
+) {
     if nominal.is_empty() {
         return;
     }
@@ -157,7 +178,8 @@ fn performance_section(out: &mut String, robot: &str, nominal: &[&NominalRun], s
         crate::score::ScoreVersion::V1 => PerformanceMetric::ALL.to_vec(),
         crate::score::ScoreVersion::V2 => weights.realai.weighted_metrics(),
     };
-    let mut columns = vec![("Rank", true), ("Controller", false), ("Short Controller Description", false), ("Swingup Success", true)];
+    let mut columns =
+        vec![("Rank", true), ("Controller", false), ("Short Controller Description", false), ("Swingup Success", true)];
     columns.extend(metrics.iter().map(|m| (m.label(), true)));
     columns.extend([("RealAI Score", true), ("Username", false)]);
     let series = |k: &str| format!("timeseries_{robot}_{k}.svg");
@@ -173,7 +195,8 @@ fn performance_section(out: &mut String, robot: &str, nominal: &[&NominalRun], s
         let n = nominal.iter().find(|n| n.controller == k).expect("ranked names come from the nominal runs");
         let p = &n.performance;
         let (description, username) = info(infos, k);
-        let mut row = vec![rank.to_string(), cell(k), description, if p.swingup_success { "1/1".into() } else { "0/1".into() }];
+        let mut row =
+            vec![rank.to_string(), cell(k), description, if p.swingup_success { "1/1".into() } else { "0/1".into() }];
         for m in &metrics {
             let v = p.get(*m);
             let shown = if *m == PerformanceMetric::SwingupTime && !p.swingup_success { None } else { Some(v) };
@@ -181,7 +204,11 @@ fn performance_section(out: &mut String, robot: &str, nominal: &[&NominalRun], s
         }
         row.extend([fixed(realai(k), 3), username]);
         if linked {
-            row.push(if figures.contains(&series(k)) { format!("[time series]({})", target(&series(k))) } else { String::new() });
+            row.push(if figures.contains(&series(k)) {
+                format!("[time series]({})", target(&series(k)))
+            } else {
+                String::new()
+            });
         }
         table.rows.push(row);
         match (&n.failure_reason, p.swingup_success) {
@@ -203,7 +230,8 @@ fn performance_section(out: &mut String, robot: &str, nominal: &[&NominalRun], s
 }
 
 fn combined_section(out: &mut String, robot: &str, scores: &ScoreTable, infos: &ControllerInfos) {
-    let controllers: Vec<&str> = scores.controllers(robot).into_iter().filter(|k| scores.get(robot, k, "combined").is_some()).collect();
+    let controllers: Vec<&str> =
+        scores.controllers(robot).into_iter().filter(|k| scores.get(robot, k, "combined").is_some()).collect();
     if controllers.is_empty() {
         return;
     }
@@ -221,18 +249,30 @@ fn combined_section(out: &mut String, robot: &str, scores: &ScoreTable, infos: &
     }
     writeln!(out, "### Combined\n").unwrap();
     table.render(out);
-    writeln!(out, "\nCombined = ½ (RealAI + overall robustness), the rule inferred from the seed paper's numbers.\n").unwrap();
+    writeln!(out, "\nCombined = ½ (RealAI + overall robustness), the rule inferred from the seed paper's numbers.\n")
+        .unwrap();
 }
 
 /// The leaderboard as markdown: a section per robot (sorted by name), each with the robustness,
 /// performance and combined tables that have data. No figures are linked.
-pub fn leaderboard_markdown(scores: &ScoreTable, nominal: &[NominalRun], weights: &Weights, infos: &ControllerInfos) -> String {
+pub fn leaderboard_markdown(
+    scores: &ScoreTable,
+    nominal: &[NominalRun],
+    weights: &Weights,
+    infos: &ControllerInfos,
+) -> String {
     leaderboard_markdown_linked(scores, nominal, weights, infos, &Figures::new())
 }
 
 /// [`leaderboard_markdown`], showing the robustness bar chart and linking the criterion plots and
 /// time series among `figures` (file names relative to the leaderboard).
-pub fn leaderboard_markdown_linked(scores: &ScoreTable, nominal: &[NominalRun], weights: &Weights, infos: &ControllerInfos, figures: &Figures) -> String {
+pub fn leaderboard_markdown_linked(
+    scores: &ScoreTable,
+    nominal: &[NominalRun],
+    weights: &Weights,
+    infos: &ControllerInfos,
+    figures: &Figures,
+) -> String {
     let mut out = String::new();
     writeln!(out, "# Leaderboard: {} (score version {})\n", cell(&scores.scenario), weights.version).unwrap();
     let mut robots: Vec<&str> = scores.scores.keys().map(String::as_str).collect();
@@ -256,14 +296,26 @@ pub fn leaderboard_markdown_linked(scores: &ScoreTable, nominal: &[NominalRun], 
 /// Write `dir/leaderboard.md` atomically from the scores and run tables; returns its path. The SVG
 /// files already in `dir` with the names of `docs/formats.md` are shown or linked, so write the plots
 /// first.
-pub fn write_leaderboard_md(dir: &Path, scores: &DataFrame, runs: &DataFrame, weights: &Weights, infos: &ControllerInfos) -> Result<PathBuf> {
+pub fn write_leaderboard_md(
+    dir: &Path,
+    scores: &DataFrame,
+    runs: &DataFrame,
+    weights: &Weights,
+    infos: &ControllerInfos,
+) -> Result<PathBuf> {
     let table = ScoreTable::from_frame(scores)?;
     if !table.version.is_empty() && table.version != weights.version.name() {
-        anyhow::bail!("scores table: version `{}` does not match the {} weights the leaderboard is rendered with", table.version, weights.version);
+        anyhow::bail!(
+            "scores table: version `{}` does not match the {} weights the leaderboard is rendered with",
+            table.version,
+            weights.version
+        );
     }
     let nominal = nominal_runs(runs)?;
     let figures: Figures = match std::fs::read_dir(dir) {
-        Ok(entries) => entries.filter_map(|e| e.ok()?.file_name().into_string().ok()).filter(|n| n.ends_with(".svg")).collect(),
+        Ok(entries) => {
+            entries.filter_map(|e| e.ok()?.file_name().into_string().ok()).filter(|n| n.ends_with(".svg")).collect()
+        }
         Err(_) => Figures::new(),
     };
     let path = dir.join("leaderboard.md");
@@ -293,15 +345,26 @@ mod tests {
     fn tables_are_ranked_rounded_and_honest_about_failures() {
         let (scores, runs) = fixture();
         let mut infos = ControllerInfos::new();
-        infos.insert("tvlqr".into(), ControllerInfo { username: "fwiebe".into(), description: "TVLQR on an iLQR trajectory".into() });
-        let md = leaderboard_markdown(&ScoreTable::from_frame(&scores).unwrap(), &nominal_runs(&runs).unwrap(), &Weights::v1(), &infos);
+        infos.insert(
+            "tvlqr".into(),
+            ControllerInfo { username: "fwiebe".into(), description: "TVLQR on an iLQR trajectory".into() },
+        );
+        let md = leaderboard_markdown(
+            &ScoreTable::from_frame(&scores).unwrap(),
+            &nominal_runs(&runs).unwrap(),
+            &Weights::v1(),
+            &infos,
+        );
         let lines: Vec<&str> = md.lines().collect();
         assert_eq!(lines[0], "# Leaderboard: test (score version v1)");
         let header = "| Rank | Controller | Short Controller Description | Model [%] | Velocity Noise [%] | Torque Noise [%] | Torque Step Response [%] | Time delay [%] | Overall Robustness Score | Username |";
         let at = lines.iter().position(|l| *l == header).expect(&md);
         // tie between pid|x and tvlqr (19/21 each) keeps name order and shares rank 1
         assert_eq!(lines[at + 2], "| 1 | pid\\|x |  | — | — | — | — | 90.5 | 0.905 |  |");
-        assert_eq!(lines[at + 3], "| 1 | tvlqr | TVLQR on an iLQR trajectory | — | — | — | — | 90.5 | 0.905 | fwiebe |");
+        assert_eq!(
+            lines[at + 3],
+            "| 1 | tvlqr | TVLQR on an iLQR trajectory | — | — | — | — | 90.5 | 0.905 | fwiebe |"
+        );
         assert_eq!(lines[at + 4], "| 3 | lqr |  | — | — | — | — | 19.0 | 0.190 |  |");
         assert!(md.contains("criterion not run in this scenario (model, measurement_noise, u_noise, u_responsiveness)"));
         let perf = "| Rank | Controller | Short Controller Description | Swingup Success | Swingup Time [s] | Energy [J] | Max. Torque [Nm] | Integrated Torque [Nms] | Torque Cost [N²m²] | Torque Smoothness [Nm] | Velocity Cost [m²/s²] | RealAI Score | Username |";
@@ -317,17 +380,30 @@ mod tests {
     fn existing_figures_are_shown_and_linked() {
         let (scores, runs) = fixture();
         let dir = tempfile::tempdir().unwrap();
-        for f in ["robustness_acrobot.svg", "criterion_acrobot_delay.svg", "criterion_acrobot_model.svg", "timeseries_acrobot_lqr.svg"] {
+        for f in [
+            "robustness_acrobot.svg",
+            "criterion_acrobot_delay.svg",
+            "criterion_acrobot_model.svg",
+            "timeseries_acrobot_lqr.svg",
+        ] {
             std::fs::write(dir.path().join(f), "<svg/>").unwrap();
         }
-        let md = std::fs::read_to_string(write_leaderboard_md(dir.path(), &scores, &runs, &Weights::v1(), &ControllerInfos::new()).unwrap()).unwrap();
+        let md = std::fs::read_to_string(
+            write_leaderboard_md(dir.path(), &scores, &runs, &Weights::v1(), &ControllerInfos::new()).unwrap(),
+        )
+        .unwrap();
         assert!(md.contains("![Acrobot robustness](robustness_acrobot.svg)"), "{md}");
         // the model figure is stale (model did not run): not linked
         assert!(md.contains("Success against the varied value: [time delay](criterion_acrobot_delay.svg)."), "{md}");
         assert!(md.contains("| RealAI Score | Username | Data |"));
         assert!(md.contains("| 0.000 |  | [time series](timeseries_acrobot_lqr.svg) |"), "{md}");
         // without the files: no image, no links, no Data column
-        let plain = leaderboard_markdown(&ScoreTable::from_frame(&scores).unwrap(), &nominal_runs(&runs).unwrap(), &Weights::v1(), &ControllerInfos::new());
+        let plain = leaderboard_markdown(
+            &ScoreTable::from_frame(&scores).unwrap(),
+            &nominal_runs(&runs).unwrap(),
+            &Weights::v1(),
+            &ControllerInfos::new(),
+        );
         assert!(!plain.contains("](") && !plain.contains("| Data |"));
     }
 
@@ -335,13 +411,19 @@ mod tests {
     fn a_run_that_starts_upright_is_flagged() {
         let runs = runs(vec![RunRow { metrics: metrics(0.002), ..run("lqr", "nominal", "nominal", 0, 0, true) }]);
         let scores = score_runs(&runs, &Weights::v1()).unwrap();
-        let md = leaderboard_markdown(&ScoreTable::from_frame(&scores).unwrap(), &nominal_runs(&runs).unwrap(), &Weights::v1(), &ControllerInfos::new());
+        let md = leaderboard_markdown(
+            &ScoreTable::from_frame(&scores).unwrap(),
+            &nominal_runs(&runs).unwrap(),
+            &Weights::v1(),
+            &ControllerInfos::new(),
+        );
         assert!(md.contains("`lqr` is up from the start (swing-up time 0.002 s)"), "{md}");
     }
 
     #[test]
     fn v2_drops_zero_weight_columns_and_adds_perturbations() {
-        let mut rows = vec![run("lqr", "nominal", "nominal", 0, 0, true), run("lqr", "perturbation", "perturbation", 0, 0, true)];
+        let mut rows =
+            vec![run("lqr", "nominal", "nominal", 0, 0, true), run("lqr", "perturbation", "perturbation", 0, 0, true)];
         for r in &mut rows {
             r.version = "v2".into();
         }
@@ -350,7 +432,12 @@ mod tests {
         rows[0].metrics.energy_j = f64::NAN;
         let runs = runs(rows);
         let scores = score_runs(&runs, &Weights::v2()).unwrap();
-        let md = leaderboard_markdown(&ScoreTable::from_frame(&scores).unwrap(), &nominal_runs(&runs).unwrap(), &Weights::v2(), &ControllerInfos::new());
+        let md = leaderboard_markdown(
+            &ScoreTable::from_frame(&scores).unwrap(),
+            &nominal_runs(&runs).unwrap(),
+            &Weights::v2(),
+            &ControllerInfos::new(),
+        );
         assert!(md.contains("| Time delay [%] | Perturbations [%] | Overall Robustness Score |"), "{md}");
         assert!(md.contains("| Swingup Success | Swingup Time [s] | Energy [J] | Torque Cost [N²m²] | Torque Smoothness [Nm] | Velocity Cost [m²/s²] | RealAI Score |"), "{md}");
         assert!(!md.contains("Max. Torque"));
@@ -362,7 +449,9 @@ mod tests {
     fn written_atomically_into_the_directory() {
         let (scores, runs) = fixture();
         let dir = tempfile::tempdir().unwrap();
-        let path = write_leaderboard_md(&dir.path().join("report"), &scores, &runs, &Weights::v1(), &ControllerInfos::new()).unwrap();
+        let path =
+            write_leaderboard_md(&dir.path().join("report"), &scores, &runs, &Weights::v1(), &ControllerInfos::new())
+                .unwrap();
         assert_eq!(path, dir.path().join("report/leaderboard.md"));
         assert!(std::fs::read_to_string(&path).unwrap().starts_with("# Leaderboard: test"));
         assert_eq!(std::fs::read_dir(dir.path().join("report")).unwrap().count(), 1, "no temporary file left");

@@ -9,23 +9,25 @@ mod leaderboard_md;
 mod report_set;
 mod runs_table;
 mod svg;
-pub mod timeseries_plot;
 mod timeseries_outputs;
+pub mod timeseries_plot;
 mod trace_file;
 mod trace_read;
 
 pub use atomic::{write_atomic, write_atomic_with};
 pub use bar_chart::{robustness_bar_chart_svg, write_robustness_bar_charts};
 pub use baseline::{
-    compare_with_baseline, has_regression, read_baseline, render_differences, write_baseline, baseline_rows, BaselineRow, Difference, Status,
-    BASELINE_HEADER,
+    baseline_rows, compare_with_baseline, has_regression, read_baseline, render_differences, write_baseline,
+    BaselineRow, Difference, Status, BASELINE_HEADER,
 };
 pub use criterion_plot::{criterion_curves, criterion_plot_svg, write_criterion_plots, Curve};
 pub use labels::{criterion_axis, criterion_column, criterion_short, criterion_title, robot_title};
-pub use leaderboard_md::{leaderboard_markdown, leaderboard_markdown_linked, write_leaderboard_md, ControllerInfo, ControllerInfos, Figures};
+pub use leaderboard_md::{
+    leaderboard_markdown, leaderboard_markdown_linked, write_leaderboard_md, ControllerInfo, ControllerInfos, Figures,
+};
 pub use report_set::write_report;
-pub use timeseries_plot::{plot_timeseries, TimeseriesOptions};
-pub use timeseries_outputs::{traces_from_dataframe, write_timeseries_plots};
-pub use trace_read::read_trace_csv;
-pub use trace_file::{trace_dataframe, write_trace, write_trace_csv, TRACE_COLUMNS};
 pub use runs_table::{read_parquet, timings_dataframe, traces_dataframe, write_parquet};
+pub use timeseries_outputs::{traces_from_dataframe, write_timeseries_plots};
+pub use timeseries_plot::{plot_timeseries, TimeseriesOptions};
+pub use trace_file::{trace_dataframe, write_trace, write_trace_csv, TRACE_COLUMNS};
+pub use trace_read::read_trace_csv;

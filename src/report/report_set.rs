@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use polars::prelude::DataFrame;
 
-use super::{write_criterion_plots, write_leaderboard_md, write_robustness_bar_charts, write_timeseries_plots, ControllerInfos};
+use super::{
+    write_criterion_plots, write_leaderboard_md, write_robustness_bar_charts, write_timeseries_plots, ControllerInfos,
+};
 use crate::score::Weights;
 
 /// Write the leaderboard and the SVG plots of `scores`, `runs` and (optionally) the nominal
@@ -33,8 +35,8 @@ pub fn write_report(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::score::testing::{run, runs};
     use crate::score::score_runs;
+    use crate::score::testing::{run, runs};
 
     #[test]
     fn writes_leaderboard_bar_chart_and_criterion_plots() {

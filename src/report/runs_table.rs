@@ -61,5 +61,7 @@ pub fn write_parquet(df: &mut DataFrame, path: &Path) -> anyhow::Result<()> {
 pub fn read_parquet(path: &Path) -> anyhow::Result<DataFrame> {
     use anyhow::Context;
     let file = std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
-    ParquetReader::new(file).finish().map_err(|e| anyhow::anyhow!("{}: not a readable Parquet file: {e}", path.display()))
+    ParquetReader::new(file)
+        .finish()
+        .map_err(|e| anyhow::anyhow!("{}: not a readable Parquet file: {e}", path.display()))
 }

@@ -112,5 +112,8 @@ pub fn legend_width(title: Option<&str>, labels: impl IntoIterator<Item = String
 /// The contents of the `<text>` elements of an SVG, trimmed (for tests).
 #[cfg(test)]
 pub fn texts(svg: &str) -> Vec<String> {
-    svg.split("<text").skip(1).filter_map(|t| Some(t.split_once('>')?.1.split_once("</text>")?.0.trim().to_string())).collect()
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| Some(t.split_once('>')?.1.split_once("</text>")?.0.trim().to_string()))
+        .collect()
 }

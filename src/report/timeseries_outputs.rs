@@ -47,7 +47,10 @@ pub fn write_timeseries_plots(dir: &Path, runs: &DataFrame, traces: &DataFrame) 
             .iter()
             .find(|n| n.robot == robot && n.controller == controller && n.performance.swingup_success)
             .map(|n| (n.performance.get(PerformanceMetric::SwingupTime), "swing-up".to_string()));
-        let opts = TimeseriesOptions { title: format!("{robot} — {controller}, nominal run"), swingup, ..Default::default() };
+        let opts =
+            TimeseriesOptions {
+                title: format!("{robot} — {controller}, nominal run"), swingup, ..Default::default()
+            };
         let path = dir.join(format!("timeseries_{robot}_{controller}.svg"));
         plot_timeseries(&trace, &opts, &path)?;
         written.push(path);

@@ -120,19 +120,29 @@ where
         .build_cartesian_2d(t_range.0..t_range.1, lo..hi)
         .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
     let mut mesh = chart.configure_mesh();
-    mesh.y_desc(y_label).label_style(("sans-serif", 15)).axis_desc_style(("sans-serif", 17)).light_line_style(WHITE.mix(0.0));
+    mesh.y_desc(y_label)
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .light_line_style(WHITE.mix(0.0));
     if let Some(x) = x_label {
         mesh.x_desc(x);
     }
     mesh.draw().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
     for (i, (&y, label)) in ys.iter().zip(labels).enumerate() {
         let color = if i == 0 { C1 } else { C2 };
-        chart.draw_series(LineSeries::new(decimate(t, y), color.stroke_width(2))).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        chart
+            .draw_series(LineSeries::new(decimate(t, y), color.stroke_width(2)))
+            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
         legend.push((label.to_string(), color, false));
     }
     for (level, label) in levels {
         chart
-            .draw_series(DashedLineSeries::new(vec![(t_range.0, *level), (t_range.1, *level)], 6, 5, GOAL.stroke_width(1)))
+            .draw_series(DashedLineSeries::new(
+                vec![(t_range.0, *level), (t_range.1, *level)],
+                6,
+                5,
+                GOAL.stroke_width(1),
+            ))
             .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
         if !label.is_empty() {
             legend.push((label.to_string(), GOAL, true));
@@ -149,7 +159,10 @@ where
 
 /// The legend in its own area right of the plot: one line per entry, a 24-px line sample
 /// (dashed for reference lines) and the label (long labels wrap at a space).
-fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, entries: &[(String, RGBColor, bool)]) -> anyhow::Result<()>
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[(String, RGBColor, bool)],
+) -> anyhow::Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -164,7 +177,8 @@ where
             area.draw(&PathElement::new(vec![(0, y), (22, y)], style)).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
         }
         for (k, line) in wrap_label(label, LEGEND_CHARS).iter().enumerate() {
-            area.draw(&Text::new(line.clone(), (30, y - 7 + 17 * k as i32), font.clone())).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+            area.draw(&Text::new(line.clone(), (30, y - 7 + 17 * k as i32), font.clone()))
+                .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
             if k > 0 {
                 y += 17;
             }
@@ -226,7 +240,17 @@ pub fn plot_timeseries(trace: &Trace, opts: &TimeseriesOptions, path: &Path) -> 
             }
             None => Vec::new(),
         };
-        panel(&panels[2], &t[..u1.len()], t_range, [&u1, &u2], ["u1", "u2"], "torque [N·m]", &limits, swingup, Some("time [s]"))?;
+        panel(
+            &panels[2],
+            &t[..u1.len()],
+            t_range,
+            [&u1, &u2],
+            ["u1", "u2"],
+            "torque [N·m]",
+            &limits,
+            swingup,
+            Some("time [s]"),
+        )?;
         root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
     }
     write_atomic(path, svg.as_bytes())

@@ -56,7 +56,10 @@ pub fn write_trace_csv(trace: &Trace, path: &Path) -> anyhow::Result<()> {
 /// A trace as a polars data frame with the columns [`TRACE_COLUMNS`] (all `f64`).
 pub fn trace_dataframe(trace: &Trace) -> PolarsResult<DataFrame> {
     let cols = columns(trace);
-    DataFrame::new(trace.t.len(), TRACE_COLUMNS.iter().zip(cols).map(|(name, c)| Column::new((*name).into(), c)).collect())
+    DataFrame::new(
+        trace.t.len(),
+        TRACE_COLUMNS.iter().zip(cols).map(|(name, c)| Column::new((*name).into(), c)).collect(),
+    )
 }
 
 /// Write a trace as CSV or Parquet, chosen by the extension of `path`.

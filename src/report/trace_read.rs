@@ -8,14 +8,16 @@ use crate::{State, Torque};
 /// [`TRACE_COLUMNS`], found by name; the last row holds only `t` and the true state).
 pub fn read_trace_csv(path: &Path) -> Result<Trace, String> {
     let file = path.display();
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| format!("{file}: cannot read: {e}"))?;
     let header = reader.headers().map_err(|e| format!("{file}: cannot read the header: {e}"))?.clone();
     let mut cols = [0usize; 13];
     for (slot, name) in cols.iter_mut().zip(TRACE_COLUMNS) {
-        *slot = header
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| format!("{file}: no `{name}` column (expected a dpbench trace: {})", TRACE_COLUMNS.join(",")))?;
+        *slot = header.iter().position(|h| h == name).ok_or_else(|| {
+            format!("{file}: no `{name}` column (expected a dpbench trace: {})", TRACE_COLUMNS.join(","))
+        })?;
     }
     let mut trace = Trace::default();
     let mut ended = false;
@@ -29,7 +31,8 @@ pub fn read_trace_csv(path: &Path) -> Result<Trace, String> {
             .iter()
             .map(|&c| {
                 let s = record.get(c).unwrap_or("");
-                s.parse::<f64>().map_err(|_| format!("{file}: row {row}, column `{}`: expected a number, found `{s}`", &header[c]))
+                s.parse::<f64>()
+                    .map_err(|_| format!("{file}: row {row}, column `{}`: expected a number, found `{s}`", &header[c]))
             })
             .collect::<Result<_, _>>()?;
         if !v[0].is_finite() || v[5..9].iter().any(|x| !x.is_finite()) {

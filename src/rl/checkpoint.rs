@@ -24,15 +24,30 @@ struct Owned {
 }
 
 fn f32s(name: &str, v: &[f32]) -> Owned {
-    Owned { name: name.into(), dtype: Dtype::F32, shape: vec![v.len()], data: v.iter().flat_map(|x| x.to_le_bytes()).collect() }
+    Owned {
+        name: name.into(),
+        dtype: Dtype::F32,
+        shape: vec![v.len()],
+        data: v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+    }
 }
 
 fn f64s(name: &str, v: &[f64]) -> Owned {
-    Owned { name: name.into(), dtype: Dtype::F64, shape: vec![v.len()], data: v.iter().flat_map(|x| x.to_le_bytes()).collect() }
+    Owned {
+        name: name.into(),
+        dtype: Dtype::F64,
+        shape: vec![v.len()],
+        data: v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+    }
 }
 
 fn u64s(name: &str, v: &[u64]) -> Owned {
-    Owned { name: name.into(), dtype: Dtype::U64, shape: vec![v.len()], data: v.iter().flat_map(|x| x.to_le_bytes()).collect() }
+    Owned {
+        name: name.into(),
+        dtype: Dtype::U64,
+        shape: vec![v.len()],
+        data: v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+    }
 }
 
 /// ChaCha state: 32-byte seed, stream, 128-bit word position.
@@ -78,10 +93,19 @@ pub fn save(path: &Path, state: &TrainState, config_text: &str) -> anyhow::Resul
     t.push(f64s("env.finished", &v.finished));
     t.push(u64s("counters", &[state.steps, state.vector_steps, sac.updates, v.episodes]));
     t.push(f64s("wall_s", &[state.wall_s]));
-    let h: Vec<f64> = state.history.iter().flat_map(|r| [r.steps as f64, r.updates as f64, r.wall_s, r.mean_return, r.success_rate]).collect();
+    let h: Vec<f64> = state
+        .history
+        .iter()
+        .flat_map(|r| [r.steps as f64, r.updates as f64, r.wall_s, r.mean_return, r.success_rate])
+        .collect();
     t.push(f64s("history", &h));
     t.push(u64s("best_index", &[state.best.map(|i| i as u64 + 1).unwrap_or(0)]));
-    for (name, rng) in [("rng.reset", &state.rngs.reset), ("rng.explore", &state.rngs.explore), ("rng.sample", &state.rngs.sample), ("rng.update", &state.rngs.update)] {
+    for (name, rng) in [
+        ("rng.reset", &state.rngs.reset),
+        ("rng.explore", &state.rngs.explore),
+        ("rng.sample", &state.rngs.sample),
+        ("rng.update", &state.rngs.update),
+    ] {
         t.push(rng_bytes(name, rng));
     }
     let views = t
@@ -94,7 +118,12 @@ pub fn save(path: &Path, state: &TrainState, config_text: &str) -> anyhow::Resul
     crate::report::write_atomic(path, &bytes)
 }
 
-fn read<T, const N: usize>(st: &SafeTensors<'_>, name: &str, dtype: Dtype, conv: fn([u8; N]) -> T) -> anyhow::Result<Vec<T>> {
+fn read<T, const N: usize>(
+    st: &SafeTensors<'_>,
+    name: &str,
+    dtype: Dtype,
+    conv: fn([u8; N]) -> T,
+) -> anyhow::Result<Vec<T>> {
     let t = st.tensor(name).map_err(|e| anyhow::anyhow!("tensor `{name}`: {e}"))?;
     anyhow::ensure!(t.dtype() == dtype, "tensor `{name}`: expected {dtype:?}, found {:?}", t.dtype());
     Ok(t.data().chunks_exact(N).map(|c| conv(c.try_into().unwrap())).collect())
@@ -111,7 +140,12 @@ fn ru64(st: &SafeTensors<'_>, name: &str) -> anyhow::Result<Vec<u64>> {
 }
 
 fn into_params(net: &mut Mlp, v: Vec<f32>, name: &str) -> anyhow::Result<()> {
-    anyhow::ensure!(v.len() == net.params.len(), "tensor `{name}`: expected {} values for the configured network, found {}", net.params.len(), v.len());
+    anyhow::ensure!(
+        v.len() == net.params.len(),
+        "tensor `{name}`: expected {} values for the configured network, found {}",
+        net.params.len(),
+        v.len()
+    );
     net.params = v;
     Ok(())
 }
@@ -119,7 +153,10 @@ fn into_params(net: &mut Mlp, v: Vec<f32>, name: &str) -> anyhow::Result<()> {
 fn restore_adam(st: &SafeTensors<'_>, prefix: &str, a: &mut Adam) -> anyhow::Result<()> {
     let m = rf32(st, &format!("{prefix}.m"))?;
     let v = rf32(st, &format!("{prefix}.v"))?;
-    anyhow::ensure!(m.len() == a.m.len() && v.len() == a.v.len(), "tensor `{prefix}`: size does not match the configured network");
+    anyhow::ensure!(
+        m.len() == a.m.len() && v.len() == a.v.len(),
+        "tensor `{prefix}`: size does not match the configured network"
+    );
     a.m = m;
     a.v = v;
     a.t = ru64(st, &format!("{prefix}.t"))?[0];
@@ -176,7 +213,10 @@ pub fn load(path: &Path, state: &mut TrainState, config_text: &str) -> anyhow::R
         let obs = rf64(&st, "env.obs")?;
         let ts = ru64(&st, "env.t")?;
         let v = &mut state.envs;
-        anyhow::ensure!(ts.len() == v.envs.len() && obs.len() == 4 * ts.len(), "checkpoint has a different number of environments");
+        anyhow::ensure!(
+            ts.len() == v.envs.len() && obs.len() == 4 * ts.len(),
+            "checkpoint has a different number of environments"
+        );
         for (i, e) in v.envs.iter_mut().enumerate() {
             e.obs.copy_from_slice(&obs[4 * i..4 * i + 4]);
             e.t = ts[i] as usize;
@@ -191,7 +231,13 @@ pub fn load(path: &Path, state: &mut TrainState, config_text: &str) -> anyhow::R
         state.wall_s = rf64(&st, "wall_s")?[0];
         state.history = rf64(&st, "history")?
             .chunks_exact(5)
-            .map(|r| EvalRecord { steps: r[0] as u64, updates: r[1] as u64, wall_s: r[2], mean_return: r[3], success_rate: r[4] })
+            .map(|r| EvalRecord {
+                steps: r[0] as u64,
+                updates: r[1] as u64,
+                wall_s: r[2],
+                mean_return: r[3],
+                success_rate: r[4],
+            })
             .collect();
         let best = ru64(&st, "best_index")?[0];
         state.best = if best == 0 { None } else { Some(best as usize - 1) };

@@ -95,16 +95,27 @@ impl TrainConfig {
         let learning_starts = r.opt_u64("learning_starts")?.ok_or_else(|| r.error("learning_starts", "missing"))?;
         let gradient_steps = count(&mut r, "gradient_steps")? as usize;
         let buffer_size = count(&mut r, "buffer_size")? as usize;
-        let time_limit_terminal = r.opt_bool("time_limit_terminal")?.ok_or_else(|| r.error("time_limit_terminal", "missing (expected true or false)"))?;
+        let time_limit_terminal = r
+            .opt_bool("time_limit_terminal")?
+            .ok_or_else(|| r.error("time_limit_terminal", "missing (expected true or false)"))?;
         let eval_interval = count(&mut r, "eval_interval")?;
 
         let mut e = r.opt_table("env")?.ok_or_else(|| r.error("env", "missing table"))?;
         let env = EnvConfig {
             robot,
             params: params.frictionless(),
-            dt: { let v = e.f64("dt")?; positive(&e, "dt", v)? },
-            torque_max: { let v = e.f64("torque_max")?; positive(&e, "torque_max", v)? },
-            v_max: { let v = e.f64("v_max")?; positive(&e, "v_max", v)? },
+            dt: {
+                let v = e.f64("dt")?;
+                positive(&e, "dt", v)?
+            },
+            torque_max: {
+                let v = e.f64("torque_max")?;
+                positive(&e, "torque_max", v)?
+            },
+            v_max: {
+                let v = e.f64("v_max")?;
+                positive(&e, "v_max", v)?
+            },
             episode_steps: count(&mut e, "episode_steps")? as usize,
             reset_noise: e.f64("reset_noise")?,
             reset_velocity_offset: e.f64("reset_velocity_offset")?,
@@ -112,19 +123,30 @@ impl TrainConfig {
             reset_uniform_velocity: e.opt_f64("reset_uniform_velocity")?.unwrap_or(0.0),
         };
         if !(0.0..=1.0).contains(&env.reset_uniform_fraction) {
-            return Err(e.error("reset_uniform_fraction", format!("expected a number in [0, 1], found {}", env.reset_uniform_fraction)));
+            return Err(e.error(
+                "reset_uniform_fraction",
+                format!("expected a number in [0, 1], found {}", env.reset_uniform_fraction),
+            ));
         }
         if env.reset_uniform_velocity < 0.0 || env.reset_uniform_velocity > env.v_max {
-            return Err(e.error("reset_uniform_velocity", format!("expected a number in [0, v_max], found {}", env.reset_uniform_velocity)));
+            return Err(e.error(
+                "reset_uniform_velocity",
+                format!("expected a number in [0, v_max], found {}", env.reset_uniform_velocity),
+            ));
         }
         e.finish()?;
 
         let mut s = r.opt_table("sac")?.ok_or_else(|| r.error("sac", "missing table"))?;
-        let hidden = s.opt_f64_array("hidden", None)?.ok_or_else(|| s.error("hidden", "missing (expected an array of layer widths)"))?;
+        let hidden = s
+            .opt_f64_array("hidden", None)?
+            .ok_or_else(|| s.error("hidden", "missing (expected an array of layer widths)"))?;
         if hidden.is_empty() || hidden.iter().any(|&h| h < 1.0 || h.fract() != 0.0) {
             return Err(s.error("hidden", "expected a non-empty array of positive integers"));
         }
-        let lr = { let v = s.f64("learning_rate")?; positive(&s, "learning_rate", v)? } as f32;
+        let lr = {
+            let v = s.f64("learning_rate")?;
+            positive(&s, "learning_rate", v)?
+        } as f32;
         let gamma = s.f64("gamma")?;
         if !(0.0..1.0).contains(&gamma) {
             return Err(s.error("gamma", format!("expected a number in [0, 1), found {gamma}")));
@@ -148,8 +170,12 @@ impl TrainConfig {
 
         let mut w = r.opt_table("reward")?.ok_or_else(|| r.error("reward", "missing table"))?;
         let q = w.opt_f64_array("q", Some(4))?.ok_or_else(|| w.error("q", "missing (expected 4 numbers)"))?;
-        let links = w.opt_f64_array("height_links", Some(2))?.ok_or_else(|| w.error("height_links", "missing (expected 2 numbers)"))?;
-        let s_flat = w.opt_f64_array("roa_s", Some(16))?.ok_or_else(|| w.error("roa_s", "missing (expected 16 numbers, row-major)"))?;
+        let links = w
+            .opt_f64_array("height_links", Some(2))?
+            .ok_or_else(|| w.error("height_links", "missing (expected 2 numbers)"))?;
+        let s_flat = w
+            .opt_f64_array("roa_s", Some(16))?
+            .ok_or_else(|| w.error("roa_s", "missing (expected 16 numbers, row-major)"))?;
         let roa_s = Matrix4::from_row_slice(&s_flat);
         if (roa_s - roa_s.transpose()).amax() > 1e-9 * roa_s.amax() {
             return Err(w.error("roa_s", "expected a symmetric matrix"));
@@ -162,7 +188,9 @@ impl TrainConfig {
         let velocity_penalty = match w.str("velocity_penalty")? {
             "once" => VelocityPenalty::Once,
             "per_joint" => VelocityPenalty::PerJoint,
-            other => return Err(w.error("velocity_penalty", format!("expected `once` or `per_joint`, found `{other}`"))),
+            other => {
+                return Err(w.error("velocity_penalty", format!("expected `once` or `per_joint`, found `{other}`")))
+            }
         };
         let reward = RewardConfig {
             q: q.try_into().unwrap(),
@@ -174,7 +202,10 @@ impl TrainConfig {
             height_links: links.try_into().unwrap(),
             h_line: w.f64("h_line")?,
             roa_s,
-            roa_rho: { let v = w.f64("roa_rho")?; positive(&w, "roa_rho", v)? },
+            roa_rho: {
+                let v = w.f64("roa_rho")?;
+                positive(&w, "roa_rho", v)?
+            },
             roa_error,
             velocity_penalty,
             torque_max: env.torque_max,
@@ -185,13 +216,20 @@ impl TrainConfig {
         let mut v = r.opt_table("eval")?.ok_or_else(|| r.error("eval", "missing table"))?;
         let eval = EvalConfig {
             episodes: count(&mut v, "episodes")? as usize,
-            t_final: { let t = v.f64("t_final")?; positive(&v, "t_final", t)? },
+            t_final: {
+                let t = v.f64("t_final")?;
+                positive(&v, "t_final", t)?
+            },
             controller: dir.join(v.str("controller")?),
         };
         v.finish()?;
         r.finish()?;
         if sac.batch_size > buffer_size {
-            return Err(KeyError { file, key: "sac.batch_size".into(), problem: "expected at most buffer_size".into() });
+            return Err(KeyError {
+                file,
+                key: "sac.batch_size".into(),
+                problem: "expected at most buffer_size".into(),
+            });
         }
         Ok(TrainConfig {
             path: path.to_path_buf(),
@@ -221,11 +259,17 @@ mod tests {
     #[test]
     fn shipped_configs_load_with_the_seed_paper_constants() {
         let p = TrainConfig::load(Path::new("controllers/pendubot/sac_lqr/train.toml")).unwrap();
-        assert_eq!((p.robot, p.reward.q, p.reward.r_vel, p.reward.r_lqr), (Robot::Pendubot, [8.0, 5.0, 0.1, 0.1], 0.0, 1e4));
+        assert_eq!(
+            (p.robot, p.reward.q, p.reward.r_vel, p.reward.r_lqr),
+            (Robot::Pendubot, [8.0, 5.0, 0.1, 0.1], 0.0, 1e4)
+        );
         assert_eq!((p.env.episode_steps, p.env.reset_uniform_fraction), (500, 0.0));
         assert!(p.eval.controller.ends_with("sac_lqr.toml"));
         let a = TrainConfig::load(Path::new("controllers/acrobot/sac_lqr/train.toml")).unwrap();
-        assert_eq!((a.robot, a.reward.q, a.reward.r_vel, a.reward.r_line), (Robot::Acrobot, [10.0, 10.0, 0.2, 0.2], 1e4, 500.0));
+        assert_eq!(
+            (a.robot, a.reward.q, a.reward.r_vel, a.reward.r_line),
+            (Robot::Acrobot, [10.0, 10.0, 0.2, 0.2], 1e4, 500.0)
+        );
         assert_eq!((a.env.episode_steps, a.env.reset_uniform_fraction), (1000, 0.5));
         assert_eq!(a.reward.roa_s[(0, 0)], 977.0536750948697);
     }

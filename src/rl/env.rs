@@ -134,7 +134,8 @@ mod tests {
     use rand::SeedableRng;
 
     pub(crate) fn pendubot_cfg() -> EnvConfig {
-        let params = ModelParams::load(std::path::Path::new("scenarios/models/design_A.0_model_2.0_leaderboard.toml")).unwrap();
+        let params =
+            ModelParams::load(std::path::Path::new("scenarios/models/design_A.0_model_2.0_leaderboard.toml")).unwrap();
         EnvConfig {
             robot: Robot::Pendubot,
             params,

@@ -68,7 +68,10 @@ impl TrainEnvEvaluator {
 
 impl Evaluator for TrainEnvEvaluator {
     fn description(&self) -> String {
-        format!("deterministic actor in the training environment for {} steps (success there: enters the LQR RoA)", self.steps)
+        format!(
+            "deterministic actor in the training environment for {} steps (success there: enters the LQR RoA)",
+            self.steps
+        )
     }
 
     fn evaluate(&mut self, actor: &Mlp) -> anyhow::Result<EvalResult> {
@@ -200,7 +203,10 @@ impl Evaluator for SimEvaluator {
         let mut res = self.returns.evaluate(actor)?;
         write_sb3_actor(&self.policy_path, actor, Default::default())?;
         let mut table = self.controller.clone();
-        table.insert("policy".into(), toml::Value::String(std::fs::canonicalize(&self.policy_path)?.display().to_string()));
+        table.insert(
+            "policy".into(),
+            toml::Value::String(std::fs::canonicalize(&self.policy_path)?.display().to_string()),
+        );
         crate::report::write_atomic(&self.controller_file, toml::to_string(&table)?.as_bytes())?;
         let loaded = load_controller(&self.controller_file, &self.ctx)?;
         let mut ok = 0usize;

@@ -111,10 +111,20 @@ impl Mlp {
             // out += X Wᵀ  (m = rows, k = n_in, n = n_out; Wᵀ[k][j] = W[j][k])
             unsafe {
                 matrixmultiply::sgemm(
-                    rows, n_in, n_out, 1.0,
-                    input.as_ptr(), n_in as isize, 1,
-                    w.as_ptr(), 1, n_in as isize,
-                    1.0, out.as_mut_ptr(), n_out as isize, 1,
+                    rows,
+                    n_in,
+                    n_out,
+                    1.0,
+                    input.as_ptr(),
+                    n_in as isize,
+                    1,
+                    w.as_ptr(),
+                    1,
+                    n_in as isize,
+                    1.0,
+                    out.as_mut_ptr(),
+                    n_out as isize,
+                    1,
                 );
             }
             if l < last {
@@ -129,7 +139,13 @@ impl Mlp {
     /// Backward pass for the batch of the last [`Mlp::forward`] with this cache, given
     /// `d_out = ∂L/∂Y` (`rows × out`). Adds `∂L/∂θ` into `grad` when given (same layout as
     /// `params`), and writes `∂L/∂X` into `d_input` when given.
-    pub fn backward(&self, cache: &mut MlpCache, d_out: &[f32], mut grad: Option<&mut [f32]>, d_input: Option<&mut [f32]>) {
+    pub fn backward(
+        &self,
+        cache: &mut MlpCache,
+        d_out: &[f32],
+        mut grad: Option<&mut [f32]>,
+        d_input: Option<&mut [f32]>,
+    ) {
         let rows = cache.rows;
         assert_eq!(d_out.len(), rows * self.output_size());
         if let Some(g) = grad.as_deref() {
@@ -151,10 +167,20 @@ impl Mlp {
                 // ∂W += Gᵀ X  (m = n_out, k = rows, n = n_in; Gᵀ[o][r] = G[r][o])
                 unsafe {
                     matrixmultiply::sgemm(
-                        n_out, rows, n_in, 1.0,
-                        g_l.as_ptr(), 1, n_out as isize,
-                        x_l.as_ptr(), n_in as isize, 1,
-                        1.0, gw.as_mut_ptr(), n_in as isize, 1,
+                        n_out,
+                        rows,
+                        n_in,
+                        1.0,
+                        g_l.as_ptr(),
+                        1,
+                        n_out as isize,
+                        x_l.as_ptr(),
+                        n_in as isize,
+                        1,
+                        1.0,
+                        gw.as_mut_ptr(),
+                        n_in as isize,
+                        1,
                     );
                 }
                 for r in 0..rows {
@@ -172,10 +198,20 @@ impl Mlp {
             assert_eq!(target.len(), rows * n_in);
             unsafe {
                 matrixmultiply::sgemm(
-                    rows, n_out, n_in, 1.0,
-                    g_l.as_ptr(), n_out as isize, 1,
-                    w.as_ptr(), n_in as isize, 1,
-                    0.0, target.as_mut_ptr(), n_in as isize, 1,
+                    rows,
+                    n_out,
+                    n_in,
+                    1.0,
+                    g_l.as_ptr(),
+                    n_out as isize,
+                    1,
+                    w.as_ptr(),
+                    n_in as isize,
+                    1,
+                    0.0,
+                    target.as_mut_ptr(),
+                    n_in as isize,
+                    1,
                 );
             }
             if l > 0 {

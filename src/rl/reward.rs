@@ -72,7 +72,12 @@ pub struct RewardTerms {
 impl RewardConfig {
     /// Reward of reaching observation `o` with action `a`.
     pub fn evaluate(&self, o: &[f64; 4], a: f64) -> RewardTerms {
-        let s = State::new(PI * o[0] + PI, (PI * o[1] + PI + PI).rem_euclid(2.0 * PI) - PI, self.v_max * o[2], self.v_max * o[3]);
+        let s = State::new(
+            PI * o[0] + PI,
+            (PI * o[1] + PI + PI).rem_euclid(2.0 * PI) - PI,
+            self.v_max * o[2],
+            self.v_max * o[3],
+        );
         let u = self.torque_max * a;
         let d = State::new(s[0] - PI, s[1], s[2], s[3]);
         let mut r = -(0..4).map(|i| self.q[i] * d[i] * d[i]).sum::<f64>() - self.r * u * u;

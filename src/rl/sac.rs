@@ -124,7 +124,10 @@ impl Sac {
         };
         Sac {
             opt_actor: Adam::new(actor.params.len(), cfg.lr_actor),
-            opt_critics: [Adam::new(critics[0].params.len(), cfg.lr_critic), Adam::new(critics[1].params.len(), cfg.lr_critic)],
+            opt_critics: [
+                Adam::new(critics[0].params.len(), cfg.lr_critic),
+                Adam::new(critics[1].params.len(), cfg.lr_critic),
+            ],
             opt_alpha: Adam::new(1, cfg.lr_alpha),
             log_alpha: cfg.init_log_alpha,
             cfg,
@@ -334,14 +337,16 @@ mod tests {
         let alpha_loss = -0.2 * ((lp[0] - 1.0) + (lp[1] - 1.0)) / 2.0;
         // target y = r + γ (1 − d)(min(3, 2.5) − α log π′): the second transition is terminal
         let y = [1.0 + 0.9 * (2.5 - alpha * lp_next[0]), -1.0];
-        let critic_loss: f64 = [1.0, 2.0].iter().map(|c| y.iter().map(|yi| (c - yi).powi(2)).sum::<f64>() / 2.0).sum::<f64>() * 0.5;
+        let critic_loss: f64 =
+            [1.0, 2.0].iter().map(|c| y.iter().map(|yi| (c - yi).powi(2)).sum::<f64>() / 2.0).sum::<f64>() * 0.5;
         // first Adam step on each critic's output bias: Δ = −lr·g/(|g| + ε) = −0.1·sign(g),
         // g_j = mean(c_j − y); y ≈ [3.458, −1], so g = [−0.229, +0.771]
         assert!((y[0] - 3.458).abs() < 1e-3);
         let c_new = [1.1f64, 1.9];
         let actor_loss = (alpha * lp[0] - c_new[0].min(c_new[1]) + alpha * lp[1] - c_new[0].min(c_new[1])) / 2.0;
 
-        let close = |a: f32, b: f64, what: &str| assert!((a as f64 - b).abs() <= 1e-5 * b.abs().max(1.0), "{what}: {a} vs {b}");
+        let close =
+            |a: f32, b: f64, what: &str| assert!((a as f64 - b).abs() <= 1e-5 * b.abs().max(1.0), "{what}: {a} vs {b}");
         close(stats.alpha, alpha, "alpha");
         close(stats.alpha_loss, alpha_loss, "entropy loss");
         close(stats.critic_loss, critic_loss, "critic loss");

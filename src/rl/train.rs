@@ -249,18 +249,31 @@ fn write_provenance(
     let mut s = String::new();
     s.push_str("# Provenance of a policy trained by `dpbench train-sac` (written by the trainer).\n");
     s.push_str(&format!("producer = {}\n", toml_str(&format!("dpbench {}", env!("CARGO_PKG_VERSION")))));
-    s.push_str(&format!("command = {}\n", toml_str(&format!("dpbench train-sac --config {} --seed {seed_value}{stop} --out <DIR>", cfg.path.display()))));
+    s.push_str(&format!(
+        "command = {}\n",
+        toml_str(&format!("dpbench train-sac --config {} --seed {seed_value}{stop} --out <DIR>", cfg.path.display()))
+    ));
     s.push_str(&format!("robot = {}\nseed = {seed_value}\nthreads = 1\n", toml_str(cfg.robot.name())));
-    s.push_str(&format!("steps = {}\nupdates = {}\nepisodes = {}\nwall_time_s = {:.1}\n", state.steps, state.sac.updates, state.envs.episodes, state.wall_s));
+    s.push_str(&format!(
+        "steps = {}\nupdates = {}\nepisodes = {}\nwall_time_s = {:.1}\n",
+        state.steps, state.sac.updates, state.envs.episodes, state.wall_s
+    ));
     s.push_str(&format!("alpha = {}\n", state.sac.alpha()));
     s.push_str(&format!("evaluation = {}\n", toml_str(&evaluator.description())));
-    s.push_str(&format!("\n[last_evaluation]\nsteps = {}\nmean_return = {}\nsuccess_rate = {}\nepisodes = {}\n", state.steps, last.mean_return, last.success_rate, last.episodes));
+    s.push_str(&format!(
+        "\n[last_evaluation]\nsteps = {}\nmean_return = {}\nsuccess_rate = {}\nepisodes = {}\n",
+        state.steps, last.mean_return, last.success_rate, last.episodes
+    ));
     if let Some(b) = best {
         s.push_str(&format!(
             "\n# policy.safetensors is the actor of this evaluation; last_policy.safetensors the last one.\n[best_evaluation]\nsteps = {}\nupdates = {}\nwall_time_s = {:.1}\nmean_return = {}\nsuccess_rate = {}\n",
             b.steps, b.updates, b.wall_s, b.mean_return, b.success_rate
         ));
     }
-    s.push_str(&format!("\n[config]\npath = {}\ntext = {}\n", toml_str(&cfg.path.display().to_string()), toml_str(&cfg.text)));
+    s.push_str(&format!(
+        "\n[config]\npath = {}\ntext = {}\n",
+        toml_str(&cfg.path.display().to_string()),
+        toml_str(&cfg.text)
+    ));
     crate::report::write_atomic(path, s.as_bytes())
 }

@@ -85,7 +85,13 @@ impl VecEnv {
             let truncated = e.step(a as f64);
             let r = reward.evaluate(&e.obs, a as f64).reward;
             let next: [f32; 4] = e.obs.map(|v| v as f32);
-            buffer.push(&self.obs[i * OBS_DIM..(i + 1) * OBS_DIM], &[a], r as f32, &next, truncated && time_limit_terminal);
+            buffer.push(
+                &self.obs[i * OBS_DIM..(i + 1) * OBS_DIM],
+                &[a],
+                r as f32,
+                &next,
+                truncated && time_limit_terminal,
+            );
             self.episode_return[i] += r;
             if truncated {
                 self.finished.push(self.episode_return[i]);

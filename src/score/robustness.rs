@@ -37,7 +37,10 @@ pub fn criterion_robustness(runs: &DataFrame) -> Result<DataFrame> {
     let criteria = runs.column("criterion")?.as_materialized_series().unique()?;
     for c in strings(&criteria.into_frame(), "criterion")? {
         if c != NOMINAL && !CRITERIA.contains(&c.as_str()) {
-            bail!("runs table: unknown criterion `{c}` in column `criterion`; expected `nominal` or one of {}", CRITERIA.join(", "));
+            bail!(
+                "runs table: unknown criterion `{c}` in column `criterion`; expected `nominal` or one of {}",
+                CRITERIA.join(", ")
+            );
         }
     }
     let keys: Vec<Expr> = KEY_COLUMNS.iter().chain(&["criterion"]).map(|c| col(*c)).collect();
@@ -157,7 +160,14 @@ mod tests {
         assert!((r - exact).abs() < 1e-15);
         assert_eq!(format!("{r:.3}"), "0.607");
         // v1 ignores perturbation: acrobot v1 TVLQR 59.0/95.2/100/100/76.2 → 0.861
-        let v1 = [("model", 0.590), ("measurement_noise", 0.952), ("u_noise", 1.0), ("u_responsiveness", 1.0), ("delay", 0.762), ("perturbation", 0.0)];
+        let v1 = [
+            ("model", 0.590),
+            ("measurement_noise", 0.952),
+            ("u_noise", 1.0),
+            ("u_responsiveness", 1.0),
+            ("delay", 0.762),
+            ("perturbation", 0.0),
+        ];
         assert_eq!(format!("{:.3}", overall_robustness(&v1, &Weights::v1()).unwrap()), "0.861");
     }
 

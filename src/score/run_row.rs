@@ -50,7 +50,10 @@ pub fn runs_dataframe(rows: &[RunRow]) -> PolarsResult<DataFrame> {
         Column::new("torque_smoothness_nm".into(), m(|m| m.torque_smoothness_nm)),
         Column::new("velocity_cost_rad2_s".into(), m(|m| m.velocity_cost)),
         Column::new("cost".into(), m(|m| m.cost)),
-        Column::new("failure_reason".into(), rows.iter().map(|r| r.failure_reason.as_deref()).collect::<Vec<Option<&str>>>()),
+        Column::new(
+            "failure_reason".into(),
+            rows.iter().map(|r| r.failure_reason.as_deref()).collect::<Vec<Option<&str>>>(),
+        ),
     ];
     DataFrame::new(rows.len(), columns)
 }

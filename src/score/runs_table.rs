@@ -81,7 +81,8 @@ pub fn nominal_runs(runs: &DataFrame) -> Result<Vec<NominalRun>> {
     let [scenario, version, robot, controller] = KEY_COLUMNS.map(|c| strings(&nominal, c));
     let (scenario, version, robot, controller) = (scenario?, version?, robot?, controller?);
     let success = bools(&nominal, "swingup_success")?;
-    let metrics: Vec<Vec<f64>> = PerformanceMetric::ALL.iter().map(|m| floats(&nominal, m.column())).collect::<Result<_>>()?;
+    let metrics: Vec<Vec<f64>> =
+        PerformanceMetric::ALL.iter().map(|m| floats(&nominal, m.column())).collect::<Result<_>>()?;
     let reasons: Vec<Option<String>> = match nominal.column("failure_reason") {
         Ok(c) => c.str()?.iter().map(|v| v.map(str::to_string)).collect(),
         Err(_) => vec![None; nominal.height()],
@@ -97,7 +98,10 @@ pub fn nominal_runs(runs: &DataFrame) -> Result<Vec<NominalRun>> {
         })
         .collect();
     out.sort_by(|a, b| (&a.scenario, &a.robot, &a.controller).cmp(&(&b.scenario, &b.robot, &b.controller)));
-    if let Some(w) = out.windows(2).find(|w| (&w[0].scenario, &w[0].robot, &w[0].controller) == (&w[1].scenario, &w[1].robot, &w[1].controller)) {
+    if let Some(w) = out
+        .windows(2)
+        .find(|w| (&w[0].scenario, &w[0].robot, &w[0].controller) == (&w[1].scenario, &w[1].robot, &w[1].controller))
+    {
         bail!("runs table: more than one `nominal` run for robot `{}`, controller `{}`", w[0].robot, w[0].controller);
     }
     Ok(out)

@@ -16,8 +16,17 @@ use super::runs_table::{check_runs, floats, nominal_runs, require_columns, strin
 use super::Weights;
 
 /// Score keys in their canonical row order.
-pub const SCORE_KEYS: [&str; 9] =
-    ["model", "measurement_noise", "u_noise", "u_responsiveness", "delay", "perturbation", "robustness", "realai", "combined"];
+pub const SCORE_KEYS: [&str; 9] = [
+    "model",
+    "measurement_noise",
+    "u_noise",
+    "u_responsiveness",
+    "delay",
+    "perturbation",
+    "robustness",
+    "realai",
+    "combined",
+];
 
 /// Columns of the scores table.
 pub const SCORE_COLUMNS: [&str; 6] = ["scenario", "version", "robot", "controller", "score", "value"];
@@ -30,7 +39,10 @@ pub fn score_runs(runs: &DataFrame, weights: &Weights) -> Result<DataFrame> {
     check_runs(runs)?;
     for v in unique(runs, "version")? {
         if v != weights.version.name() {
-            bail!("runs table: column `version` holds `{v}`, but the scores are computed with {} weights", weights.version);
+            bail!(
+                "runs table: column `version` holds `{v}`, but the scores are computed with {} weights",
+                weights.version
+            );
         }
     }
     let mut table: BTreeMap<Key, Vec<(&'static str, f64)>> = BTreeMap::new();
@@ -58,7 +70,8 @@ pub fn score_runs(runs: &DataFrame, weights: &Weights) -> Result<DataFrame> {
             scores.push(("combined", c));
         }
     }
-    let rows: Vec<(&Key, &str, f64)> = table.iter().flat_map(|(k, s)| s.iter().map(move |(c, v)| (k, *c, *v))).collect();
+    let rows: Vec<(&Key, &str, f64)> =
+        table.iter().flat_map(|(k, s)| s.iter().map(move |(c, v)| (k, *c, *v))).collect();
     let version = weights.version.name();
     let columns = vec![
         Column::new("scenario".into(), rows.iter().map(|r| r.0 .0.as_str()).collect::<Vec<_>>()),
@@ -99,17 +112,28 @@ impl ScoreTable {
             match unique(df, column)?.as_slice() {
                 [] => {}
                 [one] => *field = one.clone(),
-                many => bail!("scores table: column `{column}` holds several values ({}); expected one", many.join(", ")),
+                many => {
+                    bail!("scores table: column `{column}` holds several values ({}); expected one", many.join(", "))
+                }
             }
         }
         let [robot, controller, score] = ["robot", "controller", "score"].map(|c| strings(df, c));
         let (robot, controller, score) = (robot?, controller?, score?);
         for (i, v) in floats(df, "value")?.into_iter().enumerate() {
             if !SCORE_KEYS.contains(&score[i].as_str()) {
-                bail!("scores table: unknown score `{}` in column `score`; expected one of {}", score[i], SCORE_KEYS.join(", "));
+                bail!(
+                    "scores table: unknown score `{}` in column `score`; expected one of {}",
+                    score[i],
+                    SCORE_KEYS.join(", ")
+                );
             }
             if !v.is_finite() {
-                bail!("scores table: score `{}` of {} / {} is {v}; expected a finite number", score[i], robot[i], controller[i]);
+                bail!(
+                    "scores table: score `{}` of {} / {} is {v}; expected a finite number",
+                    score[i],
+                    robot[i],
+                    controller[i]
+                );
             }
             let slot = table.scores.entry(robot[i].clone()).or_default().entry(controller[i].clone()).or_default();
             if slot.insert(score[i].clone(), v).is_some() {
@@ -137,7 +161,10 @@ mod tests {
     use crate::score::RunRow;
 
     fn rows_for(controller: &str, model_wins: usize, delay_wins: u32, swingup: f64) -> Vec<RunRow> {
-        let mut rows = vec![RunRow { metrics: metrics(swingup), ..run(controller, "nominal", "nominal", 0, 0, swingup.is_finite()) }];
+        let mut rows = vec![RunRow {
+            metrics: metrics(swingup),
+            ..run(controller, "nominal", "nominal", 0, 0, swingup.is_finite())
+        }];
         for i in 0..4u32 {
             rows.push(run(controller, "model", "m2", i, 0, (i as usize) < model_wins));
             rows.push(run(controller, "delay", "delay", i, 0, i < delay_wins));

@@ -20,7 +20,14 @@ pub fn metrics(swingup_time_s: f64) -> Metrics {
 }
 
 /// An acrobot v1 run of scenario `test`.
-pub fn run(controller: &str, criterion: &str, parameter: &str, value_index: u32, repetition: u32, success: bool) -> RunRow {
+pub fn run(
+    controller: &str,
+    criterion: &str,
+    parameter: &str,
+    value_index: u32,
+    repetition: u32,
+    success: bool,
+) -> RunRow {
     RunRow {
         scenario: "test".into(),
         version: "v1".into(),

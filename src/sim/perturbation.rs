@@ -58,12 +58,18 @@ impl Perturbation {
             centres.push(mu);
         }
         centres.shuffle(rng);
-        let sigmas: Vec<f64> = (0..n).map(|_| sigma_range[0] + rng.random::<f64>() * (sigma_range[1] - sigma_range[0])).collect();
+        let sigmas: Vec<f64> =
+            (0..n).map(|_| sigma_range[0] + rng.random::<f64>() * (sigma_range[1] - sigma_range[0])).collect();
         let spread = amplitude_range[1] - amplitude_range[0];
         let pulses = (0..n)
             .map(|i| {
                 let a: f64 = -spread + rng.random::<f64>() * 2.0 * spread;
-                Pulse { joint: i / n_per_joint, mu: centres[i], sigma: sigmas[i], amplitude: a + amplitude_range[0] * a.signum() }
+                Pulse {
+                    joint: i / n_per_joint,
+                    mu: centres[i],
+                    sigma: sigmas[i],
+                    amplitude: a + amplitude_range[0] * a.signum(),
+                }
             })
             .collect();
         Self::from_pulses(tmax, dt, pulses)

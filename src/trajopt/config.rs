@@ -71,7 +71,8 @@ impl TrajoptConfig {
             Some(s) => s.parse().map_err(|e: String| r.error("integrator", e))?,
         };
         let dt = positive(&mut r, "dt", None)?;
-        let n = r.opt_u64("N")?.ok_or_else(|| r.error("N", "missing (expected the number of states, an integer >= 2)"))?;
+        let n =
+            r.opt_u64("N")?.ok_or_else(|| r.error("N", "missing (expected the number of states, an integer >= 2)"))?;
         if n < 2 {
             return Err(r.error("N", format!("expected an integer >= 2, found {n}")));
         }
@@ -81,7 +82,8 @@ impl TrajoptConfig {
         if control < 0.0 {
             return Err(r.error("sCu", format!("expected a number >= 0, found {control}")));
         }
-        let (scp, scv, fcp, fcv) = (pair(&mut r, "sCp")?, pair(&mut r, "sCv")?, pair(&mut r, "fCp")?, pair(&mut r, "fCv")?);
+        let (scp, scv, fcp, fcv) =
+            (pair(&mut r, "sCp")?, pair(&mut r, "sCv")?, pair(&mut r, "fCp")?, pair(&mut r, "fCv")?);
         let cost = IlqrCost { stage: [scp[0], scp[1], scv[0], scv[1]], control, fin: [fcp[0], fcp[1], fcv[0], fcv[1]] };
         let d = IlqrOptions::default();
         let max_iter = r.opt_u64("max_iter")?.unwrap_or(d.max_iter as u64) as usize;
@@ -95,7 +97,9 @@ impl TrajoptConfig {
         };
         let init_torque_amplitude = r.opt_f64("init_torque_amplitude")?.unwrap_or(1e-4);
         if init_torque_amplitude < 0.0 {
-            return Err(r.error("init_torque_amplitude", format!("expected a number >= 0, found {init_torque_amplitude}")));
+            return Err(
+                r.error("init_torque_amplitude", format!("expected a number >= 0, found {init_torque_amplitude}"))
+            );
         }
         r.finish()?;
         let problem = IlqrProblem {
@@ -123,7 +127,13 @@ impl TrajoptConfig {
 /// state) has zero torque and gains. Gains are the active joint's row.
 pub fn to_trajectory(p: &IlqrProblem, sol: &IlqrSolution) -> Trajectory {
     let n = sol.x.len();
-    let mut tr = Trajectory { t: Vec::with_capacity(n), x: sol.x.clone(), u: Vec::with_capacity(n), gains: Some(Vec::new()), feedforward: Some(Vec::new()) };
+    let mut tr = Trajectory {
+        t: Vec::with_capacity(n),
+        x: sol.x.clone(),
+        u: Vec::with_capacity(n),
+        gains: Some(Vec::new()),
+        feedforward: Some(Vec::new()),
+    };
     let (gains, ff) = (tr.gains.as_mut().unwrap(), tr.feedforward.as_mut().unwrap());
     for i in 0..n {
         tr.t.push(i as f64 * p.dt);

@@ -71,7 +71,14 @@ pub struct IlqrOptions {
 
 impl Default for IlqrOptions {
     fn default() -> Self {
-        IlqrOptions { max_iter: 1000, regu_init: 100.0, min_regu: 0.01, max_regu: 1e6, break_cost_redu: 1e-6, line_search_steps: 12 }
+        IlqrOptions {
+            max_iter: 1000,
+            regu_init: 100.0,
+            min_regu: 0.01,
+            max_regu: 1e6,
+            break_cost_redu: 1e-6,
+            line_search_steps: 12,
+        }
     }
 }
 
@@ -208,7 +215,14 @@ struct Backward {
     dv2: f64,
 }
 
-fn backward(p: &IlqrProblem, x: &[State], u: &[f64], jac: &[(Matrix4<f64>, Vector4<f64>)], mu: f64, out: &mut Backward) -> bool {
+fn backward(
+    p: &IlqrProblem,
+    x: &[State],
+    u: &[f64],
+    jac: &[(Matrix4<f64>, Vector4<f64>)],
+    mu: f64,
+    out: &mut Backward,
+) -> bool {
     let (q, r) = p.stage_weights();
     let qf = Vector4::from(p.cost.fin);
     let e = x[x.len() - 1] - p.goal;
@@ -256,7 +270,12 @@ fn backward(p: &IlqrProblem, x: &[State], u: &[f64], jac: &[(Matrix4<f64>, Vecto
 
 /// Optimise from the initial controls `u_init` (`N − 1` values). `progress` is called after
 /// every iteration.
-pub fn solve(p: &IlqrProblem, u_init: &[f64], opts: &IlqrOptions, progress: &mut dyn FnMut(&IterationInfo)) -> IlqrSolution {
+pub fn solve(
+    p: &IlqrProblem,
+    u_init: &[f64],
+    opts: &IlqrOptions,
+    progress: &mut dyn FnMut(&IterationInfo),
+) -> IlqrSolution {
     assert_eq!(u_init.len() + 1, p.n, "N − 1 initial controls");
     let m = u_init.len();
     let mut u = u_init.to_vec();
@@ -316,11 +335,23 @@ pub fn solve(p: &IlqrProblem, u_init: &[f64], opts: &IlqrOptions, progress: &mut
                 cost = c;
                 mu = (mu * 0.7).max(opts.min_regu);
                 need_jacobian = true;
-                progress(&IterationInfo { iteration: iterations, cost, mu, alpha: Some(a), expected_reduction: expected_full });
+                progress(&IterationInfo {
+                    iteration: iterations,
+                    cost,
+                    mu,
+                    alpha: Some(a),
+                    expected_reduction: expected_full,
+                });
             }
             None => {
                 mu = (mu * 2.0).max(opts.min_regu);
-                progress(&IterationInfo { iteration: iterations, cost, mu, alpha: None, expected_reduction: expected_full });
+                progress(&IterationInfo {
+                    iteration: iterations,
+                    cost,
+                    mu,
+                    alpha: None,
+                    expected_reduction: expected_full,
+                });
                 if mu > opts.max_regu {
                     stop = StopReason::RegularisationLimit;
                     break;
@@ -351,7 +382,11 @@ mod tests {
 
     fn pendubot_problem(n: usize, dt: f64) -> IlqrProblem {
         let params = ModelParams::from_toml_str(
-            &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/models/design_A.0_model_2.0_leaderboard.toml")).unwrap(),
+            &std::fs::read_to_string(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/scenarios/models/design_A.0_model_2.0_leaderboard.toml"
+            ))
+            .unwrap(),
             "pendubot",
         )
         .unwrap();
@@ -401,7 +436,9 @@ mod tests {
         };
         let u0: Vec<f64> = (0..300).map(|i| 1e-4 * ((i * 7919) % 100) as f64 / 100.0).collect();
         let mut costs = Vec::new();
-        let sol = solve(&p, &u0, &IlqrOptions { max_iter: 400, regu_init: 1.0, ..IlqrOptions::default() }, &mut |i| costs.push(i.cost));
+        let sol = solve(&p, &u0, &IlqrOptions { max_iter: 400, regu_init: 1.0, ..IlqrOptions::default() }, &mut |i| {
+            costs.push(i.cost)
+        });
         assert!(costs.windows(2).all(|w| w[1] <= w[0]), "cost never increases");
         assert!(sol.u.iter().all(|u| u.abs() <= 5.0));
         let e = p.final_error(&sol.x);
