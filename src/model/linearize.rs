@@ -70,30 +70,9 @@ impl Plant {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::plant::tests::p_c1;
     use crate::model::{ModelParams, Robot};
     use std::f64::consts::PI;
-
-    fn p_c1() -> ModelParams {
-        ModelParams {
-            m1: 0.5234602302310271,
-            m2: 0.6255677234174437,
-            l1: 0.2,
-            l2: 0.3,
-            r1: 0.2,
-            r2: 0.25569305436052964,
-            I1: 0.031887199591513114,
-            I2: 0.05086984812807257,
-            b1: 0.0,
-            b2: 0.0,
-            cf1: 0.0,
-            cf2: 0.0,
-            Ir: 0.0,
-            gr: 6.0,
-            g: 9.81,
-            tl1: 6.0,
-            tl2: 6.0,
-        }
-    }
 
     fn close(a: f64, b: f64, rel: f64) -> bool {
         (a - b).abs() <= rel * b.abs().max(1.0)

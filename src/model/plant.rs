@@ -154,7 +154,7 @@ pub(crate) fn solve2(m: &Matrix2<f64>, r: &Vector2<f64>) -> Vector2<f64> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use std::f64::consts::{FRAC_PI_2, PI};
 
