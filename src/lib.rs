@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod control;
+pub mod csv_input;
 pub mod model;
 pub mod report;
 pub mod rl;

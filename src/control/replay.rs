@@ -21,8 +21,7 @@ impl TorqueTable {
     /// skipped; times must increase strictly.
     pub fn load(path: &Path) -> Result<Self, String> {
         let file = path.display();
-        let mut reader = csv::Reader::from_path(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
-        let header = reader.headers().map_err(|e| format!("{file}: cannot read the header: {e}"))?.clone();
+        let (mut reader, header) = crate::csv_input::open_csv(path)?;
         let col = |name: &str| header.iter().position(|h| h.trim() == name);
         let time = col("t").or_else(|| col("time")).ok_or_else(|| format!("{file}: no `t` or `time` column"))?;
         let (c1, c2) = [("u1_cmd", "u2_cmd"), ("u1", "u2"), ("tau1", "tau2")]

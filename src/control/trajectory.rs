@@ -39,11 +39,7 @@ impl Trajectory {
     /// rows with strictly increasing, finite times and finite values.
     pub fn load(path: &Path) -> Result<Self, String> {
         let file = path.display();
-        let mut reader = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .from_path(path)
-            .map_err(|e| format!("{file}: cannot read: {e}"))?;
-        let header = reader.headers().map_err(|e| format!("{file}: cannot read the header: {e}"))?.clone();
+        let (mut reader, header) = crate::csv_input::open_csv(path)?;
         let col = |name: &str| header.iter().position(|h| h == name);
         let mut base = [0usize; 7];
         for (slot, name) in base.iter_mut().zip(STATE_COLUMNS) {

@@ -8,11 +8,7 @@ use crate::{State, Torque};
 /// [`TRACE_COLUMNS`], found by name; the last row holds only `t` and the true state).
 pub fn read_trace_csv(path: &Path) -> Result<Trace, String> {
     let file = path.display();
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| format!("{file}: cannot read: {e}"))?;
-    let header = reader.headers().map_err(|e| format!("{file}: cannot read the header: {e}"))?.clone();
+    let (mut reader, header) = crate::csv_input::open_csv(path)?;
     let mut cols = [0usize; 13];
     for (slot, name) in cols.iter_mut().zip(TRACE_COLUMNS) {
         *slot = header.iter().position(|h| h == name).ok_or_else(|| {
