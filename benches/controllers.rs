@@ -25,7 +25,7 @@ fn v1(robot: Robot) -> ModelParams {
 
 fn bench(c: &mut Criterion) {
     for robot in Robot::ALL {
-        let ctx = DesignContext { model: v1(robot), robot, t0: 0.0 };
+        let ctx = DesignContext::new(v1(robot), robot);
         let lqr = load_controller(&root().join(format!("controllers/{robot}/lqr.toml")), &ctx).unwrap();
         let mut inst = lqr.spec.build(0);
         let x = State::new(3.1, 0.05, 0.2, -0.1);

@@ -22,7 +22,7 @@ pub fn v1_model(robot: Robot) -> ModelParams {
 }
 
 fn ctx(robot: Robot) -> DesignContext {
-    DesignContext { model: v1_model(robot), robot, t0: 0.0 }
+    DesignContext::new(v1_model(robot), robot)
 }
 
 /// ε of issue item 9: the final state (t = 10 s) within (0.1, 0.1, 0.5, 0.5) of the top.

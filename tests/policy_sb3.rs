@@ -161,7 +161,7 @@ fn malformed_files_are_clear_errors() {
 
 fn pendubot_ctx() -> DesignContext {
     let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/models/design_A.0_model_2.0_leaderboard.toml");
-    DesignContext { model: ModelParams::load(&model).unwrap(), robot: Robot::Pendubot, t0: 0.0 }
+    DesignContext::new(ModelParams::load(&model).unwrap(), Robot::Pendubot)
 }
 
 /// A `type = "sac"` controller file next to a policy file, in a temp dir.

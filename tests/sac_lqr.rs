@@ -27,7 +27,7 @@ fn model(robot: Robot) -> ModelParams {
 }
 
 fn ctx(robot: Robot) -> DesignContext {
-    DesignContext { model: model(robot), robot, t0: 0.0 }
+    DesignContext::new(model(robot), robot)
 }
 
 /// The reference's LQR stage of each robot (spec §2.4).

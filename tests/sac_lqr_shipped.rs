@@ -13,7 +13,7 @@ use dpbench::sim::{simulate, SimConfig, System, Trace};
 fn check(robot: Robot, model: &str) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let params = ModelParams::load(&root.join("scenarios/models").join(model)).unwrap();
-    let ctx = DesignContext { model: params, robot, t0: 0.0 };
+    let ctx = DesignContext::new(params, robot);
     let loaded = load_controller(&root.join(format!("controllers/{robot}/sac_lqr.toml")), &ctx).unwrap();
     let system = System::for_robot(params, robot);
     let cfg = SimConfig::leaderboard();

@@ -35,7 +35,7 @@ fn v2_model() -> ModelParams {
 
 /// A leaderboard run (RK4, 2 ms, 10 s, from hanging down) of a controller file.
 fn run(file: &Path, params: ModelParams, robot: Robot) -> Trace {
-    let ctx = DesignContext { model: params, robot, t0: 0.0 };
+    let ctx = DesignContext::new(params, robot);
     let loaded = load_controller(file, &ctx).unwrap_or_else(|e| panic!("{e}"));
     let system = System::for_robot(params, robot);
     let mut trace = Trace::with_capacity(5000);
@@ -192,7 +192,7 @@ fn reference_trajectories_swing_up() {
 #[test]
 fn bad_tvlqr_files_name_the_key() {
     let dir = tempfile::tempdir().unwrap();
-    let ctx = DesignContext { model: v1_model(Robot::Pendubot), robot: Robot::Pendubot, t0: 0.0 };
+    let ctx = DesignContext::new(v1_model(Robot::Pendubot), Robot::Pendubot);
     let err = |text: &str| {
         let f = dir.path().join("c.toml");
         std::fs::write(&f, text).unwrap();

@@ -63,7 +63,7 @@ pub fn run_one(s: &Scenario, spec: &RunSpec, keep_trace: bool) -> (RunRow, f64, 
     let mut obs = ((tracker, metrics), trace);
     let outcome = simulate(&system, &cfg, instance.as_mut(), spec.seed, &mut obs);
     let ((tracker, metrics), trace) = obs;
-    let failure_reason = outcome.divergence.map(|d| format!("diverged at t = {:.4} s: {}", d.t, d.reason));
+    let failure_reason = outcome.divergence.map(|d| d.describe());
     let row = RunRow {
         scenario: s.name.clone(),
         version: s.version.name().to_string(),

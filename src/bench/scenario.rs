@@ -50,7 +50,13 @@ pub enum ScenarioError {
 }
 
 impl Scenario {
+    /// Load a scenario; external controllers log their stderr to dpbench's own.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        Self::load_with_logs(path, None)
+    }
+
+    /// Load a scenario whose external controllers log their stderr into `log_dir`.
+    pub fn load_with_logs(path: &Path, log_dir: Option<&Path>) -> Result<Scenario, ScenarioError> {
         let table = read_table(path)?;
         let file = path.display().to_string();
         let dir = path.parent().unwrap_or(Path::new("."));
@@ -75,7 +81,7 @@ impl Scenario {
             }
             s.finish()?;
         }
-        let robots = read_robots(&mut r, dir, &sim)?;
+        let robots = read_robots(&mut r, dir, &sim, log_dir)?;
         r.finish()?;
         for c in &criteria {
             if let Criterion::Model { parameters } = c {
@@ -253,7 +259,12 @@ fn read_weights(w: TableReader<'_>, base: Weights) -> Result<Weights, KeyError> 
     base.with_robustness(pairs).map_err(|e| w.error("", e))
 }
 
-fn read_robots(r: &mut TableReader<'_>, dir: &Path, sim: &SimConfig) -> Result<Vec<RobotEntry>, ScenarioError> {
+fn read_robots(
+    r: &mut TableReader<'_>,
+    dir: &Path,
+    sim: &SimConfig,
+    log_dir: Option<&Path>,
+) -> Result<Vec<RobotEntry>, ScenarioError> {
     let Some(toml::Value::Array(items)) = r.raw("robots") else {
         return Err(r.error("robots", "missing (expected [[robots]] tables)").into());
     };
@@ -282,7 +293,7 @@ fn read_robots(r: &mut TableReader<'_>, dir: &Path, sim: &SimConfig) -> Result<V
             }
             files.extend(matches);
         }
-        let ctx = DesignContext { model, robot, t0: sim.t0 };
+        let ctx = DesignContext { model, robot, sim: sim.clone(), log_dir: log_dir.map(Path::to_path_buf) };
         let mut controllers: Vec<LoadedController> = Vec::new();
         for f in files {
             let c = load_controller(&f, &ctx)?;

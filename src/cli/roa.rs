@@ -69,7 +69,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
             (ModelParams::from_toml_str(text, name)?, name.to_string())
         }
     };
-    let ctx = DesignContext { model: params, robot, t0: 0.0 };
+    let ctx = DesignContext::new(params, robot);
     let (_, lqr) = load_lqr(&a.controller, &ctx)?;
     let mut system = System::for_robot(params, robot);
     if let Some(tl) = a.torque_limit {

@@ -31,11 +31,12 @@ pub fn output_dirs(name: &str, out: &Option<PathBuf>) -> (PathBuf, PathBuf) {
 
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let start = Instant::now();
-    let scenario = Scenario::load(&a.scenario)?;
+    let stem = a.scenario.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+    let (results, report) = output_dirs(&stem, &a.out);
+    let scenario = Scenario::load_with_logs(&a.scenario, Some(&results.join("logs")))?;
     let plan = filter(expand(&scenario), &scenario, &a.only);
     anyhow::ensure!(!plan.is_empty(), "{}: no run matches the --only filters", a.scenario.display());
     let sweep = run_plan(&scenario, &plan, a.threads)?;
-    let (results, report) = output_dirs(&scenario.name, &a.out);
     let mut runs = runs_dataframe(&sweep.rows)?;
     write_parquet(&mut runs, &results.join("runs.parquet"))?;
     let mut traces = traces_dataframe(&scenario, &sweep.traces)?;

@@ -1,4 +1,4 @@
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
@@ -73,10 +73,6 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         anyhow::ensure!(s.iter().all(|v| *v >= 0.0), "--meas-noise: standard deviations must be >= 0");
     }
     let params = ModelParams::load(&a.model)?;
-    let ctx = DesignContext { model: params, robot: a.robot, t0: 0.0 };
-    let controller = load_controller(&a.controller, &ctx)?;
-    let system = System::for_robot(params, a.robot);
-
     let mut cfg = SimConfig {
         integrator: a.integrator,
         dt: a.dt,
@@ -84,6 +80,11 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         x0: State::from(a.x0),
         ..SimConfig::leaderboard()
     };
+    // an external controller's stderr log goes beside the trace
+    let log_dir = Some(a.out.parent().unwrap_or(Path::new("")).to_path_buf());
+    let ctx = DesignContext { model: params, robot: a.robot, sim: cfg.clone(), log_dir };
+    let controller = load_controller(&a.controller, &ctx)?;
+    let system = System::for_robot(params, a.robot);
     let imp = &mut cfg.imperfections;
     imp.meas_noise_sigma = a.meas_noise.unwrap_or([0.0; 4]);
     imp.delay_s = a.delay;
@@ -114,7 +115,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         println!("swing-up time: none (not up at the end)");
     }
     if let Some(d) = &outcome.divergence {
-        println!("diverged at t = {:.4} s: {}", d.t, d.reason);
+        println!("{}", d.describe());
     }
     println!("trace: {}", a.out.display());
     Ok(ExitCode::SUCCESS)

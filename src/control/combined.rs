@@ -230,6 +230,10 @@ impl Controller for Combined {
         }
         self.children[self.active].control(t, x)
     }
+
+    fn failure(&self) -> Option<String> {
+        self.children.iter().find_map(|c| c.failure())
+    }
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@ use super::{
     ZeroSpec,
 };
 use crate::model::{ModelParams, Robot};
+use crate::sim::SimConfig;
 use crate::toml_reader::{read_table, KeyError, TableReader};
 
 /// Error loading a controller file: one line naming the file and the key.
@@ -18,12 +19,22 @@ pub enum ControllerError {
 }
 
 /// What a controller designs on unless its TOML names its own model: the scenario's (or
-/// `simulate --model`) nominal model and robot, and the run's start time.
+/// `simulate --model`) nominal model and robot, and the runs' simulation settings (start time,
+/// step, start state; without imperfections).
 #[derive(Debug, Clone)]
 pub struct DesignContext {
     pub model: ModelParams,
     pub robot: Robot,
-    pub t0: f64,
+    pub sim: SimConfig,
+    /// Where external controllers' stderr logs go (`None`: dpbench's own stderr).
+    pub log_dir: Option<PathBuf>,
+}
+
+impl DesignContext {
+    /// The leaderboards' simulation settings (`SimConfig::leaderboard`), no log folder.
+    pub fn new(model: ModelParams, robot: Robot) -> Self {
+        DesignContext { model, robot, sim: SimConfig::leaderboard(), log_dir: None }
+    }
 }
 
 /// A controller file, loaded once: its name, type, leaderboard metadata and the spec that builds
@@ -122,7 +133,7 @@ impl BuiltSpec {
 }
 
 /// The controller types, as named by the `type` key.
-pub const CONTROLLER_TYPES: &str = "zero, replay, lqr, tvlqr, combined, sac, sac_lqr";
+pub const CONTROLLER_TYPES: &str = "zero, replay, lqr, tvlqr, combined, sac, sac_lqr, external";
 
 /// Build the spec of a controller table of type `kind` (its type-specific keys; the common keys
 /// belong to the file). `dir` is the folder paths are relative to. Nested controller tables (the
@@ -138,7 +149,7 @@ pub fn build_spec(
         "replay" => {
             let trace = dir.join(r.str("trace")?);
             let table = TorqueTable::load(&trace).map_err(ControllerError::Artifact)?;
-            table.check_start(ctx.t0, &trace.display().to_string()).map_err(ControllerError::Artifact)?;
+            table.check_start(ctx.sim.t0, &trace.display().to_string()).map_err(ControllerError::Artifact)?;
             BuiltSpec::new(Arc::new(ReplaySpec { table: Arc::new(table) }))
         }
         "lqr" => {
@@ -149,6 +160,10 @@ pub fn build_spec(
         "combined" => BuiltSpec::new(Arc::new(load_classical::read_combined(r, dir, ctx)?)),
         "sac" => BuiltSpec::new(Arc::new(super::policy::SacPolicySpec::from_toml(r, dir, ctx.robot)?)),
         "sac_lqr" => BuiltSpec::new(Arc::new(super::sac_lqr::read_sac_lqr(r, dir, ctx)?)),
+        "external" => {
+            let name = controller_name(Path::new(&r.file));
+            BuiltSpec::new(Arc::new(super::external::read_external(r, dir, &name, ctx)?))
+        }
         other => {
             return Err(r
                 .error("type", format!("unknown controller type `{other}`; expected one of {CONTROLLER_TYPES}"))

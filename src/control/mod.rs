@@ -7,10 +7,13 @@
 //! [`trajectory`] files (fits in [`pcw_polynomial`]), the switching [`combined`] controller, and
 //! the simulation estimate of an LQR's region of attraction in [`roa`].
 //!
+//! Submitted controllers in any language run as [`external`] processes.
+//!
 //! Learned: SB3 SAC actors from safetensors files in [`policy`], and the seed paper's SAC+LQR in
 //! [`sac_lqr`].
 
 pub mod combined;
+pub mod external;
 mod filter;
 mod load;
 pub mod load_classical;
@@ -43,6 +46,13 @@ use crate::{State, Torque};
 pub trait Controller: Send {
     /// Torque `[u1, u2]` for the measured state at time `t` (s).
     fn control(&mut self, t: f64, x: &State) -> Torque;
+
+    /// Why the controller could not give a torque, once it has returned a non-finite one because
+    /// it failed (an external process that crashed, timed out or answered garbage); `None` when a
+    /// non-finite torque is simply what the control law computed. The simulator asks only then.
+    fn failure(&self) -> Option<String> {
+        None
+    }
 }
 
 /// An immutable controller description that builds a fresh [`Controller`] per run.
@@ -71,5 +81,9 @@ impl Controller for Filtered {
         let u = self.inner.control(t, &y);
         self.u_prev = u;
         u
+    }
+
+    fn failure(&self) -> Option<String> {
+        self.inner.failure()
     }
 }

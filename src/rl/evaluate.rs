@@ -151,7 +151,7 @@ impl SimEvaluator {
             controller,
             controller_file: out_dir.join("eval_controller.toml"),
             policy_path: out_dir.join("eval_policy.safetensors"),
-            ctx: DesignContext { model: params, robot: cfg.robot, t0: 0.0 },
+            ctx: DesignContext::new(params, cfg.robot),
             system: System::for_robot(params, cfg.robot),
             sim,
             starts,

@@ -45,6 +45,18 @@ impl Observer for () {
 pub struct Divergence {
     pub t: f64,
     pub reason: String,
+    /// The controller failed (e.g. an external process died), rather than the simulation
+    /// diverging.
+    pub controller_failed: bool,
+}
+
+impl Divergence {
+    /// `diverged at t = … s: …` or `controller failed at t = … s: …` (the `failure_reason` of
+    /// `runs.parquet`).
+    pub fn describe(&self) -> String {
+        let what = if self.controller_failed { "controller failed" } else { "diverged" };
+        format!("{what} at t = {:.4} s: {}", self.t, self.reason)
+    }
 }
 
 /// Result of a simulation.
@@ -135,9 +147,13 @@ pub fn simulate<O: Observer + ?Sized>(
             u[1] += p.at(1, idx);
         }
         if !u.iter().all(|v| v.is_finite()) {
-            divergence = Some(Divergence {
-                t,
-                reason: format!("non-finite torque [{}, {}] (commanded [{}, {}])", u[0], u[1], u_cmd[0], u_cmd[1]),
+            divergence = Some(match controller.failure() {
+                Some(reason) => Divergence { t, reason, controller_failed: true },
+                None => Divergence {
+                    t,
+                    reason: format!("non-finite torque [{}, {}] (commanded [{}, {}])", u[0], u[1], u_cmd[0], u_cmd[1]),
+                    controller_failed: false,
+                },
             });
             break;
         }
@@ -148,11 +164,12 @@ pub fn simulate<O: Observer + ?Sized>(
         k += 1;
         u_last = u;
         if !x.iter().all(|v| v.is_finite()) {
-            divergence = Some(Divergence { t, reason: "non-finite state".into() });
+            divergence = Some(Divergence { t, reason: "non-finite state".into(), controller_failed: false });
             break;
         }
         if x.amax() > BLOW_UP {
-            divergence = Some(Divergence { t, reason: format!("state blow-up (|x| > {BLOW_UP:e})") });
+            divergence =
+                Some(Divergence { t, reason: format!("state blow-up (|x| > {BLOW_UP:e})"), controller_failed: false });
             break;
         }
     }

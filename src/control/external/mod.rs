@@ -1,0 +1,263 @@
+//! Controllers in any language: `type = "external"` runs a submission's program and speaks the
+//! JSON-lines protocol of `docs/controller-protocol.md` with it.
+//!
+//! The spec keeps a pool of idle processes. A run takes one (or starts one), sends `reset`, and
+//! gives it back when the run ends, so a sweep holds one long-lived process per worker thread.
+//! Whatever goes wrong — the program will not start, exits, answers garbage or late, sends a
+//! non-finite torque — the run's controller returns a NaN torque and reports the reason through
+//! [`Controller::failure`]; the simulator ends the run as failed, and the process is killed.
+
+mod config;
+mod process;
+mod protocol;
+
+pub use config::{find_on_path, resolve_program, ProcessConfig, Timeouts};
+pub use protocol::PROTOCOL;
+
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use self::process::{describe_exit, Fault, Process, EXIT_GRACE};
+use super::{Controller, ControllerError, ControllerSpec, DesignContext};
+use crate::model::Robot;
+use crate::sim::System;
+use crate::toml_reader::TableReader;
+use crate::{State, Torque};
+
+/// Read an external controller's keys (`dir`: the file's folder; `name`: the controller's name,
+/// for its log file).
+pub fn read_external(
+    r: &mut TableReader<'_>,
+    dir: &Path,
+    name: &str,
+    ctx: &DesignContext,
+) -> Result<ExternalSpec, ControllerError> {
+    let process = config::read(r, dir)?;
+    let torque_limit = System::for_robot(ctx.model, ctx.robot).torque_limit;
+    let log = ctx.log_dir.as_ref().map(|d| d.join(format!("{name}.{}.stderr.log", ctx.robot.name())));
+    Ok(ExternalSpec {
+        shared: Arc::new(Shared {
+            reset_members: protocol::reset_members(ctx.robot, &ctx.model, &ctx.sim, &torque_limit),
+            process,
+            robot: ctx.robot,
+            log,
+            log_file: Mutex::new(None),
+            idle: Mutex::new(Vec::new()),
+        }),
+    })
+}
+
+/// An external controller for one robot: its process settings and its pool of idle processes.
+#[derive(Debug, Clone)]
+pub struct ExternalSpec {
+    shared: Arc<Shared>,
+}
+
+impl ExternalSpec {
+    pub fn config(&self) -> &ProcessConfig {
+        &self.shared.process
+    }
+}
+
+#[derive(Debug)]
+struct Shared {
+    process: ProcessConfig,
+    robot: Robot,
+    reset_members: String,
+    /// Where the processes' stderr goes (`None`: dpbench's own stderr).
+    log: Option<PathBuf>,
+    /// Opened (truncated) when the first process starts.
+    log_file: Mutex<Option<File>>,
+    idle: Mutex<Vec<Process>>,
+}
+
+impl Shared {
+    /// A line of dpbench's own in the log (start and end of processes).
+    fn note(&self, text: &str) {
+        if let Some(f) = self.log_file.lock().expect("log lock").as_ref() {
+            let _ = writeln!(&*f, "--- dpbench: {text}");
+        }
+    }
+
+    fn spawn(&self) -> Result<Process, String> {
+        let stderr = {
+            let mut file = self.log_file.lock().expect("log lock");
+            if file.is_none() {
+                if let Some(path) = &self.log {
+                    *file = Some(open_log(path).map_err(|e| format!("cannot open the log {}: {e}", path.display()))?);
+                }
+            }
+            process::stderr_to(file.as_ref()).map_err(|e| format!("cannot pass the log to the process: {e}"))?
+        };
+        let cfg = &self.process;
+        let p = Process::spawn(cfg, stderr).map_err(|e| format!("cannot start {}: {e}", cfg.program.display()))?;
+        self.note(&format!("started pid {} for the {}: {} {:?}", p.id(), self.robot, cfg.command, cfg.args));
+        Ok(p)
+    }
+
+    /// Kill a process whose run failed (its protocol state is unknown).
+    fn kill(&self, p: Process, why: &str) {
+        let id = p.id();
+        let (status, _) = p.terminate(Instant::now());
+        self.note(&format!("pid {id} ended ({}), killed after: {why}", describe_exit(&status)));
+    }
+}
+
+impl Drop for Shared {
+    /// Close every idle process's stdin at once, then give them all one grace period to exit.
+    fn drop(&mut self) {
+        let mut idle = std::mem::take(self.idle.get_mut().expect("pool lock"));
+        idle.iter_mut().for_each(Process::close_stdin);
+        let deadline = Instant::now() + EXIT_GRACE;
+        for p in idle {
+            let id = p.id();
+            let (status, on_its_own) = p.terminate(deadline);
+            let how = if on_its_own { "exited" } else { "killed: it did not exit within 1 s of end of input" };
+            self.note(&format!("pid {id} {how} ({})", describe_exit(&status)));
+        }
+    }
+}
+
+fn open_log(path: &Path) -> std::io::Result<File> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    File::create(path)?;
+    OpenOptions::new().append(true).open(path)
+}
+
+impl ControllerSpec for ExternalSpec {
+    fn build(&self, seed: u64) -> Box<dyn Controller> {
+        let mut c = External {
+            shared: self.shared.clone(),
+            process: None,
+            failure: None,
+            waited: Duration::ZERO,
+            line: String::with_capacity(256),
+        };
+        c.reset(seed);
+        Box::new(c)
+    }
+}
+
+/// One run's view of a submission process.
+pub struct External {
+    shared: Arc<Shared>,
+    /// `None` once the run failed.
+    process: Option<Process>,
+    failure: Option<String>,
+    /// Time spent waiting for the process in this run.
+    waited: Duration,
+    /// The outgoing line, reused every step.
+    line: String,
+}
+
+impl External {
+    fn reset(&mut self, seed: u64) {
+        let idle = self.shared.idle.lock().expect("pool lock").pop();
+        let p = match idle.map_or_else(|| self.shared.spawn(), Ok) {
+            Ok(p) => p,
+            Err(why) => {
+                self.failure = Some(why);
+                return;
+            }
+        };
+        self.process = Some(p);
+        let line = protocol::reset_line(&self.shared.reset_members, seed);
+        let timeout = self.shared.process.timeouts.reset;
+        if let Some(reply) = self.exchange(line.as_bytes(), "reset", timeout) {
+            if let Err(why) = protocol::parse_ready(self.reply(reply)) {
+                self.fail(why);
+            }
+        }
+    }
+
+    /// Send `msg` and read one reply line, within `timeout` and what is left of the run's budget.
+    /// On a fault the run fails and the result is `None` (the reason is in `self.failure`).
+    fn exchange(&mut self, msg: &[u8], what: &str, timeout: Duration) -> Option<Range<usize>> {
+        let run_timeout = self.shared.process.timeouts.run;
+        let budget = run_timeout.saturating_sub(self.waited);
+        let start = Instant::now();
+        let deadline = start + timeout.min(budget);
+        let p = self.process.as_mut().expect("a process while the run is healthy");
+        let result = p.send(msg, deadline).and_then(|()| p.receive(deadline));
+        self.waited += start.elapsed();
+        let fault = match result {
+            Ok(line) => return Some(line),
+            Err(f) => f,
+        };
+        let why = match fault {
+            Fault::TimedOut if budget <= timeout => format!("run_timeout of {} s exceeded", secs(run_timeout)),
+            Fault::TimedOut => format!("no reply to {what} within {} s", secs(timeout)),
+            Fault::TooLong => format!("reply to {what} longer than {} bytes", process::MAX_LINE),
+            Fault::Io(e) => format!("talking to the process during {what}: {e}"),
+            Fault::Closed => {
+                let p = self.process.take().expect("healthy");
+                let id = p.id();
+                let (status, _) = p.terminate(Instant::now() + Duration::from_millis(200));
+                let exit = describe_exit(&status);
+                self.shared.note(&format!("pid {id} ended ({exit}) during {what}"));
+                format!("the process exited ({exit}) before answering {what}")
+            }
+        };
+        self.fail(why);
+        None
+    }
+
+    /// The bytes of a reply line `exchange` returned.
+    fn reply(&self, line: Range<usize>) -> &[u8] {
+        self.process.as_ref().expect("a process after a successful exchange").bytes(line)
+    }
+
+    /// The run fails: remember why and kill the process (its state is unknown).
+    fn fail(&mut self, why: String) {
+        if let Some(p) = self.process.take() {
+            self.shared.kill(p, &why);
+        }
+        self.failure = Some(why);
+    }
+}
+
+fn secs(d: Duration) -> String {
+    format!("{}", d.as_secs_f64())
+}
+
+const FAILED: Torque = Torque::new(f64::NAN, f64::NAN);
+
+impl Controller for External {
+    fn control(&mut self, t: f64, x: &State) -> Torque {
+        if self.failure.is_some() {
+            return FAILED;
+        }
+        let mut line = std::mem::take(&mut self.line);
+        protocol::write_step(&mut line, t, x);
+        let timeout = self.shared.process.timeouts.step;
+        let reply = self.exchange(line.as_bytes(), "step", timeout);
+        self.line = line;
+        let Some(reply) = reply else { return FAILED };
+        match protocol::parse_step_reply(self.reply(reply)) {
+            Ok(u) => u,
+            Err(why) => {
+                self.fail(why);
+                FAILED
+            }
+        }
+    }
+
+    fn failure(&self) -> Option<String> {
+        self.failure.clone()
+    }
+}
+
+impl Drop for External {
+    /// A healthy process goes back to the pool for the next run.
+    fn drop(&mut self) {
+        if let Some(p) = self.process.take() {
+            self.shared.idle.lock().expect("pool lock").push(p);
+        }
+    }
+}

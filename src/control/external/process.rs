@@ -1,0 +1,217 @@
+//! One submission process: started without a shell in its own process group, spoken to in lines
+//! over non-blocking pipes with a deadline on every read and write, killed as a group.
+
+use std::fs::File;
+use std::io::{self, Read, Write};
+use std::ops::Range;
+use std::os::fd::AsRawFd;
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::process::{Child, ChildStdin, ChildStdout, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+use super::config::ProcessConfig;
+
+/// Replies longer than this are a protocol error (a flood never grows dpbench's memory).
+pub const MAX_LINE: usize = 64 * 1024;
+
+/// How long a process may take to exit once its stdin is closed.
+pub const EXIT_GRACE: Duration = Duration::from_secs(1);
+
+/// Why talking to the process failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Fault {
+    /// stdout closed (or stdin broken): the process is gone or going.
+    Closed,
+    TimedOut,
+    TooLong,
+    Io(String),
+}
+
+/// A running submission process.
+#[derive(Debug)]
+pub struct Process {
+    child: Child,
+    stdin: Option<ChildStdin>,
+    stdout: ChildStdout,
+    buf: Vec<u8>,
+    /// `buf[start..filled]` is read but not yet consumed.
+    start: usize,
+    filled: usize,
+}
+
+impl Process {
+    /// Start the program with `stderr` as its standard error.
+    pub fn spawn(cfg: &ProcessConfig, stderr: Stdio) -> io::Result<Process> {
+        let mut child = Command::new(&cfg.program)
+            .args(&cfg.args)
+            .current_dir(&cfg.workdir)
+            .env_clear()
+            .envs(cfg.env.iter().map(|(k, v)| (k, v)))
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(stderr)
+            .process_group(0)
+            .spawn()?;
+        let stdin = child.stdin.take().expect("piped");
+        let stdout = child.stdout.take().expect("piped");
+        set_nonblocking(stdin.as_raw_fd())?;
+        set_nonblocking(stdout.as_raw_fd())?;
+        Ok(Process { child, stdin: Some(stdin), stdout, buf: vec![0; MAX_LINE + 1], start: 0, filled: 0 })
+    }
+
+    pub fn id(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// Write all of `msg` before `deadline`.
+    pub fn send(&mut self, msg: &[u8], deadline: Instant) -> Result<(), Fault> {
+        let stdin = self.stdin.as_mut().ok_or(Fault::Closed)?;
+        let fd = stdin.as_raw_fd();
+        let mut rest = msg;
+        while !rest.is_empty() {
+            match stdin.write(rest) {
+                Ok(0) => return Err(Fault::Closed),
+                Ok(n) => rest = &rest[n..],
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => wait_for(fd, libc::POLLOUT, deadline)?,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) if e.kind() == io::ErrorKind::BrokenPipe => return Err(Fault::Closed),
+                Err(e) => return Err(Fault::Io(e.to_string())),
+            }
+        }
+        Ok(())
+    }
+
+    /// The next line (without its `\n`), read before `deadline`: its range for [`Process::bytes`].
+    pub fn receive(&mut self, deadline: Instant) -> Result<Range<usize>, Fault> {
+        let mut scanned = self.start;
+        loop {
+            if let Some(i) = self.buf[scanned..self.filled].iter().position(|&b| b == b'\n') {
+                let (begin, end) = (self.start, scanned + i);
+                self.start = end + 1;
+                if self.start == self.filled {
+                    (self.start, self.filled) = (0, 0);
+                }
+                return Ok(begin..end);
+            }
+            scanned = self.filled;
+            if self.filled - self.start >= MAX_LINE {
+                return Err(Fault::TooLong);
+            }
+            if self.filled == self.buf.len() {
+                self.buf.copy_within(self.start..self.filled, 0);
+                (scanned, self.filled, self.start) = (scanned - self.start, self.filled - self.start, 0);
+            }
+            match self.stdout.read(&mut self.buf[self.filled..]) {
+                Ok(0) => return Err(Fault::Closed),
+                Ok(n) => self.filled += n,
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
+                    wait_for(self.stdout.as_raw_fd(), libc::POLLIN, deadline)?
+                }
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(Fault::Io(e.to_string())),
+            }
+        }
+    }
+
+    /// The bytes of a line [`Process::receive`] returned (valid until the next `receive`).
+    pub fn bytes(&self, line: Range<usize>) -> &[u8] {
+        &self.buf[line]
+    }
+
+    /// Close the process's stdin: the protocol's "no more runs".
+    pub fn close_stdin(&mut self) {
+        self.stdin = None;
+    }
+
+    /// Wait until `deadline` for the process to exit by itself, then kill its whole process group
+    /// (helpers it started included) and reap it. Returns its status and whether it exited in
+    /// time on its own.
+    pub fn terminate(mut self, deadline: Instant) -> (io::Result<ExitStatus>, bool) {
+        self.stdin = None;
+        let on_its_own = loop {
+            if self.has_exited() {
+                break true;
+            }
+            if Instant::now() >= deadline {
+                break false;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        };
+        // The leader is not reaped yet, so its pid is still this group's id: the signal cannot
+        // reach an unrelated process.
+        // SAFETY: kill(2) with a negative pid signals that process group; no memory is touched.
+        unsafe { libc::kill(-(self.child.id() as libc::pid_t), libc::SIGKILL) };
+        (self.child.wait(), on_its_own)
+    }
+
+    /// Whether the process has exited, without reaping it (`waitid` with `WNOWAIT`).
+    fn has_exited(&self) -> bool {
+        // SAFETY: `info` is a plain C struct that waitid(2) fills; the pid is our unreaped child.
+        unsafe {
+            let mut info: libc::siginfo_t = std::mem::zeroed();
+            let r = libc::waitid(
+                libc::P_PID,
+                self.child.id() as libc::id_t,
+                &mut info,
+                libc::WEXITED | libc::WNOHANG | libc::WNOWAIT,
+            );
+            r == 0 && info.si_pid() != 0
+        }
+    }
+}
+
+/// `exit status 3`, `killed by signal 9`: how an exit reads in a failure reason.
+pub fn describe_exit(status: &io::Result<ExitStatus>) -> String {
+    match status {
+        Ok(s) => match (s.code(), s.signal()) {
+            (Some(code), _) => format!("exit status {code}"),
+            (None, Some(sig)) => format!("killed by signal {sig}"),
+            _ => s.to_string(),
+        },
+        Err(e) => format!("status unknown: {e}"),
+    }
+}
+
+/// Block until `fd` is ready for `events` or `deadline` passes.
+fn wait_for(fd: i32, events: libc::c_short, deadline: Instant) -> Result<(), Fault> {
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(Fault::TimedOut);
+        }
+        let ms = left.as_micros().div_ceil(1000).min(i32::MAX as u128) as i32;
+        let mut pfd = libc::pollfd { fd, events, revents: 0 };
+        // SAFETY: one valid pollfd for the duration of the call.
+        let r = unsafe { libc::poll(&mut pfd, 1, ms) };
+        if r > 0 {
+            return Ok(()); // readable, writable, or hung up: the next read or write tells which
+        }
+        if r < 0 {
+            let e = io::Error::last_os_error();
+            if e.kind() != io::ErrorKind::Interrupted {
+                return Err(Fault::Io(e.to_string()));
+            }
+        }
+    }
+}
+
+fn set_nonblocking(fd: i32) -> io::Result<()> {
+    // SAFETY: fcntl(2) on a pipe end this process owns.
+    let ok = unsafe {
+        let flags = libc::fcntl(fd, libc::F_GETFL);
+        flags >= 0 && libc::fcntl(fd, libc::F_SETFL, flags | libc::O_NONBLOCK) >= 0
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(io::Error::last_os_error())
+    }
+}
+
+/// A `Stdio` writing to `file` (shared by every process of one controller, opened for append).
+pub fn stderr_to(file: Option<&File>) -> io::Result<Stdio> {
+    Ok(match file {
+        Some(f) => Stdio::from(f.try_clone()?),
+        None => Stdio::inherit(),
+    })
+}

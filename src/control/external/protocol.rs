@@ -1,0 +1,175 @@
+//! The messages of the external-controller protocol, version 1 (`docs/controller-protocol.md`):
+//! what dpbench writes (`reset`, `step`) and how it reads the replies (`ready`, torques, `error`).
+
+use std::fmt::Write;
+
+use crate::model::{ModelParams, Robot, PARAM_KEYS};
+use crate::sim::SimConfig;
+use crate::{State, Torque};
+
+/// The protocol version dpbench speaks.
+pub const PROTOCOL: u64 = 1;
+
+/// The run-independent part of a `reset` message: everything but the seed, as JSON members
+/// (`"robot":…,"dt":…,…`), so a reset costs one `format!`.
+pub fn reset_members(robot: Robot, model: &ModelParams, sim: &SimConfig, torque_limit: &Torque) -> String {
+    let mut s = String::new();
+    let x0 = &sim.x0;
+    write!(
+        s,
+        "\"robot\":\"{}\",\"dt\":{:?},\"t0\":{:?},\"t_final\":{:?},\"x0\":[{:?},{:?},{:?},{:?}],\"torque_limit\":[{:?},{:?}],\"model\":{{",
+        robot.name(),
+        sim.dt,
+        sim.t0,
+        sim.t_final,
+        x0[0],
+        x0[1],
+        x0[2],
+        x0[3],
+        torque_limit[0],
+        torque_limit[1]
+    )
+    .expect("writing to a String");
+    for (i, (key, value)) in PARAM_KEYS.iter().zip(model.values()).enumerate() {
+        let sep = if i == 0 { "" } else { "," };
+        write!(s, "{sep}\"{key}\":{value:?}").expect("writing to a String");
+    }
+    s.push('}');
+    s
+}
+
+/// The `reset` line for a run seeded with `seed`.
+pub fn reset_line(members: &str, seed: u64) -> String {
+    format!("{{\"type\":\"reset\",\"protocol\":{PROTOCOL},\"seed\":{seed},{members}}}\n")
+}
+
+/// Write the `step` line for `(t, x)` into `line` (cleared first; no allocation once `line` has
+/// grown). Floats use Rust's shortest round-trip form, which is valid JSON for finite values.
+pub fn write_step(line: &mut String, t: f64, x: &State) {
+    line.clear();
+    write!(line, "{{\"type\":\"step\",\"t\":{t:?},\"x\":[{:?},{:?},{:?},{:?}]}}\n", x[0], x[1], x[2], x[3])
+        .expect("writing to a String");
+}
+
+/// A reply to `step`: torques, or the controller giving up. Unknown keys are ignored.
+#[derive(serde::Deserialize)]
+struct StepReply<'a> {
+    u: Option<[f64; 2]>,
+    #[serde(borrow)]
+    error: Option<std::borrow::Cow<'a, str>>,
+}
+
+/// A reply to `reset`.
+#[derive(serde::Deserialize)]
+struct ReadyReply<'a> {
+    #[serde(rename = "type", borrow)]
+    kind: Option<std::borrow::Cow<'a, str>>,
+    protocol: Option<u64>,
+    #[serde(borrow)]
+    error: Option<std::borrow::Cow<'a, str>>,
+}
+
+/// The first `n` bytes of a reply, for an error message.
+fn excerpt(line: &[u8]) -> String {
+    const N: usize = 80;
+    let text = String::from_utf8_lossy(&line[..line.len().min(N)]);
+    if line.len() > N {
+        format!("`{text}…`")
+    } else {
+        format!("`{text}`")
+    }
+}
+
+/// JSON has no NaN or infinity; a reply spelling them (as Python's `json.dumps` does) is a
+/// non-finite torque rather than garbage.
+fn spells_non_finite(line: &[u8]) -> bool {
+    let text = String::from_utf8_lossy(line);
+    text.contains("NaN") || text.contains("Infinity")
+}
+
+/// Parse a reply to `step`: the torques, or the reason the run fails.
+pub fn parse_step_reply(line: &[u8]) -> Result<Torque, String> {
+    match serde_json::from_slice::<StepReply>(line) {
+        Ok(StepReply { error: Some(why), .. }) => Err(format!("controller reported: {why}")),
+        Ok(StepReply { u: Some(u), .. }) if u.iter().all(|v| v.is_finite()) => Ok(Torque::from(u)),
+        Ok(StepReply { u: Some(u), .. }) => Err(format!("non-finite torque [{}, {}]", u[0], u[1])),
+        Ok(StepReply { u: None, .. }) => Err(format!("reply to step without `u`: {}", excerpt(line))),
+        Err(_) if spells_non_finite(line) => Err(format!("non-finite torque in the reply {}", excerpt(line))),
+        Err(_) => Err(format!("unparseable reply to step: {}", excerpt(line))),
+    }
+}
+
+/// Check a reply to `reset`: `{"type":"ready","protocol":1}`.
+pub fn parse_ready(line: &[u8]) -> Result<(), String> {
+    match serde_json::from_slice::<ReadyReply>(line) {
+        Ok(ReadyReply { error: Some(why), .. }) => Err(format!("controller reported: {why}")),
+        Ok(ReadyReply { kind: Some(k), protocol: Some(p), .. }) if k == "ready" => {
+            if p == PROTOCOL {
+                Ok(())
+            } else {
+                Err(format!("speaks protocol {p}, dpbench speaks {PROTOCOL}"))
+            }
+        }
+        _ => Err(format!("expected {{\"type\":\"ready\",\"protocol\":{PROTOCOL}}} after reset, got {}", excerpt(line))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_line_round_trips_every_bit() {
+        let mut line = String::new();
+        let x = State::new(std::f64::consts::PI + 1e-17, -1.234e-300, 7.0, -0.1);
+        write_step(&mut line, 0.002 * 3.0, &x);
+        assert!(line.ends_with("]}\n"));
+        let v: serde_json::Value = serde_json::from_str(&line).unwrap();
+        assert_eq!(v["type"], "step");
+        assert_eq!(v["t"].as_f64().unwrap().to_bits(), (0.002f64 * 3.0).to_bits());
+        for i in 0..4 {
+            assert_eq!(v["x"][i].as_f64().unwrap().to_bits(), x[i].to_bits(), "x[{i}]");
+        }
+    }
+
+    #[test]
+    fn reset_line_carries_the_model_and_seed() {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/models/design_A.0_model_2.0_leaderboard.toml");
+        let model = ModelParams::load(std::path::Path::new(file)).unwrap();
+        let members = reset_members(Robot::Pendubot, &model, &SimConfig::leaderboard(), &Torque::new(6.0, 0.0));
+        let line = reset_line(&members, u64::MAX);
+        let v: serde_json::Value = serde_json::from_str(&line).unwrap();
+        assert_eq!(v["protocol"], PROTOCOL);
+        assert_eq!(v["seed"].as_u64(), Some(u64::MAX));
+        assert_eq!(v["robot"], "pendubot");
+        assert_eq!(v["dt"], 0.002);
+        assert_eq!(v["torque_limit"][1], 0.0);
+        assert_eq!(v["model"].as_object().unwrap().len(), PARAM_KEYS.len());
+        assert_eq!(v["model"]["r2"].as_f64(), Some(model.r2));
+    }
+
+    #[test]
+    fn step_replies() {
+        assert_eq!(parse_step_reply(br#"{"u":[1.5,-2]}"#), Ok(Torque::new(1.5, -2.0)));
+        assert_eq!(parse_step_reply(br#"{"u":[1,0],"debug":{"k":3}}"#), Ok(Torque::new(1.0, 0.0)));
+        let err = |line: &[u8]| parse_step_reply(line).unwrap_err();
+        assert_eq!(err(br#"{"error":"lost it"}"#), "controller reported: lost it");
+        assert!(err(br#"{"u":[NaN,0]}"#).starts_with("non-finite torque"), "{}", err(br#"{"u":[NaN,0]}"#));
+        assert!(err(br#"{"u":[1e999,0]}"#).starts_with("unparseable"));
+        assert!(err(b"hello world").starts_with("unparseable reply to step: `hello world`"));
+        assert!(err(br#"{"u":[1]}"#).starts_with("unparseable"));
+        assert!(err(br#"{"u":null}"#).starts_with("reply to step without `u`"));
+        assert!(err(&[b'x'; 500]).ends_with("…`"));
+    }
+
+    #[test]
+    fn ready_replies() {
+        assert_eq!(parse_ready(br#"{"type":"ready","protocol":1}"#), Ok(()));
+        assert_eq!(
+            parse_ready(br#"{"type":"ready","protocol":2}"#).unwrap_err(),
+            "speaks protocol 2, dpbench speaks 1"
+        );
+        assert!(parse_ready(br#"{"u":[0,0]}"#).unwrap_err().starts_with("expected {\"type\":\"ready\""));
+        assert_eq!(parse_ready(br#"{"error":"no GPU"}"#).unwrap_err(), "controller reported: no GPU");
+    }
+}
