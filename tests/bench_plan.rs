@@ -91,3 +91,46 @@ fn rows_are_identical_for_one_and_two_threads() {
     assert!(key(&one.rows) == key(&two.rows), "1 and 2 threads give different rows");
     assert_eq!(one.rows.len(), 2 * (210 + 50));
 }
+
+/// `controllers/submissions/*/controller.toml`-style globs: each folder is a controller named after
+/// it, and a submission whose `robots` leaves out a robot is skipped for that robot (a named file
+/// that does not support the robot stays an error).
+#[test]
+fn a_glob_takes_the_submissions_that_support_each_robot() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, robots) in
+        [("only_acrobot", "robots = [\"acrobot\"]\n"), ("both", ""), ("only_pendubot", "robots = [\"pendubot\"]\n")]
+    {
+        std::fs::create_dir_all(dir.path().join("subs").join(name)).unwrap();
+        std::fs::write(
+            dir.path().join("subs").join(name).join("controller.toml"),
+            format!("type = \"zero\"\n{robots}"),
+        )
+        .unwrap();
+    }
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/models");
+    let robot = |robot: &str, model: &str, controllers: &str| {
+        format!(
+            "[[robots]]\nrobot = \"{robot}\"\nmodel = \"{}\"\ncontrollers = [{controllers}]\n",
+            models.join(model).display()
+        )
+    };
+    let text = format!(
+        "version = \"v1\"\nseed = 1\n{}{}",
+        robot("pendubot", "design_A.0_model_2.0_leaderboard.toml", "\"subs/*/controller.toml\""),
+        robot("acrobot", "design_C.0_model_3.0_leaderboard.toml", "\"subs/*/controller.toml\"")
+    );
+    let path = dir.path().join("s.toml");
+    std::fs::write(&path, text).unwrap();
+    let s = Scenario::load(&path).unwrap();
+    let names = |i: usize| s.robots[i].controllers.iter().map(|c| c.name.as_str()).collect::<Vec<_>>();
+    assert_eq!(names(0), ["both", "only_pendubot"]);
+    assert_eq!(names(1), ["both", "only_acrobot"]);
+    let named = format!(
+        "version = \"v1\"\nseed = 1\n{}",
+        robot("pendubot", "design_A.0_model_2.0_leaderboard.toml", "\"subs/only_acrobot/controller.toml\"")
+    );
+    std::fs::write(&path, named).unwrap();
+    let err = Scenario::load(&path).unwrap_err().to_string();
+    assert!(err.contains("robots") && err.contains("does not support the pendubot"), "{err}");
+}

@@ -112,7 +112,7 @@ fn a_diverging_run_is_a_recorded_failure_with_its_reason() {
     let out = dir.path().join("out");
     let o = dpbench(&["run", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("(1 diverged)"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("(1 failed)"));
     let runs = dpbench::report::read_parquet(&out.join("runs.parquet")).unwrap();
     let reasons = runs.column("failure_reason").unwrap().str().unwrap().clone();
     let values = runs.column("value").unwrap().f64().unwrap().clone();

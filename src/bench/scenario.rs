@@ -291,7 +291,16 @@ fn read_robots(
             if matches.is_empty() {
                 return Err(t.error("controllers", format!("no controller file matches `{}`", full.display())).into());
             }
-            files.extend(matches);
+            if is_glob(&full) {
+                // a pattern takes the controllers that support this robot; a named file must
+                for f in matches {
+                    if supports(&f, robot)? {
+                        files.push(f);
+                    }
+                }
+            } else {
+                files.extend(matches);
+            }
         }
         let ctx = DesignContext { model, robot, sim: sim.clone(), log_dir: log_dir.map(Path::to_path_buf) };
         let mut controllers: Vec<LoadedController> = Vec::new();
@@ -310,10 +319,23 @@ fn read_robots(
     Ok(out)
 }
 
+fn is_glob(path: &Path) -> bool {
+    path.to_string_lossy().contains(['*', '?', '['])
+}
+
+/// Whether the controller file's `robots` (if any) lists `robot`. The key is checked strictly
+/// when the file is loaded.
+fn supports(path: &Path, robot: Robot) -> Result<bool, KeyError> {
+    Ok(match read_table(path)?.get("robots") {
+        Some(toml::Value::Array(names)) => names.iter().any(|n| n.as_str() == Some(robot.name())),
+        _ => true,
+    })
+}
+
 /// Files matching `path`; a path without glob characters must exist as given.
 fn expand_glob(path: &Path) -> Result<Vec<PathBuf>, String> {
     let s = path.to_string_lossy();
-    if !s.contains(['*', '?', '[']) {
+    if !is_glob(path) {
         return if path.is_file() { Ok(vec![path.to_path_buf()]) } else { Err(format!("file `{s}` not found")) };
     }
     let mut v: Vec<PathBuf> =

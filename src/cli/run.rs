@@ -54,7 +54,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     )?;
     let failed = sweep.rows.iter().filter(|r| r.failure_reason.is_some()).count();
     eprintln!(
-        "{}: {} runs in {:.2} s ({} diverged); results in {}, report in {}",
+        "{}: {} runs in {:.2} s ({} failed); results in {}, report in {}",
         scenario.name,
         plan.len(),
         start.elapsed().as_secs_f64(),

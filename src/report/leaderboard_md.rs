@@ -212,7 +212,7 @@ fn performance_section(
         }
         table.rows.push(row);
         match (&n.failure_reason, p.swingup_success) {
-            (Some(reason), _) => notes.push(format!("`{k}` diverged: {}; its RealAI score is 0.", cell(reason))),
+            (Some(reason), _) => notes.push(format!("`{k}` failed ({}); its RealAI score is 0.", cell(reason))),
             (None, false) => notes.push(format!("`{k}` did not swing up (end effector not above 0.9 (l1 + l2) through the end of the run); its RealAI score is 0.")),
             (None, true) if p.get(PerformanceMetric::SwingupTime) <= STARTS_UP_S => notes.push(format!(
                 "`{k}` is up from the start (swing-up time {:.3} s): the run starts in the upright region, so its swing-up metrics and RealAI score measure holding the pendulum up, not swinging it up.",
@@ -442,7 +442,7 @@ mod tests {
         assert!(md.contains("| Swingup Success | Swingup Time [s] | Energy [J] | Torque Cost [N²m²] | Torque Smoothness [Nm] | Velocity Cost [m²/s²] | RealAI Score |"), "{md}");
         assert!(!md.contains("Max. Torque"));
         assert!(md.contains("| 1 | lqr |  | 0/1 | — | — | 2.00 | 0.020 | 100.00 | 0.000 |  |"), "{md}");
-        assert!(md.contains("`lqr` diverged: non-finite state at t = 1.2 s; its RealAI score is 0."));
+        assert!(md.contains("`lqr` failed (non-finite state at t = 1.2 s); its RealAI score is 0."));
     }
 
     #[test]

@@ -1,0 +1,57 @@
+//! The Python LQR example submission (`examples/python_lqr/`) over the external protocol scores
+//! like the built-in LQR, on the part of the stabilisation scenario where the built-in LQR
+//! scores strictly between 0 and 1. Skips visibly without `python3`.
+
+use std::path::{Path, PathBuf};
+
+use dpbench::bench::{expand, run_plan, Scenario};
+use dpbench::control::external::find_on_path;
+use dpbench::score::{runs_dataframe, score_runs, RunRow, ScoreTable};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn the_python_lqr_submission_scores_like_the_built_in_lqr() {
+    if find_on_path("python3").is_err() {
+        eprintln!("SKIP: python3 is not on PATH; the Python LQR example cannot run");
+        return;
+    }
+    let logs = tempfile::tempdir().unwrap();
+    let path = root().join("tests/fixtures/scenarios/stabilization_python_lqr.toml");
+    let scenario = Scenario::load_with_logs(&path, Some(logs.path())).unwrap();
+    let sweep = run_plan(&scenario, &expand(&scenario), 2).unwrap();
+    let rows = |c: &str| -> Vec<&RunRow> { sweep.rows.iter().filter(|r| r.controller == c).collect() };
+    let (builtin, python) = (rows("lqr"), rows("python_lqr"));
+    assert_eq!(builtin.len(), 2 * (1 + 21 + 21));
+    assert_eq!(python.len(), builtin.len());
+    for (b, p) in builtin.iter().zip(&python) {
+        let run = format!("{} {} {} #{}", b.robot, b.criterion, b.value, b.value_index);
+        assert_eq!((&p.robot, &p.criterion, p.value_index), (&b.robot, &b.criterion, b.value_index));
+        assert_eq!(p.failure_reason, None, "{run}");
+        // Same design up to the rounding of two Riccati solvers (≈1e-12 relative in K), and the
+        // torques cross the pipe bit for bit: the runs agree in their outcome and, far from the
+        // edge of success, in their metrics to 1e-6 relative.
+        assert_eq!(p.success, b.success, "{run}");
+        if b.criterion == "nominal" {
+            let (mb, mp) = (&b.metrics, &p.metrics);
+            for (name, x, y) in [("energy", mb.energy_j, mp.energy_j), ("torque cost", mb.torque_cost, mp.torque_cost)]
+            {
+                assert!((x - y).abs() <= 1e-6 * x.abs(), "{run} {name}: {x} vs {y}");
+            }
+        }
+    }
+    let scores =
+        ScoreTable::from_frame(&score_runs(&runs_dataframe(&sweep.rows).unwrap(), &scenario.weights).unwrap()).unwrap();
+    for robot in ["acrobot", "pendubot"] {
+        for key in ["u_responsiveness", "delay"] {
+            let b = scores.get(robot, "lqr", key).unwrap();
+            let p = scores.get(robot, "python_lqr", key).unwrap();
+            assert!(0.0 < b && b < 1.0, "{robot} {key}: the built-in LQR scores {b}, not strictly inside (0, 1)");
+            assert_eq!(p, b, "{robot} {key}");
+        }
+    }
+    let log: PathBuf = logs.path().join("python_lqr.acrobot.stderr.log");
+    assert!(Path::new(&log).is_file(), "the submission's stderr is logged beside the results");
+}
