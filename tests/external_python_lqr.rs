@@ -45,13 +45,20 @@ fn the_python_lqr_submission_scores_like_the_built_in_lqr() {
     let scores =
         ScoreTable::from_frame(&score_runs(&runs_dataframe(&sweep.rows).unwrap(), &scenario.weights).unwrap()).unwrap();
     for robot in ["acrobot", "pendubot"] {
-        for key in ["u_responsiveness", "delay"] {
+        for key in ["u_responsiveness", "delay", "robustness"] {
             let b = scores.get(robot, "lqr", key).unwrap();
             let p = scores.get(robot, "python_lqr", key).unwrap();
-            assert!(0.0 < b && b < 1.0, "{robot} {key}: the built-in LQR scores {b}, not strictly inside (0, 1)");
             assert_eq!(p, b, "{robot} {key}");
         }
     }
+    // where the comparison has teeth: the built-in LQR neither always fails nor always succeeds
+    // (the pendubot's torque response is 100 %)
+    for (robot, key) in [("acrobot", "u_responsiveness"), ("acrobot", "delay"), ("pendubot", "delay")] {
+        let b = scores.get(robot, "lqr", key).unwrap();
+        assert!(0.0 < b && b < 1.0, "{robot} {key}: the built-in LQR scores {b}, not strictly inside (0, 1)");
+    }
+    let identical = builtin.iter().zip(&python).filter(|(b, p)| b.metrics == p.metrics).count();
+    eprintln!("{identical} of {} runs have bit-identical metrics", builtin.len());
     let log: PathBuf = logs.path().join("python_lqr.acrobot.stderr.log");
     assert!(Path::new(&log).is_file(), "the submission's stderr is logged beside the results");
 }

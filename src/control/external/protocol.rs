@@ -162,6 +162,16 @@ mod tests {
         assert!(err(&[b'x'; 500]).ends_with("…`"));
     }
 
+    /// Torques arrive with the bits the controller wrote: serde_json's default float parser can
+    /// be 1 ulp off (these two were), so dpbench enables its correctly rounded one.
+    #[test]
+    fn reply_floats_parse_correctly_rounded() {
+        for text in ["-0.20188386916954926", "-0.22307554221154646", "5e-324", "1.7976931348623157e308", "0.1"] {
+            let u = parse_step_reply(format!("{{\"u\":[{text},0]}}").as_bytes()).unwrap();
+            assert_eq!(u[0].to_bits(), text.parse::<f64>().unwrap().to_bits(), "{text}");
+        }
+    }
+
     #[test]
     fn ready_replies() {
         assert_eq!(parse_ready(br#"{"type":"ready","protocol":1}"#), Ok(()));
