@@ -217,3 +217,59 @@ fn bad_files_are_errors_naming_file_and_key() {
         assert!(err.contains("bad.toml") && err.contains(key), "{body}: {err}");
     }
 }
+
+/// `dpbench run` with a crashing submission: the sweep completes, every run of it is a recorded
+/// failure with its reason, and the submission's stderr is in `<out>/logs/`.
+#[test]
+fn a_sweep_records_a_crashing_submission_and_logs_its_stderr() {
+    if python_missing() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let sub = dir.path().join("submissions/crashy");
+    std::fs::create_dir_all(&sub).unwrap();
+    let script = root().join("tests/fixtures/external/misbehave.py");
+    std::fs::write(
+        sub.join("controller.toml"),
+        format!(
+            "type = \"external\"\nusername = \"tester\"\ncommand = \"python3\"\nargs = [{:?}, \"crash\"]\n",
+            script.display().to_string()
+        ),
+    )
+    .unwrap();
+    let model = root().join("scenarios/models/design_A.0_model_2.0_leaderboard.toml");
+    let zero = root().join("controllers/common/zero.toml");
+    let scenario = dir.path().join("s.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "version = \"v1\"\nseed = 1\n[simulation]\nt_final = 0.5\n[criteria.delay]\nvalues = [0.0, 0.01]\n\
+             [[robots]]\nrobot = \"pendubot\"\nmodel = \"{}\"\ncontrollers = [\"{}\", \"submissions/*/controller.toml\"]\n",
+            model.display(),
+            zero.display()
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_dpbench"))
+        .args(["run", scenario.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("6 runs")
+            && String::from_utf8_lossy(&o.stderr).contains("(3 failed)")
+    );
+    let runs = dpbench::report::read_parquet(&out.join("runs.parquet")).unwrap();
+    let controller = runs.column("controller").unwrap().str().unwrap().clone();
+    let reasons = runs.column("failure_reason").unwrap().str().unwrap().clone();
+    for i in 0..runs.height() {
+        let expect = (controller.get(i) == Some("crashy"))
+            .then_some("controller failed at t = 0.0040 s: the process exited (exit status 3) before answering step");
+        assert_eq!(reasons.get(i), expect, "row {i}");
+    }
+    let log = std::fs::read_to_string(out.join("logs/crashy.pendubot.stderr.log")).unwrap();
+    assert_eq!(log.matches("crashing on purpose").count(), 3, "{log}");
+    let md = std::fs::read_to_string(out.join("leaderboard.md")).unwrap();
+    assert!(md.contains("| crashy |") && md.contains("tester"), "the submission is ranked: {md}");
+}
