@@ -11,8 +11,7 @@ mod config;
 mod process;
 mod protocol;
 
-pub use config::{find_on_path, resolve_program, ProcessConfig, Timeouts};
-pub use protocol::PROTOCOL;
+pub use config::find_on_path;
 
 use std::fs::{File, OpenOptions};
 use std::io::Write;
@@ -21,6 +20,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use self::config::ProcessConfig;
 use self::process::{describe_exit, Fault, Process, EXIT_GRACE};
 use super::{Controller, ControllerError, ControllerSpec, DesignContext};
 use crate::model::Robot;
@@ -55,12 +55,6 @@ pub fn read_external(
 #[derive(Debug, Clone)]
 pub struct ExternalSpec {
     shared: Arc<Shared>,
-}
-
-impl ExternalSpec {
-    pub fn config(&self) -> &ProcessConfig {
-        &self.shared.process
-    }
 }
 
 #[derive(Debug)]
