@@ -122,3 +122,20 @@ fn a_diverging_run_is_a_recorded_failure_with_its_reason() {
     assert_eq!(success.get(i), Some(false));
     assert_eq!(reasons.null_count(), runs.height() - 1);
 }
+
+/// `--only criterion=…` leaves out the nominal runs: the sweep still writes its tables and report
+/// (no performance table, no time series), and `dpbench score` redoes them from the run table.
+#[test]
+fn a_sweep_without_nominal_runs_writes_its_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = scenario(dir.path(), "d.toml", "[criteria.delay]\nvalues = [0.0, 0.01]\n");
+    let out = dir.path().join("out");
+    let o = dpbench(&["run", path.to_str().unwrap(), "--out", out.to_str().unwrap(), "--only", "criterion=delay"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("leaderboard.md")).unwrap();
+    assert!(md.contains("### Robustness") && !md.contains("### Performance"), "{md}");
+    let again = dir.path().join("again");
+    let o = dpbench(&["score", out.join("runs.parquet").to_str().unwrap(), "--out", again.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(again.join("leaderboard.md").is_file());
+}

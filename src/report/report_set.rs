@@ -24,7 +24,8 @@ pub fn write_report(
 ) -> Result<Vec<PathBuf>> {
     let mut written = write_robustness_bar_charts(dir, scores)?;
     written.extend(write_criterion_plots(dir, runs)?);
-    if let Some(traces) = traces {
+    // a sweep without nominal runs (`--only criterion=…`) writes an empty traces table
+    if let Some(traces) = traces.filter(|t| t.height() > 0) {
         written.extend(write_timeseries_plots(dir, runs, traces)?);
     }
     // last, so it links the figures (and any time series already in `dir`)
