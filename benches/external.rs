@@ -1,6 +1,8 @@
 //! The cost of the external-controller protocol: a whole 10-s, 500 Hz simulation (5000 round
-//! trips) of the acrobot balanced by the Python LQR example submission, alone and two at once
-//! (both cores busy), against the built-in LQR. Per-step overhead ≈ (external − built-in) / 5000.
+//! trips) of the acrobot balanced by the Python LQR example submission, against the built-in LQR:
+//! on the bench's own thread (nothing pinned, as `dpbench simulate`), in a one-worker pool (worker
+//! and process share a CPU, as in a sweep) and two at once in a two-worker pool (both cores busy).
+//! Per-step overhead ≈ (external − built-in) / 5000.
 //! Skipped with a message where `python3` is missing.
 
 use std::path::Path;
@@ -40,11 +42,13 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("external");
     g.sample_size(10);
     g.bench_function("sim_10s_builtin_lqr", |b| b.iter(|| sim(&builtin)));
-    g.bench_function("sim_10s_python_lqr", |b| b.iter(|| sim(&python)));
+    g.bench_function("sim_10s_python_lqr_unpinned", |b| b.iter(|| sim(&python)));
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    g.bench_function("sim_10s_python_lqr_one_worker", |b| b.iter(|| one.install(|| sim(&python))));
     // two runs at once, one per core, each with its own pooled process
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     g.bench_function("sim_10s_python_lqr_two_parallel", |b| {
-        b.iter(|| pool.install(|| rayon::join(|| sim(&python), || sim(&python))))
+        b.iter(|| two.install(|| rayon::join(|| sim(&python), || sim(&python))))
     });
     g.finish();
 }

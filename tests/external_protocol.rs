@@ -209,6 +209,7 @@ fn bad_files_are_errors_naming_file_and_key() {
         ("command = \"sh\"\nrun_timeout = -1", "run_timeout"),
         ("command = \"sh\"\nenv = { A = 1 }", "env.A"),
         ("command = \"sh\"\nshell = \"sh -c\"", "shell"),
+        ("command = \"sh\"\npin_cpu = \"yes\"", "pin_cpu"),
         ("args = []", "command"),
     ] {
         let file = dir.path().join("bad.toml");
@@ -272,4 +273,21 @@ fn a_sweep_records_a_crashing_submission_and_logs_its_stderr() {
     assert_eq!(log.matches("crashing on purpose").count(), 3, "{log}");
     let md = std::fs::read_to_string(out.join("leaderboard.md")).unwrap();
     assert!(md.contains("| crashy |") && md.contains("tester"), "the submission is ranked: {md}");
+}
+
+/// In a sweep's worker thread the process is pinned to the worker's CPU (`pin_cpu`, default on).
+#[test]
+fn a_sweep_worker_and_its_process_share_one_cpu() {
+    if python_missing() {
+        return;
+    }
+    let cpus = std::thread::available_parallelism().unwrap().get() as f64;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    for (extra, expect) in [("", 1.0), ("pin_cpu = false", cpus)] {
+        let dir = tempfile::tempdir().unwrap();
+        let c = probe(dir.path(), "affinity", extra);
+        assert_eq!(pool.install(|| first_torque(&c, 0)), Torque::new(expect, 0.0), "{extra:?}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    assert_eq!(first_torque(&probe(dir.path(), "affinity", ""), 0)[0], cpus, "outside a sweep nothing is pinned");
 }

@@ -19,6 +19,8 @@ pub struct ProcessConfig {
     /// The child's whole environment.
     pub env: Vec<(String, String)>,
     pub timeouts: Timeouts,
+    /// Run the process on its sweep worker's CPU (see `affinity`).
+    pub pin_cpu: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,7 +74,8 @@ pub fn read(r: &mut TableReader<'_>, dir: &Path) -> Result<ProcessConfig, KeyErr
         step: timeout("step_timeout", d.step)?,
         run: timeout("run_timeout", d.run)?,
     };
-    Ok(ProcessConfig { program, command, args, workdir, env, timeouts })
+    let pin_cpu = r.opt_bool("pin_cpu")?.unwrap_or(true);
+    Ok(ProcessConfig { program, command, args, workdir, env, timeouts, pin_cpu })
 }
 
 /// A bare program name looked up on dpbench's `PATH`.

@@ -7,6 +7,7 @@
 //! non-finite torque — the run's controller returns a NaN torque and reports the reason through
 //! [`Controller::failure`]; the simulator ends the run as failed, and the process is killed.
 
+mod affinity;
 mod config;
 mod process;
 mod protocol;
@@ -160,6 +161,11 @@ impl External {
                 return;
             }
         };
+        if self.shared.process.pin_cpu {
+            affinity::share_cpu_with_worker(p.id());
+        } else {
+            affinity::release(p.id());
+        }
         self.process = Some(p);
         let line = protocol::reset_line(&self.shared.reset_members, seed);
         let timeout = self.shared.process.timeouts.reset;
