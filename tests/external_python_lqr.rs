@@ -60,14 +60,12 @@ fn the_python_lqr_submission_scores_like_the_built_in_lqr() {
     let identical = builtin.iter().zip(&python).filter(|(b, p)| b.metrics == p.metrics).count();
     eprintln!("{identical} of {} runs have bit-identical metrics", builtin.len());
     // The submission honours reset, so one thread (one process serving every run in order) gives
-    // the rows of two (two processes, runs shared out by scheduling). On 1-s runs: a lone worker
-    // waits for the CPU to wake from idle on every round trip (≈80 µs).
-    let short = Scenario { sim: dpbench::sim::SimConfig { t_final: 1.0, ..scenario.sim.clone() }, ..scenario.clone() };
+    // the rows of two (two processes, runs shared out by scheduling).
     let only: [Only; 2] = ["controller=python_lqr".parse().unwrap(), "robot=acrobot".parse().unwrap()];
-    let plan = filter(expand(&short), &short, &only);
-    let key =
-        |threads| run_plan(&short, &plan, threads).unwrap().rows.iter().map(|r| format!("{r:?}")).collect::<Vec<_>>();
-    assert!(key(1) == key(2), "1 and 2 threads give different rows");
+    let one = run_plan(&scenario, &filter(expand(&scenario), &scenario, &only), 1).unwrap();
+    let key = |rows: Vec<&RunRow>| rows.iter().map(|r| format!("{r:?}")).collect::<Vec<_>>();
+    let two = python.iter().copied().filter(|r| r.robot == "acrobot").collect();
+    assert!(key(one.rows.iter().collect()) == key(two), "1 and 2 threads give different rows");
     let log: PathBuf = logs.path().join("python_lqr.acrobot.stderr.log");
     assert!(Path::new(&log).is_file(), "the submission's stderr is logged beside the results");
 }
