@@ -257,10 +257,10 @@ fn a_sweep_records_a_crashing_submission_and_logs_its_stderr() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("6 runs")
-            && String::from_utf8_lossy(&o.stderr).contains("(3 failed)")
-    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("6 runs") && err.contains("(3 failed)"), "{err}");
+    let summary = "crashy on the pendubot: 3 × controller failed: the process exited (exit status 3) before answering step (stderr: ";
+    assert!(err.contains(summary), "the failures are summed up with the log's path: {err}");
     let runs = dpbench::report::read_parquet(&out.join("runs.parquet")).unwrap();
     let controller = runs.column("controller").unwrap().str().unwrap().clone();
     let reasons = runs.column("failure_reason").unwrap().str().unwrap().clone();

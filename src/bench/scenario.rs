@@ -292,7 +292,7 @@ fn read_robots(
                 return Err(t.error("controllers", format!("no controller file matches `{}`", full.display())).into());
             }
             if is_glob(&full) {
-                // a pattern takes the controllers that support this robot; a named file must
+                // a pattern takes the controllers that support this robot (a named file must support it)
                 for f in matches {
                     if supports(&f, robot)? {
                         files.push(f);

@@ -1,10 +1,11 @@
-use std::path::PathBuf;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
 use dpbench::bench::{expand, filter, run_plan, Only, Scenario};
 use dpbench::report::{timings_dataframe, traces_dataframe, write_parquet};
-use dpbench::score::{runs_dataframe, score_runs};
+use dpbench::score::{runs_dataframe, score_runs, RunRow};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -62,5 +63,35 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         results.display(),
         report.display()
     );
+    for line in failure_summary(&sweep.rows, &results.join("logs")) {
+        eprintln!("  {line}");
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+/// One line per robot, controller and reason of the failed runs, most frequent first, with the
+/// time of failure left out (`controller failed: …`, `diverged: …`); a submitted controller's line
+/// points to its stderr log.
+fn failure_summary(rows: &[RunRow], logs: &Path) -> Vec<String> {
+    let mut counts: BTreeMap<(&str, &str, String), usize> = BTreeMap::new();
+    for r in rows {
+        if let Some(reason) = &r.failure_reason {
+            let without_time =
+                match reason.split_once(" at t = ").and_then(|(what, rest)| Some((what, rest.split_once(": ")?.1))) {
+                    Some((what, why)) => format!("{what}: {why}"),
+                    None => reason.clone(),
+                };
+            *counts.entry((r.robot.as_str(), r.controller.as_str(), without_time)).or_default() += 1;
+        }
+    }
+    let mut lines: Vec<(usize, String)> = counts
+        .into_iter()
+        .map(|((robot, controller, why), n)| {
+            let log = logs.join(format!("{controller}.{robot}.stderr.log"));
+            let see = if log.is_file() { format!(" (stderr: {})", log.display()) } else { String::new() };
+            (n, format!("{controller} on the {robot}: {n} × {why}{see}"))
+        })
+        .collect();
+    lines.sort_by(|a, b| b.0.cmp(&a.0));
+    lines.into_iter().map(|(_, line)| line).collect()
 }

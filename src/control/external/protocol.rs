@@ -47,7 +47,7 @@ pub fn reset_line(members: &str, seed: u64) -> String {
 /// grown). Floats use Rust's shortest round-trip form, which is valid JSON for finite values.
 pub fn write_step(line: &mut String, t: f64, x: &State) {
     line.clear();
-    write!(line, "{{\"type\":\"step\",\"t\":{t:?},\"x\":[{:?},{:?},{:?},{:?}]}}\n", x[0], x[1], x[2], x[3])
+    writeln!(line, "{{\"type\":\"step\",\"t\":{t:?},\"x\":[{:?},{:?},{:?},{:?}]}}", x[0], x[1], x[2], x[3])
         .expect("writing to a String");
 }
 
