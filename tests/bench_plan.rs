@@ -121,7 +121,7 @@ fn a_glob_takes_the_submissions_that_support_each_robot() {
         robot("acrobot", "design_C.0_model_3.0_leaderboard.toml", "\"subs/*/controller.toml\"")
     );
     let path = dir.path().join("s.toml");
-    std::fs::write(&path, text).unwrap();
+    std::fs::write(&path, &text).unwrap();
     let s = Scenario::load(&path).unwrap();
     let names = |i: usize| s.robots[i].controllers.iter().map(|c| c.name.as_str()).collect::<Vec<_>>();
     assert_eq!(names(0), ["both", "only_pendubot"]);
@@ -133,4 +133,9 @@ fn a_glob_takes_the_submissions_that_support_each_robot() {
     std::fs::write(&path, named).unwrap();
     let err = Scenario::load(&path).unwrap_err().to_string();
     assert!(err.contains("robots") && err.contains("does not support the pendubot"), "{err}");
+    // a misspelt robot is an error, not a submission silently left out of both robots' tables
+    std::fs::write(dir.path().join("subs/both/controller.toml"), "type = \"zero\"\nrobots = [\"acrobat\"]\n").unwrap();
+    std::fs::write(&path, text).unwrap();
+    let err = Scenario::load(&path).unwrap_err().to_string();
+    assert!(err.contains("subs/both/controller.toml") && err.contains("robots") && err.contains("acrobat"), "{err}");
 }

@@ -323,13 +323,16 @@ fn is_glob(path: &Path) -> bool {
     path.to_string_lossy().contains(['*', '?', '['])
 }
 
-/// Whether the controller file's `robots` (if any) lists `robot`. The key is checked strictly
-/// when the file is loaded.
+/// Whether the controller file's `robots` (if any) lists `robot`; a misspelt robot is an error
+/// here, not a submission silently left out. The other keys are checked when the file is loaded.
 fn supports(path: &Path, robot: Robot) -> Result<bool, KeyError> {
-    Ok(match read_table(path)?.get("robots") {
-        Some(toml::Value::Array(names)) => names.iter().any(|n| n.as_str() == Some(robot.name())),
-        _ => true,
-    })
+    let table = read_table(path)?;
+    let mut r = TableReader::new(path.display().to_string(), &table);
+    let Some(names) = r.opt_str_array("robots")? else { return Ok(true) };
+    for name in &names {
+        name.parse::<Robot>().map_err(|e| r.error("robots", e))?;
+    }
+    Ok(names.contains(&robot.name()))
 }
 
 /// Files matching `path`; a path without glob characters must exist as given.
