@@ -54,8 +54,11 @@ impl Process {
             .spawn()?;
         let stdin = child.stdin.take().expect("piped");
         let stdout = child.stdout.take().expect("piped");
-        set_nonblocking(stdin.as_raw_fd())?;
-        set_nonblocking(stdout.as_raw_fd())?;
+        if let Err(e) = set_nonblocking(stdin.as_raw_fd()).and_then(|()| set_nonblocking(stdout.as_raw_fd())) {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Err(e);
+        }
         Ok(Process { child, stdin: Some(stdin), stdout, buf: vec![0; MAX_LINE + 1], start: 0, filled: 0 })
     }
 
