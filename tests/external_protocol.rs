@@ -291,3 +291,25 @@ fn a_sweep_worker_and_its_process_share_one_cpu() {
     let dir = tempfile::tempdir().unwrap();
     assert_eq!(first_torque(&probe(dir.path(), "affinity", ""), 0)[0], cpus, "outside a sweep nothing is pinned");
 }
+
+/// A submission that cannot get through its first reset is started three times, not once per run:
+/// the remaining runs fail at once, with the same reason.
+#[test]
+fn a_submission_that_never_starts_is_given_up_after_three_tries() {
+    if python_missing() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let c = probe(dir.path(), "protocol2", "");
+    for seed in 0..6 {
+        let d = run(&c, seed).divergence.unwrap();
+        assert_eq!(
+            d.describe(),
+            "controller failed at t = 0.0000 s: speaks protocol 2, dpbench speaks 1",
+            "run {seed}"
+        );
+    }
+    let log = log(dir.path());
+    assert_eq!(log.matches("misbehave.py protocol2 started").count(), 3, "{log}");
+    assert!(log.contains("3 fresh processes in a row failed before their first ready"), "{log}");
+}

@@ -48,8 +48,21 @@ pub fn read_external(
             log,
             log_file: Mutex::new(None),
             idle: Mutex::new(Vec::new()),
+            start_failures: Mutex::new(StartFailures::default()),
         }),
     })
+}
+
+/// After this many fresh processes in a row fail before their first `ready`, with the same
+/// reason, no more are started: the remaining runs fail at once with that reason (a broken
+/// submission costs seconds, not one start-up per run).
+pub const GIVE_UP_AFTER: usize = 3;
+
+/// Consecutive fresh processes that failed before their first `ready`.
+#[derive(Debug, Default)]
+struct StartFailures {
+    count: usize,
+    reason: String,
 }
 
 /// An external controller for one robot: its process settings and its pool of idle processes.
@@ -68,6 +81,7 @@ struct Shared {
     /// Opened (truncated) when the first process starts.
     log_file: Mutex<Option<File>>,
     idle: Mutex<Vec<Process>>,
+    start_failures: Mutex<StartFailures>,
 }
 
 impl Shared {
@@ -154,10 +168,19 @@ pub struct External {
 impl External {
     fn reset(&mut self, seed: u64) {
         let idle = self.shared.idle.lock().expect("pool lock").pop();
+        let fresh = idle.is_none();
+        if fresh {
+            let given_up = self.shared.start_failures.lock().expect("start lock");
+            if given_up.count >= GIVE_UP_AFTER {
+                self.failure = Some(given_up.reason.clone());
+                return;
+            }
+        }
         let p = match idle.map_or_else(|| self.shared.spawn(), Ok) {
             Ok(p) => p,
             Err(why) => {
                 self.failure = Some(why);
+                self.count_start();
                 return;
             }
         };
@@ -173,6 +196,30 @@ impl External {
             if let Err(why) = protocol::parse_ready(self.reply(reply)) {
                 self.fail(why);
             }
+        }
+        if fresh {
+            self.count_start();
+        }
+    }
+
+    /// Count how a fresh process's first reset went: one more failure in a row with this reason,
+    /// or success (the count starts over).
+    fn count_start(&self) {
+        let mut f = self.shared.start_failures.lock().expect("start lock");
+        match &self.failure {
+            Some(why) => {
+                if f.reason != *why {
+                    *f = StartFailures { count: 0, reason: why.clone() };
+                }
+                f.count += 1;
+                if f.count == GIVE_UP_AFTER {
+                    drop(f);
+                    self.shared.note(&format!(
+                        "{GIVE_UP_AFTER} fresh processes in a row failed before their first ready ({why}); no more are started"
+                    ));
+                }
+            }
+            None => *f = StartFailures::default(),
         }
     }
 
