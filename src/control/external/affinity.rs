@@ -3,27 +3,17 @@
 //! wake-up of an idle core (measured: ≈80 µs → ≈8 µs per step for a lone worker). Linux only;
 //! elsewhere, and wherever a call fails, nothing is pinned and nothing fails.
 
-/// Pin the calling rayon worker thread and `child` to the worker's CPU: worker `i` of the pool gets
-/// the `i`-th CPU (modulo their number) that dpbench may run on. Outside a rayon pool (a single
-/// `simulate`, tests) nothing happens.
-pub fn share_cpu_with_worker(child: u32) {
+/// Called from a rayon worker thread (outside a pool — a single `simulate`, tests — nothing
+/// happens). `pin`: the worker thread and `child` go to the worker's CPU, worker `i` of the pool
+/// getting the `i`-th CPU (modulo their number) that dpbench may run on. Otherwise `child` may run
+/// on every such CPU again: a process started by a pinned worker inherits the worker's one CPU.
+pub fn place(child: u32, pin: bool) {
     #[cfg(target_os = "linux")]
     if let Some(i) = rayon::current_thread_index() {
-        linux::pin(Some(i), child);
+        linux::pin(pin.then_some(i), child);
     }
     #[cfg(not(target_os = "linux"))]
-    let _ = child;
-}
-
-/// Let `child` run on every CPU dpbench may use: a process started by a pinned worker inherits
-/// the worker's one CPU.
-pub fn release(child: u32) {
-    #[cfg(target_os = "linux")]
-    if rayon::current_thread_index().is_some() {
-        linux::pin(None, child);
-    }
-    #[cfg(not(target_os = "linux"))]
-    let _ = child;
+    let _ = (child, pin);
 }
 
 #[cfg(target_os = "linux")]

@@ -184,11 +184,7 @@ impl External {
                 return;
             }
         };
-        if self.shared.process.pin_cpu {
-            affinity::share_cpu_with_worker(p.id());
-        } else {
-            affinity::release(p.id());
-        }
+        affinity::place(p.id(), self.shared.process.pin_cpu);
         self.process = Some(p);
         let line = protocol::reset_line(&self.shared.reset_members, seed);
         let timeout = self.shared.process.timeouts.reset;
