@@ -5,7 +5,7 @@ mod grid;
 mod plan;
 mod runner;
 mod scenario;
-pub mod variation;
+pub use crate::model::variation;
 
 pub use criterion::{Criterion, CriterionKind, NoiseMode, PulseSettings};
 pub use grid::{linspace, Grid};

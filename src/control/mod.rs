@@ -40,20 +40,9 @@ pub use trajectory::Trajectory;
 pub use tvlqr::{TvlqrSpec, TvlqrWeights};
 pub use zero::ZeroSpec;
 
+pub use crate::sim::Controller;
+
 use crate::{State, Torque};
-
-/// A controller instance for one run.
-pub trait Controller: Send {
-    /// Torque `[u1, u2]` for the measured state at time `t` (s).
-    fn control(&mut self, t: f64, x: &State) -> Torque;
-
-    /// Why the controller could not give a torque, once it has returned a non-finite one because
-    /// it failed (an external process that crashed, timed out or answered garbage); `None` when a
-    /// non-finite torque is simply what the control law computed. The simulator asks only then.
-    fn failure(&self) -> Option<String> {
-        None
-    }
-}
 
 /// An immutable controller description that builds a fresh [`Controller`] per run.
 pub trait ControllerSpec: Send + Sync + std::fmt::Debug {

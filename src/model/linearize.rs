@@ -1,3 +1,5 @@
+//! Analytic linearisation of the forward dynamics about a state and torque.
+
 use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2};
 
 use super::plant::solve2;
@@ -19,7 +21,7 @@ impl Linearization {
 }
 
 impl Plant {
-    /// Analytic Jacobians of `f` at `(x, u)` (spec §2.8), valid for any motor inertia `Ir`:
+    /// Analytic Jacobians of `f` at `(x, u)`, valid for any motor inertia `Ir`:
     ///
     /// `∂q̈/∂x_i = −M⁻¹ (∂M/∂x_i) q̈ + M⁻¹ (∂G/∂x_i − ∂(C q̇)/∂x_i − ∂F/∂x_i)`, with
     /// `∂M/∂q2 = −h s2 [[2, 1], [1, 0]]` the only non-zero mass-matrix derivative, and

@@ -1,10 +1,11 @@
 //! The double-pendulum model: parameters, robot variants, plant equations, linearisation and
-//! angle wrapping (spec `plant-and-simulator.md` §1–2).
+//! angle wrapping (`docs/simulator.md`).
 
 mod linearize;
 mod params;
 mod plant;
 mod robot;
+pub mod variation;
 pub mod wrap;
 
 pub use linearize::Linearization;

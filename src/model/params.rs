@@ -1,3 +1,5 @@
+//! Model parameters: the 17 values of a model file, read strictly from TOML and validated.
+
 use std::path::Path;
 
 /// The model parameter keys, exactly as the reference's `model_parameters.yml` names them.

@@ -1,9 +1,11 @@
+//! The plant equations: mass matrix, Coriolis, gravity, friction, forward dynamics and energy.
+
 use nalgebra::{Matrix2, Vector2};
 
 use super::{ModelParams, Robot};
 use crate::{State, Torque};
 
-/// The double-pendulum plant of spec §2 with a fixed actuation matrix `B`:
+/// The double-pendulum plant of `docs/simulator.md` ("Plant") with a fixed actuation matrix `B`:
 ///
 /// `q̈ = M(q)⁻¹ · (G(q) + B·u − C(q, q̇)·q̇ − F(q̇))`.
 ///
@@ -30,7 +32,7 @@ pub struct Plant {
 
 impl Plant {
     /// Plant with an explicit actuation matrix `B` (use `Matrix2::identity()` for the simulation
-    /// leaderboards' full `B`, spec §2.6).
+    /// leaderboards' full `B`, `docs/simulator.md`).
     pub fn new(params: ModelParams, b: Matrix2<f64>) -> Self {
         let p = params;
         Plant {
@@ -158,7 +160,7 @@ pub(super) mod tests {
     use super::*;
     use std::f64::consts::{FRAC_PI_2, PI};
 
-    /// Parameter set P of spec §7 (design C.1 / model 1.0 after leaderboard overrides).
+    /// The golden parameter set P (design C.1 / model 1.0 after leaderboard overrides).
     pub(crate) fn p_c1() -> ModelParams {
         ModelParams {
             m1: 0.5234602302310271,

@@ -1,3 +1,5 @@
+//! The two robots (acrobot, pendubot): names, actuated joint and reduced actuation matrix.
+
 use std::fmt;
 use std::str::FromStr;
 
@@ -25,7 +27,7 @@ impl Robot {
         }
     }
 
-    /// The reduced actuation matrix `B` (spec §2.6): `diag(0, 1)` acrobot, `diag(1, 0)` pendubot.
+    /// The reduced actuation matrix `B`: `diag(0, 1)` acrobot, `diag(1, 0)` pendubot.
     pub fn actuation(self) -> Matrix2<f64> {
         match self {
             Robot::Acrobot => Matrix2::new(0.0, 0.0, 0.0, 1.0),

@@ -1,4 +1,4 @@
-//! Angle wrapping (spec `plant-and-simulator.md` §1; `controllers.md` §0.2). All use the floor
+//! Angle wrapping (`docs/controllers.md`). All use the floor
 //! modulo (`rem_euclid`), never the truncating `%`.
 
 use std::f64::consts::{PI, TAU};

@@ -1,7 +1,9 @@
+//! Settings of one simulation: integrator, step, horizon, start state and the imperfections.
+
 use super::{Integrator, Perturbation};
 use crate::State;
 
-/// Which part of the measured state is delayed (spec §4.3 step 1.2).
+/// Which part of the measured state is delayed (`docs/simulator.md`, "One step", 1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum DelayMode {

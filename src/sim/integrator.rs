@@ -1,3 +1,5 @@
+//! Fixed-step integrators (explicit Euler, classic RK4) and the reference's step count.
+
 use std::str::FromStr;
 
 use crate::model::Plant;

@@ -1,7 +1,9 @@
 //! The simulator: integrators, the step loop in the reference's order, imperfections, trace
-//! recording and success tests (spec `plant-and-simulator.md` §3–4, `benchmark-and-scores.md` §2, §4.2).
+//! recording and success tests (`docs/simulator.md`).
 
 mod config;
+mod controller;
+mod episode;
 mod integrator;
 mod observers;
 mod perturbation;
@@ -10,6 +12,8 @@ pub mod success;
 mod trace;
 
 pub use config::{DelayMode, Imperfections, SimConfig};
+pub use controller::Controller;
+pub use episode::Episode;
 pub use integrator::{step_count, Integrator};
 pub use perturbation::{Perturbation, Pulse};
 pub use simulator::{simulate, Divergence, Observer, SimOutcome, System};

@@ -1,3 +1,5 @@
+//! Observer combinators: pairs and optional observers fed the same samples.
+
 use super::Observer;
 use crate::{State, Torque};
 

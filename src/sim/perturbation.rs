@@ -1,3 +1,5 @@
+//! Additive torque perturbations: Gaussian pulses sampled on the simulation grid (robustness v2).
+
 use rand::seq::SliceRandom;
 use rand::Rng;
 
@@ -14,7 +16,7 @@ pub struct Pulse {
 }
 
 /// Additive torque perturbations sampled on the grid `t_i = i·dt`, `i = 0 … ceil(tmax/dt) − 1`
-/// (spec §4.4). The simulator adds row `j` at index `trunc(t_k/dt)` after clipping.
+/// (`docs/simulator.md`, "One step"). The simulator adds row `j` at index `trunc(t_k/dt)` after clipping.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Perturbation {
     pub pulses: Vec<Pulse>,
@@ -36,7 +38,7 @@ impl Perturbation {
     }
 
     /// The v2 random pulse generator (`get_random_gauss_perturbation_array`,
-    /// `benchmark-and-scores.md` §1.9): `2·n_per_joint` centres, consecutive ones
+    /// `docs/simulator.md`, "Perturbations"): `2·n_per_joint` centres, consecutive ones
     /// `min_t_dist … min_t_dist + w` apart with `w = (tmax − (n + 1)·min_t_dist)/n`, shuffled, the
     /// first `n_per_joint` on joint 1; widths uniform in `sigma_range`; magnitudes uniform in
     /// `amplitude_range` with a random sign.

@@ -1,11 +1,9 @@
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
+//! The simulated system, the observer interface, run outcomes, and [`simulate`]: one run as a loop over
+//! an [`Episode`].
 
-use super::SimConfig;
-use crate::control::Controller;
+use super::{Controller, Episode, SimConfig};
 use crate::model::{ModelParams, Plant, Robot};
-use crate::{seed, State, Torque};
+use crate::{State, Torque};
 
 /// The simulated system: the plant and the torque limits the simulator clips to.
 #[derive(Debug, Clone)]
@@ -73,17 +71,9 @@ pub struct SimOutcome {
 /// States beyond this magnitude (rad or rad/s) count as a blow-up and end the run.
 pub const BLOW_UP: f64 = 1e8;
 
-/// One simulation in the reference's order of operations (spec §4.3), per step `k`:
-///
-/// 1. measurement: the true state, delayed by `trunc(delay/dt)` whole steps (clamped to `x_0`,
-///    mode `posvel` or `vel`), plus Gaussian noise per component;
-/// 2. `u_cmd = controller.control(t_k, x_meas)` (the controller owns its filter);
-/// 3. `ν = u_last + k·(u_cmd − u_last)` (applied literally, also for `k = 1`), plus torque
-///    noise, clipped to `±torque_limit`, plus the perturbation sample `trunc(t_k/dt)`;
-/// 4. `x_{k+1} = integrator(x_k, ν)`, `t_{k+1} = t_k + dt` (accumulated).
-///
-/// `noise_seed` seeds the measurement- and torque-noise streams (independent streams, so
-/// enabling one does not change the other's draws). Nothing is allocated per step.
+/// One simulation in the reference's order of operations: per step, [`Episode::measure`], then
+/// `u_cmd = controller.control(t_k, x_meas)` (the controller owns its filter), then [`Episode::apply`]
+/// (the steps are numbered in [`Episode`]'s documentation). Nothing is allocated per step.
 pub fn simulate<O: Observer + ?Sized>(
     system: &System,
     cfg: &SimConfig,
@@ -91,88 +81,11 @@ pub fn simulate<O: Observer + ?Sized>(
     noise_seed: u64,
     observer: &mut O,
 ) -> SimOutcome {
-    let imp = &cfg.imperfections;
-    let dt = cfg.dt;
-    let lag = cfg.delay_steps();
-    let delay_vel_only = imp.delay_mode == super::DelayMode::Vel;
-    let mut history = vec![cfg.x0; lag + 1];
-    let meas_sigma = State::from(imp.meas_noise_sigma);
-    let has_meas_noise = meas_sigma.iter().any(|&s| s != 0.0);
-    let u_sigma = Torque::from(imp.torque_noise_sigma);
-    let has_u_noise = u_sigma.iter().any(|&s| s != 0.0);
-    let mut meas_rng = ChaCha8Rng::seed_from_u64(seed::stream(noise_seed, "measurement_noise"));
-    let mut u_rng = ChaCha8Rng::seed_from_u64(seed::stream(noise_seed, "u_noise"));
-    let tl = system.torque_limit;
-
-    let mut t = cfg.t0;
-    let mut x = cfg.x0;
-    let mut u_last = Torque::zeros();
-    let mut k = 0usize;
-    let mut divergence = None;
-    while t < cfg.t_final {
-        // 1. measurement
-        history[k % (lag + 1)] = x;
-        let mut x_meas = x;
-        if lag > 0 {
-            let past = if k >= lag { history[(k - lag) % (lag + 1)] } else { cfg.x0 };
-            if delay_vel_only {
-                x_meas[2] = past[2];
-                x_meas[3] = past[3];
-            } else {
-                x_meas = past;
-            }
-        }
-        if has_meas_noise {
-            for i in 0..4 {
-                let z: f64 = StandardNormal.sample(&mut meas_rng);
-                x_meas[i] += meas_sigma[i] * z;
-            }
-        }
-        // 2. controller
-        let u_cmd = controller.control(t, &x_meas);
-        // 3. applied torque
-        let mut u = u_last + (u_cmd - u_last) * imp.response;
-        if has_u_noise {
-            for i in 0..2 {
-                let z: f64 = StandardNormal.sample(&mut u_rng);
-                u[i] += u_sigma[i] * z;
-            }
-        }
-        for i in 0..2 {
-            u[i] = u[i].clamp(-tl[i], tl[i]);
-        }
-        if let Some(p) = &imp.perturbation {
-            let idx = (t / dt).trunc() as usize;
-            u[0] += p.at(0, idx);
-            u[1] += p.at(1, idx);
-        }
-        if !u.iter().all(|v| v.is_finite()) {
-            divergence = Some(match controller.failure() {
-                Some(reason) => Divergence { t, reason, controller_failed: true },
-                None => Divergence {
-                    t,
-                    reason: format!("non-finite torque [{}, {}] (commanded [{}, {}])", u[0], u[1], u_cmd[0], u_cmd[1]),
-                    controller_failed: false,
-                },
-            });
-            break;
-        }
-        observer.step(t, &x_meas, &x, &u_cmd, &u);
-        // 4. integration
-        x = cfg.integrator.step(&system.plant, &x, &u, dt);
-        t += dt;
-        k += 1;
-        u_last = u;
-        if !x.iter().all(|v| v.is_finite()) {
-            divergence = Some(Divergence { t, reason: "non-finite state".into(), controller_failed: false });
-            break;
-        }
-        if x.amax() > BLOW_UP {
-            divergence =
-                Some(Divergence { t, reason: format!("state blow-up (|x| > {BLOW_UP:e})"), controller_failed: false });
-            break;
-        }
+    let mut episode = Episode::new(system, cfg, noise_seed);
+    while !episode.is_done() {
+        let x_meas = episode.measure();
+        let u_cmd = controller.control(episode.t(), &x_meas);
+        episode.apply(u_cmd, observer, || controller.failure());
     }
-    observer.finish(t, &x);
-    SimOutcome { steps: k, t_end: t, x_end: x, divergence }
+    episode.finish(observer)
 }

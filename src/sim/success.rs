@@ -1,5 +1,5 @@
-//! Success tests (`benchmark-and-scores.md` §2) and the leaderboard's height-based swing-up
-//! time (§4.2).
+//! Success tests and the leaderboard's height-based swing-up time (`docs/simulator.md`, "Success
+//! tests").
 
 use super::{Observer, Trace};
 use crate::model::wrap::wrap_top;

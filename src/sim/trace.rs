@@ -1,3 +1,5 @@
+//! The recorded time series of one run (an observer).
+
 use super::Observer;
 use crate::{State, Torque};
 
