@@ -1,14 +1,13 @@
-//! Scenario expansion exactly as the reference (benchmark-and-scores.md §1.5–1.6), seeds and the
-//! runner's independence of thread count.
+//! Scenario expansion exactly as the reference (the criteria and grids of docs/formats.md, "Scenario
+//! files"), seeds and the runner's independence of thread count.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
 
+mod common;
+
+use common::models::{self, ACROBOT_V1, PENDUBOT_V1};
+use common::{fixture, tempdir};
 use dpbench::bench::{expand, filter, run_plan, CriterionKind, Only, Scenario};
-
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/scenarios").join(name)
-}
 
 fn counts(s: &Scenario) -> BTreeMap<(usize, &'static str), usize> {
     let mut m = BTreeMap::new();
@@ -20,7 +19,7 @@ fn counts(s: &Scenario) -> BTreeMap<(usize, &'static str), usize> {
 
 #[test]
 fn v1_expands_to_672_runs_plus_nominal_per_robot_and_controller() {
-    let s = Scenario::load(&fixture("robustness_v1_zero.toml")).unwrap();
+    let s = Scenario::load(&fixture("scenarios/robustness_v1_zero.toml")).unwrap();
     let plan = expand(&s);
     assert_eq!(plan.len(), 2 * (672 + 1));
     let c = counts(&s);
@@ -33,7 +32,7 @@ fn v1_expands_to_672_runs_plus_nominal_per_robot_and_controller() {
         assert_eq!(c[&(robot, "delay")], 21);
         assert!(!c.contains_key(&(robot, "perturbation")));
     }
-    // the pendubot's m1·r1 grid (spec §1.6): 0.12586063840706352 … 0.20976773067843923, nominal at index 10
+    // the pendubot's m1·r1 grid (a `relative` grid, docs/formats.md): 0.12586063840706352 … 0.20976773067843923, nominal at index 10
     let m1r1: Vec<f64> = plan.iter().filter(|r| r.robot == 0 && &*r.parameter == "m1r1").map(|r| r.value).collect();
     assert_eq!(m1r1.len(), 21);
     assert!((m1r1[0] - 0.12586063840706352).abs() < 1e-16 && (m1r1[20] - 0.20976773067843923).abs() < 1e-16);
@@ -53,17 +52,17 @@ fn v1_expands_to_672_runs_plus_nominal_per_robot_and_controller() {
 
 #[test]
 fn v2_expands_to_722_runs_plus_nominal() {
-    let s = Scenario::load(&fixture("robustness_v2_zero.toml")).unwrap();
+    let s = Scenario::load(&fixture("scenarios/robustness_v2_zero.toml")).unwrap();
     assert_eq!(expand(&s).len(), 2 * (722 + 1));
     assert_eq!(counts(&s)[&(0, "perturbation")], 50);
-    // v2 m1·r1 range on design C.1 (spec §1.6): 0.07851903453465406 … 0.13086505755775676
+    // v2 m1·r1 range on design C.1 (a `relative` grid, docs/formats.md): 0.07851903453465406 … 0.13086505755775676
     let v: Vec<f64> = expand(&s).iter().filter(|r| r.robot == 0 && &*r.parameter == "m1r1").map(|r| r.value).collect();
     assert!((v[0] - 0.07851903453465406).abs() < 1e-16 && (v[20] - 0.13086505755775676).abs() < 1e-16);
 }
 
 #[test]
 fn seeds_are_unique_per_run_identity_and_shared_across_controllers() {
-    let s = Scenario::load(&fixture("robustness_v2_zero.toml")).unwrap();
+    let s = Scenario::load(&fixture("scenarios/robustness_v2_zero.toml")).unwrap();
     let plan = expand(&s);
     let mut seen = std::collections::HashSet::new();
     for r in &plan {
@@ -80,7 +79,7 @@ fn seeds_are_unique_per_run_identity_and_shared_across_controllers() {
 
 #[test]
 fn rows_are_identical_for_one_and_two_threads() {
-    let s = Scenario::load(&fixture("robustness_v2_zero.toml")).unwrap();
+    let s = Scenario::load(&fixture("scenarios/robustness_v2_zero.toml")).unwrap();
     let only: Vec<Only> =
         vec!["criterion=measurement_noise".parse().unwrap(), "criterion=perturbation".parse().unwrap()];
     let plan = filter(expand(&s), &s, &only);
@@ -97,7 +96,7 @@ fn rows_are_identical_for_one_and_two_threads() {
 /// that does not support the robot stays an error).
 #[test]
 fn a_glob_takes_the_submissions_that_support_each_robot() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     for (name, robots) in
         [("only_acrobot", "robots = [\"acrobot\"]\n"), ("both", ""), ("only_pendubot", "robots = [\"pendubot\"]\n")]
     {
@@ -108,17 +107,16 @@ fn a_glob_takes_the_submissions_that_support_each_robot() {
         )
         .unwrap();
     }
-    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/models");
     let robot = |robot: &str, model: &str, controllers: &str| {
         format!(
             "[[robots]]\nrobot = \"{robot}\"\nmodel = \"{}\"\ncontrollers = [{controllers}]\n",
-            models.join(model).display()
+            models::path(model).display()
         )
     };
     let text = format!(
         "version = \"v1\"\nseed = 1\n{}{}",
-        robot("pendubot", "design_A.0_model_2.0_leaderboard.toml", "\"subs/*/controller.toml\""),
-        robot("acrobot", "design_C.0_model_3.0_leaderboard.toml", "\"subs/*/controller.toml\"")
+        robot("pendubot", PENDUBOT_V1, "\"subs/*/controller.toml\""),
+        robot("acrobot", ACROBOT_V1, "\"subs/*/controller.toml\"")
     );
     let path = dir.path().join("s.toml");
     std::fs::write(&path, &text).unwrap();
@@ -128,7 +126,7 @@ fn a_glob_takes_the_submissions_that_support_each_robot() {
     assert_eq!(names(1), ["both", "only_acrobot"]);
     let named = format!(
         "version = \"v1\"\nseed = 1\n{}",
-        robot("pendubot", "design_A.0_model_2.0_leaderboard.toml", "\"subs/only_acrobot/controller.toml\"")
+        robot("pendubot", PENDUBOT_V1, "\"subs/only_acrobot/controller.toml\"")
     );
     std::fs::write(&path, named).unwrap();
     let err = Scenario::load(&path).unwrap_err().to_string();

@@ -1,19 +1,13 @@
 //! `dpbench check`: the CI gate on score regressions.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn dpbench(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_dpbench")).args(args).current_dir(root()).output().unwrap()
-}
+use common::models::{self, PENDUBOT_V1};
+use common::{dpbench, root, tempdir};
 
 #[test]
 fn check_fails_on_a_lowered_or_missing_score_and_passes_otherwise() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let out = dir.path().join("out");
     let scenario = dir.path().join("s.toml");
     std::fs::write(
@@ -21,7 +15,7 @@ fn check_fails_on_a_lowered_or_missing_score_and_passes_otherwise() {
         format!(
             "version = \"v1\"\nseed = 3\n[simulation]\nx0 = [3.191592653589793, -0.05, 0.0, 0.0]\n[success]\ncheck = \"final_state\"\n\
              [criteria.u_responsiveness]\nvalues = [0.5, 1.0, 1.5]\n[[robots]]\nrobot = \"pendubot\"\nmodel = \"{}\"\ncontrollers = [\"{}\"]\n",
-            root().join("scenarios/models/design_A.0_model_2.0_leaderboard.toml").display(),
+            models::path(PENDUBOT_V1).display(),
             root().join("controllers/pendubot/lqr.toml").display()
         ),
     )

@@ -1,28 +1,17 @@
 //! `dpbench trajopt`, `dpbench roa` and `dpbench plot` end to end (the real binary).
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn dpbench(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dpbench")).args(args).current_dir(root()).output().unwrap()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8_lossy(&o.stdout).to_string()
-}
+use common::models::{self, PENDUBOT_V1};
+use common::{dpbench, ok, tempdir};
 
 const SMALL: &str = "robot = \"pendubot\"\nmodel = \"MODEL\"\ntorque_limit = 5.0\ndt = 0.01\nN = 151\n\
     sCu = 0.1\nsCp = [1.0, 1.0]\nsCv = [0.1, 0.1]\nfCp = [1000.0, 1000.0]\nfCv = [100.0, 100.0]\nmax_iter = 60\nregu_init = 1.0\n";
 
 #[test]
 fn trajopt_writes_a_reproducible_trajectory_with_provenance() {
-    let dir = tempfile::tempdir().unwrap();
-    let model = root().join("scenarios/models/design_A.0_model_2.0_leaderboard.toml");
+    let dir = tempdir();
+    let model = models::path(PENDUBOT_V1);
     let cfg = dir.path().join("small.toml");
     std::fs::write(&cfg, SMALL.replace("MODEL", model.to_str().unwrap())).unwrap();
     let out = dir.path().join("traj.csv");
@@ -63,7 +52,7 @@ fn trajopt_writes_a_reproducible_trajectory_with_provenance() {
 
 #[test]
 fn roa_writes_rho_with_provenance() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let out = dir.path().join("roa.toml");
     let stdout = ok(&dpbench(&[
         "roa",
@@ -96,7 +85,7 @@ fn roa_writes_rho_with_provenance() {
 
 #[test]
 fn plot_draws_an_svg() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let trace = dir.path().join("trace.csv");
     let model = "scenarios/models/design_C.0_model_3.0_leaderboard.toml";
     ok(&dpbench(&[

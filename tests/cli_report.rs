@@ -1,16 +1,11 @@
 //! `dpbench run` and `dpbench score` write the report: leaderboard.md (showing the bar chart and
 //! linking the criterion plots) and well-formed SVGs with the names of docs/formats.md.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
 
-fn dpbench(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_dpbench")).args(args).current_dir(root()).output().unwrap()
-}
+use common::{dpbench, tempdir};
 
 fn svgs(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
@@ -24,7 +19,12 @@ fn svgs(dir: &Path) -> Vec<String> {
 
 #[test]
 fn smoke_run_writes_leaderboard_and_plots_and_score_rewrites_them() {
-    let dir = tempfile::tempdir().unwrap();
+    // the smoke scenario takes every submission, the Python example among them
+    common::python::python3_or_note(
+        "smoke_run_writes_leaderboard_and_plots_and_score_rewrites_them",
+        "the smoke scenario's python_lqr runs fail instead of running",
+    );
+    let dir = tempdir();
     let out = dir.path().join("smoke");
     let o = dpbench(&["run", "scenarios/smoke.toml", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

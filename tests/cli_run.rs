@@ -1,23 +1,18 @@
 //! `dpbench run` end to end on small scenarios, and its handling of bad input.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
 
-fn dpbench(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_dpbench")).args(args).current_dir(root()).output().unwrap()
-}
+use common::models::{self, PENDUBOT_V1};
+use common::{dpbench, root, tempdir};
 
 /// A small scenario in `dir` whose paths point back into the repository; `extra` is appended.
 fn scenario(dir: &Path, name: &str, body: &str) -> PathBuf {
-    let models = root().join("scenarios/models");
     let zero = root().join("controllers/common/zero.toml");
     let text = format!(
         "version = \"v1\"\nseed = 1\n{body}\n[[robots]]\nrobot = \"pendubot\"\nmodel = \"{}\"\ncontrollers = [\"{}\"]\n",
-        models.join("design_A.0_model_2.0_leaderboard.toml").display(),
+        models::path(PENDUBOT_V1).display(),
         zero.display()
     );
     let path = dir.join(name);
@@ -26,7 +21,7 @@ fn scenario(dir: &Path, name: &str, body: &str) -> PathBuf {
 }
 
 fn run_expecting_error(body: &str, key: &str) -> String {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let path = scenario(dir.path(), "bad.toml", body);
     let out = dir.path().join("out");
     let o = dpbench(&["run", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
@@ -61,13 +56,13 @@ fn bad_scenarios_are_one_error_line_naming_file_and_key() {
 
 #[test]
 fn missing_controller_file_and_unknown_type_are_errors() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let path = dir.path().join("s.toml");
     std::fs::write(
         &path,
         format!(
             "version = \"v1\"\nseed = 1\n[[robots]]\nrobot = \"pendubot\"\nmodel = \"{}\"\ncontrollers = [\"nope.toml\"]\n",
-            root().join("scenarios/models/design_A.0_model_2.0_leaderboard.toml").display()
+            models::path(PENDUBOT_V1).display()
         ),
     )
     .unwrap();
@@ -84,7 +79,7 @@ fn missing_controller_file_and_unknown_type_are_errors() {
 
 #[test]
 fn a_small_scenario_writes_its_tables() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let path = scenario(dir.path(), "small.toml", "[criteria.delay]\nvalues = { linspace = [0.0, 0.04, 3] }\n");
     let out = dir.path().join("out");
     let o = dpbench(&["run", path.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "2"]);
@@ -106,7 +101,7 @@ fn a_small_scenario_writes_its_tables() {
 
 #[test]
 fn a_diverging_run_is_a_recorded_failure_with_its_reason() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     // strongly negative damping injects energy until the state blows up (from a start off the rest)
     let path = scenario(dir.path(), "div.toml", "[simulation]\nx0 = [0.1, 0.0, 0.0, 0.0]\n[criteria.model]\nparameters = [\"b1\"]\n[criteria.model.grids]\nb1 = [-50.0, 0.0]\n");
     let out = dir.path().join("out");
@@ -127,7 +122,7 @@ fn a_diverging_run_is_a_recorded_failure_with_its_reason() {
 /// (no performance table, no time series), and `dpbench score` redoes them from the run table.
 #[test]
 fn a_sweep_without_nominal_runs_writes_its_report() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let path = scenario(dir.path(), "d.toml", "[criteria.delay]\nvalues = [0.0, 0.01]\n");
     let out = dir.path().join("out");
     let o = dpbench(&["run", path.to_str().unwrap(), "--out", out.to_str().unwrap(), "--only", "criterion=delay"]);

@@ -1,15 +1,10 @@
 //! `dpbench simulate` end to end: the real binary on the shipped models.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
 
-fn dpbench(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_dpbench")).args(args).current_dir(root()).output().unwrap()
-}
+use common::{dpbench, root, tempdir};
 
 fn read_rows(path: &Path) -> Vec<Vec<String>> {
     std::fs::read_to_string(path).unwrap().lines().map(|l| l.split(',').map(String::from).collect()).collect()
@@ -17,7 +12,7 @@ fn read_rows(path: &Path) -> Vec<Vec<String>> {
 
 #[test]
 fn simulate_writes_a_trace_and_prints_success() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let out = dir.path().join("trace.csv");
     let o = dpbench(&[
         "simulate",
@@ -47,7 +42,7 @@ fn simulate_writes_a_trace_and_prints_success() {
 
 #[test]
 fn replaying_a_trace_reproduces_it_and_parquet_works() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let first = dir.path().join("first.csv");
     let model = "scenarios/models/design_C.0_model_3.0_leaderboard.toml";
     // a noisy, delayed run of the zero controller: the torques come from noise alone
@@ -124,7 +119,7 @@ fn replaying_a_trace_reproduces_it_and_parquet_works() {
 
 #[test]
 fn bad_input_is_one_error_line_with_exit_code_2() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let bad_model = dir.path().join("bad.toml");
     std::fs::write(
         &bad_model,

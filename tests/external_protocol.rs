@@ -1,30 +1,23 @@
 //! The external-controller protocol against a deliberately misbehaving Python controller
 //! (`tests/fixtures/external/misbehave.py`): every failure fails the run with its reason, the
-//! process is replaced, and dpbench neither hangs nor dies. Skips visibly without `python3`.
+//! process is replaced, and dpbench neither hangs nor dies. Without `python3` each test skips visibly,
+//! or fails under CI (`common::python`).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
-use dpbench::control::external::find_on_path;
+mod common;
+
+use common::models::{self, PENDUBOT_V1};
+use common::python::python3_or_skip;
+use common::{fixture, root, tempdir};
 use dpbench::control::{load_controller, DesignContext, LoadedController};
 use dpbench::model::{ModelParams, Robot};
 use dpbench::sim::{simulate, SimConfig, SimOutcome, System};
 use dpbench::{State, Torque};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn python_missing() -> bool {
-    let missing = find_on_path("python3").is_err();
-    if missing {
-        eprintln!("SKIP: python3 is not on PATH; the external-protocol tests need it");
-    }
-    missing
-}
-
 fn model() -> ModelParams {
-    ModelParams::load(&root().join("scenarios/models/design_A.0_model_2.0_leaderboard.toml")).unwrap()
+    models::load(PENDUBOT_V1)
 }
 
 /// 0.1 s of simulation: 50 steps.
@@ -39,7 +32,7 @@ fn probe(dir: &Path, mode: &str, extra: &str) -> LoadedController {
 }
 
 fn probe_with_args(dir: &Path, command: &str, args: &[&str], extra: &str) -> LoadedController {
-    let script = root().join("tests/fixtures/external/misbehave.py").display().to_string();
+    let script = fixture("external/misbehave.py").display().to_string();
     let file = dir.join("probe.toml");
     let args: Vec<String> =
         std::iter::once(script.as_str()).chain(args.iter().copied()).map(|a| format!("{a:?}")).collect();
@@ -65,10 +58,10 @@ fn log(dir: &Path) -> String {
 
 #[test]
 fn a_good_controller_serves_run_after_run_from_one_process() {
-    if python_missing() {
+    if !python3_or_skip("a_good_controller_serves_run_after_run_from_one_process") {
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let c = probe(dir.path(), "good", "");
     assert_eq!(c.kind, "external");
     assert_eq!(first_torque(&c, 1234), Torque::new(1.0, 234.0), "the reset carries the seed");
@@ -83,7 +76,7 @@ fn a_good_controller_serves_run_after_run_from_one_process() {
 
 #[test]
 fn every_failure_fails_the_run_with_its_reason_and_the_next_run_gets_a_fresh_process() {
-    if python_missing() {
+    if !python3_or_skip("every_failure_fails_the_run_with_its_reason_and_the_next_run_gets_a_fresh_process") {
         return;
     }
     let cases = [
@@ -96,7 +89,7 @@ fn every_failure_fails_the_run_with_its_reason_and_the_next_run_gets_a_fresh_pro
         ("flood", "", "reply to step longer than 65536 bytes"),
     ];
     for (mode, extra, reason) in cases {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = tempdir();
         let c = probe(dir.path(), mode, extra);
         let start = Instant::now();
         let d = run(&c, 1).divergence.unwrap_or_else(|| panic!("{mode}: the run did not fail"));
@@ -114,10 +107,10 @@ fn every_failure_fails_the_run_with_its_reason_and_the_next_run_gets_a_fresh_pro
 
 #[test]
 fn a_crash_is_logged_with_the_controllers_own_words() {
-    if python_missing() {
+    if !python3_or_skip("a_crash_is_logged_with_the_controllers_own_words") {
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let c = probe(dir.path(), "crash", "");
     assert!(run(&c, 1).divergence.is_some());
     let log = log(dir.path());
@@ -126,10 +119,10 @@ fn a_crash_is_logged_with_the_controllers_own_words() {
 
 #[test]
 fn reset_failures_fail_the_run_at_its_start() {
-    if python_missing() {
+    if !python3_or_skip("reset_failures_fail_the_run_at_its_start") {
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let d = run(&probe(dir.path(), "protocol2", ""), 1).divergence.unwrap();
     assert_eq!(d.describe(), "controller failed at t = 0.0000 s: speaks protocol 2, dpbench speaks 1");
     // a program that exists but cannot be executed (its interpreter is missing)
@@ -146,10 +139,10 @@ fn reset_failures_fail_the_run_at_its_start() {
 
 #[test]
 fn the_run_timeout_bounds_the_whole_run() {
-    if python_missing() {
+    if !python3_or_skip("the_run_timeout_bounds_the_whole_run") {
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let c = probe(dir.path(), "slow", "run_timeout = 0.2");
     let out = run(&c, 1);
     let d = out.divergence.unwrap();
@@ -159,10 +152,10 @@ fn the_run_timeout_bounds_the_whole_run() {
 
 #[test]
 fn a_process_that_ignores_end_of_input_is_killed() {
-    if python_missing() {
+    if !python3_or_skip("a_process_that_ignores_end_of_input_is_killed") {
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let c = probe(dir.path(), "linger", "");
     assert!(run(&c, 1).divergence.is_none());
     let start = Instant::now();
@@ -173,10 +166,10 @@ fn a_process_that_ignores_end_of_input_is_killed() {
 
 #[test]
 fn the_environment_is_only_what_the_file_names_and_arguments_reach_no_shell() {
-    if python_missing() {
+    if !python3_or_skip("the_environment_is_only_what_the_file_names_and_arguments_reach_no_shell") {
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let work = dir.path().join("work");
     std::fs::create_dir(&work).unwrap();
     // the interpreter itself: a launcher such as pyenv's shim adds variables of its own
@@ -199,7 +192,7 @@ fn the_environment_is_only_what_the_file_names_and_arguments_reach_no_shell() {
 
 #[test]
 fn bad_files_are_errors_naming_file_and_key() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let ctx = DesignContext::new(model(), Robot::Pendubot);
     for (body, key) in [
         ("command = \"./no_such_program\"", "command"),
@@ -223,13 +216,13 @@ fn bad_files_are_errors_naming_file_and_key() {
 /// failure with its reason, and the submission's stderr is in `<out>/logs/`.
 #[test]
 fn a_sweep_records_a_crashing_submission_and_logs_its_stderr() {
-    if python_missing() {
+    if !python3_or_skip("a_sweep_records_a_crashing_submission_and_logs_its_stderr") {
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let sub = dir.path().join("submissions/crashy");
     std::fs::create_dir_all(&sub).unwrap();
-    let script = root().join("tests/fixtures/external/misbehave.py");
+    let script = fixture("external/misbehave.py");
     std::fs::write(
         sub.join("controller.toml"),
         format!(
@@ -238,7 +231,7 @@ fn a_sweep_records_a_crashing_submission_and_logs_its_stderr() {
         ),
     )
     .unwrap();
-    let model = root().join("scenarios/models/design_A.0_model_2.0_leaderboard.toml");
+    let model = models::path(PENDUBOT_V1);
     let zero = root().join("controllers/common/zero.toml");
     let scenario = dir.path().join("s.toml");
     std::fs::write(
@@ -278,17 +271,17 @@ fn a_sweep_records_a_crashing_submission_and_logs_its_stderr() {
 /// In a sweep's worker thread the process is pinned to the worker's CPU (`pin_cpu`, default on).
 #[test]
 fn a_sweep_worker_and_its_process_share_one_cpu() {
-    if python_missing() {
+    if !python3_or_skip("a_sweep_worker_and_its_process_share_one_cpu") {
         return;
     }
     let cpus = std::thread::available_parallelism().unwrap().get() as f64;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     for (extra, expect) in [("", 1.0), ("pin_cpu = false", cpus)] {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = tempdir();
         let c = probe(dir.path(), "affinity", extra);
         assert_eq!(pool.install(|| first_torque(&c, 0)), Torque::new(expect, 0.0), "{extra:?}");
     }
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     assert_eq!(first_torque(&probe(dir.path(), "affinity", ""), 0)[0], cpus, "outside a sweep nothing is pinned");
 }
 
@@ -296,10 +289,10 @@ fn a_sweep_worker_and_its_process_share_one_cpu() {
 /// the remaining runs fail at once, with the same reason.
 #[test]
 fn a_submission_that_never_starts_is_given_up_after_three_tries() {
-    if python_missing() {
+    if !python3_or_skip("a_submission_that_never_starts_is_given_up_after_three_tries") {
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let c = probe(dir.path(), "protocol2", "");
     for seed in 0..6 {
         let d = run(&c, seed).divergence.unwrap();

@@ -1,25 +1,24 @@
 //! The Python LQR example submission (`examples/python_lqr/`) over the external protocol scores
 //! like the built-in LQR, on the part of the stabilisation scenario where the built-in LQR
-//! scores strictly between 0 and 1. Skips visibly without `python3`.
+//! scores strictly between 0 and 1. Without `python3` it skips visibly, or fails under CI
+//! (`common::python`).
 
 use std::path::{Path, PathBuf};
 
-use dpbench::bench::{expand, filter, run_plan, Only, Scenario};
-use dpbench::control::external::find_on_path;
-use dpbench::score::{runs_dataframe, score_runs, RunRow, ScoreTable};
+mod common;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use common::python::python3_or_skip;
+use common::{fixture, tempdir};
+use dpbench::bench::{expand, filter, run_plan, Only, Scenario};
+use dpbench::score::{runs_dataframe, score_runs, RunRow, ScoreTable};
 
 #[test]
 fn the_python_lqr_submission_scores_like_the_built_in_lqr() {
-    if find_on_path("python3").is_err() {
-        eprintln!("SKIP: python3 is not on PATH; the Python LQR example cannot run");
+    if !python3_or_skip("the_python_lqr_submission_scores_like_the_built_in_lqr") {
         return;
     }
-    let logs = tempfile::tempdir().unwrap();
-    let path = root().join("tests/fixtures/scenarios/stabilization_python_lqr.toml");
+    let logs = tempdir();
+    let path = fixture("scenarios/stabilization_python_lqr.toml");
     let scenario = Scenario::load_with_logs(&path, Some(logs.path())).unwrap();
     let sweep = run_plan(&scenario, &expand(&scenario), 2).unwrap();
     let rows = |c: &str| -> Vec<&RunRow> { sweep.rows.iter().filter(|r| r.controller == c).collect() };

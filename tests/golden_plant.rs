@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Matrix2;
 
+mod common;
+
 use dpbench::control::{Controller, ControllerSpec, ReplaySpec, TorqueTable};
 use dpbench::model::{ModelParams, Plant, Robot};
 use dpbench::sim::{simulate, Integrator, SimConfig, System, Trace};
@@ -26,7 +28,7 @@ const SETS: [Set; 4] = [
 ];
 
 fn fixture(set: &Set, file: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/plant").join(set.dir).join(file)
+    common::fixture("plant").join(set.dir).join(file)
 }
 
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {

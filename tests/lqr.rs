@@ -2,28 +2,15 @@
 //! load strictly, and a combined controller built from TOML switches as specified.
 
 use std::f64::consts::PI;
-use std::path::PathBuf;
 
-use dpbench::control::{load_controller, load_lqr, DesignContext};
-use dpbench::model::{ModelParams, Robot};
+mod common;
+
+use common::models::{v1 as v1_model, v1_ctx as ctx};
+use common::{root, tempdir};
+use dpbench::control::{load_controller, load_lqr};
+use dpbench::model::Robot;
 use dpbench::sim::{simulate, SimConfig, System};
 use dpbench::State;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-pub fn v1_model(robot: Robot) -> ModelParams {
-    let name = match robot {
-        Robot::Acrobot => "design_C.0_model_3.0_leaderboard.toml",
-        Robot::Pendubot => "design_A.0_model_2.0_leaderboard.toml",
-    };
-    ModelParams::load(&root().join("scenarios/models").join(name)).unwrap()
-}
-
-fn ctx(robot: Robot) -> DesignContext {
-    DesignContext::new(v1_model(robot), robot)
-}
 
 /// ε of issue item 9: the final state (t = 10 s) within (0.1, 0.1, 0.5, 0.5) of the top.
 fn final_error_ok(x: &State) -> bool {
@@ -57,7 +44,7 @@ fn lqr_design_is_exposed_and_other_types_are_refused() {
 }
 
 fn load_err(text: &str, robot: Robot) -> String {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let f = dir.path().join("c.toml");
     std::fs::write(&f, text).unwrap();
     load_controller(&f, &ctx(robot)).unwrap_err().to_string()
@@ -88,7 +75,7 @@ fn bad_lqr_files_name_the_key() {
 /// child: to LQR when V < ρ, back when V > 1.1ρ (wrap_diff of the difference).
 #[test]
 fn combined_from_toml_switches_two_way() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let f = dir.path().join("c.toml");
     let lqr = root().join("controllers/pendubot/lqr.toml");
     let text = format!(

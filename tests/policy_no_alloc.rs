@@ -6,12 +6,13 @@ mod common;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use common::models::{self, PENDUBOT_V1};
 use common::sb3_files::{linear, values};
 use dpbench::control::lqr::{LqrSpec, LqrWeights, UPRIGHT};
 use dpbench::control::policy::{sb3_actor_from_bytes, ActionMode, SacPolicySpec, Scaling};
 use dpbench::control::sac_lqr::{SacLqrSpec, REFERENCE_RHO_PENDUBOT};
 use dpbench::control::Controller;
-use dpbench::model::{ModelParams, Robot};
+use dpbench::model::Robot;
 use dpbench::State;
 
 struct Counting;
@@ -37,9 +38,7 @@ fn no_allocation_per_call() {
     t.extend(linear("actor.mu", 1, 48, &values(48, 5), &values(1, 6)));
     t.extend(linear("actor.log_std", 1, 48, &values(48, 7), &values(1, 8)));
     let actor = sb3_actor_from_bytes(&common::sb3_files::bytes(&t), "p.safetensors").unwrap();
-    let model =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/models/design_A.0_model_2.0_leaderboard.toml");
-    let params = ModelParams::load(&model).unwrap();
+    let params = models::load(PENDUBOT_V1);
     let policy = SacPolicySpec::new(actor, Robot::Pendubot, ActionMode::Sampled, Scaling::default()).unwrap();
     let w = LqrWeights::diagonal([1.92, 1.92, 0.3, 0.3], 0.82, 100.0, 0.0);
     let lqr = LqrSpec::design(&params, Robot::Pendubot, UPRIGHT, &w).unwrap();

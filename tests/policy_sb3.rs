@@ -1,5 +1,5 @@
 //! SB3 SAC policies from safetensors files: names, shapes, malformed files, a hand-computed tiny
-//! network, the `type = "sac"` controller, and the spec §6.2 test vectors on the reference's
+//! network, the `type = "sac"` controller (docs/controllers.md), and test vectors on the reference's
 //! policies (skipped with a message when `../shared/reference-data` is absent).
 
 mod common;
@@ -7,10 +7,13 @@ mod common;
 use std::f64::consts::PI;
 use std::path::Path;
 
-use common::sb3_files::{bytes, linear, reference_data, t, values, write, T};
+use common::models::v1_ctx;
+use common::reference::reference_data;
+use common::sb3_files::{bytes, linear, t, values, write, T};
+use common::tempdir;
+use dpbench::control::load_controller;
 use dpbench::control::policy::{load_sb3_actor, sb3_actor_from_bytes, SacActor};
-use dpbench::control::{load_controller, DesignContext};
-use dpbench::model::{ModelParams, Robot};
+use dpbench::model::Robot;
 use dpbench::{State, Torque};
 use safetensors::Dtype;
 
@@ -159,11 +162,6 @@ fn malformed_files_are_clear_errors() {
     fails(&[t("critic.qf0.0.weight", &[1], &[0.0])], &["no `actor.*` tensors"]);
 }
 
-fn pendubot_ctx() -> DesignContext {
-    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/models/design_A.0_model_2.0_leaderboard.toml");
-    DesignContext::new(ModelParams::load(&model).unwrap(), Robot::Pendubot)
-}
-
 /// A `type = "sac"` controller file next to a policy file, in a temp dir.
 fn sac_file(dir: &Path, policy: &[T], extra: &str) -> std::path::PathBuf {
     write(&dir.join("policy.safetensors"), policy);
@@ -179,13 +177,13 @@ fn tiny_state() -> State {
 
 #[test]
 fn sac_controller_deterministic_is_scaled_tanh_mu() {
-    let dir = tempfile::tempdir().unwrap();
-    let c = load_controller(&sac_file(dir.path(), &tiny_policy(), ""), &pendubot_ctx()).unwrap();
+    let dir = tempdir();
+    let c = load_controller(&sac_file(dir.path(), &tiny_policy(), ""), &v1_ctx(Robot::Pendubot)).unwrap();
     let u = c.spec.build(7).control(0.0, &tiny_state());
     let want = 5.0 * TINY_MU.tanh();
     assert!((u[0] - want).abs() < 1e-12 && u[1] == 0.0, "{u:?} vs {want}");
     // acrobot: the torque goes to joint 2; other scales
-    let mut ctx = pendubot_ctx();
+    let mut ctx = v1_ctx(Robot::Pendubot);
     ctx.robot = Robot::Acrobot;
     let c = load_controller(&sac_file(dir.path(), &tiny_policy(), "torque_scale = 2.0\nvelocity_scale = 25.0\n"), &ctx)
         .unwrap();
@@ -203,10 +201,12 @@ fn constant_policy(log_std: f64) -> Vec<T> {
 
 /// `z = atanh(u/5) − μ = σξ` of `n` sampled calls.
 fn sampled_noise(log_std: f64, seed: u64, n: usize) -> Vec<f64> {
-    let dir = tempfile::tempdir().unwrap();
-    let c =
-        load_controller(&sac_file(dir.path(), &constant_policy(log_std), "actions = \"sampled\"\n"), &pendubot_ctx())
-            .unwrap();
+    let dir = tempdir();
+    let c = load_controller(
+        &sac_file(dir.path(), &constant_policy(log_std), "actions = \"sampled\"\n"),
+        &v1_ctx(Robot::Pendubot),
+    )
+    .unwrap();
     let mut inst = c.spec.build(seed);
     (0..n).map(|_| (inst.control(0.0, &State::zeros())[0] / 5.0).atanh() - 0.3f32 as f64).collect()
 }
@@ -230,8 +230,8 @@ fn sampled_actions_are_seeded_and_use_the_clamped_sigma() {
 
 #[test]
 fn sac_toml_errors_name_the_file_and_key() {
-    let dir = tempfile::tempdir().unwrap();
-    let ctx = pendubot_ctx();
+    let dir = tempdir();
+    let ctx = v1_ctx(Robot::Pendubot);
     let err = |policy: &[T], extra: &str| {
         load_controller(&sac_file(dir.path(), policy, extra), &ctx).unwrap_err().to_string()
     };
@@ -255,7 +255,7 @@ fn sac_toml_errors_name_the_file_and_key() {
     assert!(e.contains("key `policy`") && e.contains("cannot read the policy"), "{e}");
 }
 
-/// Spec `controllers.md` §6.2 test vectors, computed there in double precision from the stored
+/// Test vectors of the reference's policies (the values below), computed in double precision from the stored
 /// float32 weights, as dpbench does. The tolerance is half a unit in the last printed digit (the
 /// table is rounded to 5–6 significant digits).
 #[test]
@@ -280,8 +280,8 @@ fn spec_6_2_vectors_on_the_reference_policies() {
     }
     // through the controller: the start state maps to [−1, −1, 0, 0]; the pendubot's torque is
     // 5·tanh(298.575) = 5 N·m
-    let ctx = pendubot_ctx();
-    let tmp = tempfile::tempdir().unwrap();
+    let ctx = v1_ctx(Robot::Pendubot);
+    let tmp = tempdir();
     let path = tmp.path().join("sac.toml");
     let policy = dir.join("pendubot_design_A.0_model_2.0_sac_policy.safetensors");
     std::fs::write(&path, format!("type = \"sac\"\npolicy = {:?}\n", policy.display().to_string())).unwrap();

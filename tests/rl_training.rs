@@ -2,11 +2,15 @@
 //! reproducibility for a seed, checkpoint/resume, errors).
 
 use std::path::Path;
-use std::process::Command;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+mod common;
+
+use common::dpbench_command as dpbench;
+use common::models::{self, PENDUBOT_V1};
+use common::{root, tempdir};
 use dpbench::rl::mlp::MlpCache;
 use dpbench::rl::replay::{Batch, ReplayBuffer};
 use dpbench::rl::sac::{Sac, SacConfig, ACT_DIM, OBS_DIM};
@@ -57,15 +61,10 @@ fn sac_learns_a_small_task() {
     assert!(after > -0.05, "SAC should learn a ≈ 0.6 o1 (mean reward {after})");
 }
 
-fn dpbench() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dpbench"))
-}
-
 /// A tiny pendubot training config (a few thousand steps).
 fn tiny_config(dir: &Path, total_steps: u64) -> std::path::PathBuf {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/controllers/pendubot/sac_lqr/train.toml"))
-        .unwrap();
-    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/models/design_A.0_model_2.0_leaderboard.toml");
+    let text = std::fs::read_to_string(root().join("controllers/pendubot/sac_lqr/train.toml")).unwrap();
+    let model = models::path(PENDUBOT_V1);
     let text = text
         .replace(
             "model = \"../../../scenarios/models/design_A.0_model_2.0_leaderboard.toml\"",
@@ -79,7 +78,7 @@ fn tiny_config(dir: &Path, total_steps: u64) -> std::path::PathBuf {
         .replace("t_final = 10.0", "t_final = 1.0")
         .replace(
             "controller = \"../sac_lqr.toml\"",
-            &format!("controller = {:?}", concat!(env!("CARGO_MANIFEST_DIR"), "/controllers/pendubot/sac_lqr.toml")),
+            &format!("controller = {:?}", root().join("controllers/pendubot/sac_lqr.toml")),
         );
     let path = dir.join("train.toml");
     std::fs::write(&path, text).unwrap();
@@ -88,7 +87,7 @@ fn tiny_config(dir: &Path, total_steps: u64) -> std::path::PathBuf {
 
 #[test]
 fn train_sac_writes_an_sb3_policy_and_resumes_bit_identically() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = tempdir();
     let cfg = tiny_config(tmp.path(), 3200);
     let full = tmp.path().join("full");
     let st =
@@ -167,7 +166,7 @@ fn train_sac_writes_an_sb3_policy_and_resumes_bit_identically() {
 
 #[test]
 fn bad_config_is_one_line_naming_file_and_key() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = tempdir();
     let cfg = tiny_config(tmp.path(), 1000);
     let text = std::fs::read_to_string(&cfg).unwrap();
     for (from, to, key) in [

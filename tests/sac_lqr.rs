@@ -1,4 +1,4 @@
-//! SAC+LQR (spec `controllers.md` §6.4): TOML keys and errors, the per-robot switching rules on
+//! SAC+LQR (docs/controllers.md, `type = "sac_lqr"`): TOML keys and errors, the per-robot switching rules on
 //! synthetic policies, and parity with the reference on its own policies (nominal v1 runs;
 //! skipped with a message when `../shared/reference-data` is absent).
 
@@ -7,30 +7,21 @@ mod common;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
-use common::sb3_files::{linear, reference_data, write, T};
+use common::models::{self, v1 as model, v1_ctx as ctx, PENDUBOT_V1};
+use common::reference::reference_data;
+use common::sb3_files::{linear, write, T};
+use common::{dpbench_command, tempdir};
 use dpbench::control::sac_lqr::{
     read_sac_lqr, SacLqrSpec, REFERENCE_RHO_ACROBOT, REFERENCE_RHO_PENDUBOT, REFERENCE_RHO_SOURCE,
 };
-use dpbench::control::{load_controller, Combined, Controller, DesignContext};
-use dpbench::model::{ModelParams, Robot};
+use dpbench::control::{load_controller, Combined, Controller};
+use dpbench::model::Robot;
 use dpbench::sim::success::{in_goal, swingup_success, swingup_time, SuccessTest};
 use dpbench::sim::{simulate, SimConfig, System, Trace};
 use dpbench::toml_reader::{read_table, TableReader};
 use dpbench::{State, Torque};
 
-fn model(robot: Robot) -> ModelParams {
-    let name = match robot {
-        Robot::Pendubot => "design_A.0_model_2.0_leaderboard.toml",
-        Robot::Acrobot => "design_C.0_model_3.0_leaderboard.toml",
-    };
-    ModelParams::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/models").join(name)).unwrap()
-}
-
-fn ctx(robot: Robot) -> DesignContext {
-    DesignContext::new(model(robot), robot)
-}
-
-/// The reference's LQR stage of each robot (spec §2.4).
+/// The reference's LQR stage of each robot (the values below).
 fn lqr_table(robot: Robot) -> &'static str {
     match robot {
         Robot::Pendubot => "[lqr]\nQ = [1.92, 1.92, 0.3, 0.3]\nR = 0.82\ncost_to_go_cut = 100.0\nfailure_value = 0.0\n",
@@ -64,7 +55,7 @@ fn read_spec(path: &Path, robot: Robot) -> Result<SacLqrSpec, String> {
 }
 
 fn synthetic(robot: Robot, body: &str) -> (tempfile::TempDir, Result<SacLqrSpec, String>) {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let policy = dir.path().join("policy.safetensors");
     write(&policy, &constant_policy());
     let path = sac_lqr_file(dir.path(), &policy, body);
@@ -84,7 +75,7 @@ fn rho_defaults_to_the_reference_and_records_its_source() {
         assert_eq!((spec.rho, spec.rho_source.as_str()), (0.3, "dpbench roa --seed 1"));
     }
     // the whole file through the loader
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let policy = dir.path().join("p.safetensors");
     write(&policy, &constant_policy());
     let path = sac_lqr_file(dir.path(), &policy, lqr_table(Robot::Pendubot));
@@ -195,7 +186,7 @@ fn reference_run(dir: &Path, robot: Robot, actions: &str, seed: u64) -> Run {
         Robot::Pendubot => dir.join("pendubot_design_A.0_model_2.0_sac_policy.safetensors"),
         Robot::Acrobot => dir.join("acrobot_design_C.0_model_3.0_sac_policy.safetensors"),
     };
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = tempdir();
     let path = sac_lqr_file(tmp.path(), &policy, &format!("actions = \"{actions}\"\n{}", lqr_table(robot)));
     let spec = read_spec(&path, robot).unwrap();
     let params = model(robot);
@@ -219,7 +210,7 @@ fn reference_run(dir: &Path, robot: Robot, actions: &str, seed: u64) -> Run {
     }
 }
 
-/// Leaderboard v1 metrics (benchmark-and-scores.md §4.2) on rows 0..N−1 of the applied torque:
+/// Leaderboard v1 metrics (the `runs.parquet` columns of docs/formats.md) on rows 0..N−1 of the applied torque:
 /// energy, integrated torque, torque cost, torque smoothness, velocity cost.
 fn metrics(trace: &Trace) -> [f64; 5] {
     let n = trace.steps();
@@ -240,8 +231,8 @@ fn metrics(trace: &Trace) -> [f64; 5] {
     m
 }
 
-/// Pendubot: the seed paper (and the reference's June-2023 simulation leaderboard entry, spec
-/// §7) report success, swing-up 0.65 s, energy 9.4 J, integrated torque 2.21, torque cost 8.58,
+/// Pendubot: the seed paper (and the reference's June-2023 simulation leaderboard entry)
+/// report success, swing-up 0.65 s, energy 9.4 J, integrated torque 2.21, torque cost 8.58,
 /// smoothness 0.172, velocity cost 44.98 — from the reference's sampled actions, unseeded.
 /// dpbench reproduces them with the same policy: swing-up time to ±0.02 s (10 steps), the
 /// energy-like metrics to ±5 % (the spread over action-noise seeds is ~2 %); smoothness only in
@@ -269,7 +260,7 @@ fn pendubot_reference_policy_swings_up_and_balances() {
 }
 
 /// Acrobot: the seed paper reports success and a 2.06 s swing-up, but with an earlier policy —
-/// the reference's leaderboard archive was fine-tuned from it in November 2023 (spec §6.3, §6.6),
+/// the reference's leaderboard archive was fine-tuned from it in November 2023,
 /// after the paper. With the archived policy dpbench swings up in ~1.81 s; the test asserts
 /// success, balance in LQR to the end, a single (one-way) hand-over before the swing-up time,
 /// and a swing-up time within 1.5–2.5 s (the paper's 2.06 s ± 0.45 s).
@@ -292,7 +283,7 @@ fn acrobot_reference_policy_swings_up_and_balances() {
 /// output for another S is refused.
 #[test]
 fn rho_from_a_dpbench_roa_file() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let lqr_file = dir.path().join("lqr.toml");
     std::fs::write(
         &lqr_file,
@@ -342,12 +333,12 @@ fn rho_from_a_dpbench_roa_file() {
 #[test]
 fn simulate_cli_runs_a_sac_lqr_file() {
     let Some(dir) = reference_data("simulate_cli_runs_a_sac_lqr_file") else { return };
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = tempdir();
     let policy = dir.join("pendubot_design_A.0_model_2.0_sac_policy.safetensors");
     let body = format!("robots = [\"pendubot\"]\nactions = \"sampled\"\n{}", lqr_table(Robot::Pendubot));
     let file = sac_lqr_file(tmp.path(), &policy, &body);
-    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/models/design_A.0_model_2.0_leaderboard.toml");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dpbench"))
+    let model = models::path(PENDUBOT_V1);
+    let out = dpbench_command()
         .args(["simulate", "--robot", "pendubot", "--seed", "5", "--model"])
         .arg(&model)
         .arg("--controller")

@@ -3,16 +3,17 @@
 //! success test holds and the final state is still in the v1 goal box — and their provenance
 //! records a training of at most 60 minutes.
 
-use std::path::Path;
+mod common;
 
+use common::{models, root};
 use dpbench::control::{load_controller, DesignContext};
-use dpbench::model::{ModelParams, Robot};
+use dpbench::model::Robot;
 use dpbench::sim::success::{in_goal, swingup_time, SuccessTest};
 use dpbench::sim::{simulate, SimConfig, System, Trace};
 
 fn check(robot: Robot, model: &str) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let params = ModelParams::load(&root.join("scenarios/models").join(model)).unwrap();
+    let root = root();
+    let params = models::load(model);
     let ctx = DesignContext::new(params, robot);
     let loaded = load_controller(&root.join(format!("controllers/{robot}/sac_lqr.toml")), &ctx).unwrap();
     let system = System::for_robot(params, robot);
@@ -39,10 +40,10 @@ fn check(robot: Robot, model: &str) {
 
 #[test]
 fn shipped_pendubot_policy_swings_up_under_sac_lqr() {
-    check(Robot::Pendubot, "design_A.0_model_2.0_leaderboard.toml");
+    check(Robot::Pendubot, models::PENDUBOT_V1);
 }
 
 #[test]
 fn shipped_acrobot_policy_swings_up_under_sac_lqr() {
-    check(Robot::Acrobot, "design_C.0_model_3.0_leaderboard.toml");
+    check(Robot::Acrobot, models::ACROBOT_V1);
 }

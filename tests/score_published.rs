@@ -1,6 +1,9 @@
 //! End-to-end scoring of hand-built run tables against published leaderboard rows
-//! (`benchmark-and-scores.md` §3, §6.3): run table → `score_runs` → `leaderboard.md`.
+//! (the scoring rules of docs/scores.md): run table → `score_runs` → `leaderboard.md`.
 
+mod common;
+
+use common::runs::run_row;
 use dpbench::report::{leaderboard_markdown, ControllerInfos};
 use dpbench::score::{nominal_runs, runs_dataframe, score_runs, Metrics, RunRow, ScoreTable, Weights};
 
@@ -26,19 +29,13 @@ struct Table {
 impl Table {
     fn push(&mut self, criterion: &str, parameter: &str, value_index: u32, repetition: u32, success: bool) {
         self.rows.push(RunRow {
-            scenario: "published".into(),
-            version: self.version.into(),
-            robot: "acrobot".into(),
-            controller: "tvlqr".into(),
             criterion: criterion.into(),
             parameter: parameter.into(),
             value: if criterion == "perturbation" { f64::NAN } else { value_index as f64 },
             value_index,
             repetition,
-            seed: 0,
             success,
-            metrics: metrics(true),
-            failure_reason: None,
+            ..run_row("published", self.version, "acrobot", "tvlqr", metrics(true))
         });
     }
 

@@ -1,16 +1,15 @@
-//! Each simulator imperfection in isolation (spec `plant-and-simulator.md` §4.3, §7.6).
+//! Each simulator imperfection in isolation (docs/simulator.md, "One step, in the reference's order").
 
+mod common;
+
+use common::models::{self, PENDUBOT_V1};
 use dpbench::control::{Controller, ControllerSpec};
-use dpbench::model::{ModelParams, Robot};
+use dpbench::model::Robot;
 use dpbench::sim::{simulate, DelayMode, Perturbation, SimConfig, System, Trace};
 use dpbench::{State, Torque};
 
 fn pendubot() -> System {
-    let p = ModelParams::load(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/models/design_A.0_model_2.0_leaderboard.toml"
-    )))
-    .unwrap();
+    let p = models::load(PENDUBOT_V1);
     System::for_robot(p, Robot::Pendubot)
 }
 

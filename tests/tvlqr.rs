@@ -4,8 +4,13 @@
 //! gains and swing up too.
 
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
+mod common;
+
+use common::models::{v1 as v1_model, v2 as v2_model};
+use common::reference::reference_file;
+use common::{root, tempdir};
 use dpbench::control::tvlqr::{riccati_gains, TvlqrWeights};
 use dpbench::control::{load_controller, DesignContext, ErrorWrap, LqrSpec, LqrWeights, Trajectory};
 use dpbench::model::{ModelParams, Plant, Robot};
@@ -13,25 +18,6 @@ use dpbench::sim::success::SuccessTest;
 use dpbench::sim::{simulate, Integrator, SimConfig, System, Trace};
 use dpbench::State;
 use nalgebra::{Matrix2, Matrix4};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn model(name: &str) -> ModelParams {
-    ModelParams::load(&root().join("scenarios/models").join(name)).unwrap()
-}
-
-fn v1_model(robot: Robot) -> ModelParams {
-    match robot {
-        Robot::Acrobot => model("design_C.0_model_3.0_leaderboard.toml"),
-        Robot::Pendubot => model("design_A.0_model_2.0_leaderboard.toml"),
-    }
-}
-
-fn v2_model() -> ModelParams {
-    model("design_C.1_model_1.0_leaderboard.toml")
-}
 
 /// A leaderboard run (RK4, 2 ms, 10 s, from hanging down) of a controller file.
 fn run(file: &Path, params: ModelParams, robot: Robot) -> Trace {
@@ -91,16 +77,6 @@ fn shipped_trajectories_respect_limits_and_dynamics() {
     }
 }
 
-fn reference_data(name: &str) -> Option<PathBuf> {
-    let p = root().join("../shared/reference-data").join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("SKIPPED: {} not found (reference data absent)", p.display());
-        None
-    }
-}
-
 fn diag(v: [f64; 4]) -> Matrix4<f64> {
     Matrix4::from_diagonal(&State::from(v))
 }
@@ -111,7 +87,7 @@ fn printed(s: &str) -> (f64, f64) {
     (s.parse().unwrap(), 0.5 * 10f64.powi(-decimals))
 }
 
-/// Spec §5.2: the reference's raw TVLQR gains (an independent computation with central-difference
+/// The reference's raw TVLQR gains (an independent computation with central-difference
 /// Jacobians, printed to 3–4 significant digits): equal to half a unit of the last printed digit
 /// plus 1e-5 relative (the difference between its finite-difference and our analytic Jacobians).
 #[test]
@@ -122,7 +98,7 @@ fn reference_trajectories_give_the_reference_gains() {
         let (w, tol) = printed(want);
         (got - w).abs() <= tol + 1e-5 * w.abs()
     };
-    if let Some(p) = reference_data("pendubot_design_A.0_model_2.1_ilqr_1_trajectory.csv") {
+    if let Some(p) = reference_file("pendubot_design_A.0_model_2.1_ilqr_1_trajectory.csv") {
         let params = v1_model(Robot::Pendubot);
         let lqr = LqrSpec::design(
             &params,
@@ -146,7 +122,7 @@ fn reference_trajectories_give_the_reference_gains() {
         }
         assert_eq!(k[5998], nalgebra::Matrix2x4::zeros());
     }
-    if let Some(p) = reference_data("acrobot_design_C.0_model_3.1_ilqr_2_trajectory.csv") {
+    if let Some(p) = reference_file("acrobot_design_C.0_model_3.1_ilqr_2_trajectory.csv") {
         let params = v1_model(Robot::Acrobot);
         let traj = Trajectory::load(&p).unwrap();
         let k = riccati_gains(&Plant::for_robot(params, Robot::Acrobot), &traj, &TvlqrWeights { q, r, qf: q * 100.0 })
@@ -163,10 +139,10 @@ fn reference_trajectories_give_the_reference_gains() {
     }
 }
 
-/// The reference's leaderboard configurations (spec §5.5) on the reference's trajectories swing up.
+/// The reference's leaderboard configurations (docs/controllers.md, `type = "tvlqr"`) on the reference's trajectories swing up.
 #[test]
 fn reference_trajectories_swing_up() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let cases = [
         (
             Robot::Pendubot,
@@ -176,7 +152,7 @@ fn reference_trajectories_swing_up() {
         (Robot::Acrobot, "acrobot_design_C.0_model_3.1_ilqr_2_trajectory.csv", "Qf = [64.0, 56.0, 13.0, 3.7]\n"),
     ];
     for (robot, name, tail) in cases {
-        let Some(p) = reference_data(name) else { continue };
+        let Some(p) = reference_file(name) else { continue };
         let file = dir.path().join(format!("{robot}.toml"));
         let text = format!(
             "type = \"tvlqr\"\ntrajectory = {:?}\nQ = [0.64, 0.56, 0.13, 0.037]\nR = 0.82\n{tail}",
@@ -191,7 +167,7 @@ fn reference_trajectories_swing_up() {
 
 #[test]
 fn bad_tvlqr_files_name_the_key() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let ctx = DesignContext::new(v1_model(Robot::Pendubot), Robot::Pendubot);
     let err = |text: &str| {
         let f = dir.path().join("c.toml");

@@ -57,14 +57,3 @@ pub fn bytes(tensors: &[T]) -> Vec<u8> {
 pub fn write(path: &Path, tensors: &[T]) {
     std::fs::write(path, bytes(tensors)).unwrap();
 }
-
-/// The reference-data folder next to the crate, or `None` with a visible skip message.
-pub fn reference_data(test: &str) -> Option<std::path::PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference-data");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!("SKIPPED {test}: {} not found (the reference's policies live there)", dir.display());
-        None
-    }
-}
