@@ -20,10 +20,9 @@ fn svgs(dir: &Path) -> Vec<String> {
 #[test]
 fn smoke_run_writes_leaderboard_and_plots_and_score_rewrites_them() {
     // the smoke scenario takes every submission, the Python example among them
-    common::python::python3_or_note(
-        "smoke_run_writes_leaderboard_and_plots_and_score_rewrites_them",
-        "the smoke scenario's python_lqr runs fail instead of running",
-    );
+    if !common::python::python3_or_skip("smoke_run_writes_leaderboard_and_plots_and_score_rewrites_them") {
+        return;
+    }
     let dir = tempdir();
     let out = dir.path().join("smoke");
     let o = dpbench(&["run", "scenarios/smoke.toml", "--out", out.to_str().unwrap()]);

@@ -29,14 +29,3 @@ pub fn python3_or_skip(test: &str) -> bool {
     eprintln!("skipped: {test}: python3 is not on PATH");
     false
 }
-
-/// For a test that still runs without Python but then checks less (`consequence`: what happens
-/// instead, e.g. the Python submission's runs fail): with `python3` missing, a panic under CI,
-/// elsewhere a `note: …` line on stderr.
-pub fn python3_or_note(test: &str, consequence: &str) {
-    if python3_runs() {
-        return;
-    }
-    assert!(!in_ci(), "{test}: python3 is not on PATH and CI is set ({consequence})");
-    eprintln!("note: {test}: python3 is not on PATH; {consequence}");
-}
