@@ -10,6 +10,7 @@ pub mod csv_input;
 pub mod model;
 pub mod report;
 pub mod rl;
+pub mod schema;
 pub mod score;
 pub mod seed;
 pub mod sim;

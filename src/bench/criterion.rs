@@ -1,46 +1,9 @@
-//! The robustness criteria, one type each behind one expansion interface.
+//! The robustness criteria, one type each behind one expansion interface (their keys, labels and
+//! pooling rules are [`crate::schema::CriterionKind`]'s).
 
 use super::Grid;
+pub use crate::schema::CriterionKind;
 use crate::sim::{DelayMode, Imperfections};
-
-/// Criterion keys: the reference's score keys, plus `nominal` for the ideal run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum CriterionKind {
-    Nominal,
-    Model,
-    MeasurementNoise,
-    UNoise,
-    UResponsiveness,
-    Delay,
-    Perturbation,
-}
-
-impl CriterionKind {
-    pub const ROBUSTNESS: [CriterionKind; 6] = [
-        CriterionKind::Model,
-        CriterionKind::MeasurementNoise,
-        CriterionKind::UNoise,
-        CriterionKind::UResponsiveness,
-        CriterionKind::Delay,
-        CriterionKind::Perturbation,
-    ];
-
-    pub fn key(self) -> &'static str {
-        match self {
-            CriterionKind::Nominal => "nominal",
-            CriterionKind::Model => "model",
-            CriterionKind::MeasurementNoise => "measurement_noise",
-            CriterionKind::UNoise => "u_noise",
-            CriterionKind::UResponsiveness => "u_responsiveness",
-            CriterionKind::Delay => "delay",
-            CriterionKind::Perturbation => "perturbation",
-        }
-    }
-
-    pub fn from_key(key: &str) -> Option<Self> {
-        [CriterionKind::Nominal].into_iter().chain(Self::ROBUSTNESS).find(|c| c.key() == key)
-    }
-}
 
 /// Which measured components get noise.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,4 +1,4 @@
-//! Expansion of a scenario into runs (`benchmark-and-scores.md` §1.5–1.6).
+//! Expansion of a scenario into runs (`docs/formats.md`, scenarios and criteria).
 
 use std::sync::Arc;
 
@@ -47,7 +47,7 @@ pub fn expand(s: &Scenario) -> Vec<RunSpec> {
         let robot = entry.robot.name();
         // the per-robot cases, shared by every controller of the robot
         let mut cases: Vec<(CriterionKind, Option<usize>, Arc<str>, f64, usize, usize)> = Vec::new();
-        cases.push((CriterionKind::Nominal, None, "nominal".into(), f64::NAN, 0, 0));
+        cases.push((CriterionKind::Nominal, None, CriterionKind::Nominal.key().into(), f64::NAN, 0, 0));
         for (ci, c) in s.criteria.iter().enumerate() {
             let kind = c.kind();
             let key: Arc<str> = kind.key().into();

@@ -62,7 +62,7 @@ impl Scenario {
         let dir = path.parent().unwrap_or(Path::new("."));
         let mut r = TableReader::new(file.clone(), &table);
         let version_key = r.str("version")?;
-        let version = ScoreVersion::parse(version_key).map_err(|e| r.error("version", e))?;
+        let version = ScoreVersion::parse(version_key).map_err(|e| r.error("version", e.to_string()))?;
         let seed = r.opt_u64("seed")?.ok_or_else(|| r.error("seed", "missing (expected a non-negative integer)"))?;
         let repetitions = r.opt_u64("repetitions")?.unwrap_or(10) as usize;
         if repetitions == 0 {
@@ -169,7 +169,8 @@ fn read_criteria(mut c: TableReader<'_>, default_reps: usize) -> Result<Vec<Crit
     let keys: Vec<String> = c.table().keys().cloned().collect();
     for key in &keys {
         if CriterionKind::from_key(key).is_none_or(|k| k == CriterionKind::Nominal) {
-            return Err(c.error(key, "unknown criterion; expected model, measurement_noise, u_noise, u_responsiveness, delay or perturbation"));
+            let expected = crate::schema::one_of(&CriterionKind::robustness_keys());
+            return Err(c.error(key, format!("unknown criterion; expected {expected}")));
         }
     }
     for kind in CriterionKind::ROBUSTNESS {
@@ -256,7 +257,7 @@ fn read_weights(w: TableReader<'_>, base: Weights) -> Result<Weights, KeyError> 
         };
         pairs.push((key.as_str(), v));
     }
-    base.with_robustness(pairs).map_err(|e| w.error("", e))
+    base.with_robustness(pairs).map_err(|e| w.error("", e.to_string()))
 }
 
 fn read_robots(

@@ -4,15 +4,18 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use polars::prelude::DataFrame;
 
 use super::labels::{criterion_short, robot_title};
 use super::svg::{criterion_color, font, legend, legend_width, render, text_width, Mark};
-use super::write_atomic;
+use super::leaderboard::bar_chart_file;
+use super::{write_file, ReportError};
+use crate::schema::ROBUSTNESS;
 use crate::score::{ScoreTable, CRITERIA};
+
+type Result<T> = std::result::Result<T, ReportError>;
 
 const BAR_PX: u32 = 14;
 
@@ -20,7 +23,7 @@ const BAR_PX: u32 = 14;
 fn ranked_controllers<'a>(scores: &'a ScoreTable, robot: &str) -> Vec<&'a str> {
     let mut c = scores.controllers(robot);
     c.sort_by(|a, b| {
-        let (x, y) = (scores.get(robot, a, "robustness"), scores.get(robot, b, "robustness"));
+        let (x, y) = (scores.get(robot, a, ROBUSTNESS.key), scores.get(robot, b, ROBUSTNESS.key));
         y.unwrap_or(f64::NEG_INFINITY).total_cmp(&x.unwrap_or(f64::NEG_INFINITY)).then(a.cmp(b))
     });
     c
@@ -36,12 +39,12 @@ pub fn robustness_bar_chart_svg(scores: &ScoreTable, robot: &str) -> Result<Opti
         return Ok(None);
     }
     let mut bars: Vec<&str> = criteria.clone();
-    bars.push("robustness");
+    bars.push(ROBUSTNESS.key);
     let entries: Vec<(String, RGBColor, Mark)> = bars
         .iter()
         .map(|b| {
             (
-                if *b == "robustness" { "overall".to_string() } else { criterion_short(b).to_string() },
+                if *b == ROBUSTNESS.key { ROBUSTNESS.short.to_string() } else { criterion_short(b).to_string() },
                 criterion_color(b),
                 Mark::Box,
             )
@@ -79,7 +82,7 @@ pub fn robustness_bar_chart_svg(scores: &ScoreTable, robot: &str) -> Result<Opti
                 let color = criterion_color(b);
                 chart
                     .draw_series(std::iter::once(Rectangle::new([(x0, 0.0), (x0 + slot * 0.92, v)], color.filled())))?;
-                if *b == "robustness" {
+                if *b == ROBUSTNESS.key {
                     let (px, py) = chart.backend_coord(&(x0 + slot * 0.46, v));
                     let style = TextStyle::from(font(11.0)).pos(Pos::new(HPos::Center, VPos::Bottom));
                     left.draw(&Text::new(format!("{v:.2}"), (px, py - 2), style))?;
@@ -101,8 +104,8 @@ pub fn write_robustness_bar_charts(dir: &Path, scores: &DataFrame) -> Result<Vec
     let mut written = Vec::new();
     for robot in table.scores.keys() {
         if let Some(svg) = robustness_bar_chart_svg(&table, robot)? {
-            let path = dir.join(format!("robustness_{robot}.svg"));
-            write_atomic(&path, svg.as_bytes())?;
+            let path = dir.join(bar_chart_file(robot));
+            write_file(&path, svg.as_bytes())?;
             written.push(path);
         }
     }

@@ -8,11 +8,13 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::{anyhow, bail, Context, Result};
 use polars::prelude::DataFrame;
 
-use super::write_atomic;
-use crate::score::{ScoreTable, SCORE_KEYS};
+use super::{write_file, ReportError};
+use crate::schema::SCORE_KEYS;
+use crate::score::ScoreTable;
+
+type Result<T> = std::result::Result<T, ReportError>;
 
 /// The header of a baseline file.
 pub const BASELINE_HEADER: [&str; 4] = ["robot", "controller", "score", "value"];
@@ -29,43 +31,47 @@ pub struct BaselineRow {
 /// Read a baseline CSV. Errors name the file, the line and the column: a wrong header, an unknown
 /// score key, a value that is not a finite number, a duplicate row, or no rows at all.
 pub fn read_baseline(path: &Path) -> Result<Vec<BaselineRow>> {
-    let file = std::fs::File::open(path).with_context(|| format!("{}: could not open the baseline", path.display()))?;
+    let p = path.display().to_string();
+    let file = std::fs::File::open(path).map_err(|source| ReportError::OpenBaseline { path: p.clone(), source })?;
     let mut reader = csv::ReaderBuilder::new().has_headers(true).from_reader(file);
-    let p = path.display();
-    let header = reader.headers().map_err(|e| anyhow!("{p}: {e}"))?.clone();
+    let bad = |problem: String| ReportError::Baseline { path: p.clone(), problem };
+    let header = reader.headers().map_err(|e| bad(e.to_string()))?.clone();
     if header.iter().collect::<Vec<_>>() != BASELINE_HEADER {
-        bail!(
-            "{p}: line 1: header is `{}`; expected `{}`",
+        return Err(bad(format!(
+            "line 1: header is `{}`; expected `{}`",
             header.iter().collect::<Vec<_>>().join(","),
             BASELINE_HEADER.join(",")
-        );
+        )));
     }
     let mut rows: Vec<BaselineRow> = Vec::new();
     for (i, record) in reader.records().enumerate() {
         let line = i + 2;
-        let record = record.map_err(|e| anyhow!("{p}: line {line}: {e}"))?;
+        let record = record.map_err(|e| bad(format!("line {line}: {e}")))?;
         let field = |k: usize| record.get(k).unwrap_or("").trim().to_string();
         let (robot, controller, score, value) = (field(0), field(1), field(2), field(3));
         if robot.is_empty() || controller.is_empty() {
-            bail!("{p}: line {line}: columns `robot` and `controller` must not be empty");
+            return Err(bad(format!("line {line}: columns `robot` and `controller` must not be empty")));
         }
         if !SCORE_KEYS.contains(&score.as_str()) {
-            bail!(
-                "{p}: line {line}: column `score`: unknown score `{score}`; expected one of {}",
+            return Err(bad(format!(
+                "line {line}: column `score`: unknown score `{score}`; expected one of {}",
                 SCORE_KEYS.join(", ")
-            );
+            )));
         }
         let value: f64 = match value.parse::<f64>() {
             Ok(v) if v.is_finite() => v,
-            _ => bail!("{p}: line {line}: column `value`: `{value}` is not a finite number"),
+            _ => return Err(bad(format!("line {line}: column `value`: `{value}` is not a finite number"))),
         };
         if rows.iter().any(|r| (&r.robot, &r.controller, &r.score) == (&robot, &controller, &score)) {
-            bail!("{p}: line {line}: `{robot},{controller},{score}` appears twice");
+            return Err(bad(format!("line {line}: `{robot},{controller},{score}` appears twice")));
         }
         rows.push(BaselineRow { robot, controller, score, value });
     }
     if rows.is_empty() {
-        bail!("{p}: the baseline has no rows; expected at least one `robot,controller,score,value` line");
+        return Err(bad(format!(
+            "the baseline has no rows; expected at least one `{}` line",
+            BASELINE_HEADER.join(",")
+        )));
     }
     Ok(rows)
 }
@@ -97,7 +103,7 @@ pub fn write_baseline(path: &Path, scores: &DataFrame) -> Result<()> {
     for r in baseline_rows(&table) {
         writeln!(text, "{},{},{},{:?}", r.robot, r.controller, r.score, r.value)?;
     }
-    write_atomic(path, text.as_bytes())
+    write_file(path, text.as_bytes())
 }
 
 /// How one score compares with its baseline.
@@ -155,7 +161,7 @@ impl Difference {
 /// and ≥ 0.
 pub fn compare_with_baseline(baseline: &[BaselineRow], scores: &DataFrame, tolerance: f64) -> Result<Vec<Difference>> {
     if !(tolerance.is_finite() && tolerance >= 0.0) {
-        bail!("tolerance is {tolerance}; expected a finite number ≥ 0");
+        return Err(ReportError::Tolerance(tolerance));
     }
     let table = ScoreTable::from_frame(scores)?;
     let mut out = Vec::new();

@@ -16,14 +16,17 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Result};
 use plotters::prelude::*;
 use polars::prelude::*;
 
 use super::labels::{criterion_axis, criterion_title, robot_title};
 use super::svg::{font, legend, legend_width, render, series_color, Area, Mark};
-use super::write_atomic;
+use super::leaderboard::criterion_plot_file;
+use super::{write_file, ReportError};
+use crate::schema::{run, CriterionKind, KEY_COLUMNS};
 use crate::score::{check_runs, CRITERIA};
+
+type Result<T> = std::result::Result<T, ReportError>;
 
 /// One controller's points `(value, success fraction, repetitions)` for one parameter.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,26 +39,27 @@ pub struct Curve {
 /// `(parameter, curves)`, controllers sorted by name within each.
 pub fn criterion_curves(runs: &DataFrame, robot: &str, criterion: &str) -> Result<Vec<(String, Vec<Curve>)>> {
     check_runs(runs)?;
-    let selected = runs.clone().lazy().filter(col("robot").eq(lit(robot)).and(col("criterion").eq(lit(criterion))));
-    let order = selected.clone().select([col("parameter")]).collect()?;
+    let selected =
+        runs.clone().lazy().filter(col(run::ROBOT).eq(lit(robot)).and(col(run::CRITERION).eq(lit(criterion))));
+    let order = selected.clone().select([col(run::PARAMETER)]).collect()?;
     let mut parameters: Vec<String> = Vec::new();
-    for p in order.column("parameter")?.str()?.iter().flatten() {
+    for p in order.column(run::PARAMETER)?.str()?.iter().flatten() {
         if !parameters.iter().any(|q| q == p) {
             parameters.push(p.to_string());
         }
     }
     let levels = selected
-        .group_by([col("controller"), col("parameter"), col("value_index")])
+        .group_by([col(run::CONTROLLER), col(run::PARAMETER), col(run::VALUE_INDEX)])
         .agg([
-            col("value").first().alias("value"),
-            col("success").cast(DataType::Float64).mean().alias("fraction"),
+            col(run::VALUE).first().alias(run::VALUE),
+            col(run::SUCCESS).cast(DataType::Float64).mean().alias("fraction"),
             len().alias("n"),
         ])
-        .sort(["controller", "parameter", "value_index"], SortMultipleOptions::default())
+        .sort([run::CONTROLLER, run::PARAMETER, run::VALUE_INDEX], SortMultipleOptions::default())
         .collect()?;
-    let controller = levels.column("controller")?.str()?;
-    let parameter = levels.column("parameter")?.str()?;
-    let value = levels.column("value")?.f64()?;
+    let controller = levels.column(run::CONTROLLER)?.str()?;
+    let parameter = levels.column(run::PARAMETER)?.str()?;
+    let value = levels.column(run::VALUE)?.f64()?;
     let fraction = levels.column("fraction")?.f64()?;
     let n = levels.column("n")?.cast(&DataType::UInt32)?;
     let n = n.u32()?;
@@ -64,7 +68,12 @@ pub fn criterion_curves(runs: &DataFrame, robot: &str, criterion: &str) -> Resul
         let (k, p) = (controller.get(i).unwrap_or_default(), parameter.get(i).unwrap_or_default());
         let v = value.get(i).unwrap_or(f64::NAN);
         if !v.is_finite() {
-            bail!("runs table: robot `{robot}`, criterion `{criterion}`, parameter `{p}`: column `value` is {v}; expected a finite number");
+            return Err(ReportError::NonFiniteValue {
+                robot: robot.to_string(),
+                criterion: criterion.to_string(),
+                parameter: p.to_string(),
+                value: v,
+            });
         }
         let curves = &mut out.iter_mut().find(|(q, _)| q == p).expect("parameters come from the same rows").1;
         if curves.last().is_none_or(|c| c.controller != k) {
@@ -149,8 +158,9 @@ fn draw_panel(area: &Area, panel: &Panel) -> Result<()> {
     Ok(())
 }
 
-/// The figure of one robot and criterion as SVG text; `None` for `perturbation` and for
-/// criteria without runs. `colors` lists the robot's controllers in colour order.
+/// The figure of one robot and criterion as SVG text; `None` for criteria without a value axis
+/// (`perturbation`) and for criteria without runs. `colors` lists the robot's controllers in
+/// colour order.
 pub fn criterion_plot_svg(
     runs: &DataFrame,
     robot: &str,
@@ -158,7 +168,7 @@ pub fn criterion_plot_svg(
     caption: &str,
     colors: &[String],
 ) -> Result<Option<String>> {
-    if criterion == "perturbation" {
+    if CriterionKind::robustness(criterion).is_some_and(|c| !c.def().plotted) {
         return Ok(None);
     }
     let panels = criterion_curves(runs, robot, criterion)?;
@@ -181,7 +191,7 @@ pub fn criterion_plot_svg(
     let legend_px = legend_width(Some("controller"), entries.iter().map(|e| e.0.clone()));
     let y_desc =
         if max_reps > 1 { format!("success fraction ({max_reps} repetitions)") } else { "success".to_string() };
-    let model = criterion == "model";
+    let model = criterion == CriterionKind::Model.key();
     let cols = if model && panels.len() > 1 { 2 } else { 1 };
     let rows = panels.len().div_ceil(cols);
     let (panel_w, panel_h) = if model { (400, 200) } else { (640, 400) };
@@ -216,14 +226,14 @@ pub fn write_criterion_plots(dir: &Path, runs: &DataFrame) -> Result<Vec<PathBuf
     let keys = runs
         .clone()
         .lazy()
-        .select([col("scenario"), col("version"), col("robot"), col("controller"), col("criterion")])
+        .select(KEY_COLUMNS.iter().chain(&[run::CRITERION]).map(|c| col(*c)).collect::<Vec<_>>())
         .unique(None, UniqueKeepStrategy::Any)
         .collect()?;
     let get = |name: &str| -> Result<Vec<String>> {
         Ok(keys.column(name)?.str()?.iter().map(|v| v.unwrap_or_default().to_string()).collect())
     };
     let (scenario, version, robot, controller, criterion) =
-        (get("scenario")?, get("version")?, get("robot")?, get("controller")?, get("criterion")?);
+        (get(run::SCENARIO)?, get(run::VERSION)?, get(run::ROBOT)?, get(run::CONTROLLER)?, get(run::CRITERION)?);
     let mut robots = robot.clone();
     robots.sort();
     robots.dedup();
@@ -243,8 +253,8 @@ pub fn write_criterion_plots(dir: &Path, runs: &DataFrame) -> Result<Vec<PathBuf
             }
             let caption = format!("{} — {}, {label}", robot_title(r), criterion_title(c));
             if let Some(svg) = criterion_plot_svg(runs, r, c, &caption, &colors)? {
-                let path = dir.join(format!("criterion_{r}_{c}.svg"));
-                write_atomic(&path, svg.as_bytes())?;
+                let path = dir.join(criterion_plot_file(r, c));
+                write_file(&path, svg.as_bytes())?;
                 written.push(path);
             }
         }

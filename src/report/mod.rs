@@ -1,11 +1,13 @@
-//! Output files: atomic writing, trace files (CSV, Parquet), the leaderboard, SVG plots, baselines.
+//! Output files: atomic writing, trace files (CSV, Parquet), the leaderboard (a typed model and
+//! its renderers), SVG plots, baselines.
 
 mod atomic;
 mod bar_chart;
 mod baseline;
 mod criterion_plot;
+mod error;
 mod labels;
-mod leaderboard_md;
+pub mod leaderboard;
 mod report_set;
 mod runs_table;
 mod svg;
@@ -21,13 +23,16 @@ pub use baseline::{
     BaselineRow, Difference, Status, BASELINE_HEADER,
 };
 pub use criterion_plot::{criterion_curves, criterion_plot_svg, write_criterion_plots, Curve};
-pub use labels::{criterion_axis, criterion_column, criterion_short, criterion_title, robot_title};
-pub use leaderboard_md::{
+pub(crate) use error::write_file;
+pub use error::ReportError;
+pub use labels::robot_title;
+pub use leaderboard::{
     leaderboard_markdown, leaderboard_markdown_linked, write_leaderboard_md, ControllerInfo, ControllerInfos, Figures,
+    Leaderboard, Markdown, Renderer,
 };
 pub use report_set::write_report;
 pub use runs_table::{read_parquet, timings_dataframe, traces_dataframe, write_parquet};
 pub use timeseries_outputs::{traces_from_dataframe, write_timeseries_plots};
 pub use timeseries_plot::{plot_timeseries, TimeseriesOptions};
-pub use trace_file::{trace_dataframe, write_trace, write_trace_csv, TRACE_COLUMNS};
+pub use trace_file::{trace_dataframe, write_trace, write_trace_csv};
 pub use trace_read::read_trace_csv;

@@ -4,11 +4,11 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
 use polars::prelude::DataFrame;
 
 use super::{
     write_criterion_plots, write_leaderboard_md, write_robustness_bar_charts, write_timeseries_plots, ControllerInfos,
+    ReportError,
 };
 use crate::score::Weights;
 
@@ -21,7 +21,7 @@ pub fn write_report(
     traces: Option<&DataFrame>,
     weights: &Weights,
     infos: &ControllerInfos,
-) -> Result<Vec<PathBuf>> {
+) -> Result<Vec<PathBuf>, ReportError> {
     let mut written = write_robustness_bar_charts(dir, scores)?;
     written.extend(write_criterion_plots(dir, runs)?);
     // a sweep without nominal runs (`--only criterion=…`) writes an empty traces table

@@ -2,9 +2,13 @@
 //! emitted as SVG `<text>`, so no system fonts are needed), the colour palettes, and a legend
 //! drawn in its own area so it never covers data.
 
-use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+
+use super::ReportError;
+use crate::schema::ScoreDef;
+
+type Result<T> = std::result::Result<T, ReportError>;
 
 /// The drawing area plots draw into.
 pub type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
@@ -29,18 +33,11 @@ pub fn render(width: u32, height: u32, draw: impl FnOnce(&Area) -> Result<()>) -
     Ok(text)
 }
 
-/// Colour of a criterion: the reference's bar colours (red, blue, green, purple, orange, magenta),
-/// slightly muted; the overall score dark grey.
-pub fn criterion_color(criterion: &str) -> RGBColor {
-    match criterion {
-        "model" => RGBColor(214, 39, 40),
-        "measurement_noise" => RGBColor(31, 119, 180),
-        "u_noise" => RGBColor(44, 160, 44),
-        "u_responsiveness" => RGBColor(148, 103, 189),
-        "delay" => RGBColor(255, 127, 14),
-        "perturbation" => RGBColor(227, 119, 194),
-        _ => RGBColor(64, 64, 64),
-    }
+/// Colour of a score's bar ([`ScoreDef::color`]: the criteria's, the overall score dark grey);
+/// dark grey for an unknown key.
+pub fn criterion_color(score: &str) -> RGBColor {
+    let [r, g, b] = ScoreDef::of(score).map_or([64, 64, 64], |d| d.color);
+    RGBColor(r, g, b)
 }
 
 /// Colour of the `i`-th controller (a 10-colour categorical palette, repeating).

@@ -3,18 +3,21 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
 use polars::prelude::*;
 
-use super::{plot_timeseries, TimeseriesOptions, TRACE_COLUMNS};
-use crate::score::{nominal_runs, PerformanceMetric};
+use super::leaderboard::timeseries_file;
+use super::{plot_timeseries, ReportError, TimeseriesOptions};
+use crate::schema::{run, PerformanceMetric, TRACE_COLUMNS};
+use crate::score::nominal_runs;
+
+type Result<T> = std::result::Result<T, ReportError>;
 use crate::sim::Trace;
 use crate::{State, Torque};
 
 /// Split a stacked `traces.parquet` frame into `(robot, controller, trace)` in row order.
 pub fn traces_from_dataframe(df: &DataFrame) -> Result<Vec<(String, String, Trace)>> {
-    let robots = df.column("robot")?.str()?.clone();
-    let controllers = df.column("controller")?.str()?.clone();
+    let robots = df.column(run::ROBOT)?.str()?.clone();
+    let controllers = df.column(run::CONTROLLER)?.str()?.clone();
     let cols: Vec<Float64Chunked> =
         TRACE_COLUMNS.iter().map(|c| Ok(df.column(c)?.f64()?.clone())).collect::<Result<_>>()?;
     let v = |c: usize, i: usize| cols[c].get(i).unwrap_or(f64::NAN);
@@ -51,7 +54,7 @@ pub fn write_timeseries_plots(dir: &Path, runs: &DataFrame, traces: &DataFrame) 
             TimeseriesOptions {
                 title: format!("{robot} — {controller}, nominal run"), swingup, ..Default::default()
             };
-        let path = dir.join(format!("timeseries_{robot}_{controller}.svg"));
+        let path = dir.join(timeseries_file(&robot, &controller));
         plot_timeseries(&trace, &opts, &path)?;
         written.push(path);
     }

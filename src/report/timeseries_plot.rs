@@ -7,7 +7,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::write_atomic;
+use super::{write_file, ReportError};
 use crate::sim::Trace;
 use crate::{State, Torque};
 
@@ -36,6 +36,11 @@ impl Default for TimeseriesOptions {
             height: 900,
         }
     }
+}
+
+/// A drawing error as a report error.
+fn plot(e: impl std::fmt::Display) -> ReportError {
+    ReportError::Plot(format!("plot: {e}"))
 }
 
 /// At most this many points per drawn series (min–max decimation keeps spikes).
@@ -101,7 +106,7 @@ fn panel<DB: DrawingBackend>(
     levels: &[(f64, &str)],
     swingup: Option<&(f64, String)>,
     x_label: Option<&str>,
-) -> anyhow::Result<()>
+) -> Result<(), ReportError>
 where
     DB::ErrorType: 'static,
 {
@@ -118,7 +123,7 @@ where
         .x_label_area_size(if x_label.is_some() { 45 } else { 25 })
         .y_label_area_size(70)
         .build_cartesian_2d(t_range.0..t_range.1, lo..hi)
-        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        .map_err(plot)?;
     let mut mesh = chart.configure_mesh();
     mesh.y_desc(y_label)
         .label_style(("sans-serif", 15))
@@ -127,12 +132,12 @@ where
     if let Some(x) = x_label {
         mesh.x_desc(x);
     }
-    mesh.draw().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    mesh.draw().map_err(plot)?;
     for (i, (&y, label)) in ys.iter().zip(labels).enumerate() {
         let color = if i == 0 { C1 } else { C2 };
         chart
             .draw_series(LineSeries::new(decimate(t, y), color.stroke_width(2)))
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+            .map_err(plot)?;
         legend.push((label.to_string(), color, false));
     }
     for (level, label) in levels {
@@ -143,7 +148,7 @@ where
                 5,
                 GOAL.stroke_width(1),
             ))
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+            .map_err(plot)?;
         if !label.is_empty() {
             legend.push((label.to_string(), GOAL, true));
         }
@@ -151,7 +156,7 @@ where
     if let Some((ts, label)) = swingup {
         chart
             .draw_series(DashedLineSeries::new(vec![(*ts, lo), (*ts, hi)], 6, 5, SWINGUP.stroke_width(2)))
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+            .map_err(plot)?;
         legend.push((label.clone(), SWINGUP, true));
     }
     draw_legend(&legend_area, &legend)
@@ -162,7 +167,7 @@ where
 fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     entries: &[(String, RGBColor, bool)],
-) -> anyhow::Result<()>
+) -> Result<(), ReportError>
 where
     DB::ErrorType: 'static,
 {
@@ -171,14 +176,14 @@ where
     for (label, color, dashed) in entries {
         let style = color.stroke_width(2);
         if *dashed {
-            area.draw(&PathElement::new(vec![(0, y), (8, y)], style)).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-            area.draw(&PathElement::new(vec![(14, y), (22, y)], style)).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+            area.draw(&PathElement::new(vec![(0, y), (8, y)], style)).map_err(plot)?;
+            area.draw(&PathElement::new(vec![(14, y), (22, y)], style)).map_err(plot)?;
         } else {
-            area.draw(&PathElement::new(vec![(0, y), (22, y)], style)).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+            area.draw(&PathElement::new(vec![(0, y), (22, y)], style)).map_err(plot)?;
         }
         for (k, line) in wrap_label(label, LEGEND_CHARS).iter().enumerate() {
             area.draw(&Text::new(line.clone(), (30, y - 7 + 17 * k as i32), font.clone()))
-                .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+                .map_err(plot)?;
             if k > 0 {
                 y += 17;
             }
@@ -209,16 +214,18 @@ const LEGEND_CHARS: usize = 18;
 
 /// Draw the time series of `trace` (true states and applied torques) into an SVG at `path`
 /// (written atomically).
-pub fn plot_timeseries(trace: &Trace, opts: &TimeseriesOptions, path: &Path) -> anyhow::Result<()> {
-    anyhow::ensure!(trace.t.len() >= 2, "plot: the trace has fewer than 2 rows");
+pub fn plot_timeseries(trace: &Trace, opts: &TimeseriesOptions, path: &Path) -> Result<(), ReportError> {
+    if trace.t.len() < 2 {
+        return Err(ReportError::Plot("plot: the trace has fewer than 2 rows".into()));
+    }
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (opts.width, opts.height)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        root.fill(&WHITE).map_err(plot)?;
         let body = if opts.title.is_empty() {
             root.clone()
         } else {
-            root.titled(&opts.title, ("sans-serif", 22)).map_err(|e| anyhow::anyhow!("plot: {e}"))?
+            root.titled(&opts.title, ("sans-serif", 22)).map_err(plot)?
         };
         let panels = body.split_evenly((3, 1));
         let t = &trace.t;
@@ -251,9 +258,9 @@ pub fn plot_timeseries(trace: &Trace, opts: &TimeseriesOptions, path: &Path) -> 
             swingup,
             Some("time [s]"),
         )?;
-        root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        root.present().map_err(plot)?;
     }
-    write_atomic(path, svg.as_bytes())
+    write_file(path, svg.as_bytes())
 }
 
 #[cfg(test)]

@@ -1,19 +1,19 @@
+//! Writing a trace (one run's time series) as CSV or Parquet with the columns
+//! [`TRACE_COLUMNS`] (`docs/formats.md`).
+
 use std::io::Write;
 use std::path::Path;
 
 use polars::prelude::*;
 
-use super::write_atomic_with;
+use super::{write_atomic_with, ReportError};
+use crate::schema::{TRACE_COLUMNS, TRACE_COLUMN_COUNT};
 use crate::sim::Trace;
 
-/// Columns of a trace file. The last row holds `t` and the true state; its other columns are NaN.
-pub const TRACE_COLUMNS: [&str; 13] =
-    ["t", "q1_meas", "q2_meas", "dq1_meas", "dq2_meas", "q1", "q2", "dq1", "dq2", "u1_cmd", "u2_cmd", "u1", "u2"];
-
-/// The 13 columns of a trace as vectors (final row padded with NaN).
+/// The columns of a trace as vectors, in [`TRACE_COLUMNS`] order (final row padded with NaN).
 fn columns(trace: &Trace) -> Vec<Vec<f64>> {
     let n = trace.t.len();
-    let mut cols: Vec<Vec<f64>> = (0..13).map(|_| Vec::with_capacity(n)).collect();
+    let mut cols: Vec<Vec<f64>> = (0..TRACE_COLUMN_COUNT).map(|_| Vec::with_capacity(n)).collect();
     for row in 0..n {
         cols[0].push(trace.t[row]);
         let meas = trace.x_meas.get(row);
@@ -39,9 +39,9 @@ fn fmt(v: f64) -> String {
 }
 
 /// Write a trace as CSV with the header [`TRACE_COLUMNS`] (values round-trip exactly).
-pub fn write_trace_csv(trace: &Trace, path: &Path) -> anyhow::Result<()> {
+pub fn write_trace_csv(trace: &Trace, path: &Path) -> Result<(), ReportError> {
     let cols = columns(trace);
-    write_atomic_with(path, |f| {
+    let written = write_atomic_with(path, |f| {
         let mut w = std::io::BufWriter::new(f);
         writeln!(w, "{}", TRACE_COLUMNS.join(","))?;
         for row in 0..trace.t.len() {
@@ -50,7 +50,8 @@ pub fn write_trace_csv(trace: &Trace, path: &Path) -> anyhow::Result<()> {
         }
         w.flush()?;
         Ok(())
-    })
+    });
+    written.map_err(|e| ReportError::Write(e.into()))
 }
 
 /// A trace as a polars data frame with the columns [`TRACE_COLUMNS`] (all `f64`).
@@ -63,16 +64,17 @@ pub fn trace_dataframe(trace: &Trace) -> PolarsResult<DataFrame> {
 }
 
 /// Write a trace as CSV or Parquet, chosen by the extension of `path`.
-pub fn write_trace(trace: &Trace, path: &Path) -> anyhow::Result<()> {
+pub fn write_trace(trace: &Trace, path: &Path) -> Result<(), ReportError> {
     match path.extension().and_then(|e| e.to_str()) {
         Some("parquet") => {
             let mut df = trace_dataframe(trace)?;
-            write_atomic_with(path, |f| {
+            let written = write_atomic_with(path, |f| {
                 ParquetWriter::new(f).finish(&mut df)?;
                 Ok(())
-            })
+            });
+            written.map_err(|e| ReportError::Write(e.into()))
         }
         Some("csv") => write_trace_csv(trace, path),
-        _ => anyhow::bail!("{}: unknown trace format; expected a .csv or .parquet extension", path.display()),
+        _ => Err(ReportError::TraceFormat { path: path.display().to_string() }),
     }
 }

@@ -1,15 +1,22 @@
+//! Reading a trace CSV back (columns [`TRACE_COLUMNS`], `docs/formats.md`).
+
 use std::path::Path;
 
-use super::TRACE_COLUMNS;
+use super::ReportError;
+use crate::schema::{TRACE_COLUMNS, TRACE_COLUMN_COUNT};
 use crate::sim::Trace;
 use crate::{State, Torque};
 
 /// Read a trace CSV written by [`write_trace_csv`](super::write_trace_csv) (columns
 /// [`TRACE_COLUMNS`], found by name; the last row holds only `t` and the true state).
-pub fn read_trace_csv(path: &Path) -> Result<Trace, String> {
+pub fn read_trace_csv(path: &Path) -> Result<Trace, ReportError> {
+    read(path).map_err(ReportError::TraceRead)
+}
+
+fn read(path: &Path) -> Result<Trace, String> {
     let file = path.display();
     let (mut reader, header) = crate::csv_input::open_csv(path)?;
-    let mut cols = [0usize; 13];
+    let mut cols = [0usize; TRACE_COLUMN_COUNT];
     for (slot, name) in cols.iter_mut().zip(TRACE_COLUMNS) {
         *slot = header.iter().position(|h| h == name).ok_or_else(|| {
             format!("{file}: no `{name}` column (expected a dpbench trace: {})", TRACE_COLUMNS.join(","))
@@ -72,6 +79,6 @@ mod tests {
         crate::report::write_trace_csv(&tr, &p).unwrap();
         assert_eq!(read_trace_csv(&p).unwrap(), tr);
         std::fs::write(&p, "t,q1\n0,0\n").unwrap();
-        assert!(read_trace_csv(&p).unwrap_err().contains("no `q1_meas` column"));
+        assert!(read_trace_csv(&p).unwrap_err().to_string().contains("no `q1_meas` column"));
     }
 }

@@ -1,6 +1,8 @@
 //! Scores: performance metrics of a run, RealAI scores, robustness scores, combined score
-//! (`benchmark-and-scores.md` §3–4), and the scores table computed from the run table.
+//! (`docs/scores.md`), and the scores table computed from the run table. Keys, labels and weights
+//! come from [`crate::schema`].
 
+mod error;
 mod metrics;
 mod realai;
 mod robustness;
@@ -11,10 +13,12 @@ mod score_table;
 pub(crate) mod testing;
 mod weights;
 
+pub use crate::schema::{PerformanceMetric, ScoreVersion};
+pub use error::{ScoreError, WeightError};
 pub use metrics::{Metrics, MetricsTracker};
-pub use realai::{Performance, PerformanceMetric, RealAiWeights, ScoreVersion};
+pub use realai::{Performance, RealAiWeights};
 pub use robustness::{combined_score, criterion_robustness, overall_robustness, CRITERIA, NOMINAL};
 pub use run_row::{runs_dataframe, RunRow};
-pub use runs_table::{check_runs, nominal_runs, require_columns, NominalRun, KEY_COLUMNS};
-pub use score_table::{score_runs, ScoreTable, SCORE_COLUMNS, SCORE_KEYS};
+pub use runs_table::{check_runs, nominal_runs, NominalRun};
+pub use score_table::{score_runs, ScoreTable};
 pub use weights::Weights;

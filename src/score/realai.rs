@@ -1,4 +1,4 @@
-//! The RealAI performance score of the simulation leaderboards (`benchmark-and-scores.md` §4.3).
+//! The RealAI performance score of the simulation leaderboards (`docs/scores.md`).
 //!
 //! With metric values `c_i`, weights `w_i` and normalisations `n_i`:
 //!
@@ -10,109 +10,14 @@
 //! numbers equal 0). A run whose weighted metrics are not all finite (a diverged run) is a failure.
 
 use super::Metrics;
-
-/// Score version of a leaderboard: `v1` (IJCAI 2023) or `v2` (later rounds).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum ScoreVersion {
-    V1,
-    V2,
-}
-
-impl ScoreVersion {
-    /// `"v1"` / `"v2"`, as in scenario files and the `version` column.
-    pub fn name(self) -> &'static str {
-        match self {
-            ScoreVersion::V1 => "v1",
-            ScoreVersion::V2 => "v2",
-        }
-    }
-
-    /// Parse `"v1"` / `"v2"`; the error says what was expected.
-    pub fn parse(s: &str) -> Result<Self, String> {
-        match s {
-            "v1" => Ok(ScoreVersion::V1),
-            "v2" => Ok(ScoreVersion::V2),
-            _ => Err(format!("unknown score version `{s}`; expected \"v1\" or \"v2\"")),
-        }
-    }
-}
-
-impl std::fmt::Display for ScoreVersion {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// The seven performance metrics, in the leaderboards' column order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum PerformanceMetric {
-    SwingupTime,
-    Energy,
-    MaxTorque,
-    IntegratedTorque,
-    TorqueCost,
-    TorqueSmoothness,
-    VelocityCost,
-}
-
-impl PerformanceMetric {
-    /// All seven, in the leaderboards' column order.
-    pub const ALL: [PerformanceMetric; 7] = [
-        PerformanceMetric::SwingupTime,
-        PerformanceMetric::Energy,
-        PerformanceMetric::MaxTorque,
-        PerformanceMetric::IntegratedTorque,
-        PerformanceMetric::TorqueCost,
-        PerformanceMetric::TorqueSmoothness,
-        PerformanceMetric::VelocityCost,
-    ];
-
-    /// Position in [`PerformanceMetric::ALL`].
-    pub fn index(self) -> usize {
-        self as usize
-    }
-
-    /// Column of `runs.parquet` (`docs/formats.md`).
-    pub fn column(self) -> &'static str {
-        match self {
-            PerformanceMetric::SwingupTime => "swingup_time_s",
-            PerformanceMetric::Energy => "energy_j",
-            PerformanceMetric::MaxTorque => "max_torque_nm",
-            PerformanceMetric::IntegratedTorque => "integrated_torque_nms",
-            PerformanceMetric::TorqueCost => "torque_cost_n2m2s",
-            PerformanceMetric::TorqueSmoothness => "torque_smoothness_nm",
-            PerformanceMetric::VelocityCost => "velocity_cost_rad2_s",
-        }
-    }
-
-    /// Column header of the published performance leaderboards.
-    pub fn label(self) -> &'static str {
-        match self {
-            PerformanceMetric::SwingupTime => "Swingup Time [s]",
-            PerformanceMetric::Energy => "Energy [J]",
-            PerformanceMetric::MaxTorque => "Max. Torque [Nm]",
-            PerformanceMetric::IntegratedTorque => "Integrated Torque [Nms]",
-            PerformanceMetric::TorqueCost => "Torque Cost [N²m²]",
-            PerformanceMetric::TorqueSmoothness => "Torque Smoothness [Nm]",
-            PerformanceMetric::VelocityCost => "Velocity Cost [m²/s²]",
-        }
-    }
-
-    /// Decimals of the published tables: 2, smoothness 3.
-    pub fn decimals(self) -> usize {
-        match self {
-            PerformanceMetric::TorqueSmoothness => 3,
-            _ => 2,
-        }
-    }
-}
+use crate::schema::{PerformanceMetric, ScoreVersion};
 
 /// What the RealAI score is computed from: the height-based swing-up success and the seven
 /// metrics of the nominal run, indexed by [`PerformanceMetric::index`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Performance {
     pub swingup_success: bool,
-    pub values: [f64; 7],
+    pub values: [f64; PerformanceMetric::COUNT],
 }
 
 impl Performance {
@@ -143,37 +48,25 @@ impl From<&Metrics> for Performance {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RealAiWeights {
     pub version: ScoreVersion,
-    pub weights: [f64; 7],
-    pub norms: [f64; 7],
+    pub weights: [f64; PerformanceMetric::COUNT],
+    pub norms: [f64; PerformanceMetric::COUNT],
 }
 
 impl RealAiWeights {
-    /// Simulation leaderboard v1: time 0.2/10 s, energy 0.1/100 J, max torque 0.1/6 N·m,
-    /// integrated torque 0.1/60 N·m·s, torque cost 0.1/360, smoothness 0.2/12, velocity cost 0.2/1000.
+    /// Simulation leaderboard v1 (weights in [`crate::schema::VersionDef`]).
     pub fn v1() -> Self {
-        RealAiWeights {
-            version: ScoreVersion::V1,
-            weights: [0.2, 0.1, 0.1, 0.1, 0.1, 0.2, 0.2],
-            norms: [10.0, 100.0, 6.0, 60.0, 360.0, 12.0, 1000.0],
-        }
+        Self::for_version(ScoreVersion::V1)
     }
 
-    /// Simulation leaderboard v2: weight 1 on time (norm 20), energy (60), torque cost (20),
-    /// smoothness (0.1), velocity cost (400); max torque and integrated torque weight 0.
+    /// Simulation leaderboard v2 (weights in [`crate::schema::VersionDef`]).
     pub fn v2() -> Self {
-        RealAiWeights {
-            version: ScoreVersion::V2,
-            weights: [1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0],
-            norms: [20.0, 60.0, 1.0, 1.0, 20.0, 0.1, 400.0],
-        }
+        Self::for_version(ScoreVersion::V2)
     }
 
     /// The leaderboard weights of a version.
     pub fn for_version(version: ScoreVersion) -> Self {
-        match version {
-            ScoreVersion::V1 => Self::v1(),
-            ScoreVersion::V2 => Self::v2(),
-        }
+        let d = version.def();
+        RealAiWeights { version, weights: d.realai_weights, norms: d.realai_norms }
     }
 
     /// Metrics with a non-zero weight (the columns the published v2 tables keep), in column order.
@@ -202,13 +95,13 @@ impl RealAiWeights {
 mod tests {
     use super::*;
 
-    fn perf(success: bool, values: [f64; 7]) -> Performance {
+    fn perf(success: bool, values: [f64; PerformanceMetric::COUNT]) -> Performance {
         Performance { swingup_success: success, values }
     }
 
     #[test]
     fn v2_reproduces_the_published_acrobot_tvlqr_score() {
-        // acrobot simulation v2 TVLQR (spec §4.3): 4.046 s, 10.433 J, torque cost 1.869,
+        // acrobot simulation v2 TVLQR (the published table): 4.046 s, 10.433 J, torque cost 1.869,
         // smoothness 0.01554, velocity cost 105.83 → 0.50423 published. The inputs are published with
         // 4–5 significant digits; propagating their rounding through the tanh terms bounds the error
         // by about 5e-5, hence the tolerance.
@@ -219,7 +112,7 @@ mod tests {
 
     #[test]
     fn v1_reproduces_the_published_pendubot_hardware_rows() {
-        // pendubot real_hardware_v1 leaderboard.csv (spec §6.1), v1 formula with the simulation-v1
+        // pendubot real_hardware_v1 leaderboard.csv (published), v1 formula with the simulation-v1
         // weights: metrics of the best experiment → Best RealAI Score. The metrics are published with
         // 2–3 decimals; their rounding moves the score by at most ≈ 3e-4, the score's own rounding
         // by 5e-4, hence the tolerance.
@@ -272,13 +165,7 @@ mod tests {
     }
 
     #[test]
-    fn versions_parse_and_columns_match_formats() {
-        assert_eq!(ScoreVersion::parse("v2"), Ok(ScoreVersion::V2));
-        assert!(ScoreVersion::parse("V2").unwrap_err().contains("expected \"v1\" or \"v2\""));
+    fn weighted_metrics_of_v2() {
         assert_eq!(RealAiWeights::v2().weighted_metrics().len(), 5);
-        assert_eq!(PerformanceMetric::TorqueCost.column(), "torque_cost_n2m2s");
-        for (i, m) in PerformanceMetric::ALL.iter().enumerate() {
-            assert_eq!(m.index(), i);
-        }
     }
 }

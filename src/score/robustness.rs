@@ -1,4 +1,4 @@
-//! Robustness scores (`benchmark-and-scores.md` §3).
+//! Robustness scores (`docs/scores.md`).
 //!
 //! Per criterion `c` of one robot and controller, with runs `r` of success `s_r ∈ {0, 1}`:
 //!
@@ -14,46 +14,43 @@
 //! scenario runs only some criteria it is their weighted mean. Combined: `½ (RealAI + R)`, the rule
 //! inferred from the seed paper's numbers (no code in the reference combines them).
 
-use anyhow::{bail, Result};
 use polars::prelude::*;
 
-use super::runs_table::{check_runs, strings, KEY_COLUMNS};
-use super::Weights;
+use super::runs_table::{check_runs, strings};
+use super::{ScoreError, Weights};
+use crate::schema::{run, CriterionKind, Pooling, KEY_COLUMNS};
 
 /// Criterion keys (the reference's score keys) in the canonical order of the benchmark.
-pub const CRITERIA: [&str; 6] = ["model", "measurement_noise", "u_noise", "u_responsiveness", "delay", "perturbation"];
+pub const CRITERIA: [&str; CriterionKind::ROBUSTNESS.len()] = CriterionKind::robustness_keys();
 
 /// The criterion of the ideal run, which supplies the performance metrics.
-pub const NOMINAL: &str = "nominal";
-
-/// Criteria scored by pooling all runs instead of the majority rule per value.
-const POOLED: [&str; 2] = ["model", "perturbation"];
+pub const NOMINAL: &str = CriterionKind::Nominal.key();
 
 /// Per-criterion robustness of every (scenario, version, robot, controller) in the run table:
 /// columns `scenario, version, robot, controller, criterion` (str) and `value` (f64), sorted by
 /// the key columns and the criterion name. Unknown criteria are an error.
-pub fn criterion_robustness(runs: &DataFrame) -> Result<DataFrame> {
+pub fn criterion_robustness(runs: &DataFrame) -> Result<DataFrame, ScoreError> {
     check_runs(runs)?;
-    let criteria = runs.column("criterion")?.as_materialized_series().unique()?;
-    for c in strings(&criteria.into_frame(), "criterion")? {
-        if c != NOMINAL && !CRITERIA.contains(&c.as_str()) {
-            bail!(
-                "runs table: unknown criterion `{c}` in column `criterion`; expected `nominal` or one of {}",
-                CRITERIA.join(", ")
-            );
+    let criteria = runs.column(run::CRITERION)?.as_materialized_series().unique()?;
+    for c in strings(&criteria.into_frame(), run::CRITERION)? {
+        if CriterionKind::from_key(&c).is_none() {
+            return Err(ScoreError::UnknownCriterion { criterion: c, expected: format!("`{NOMINAL}` or one of {}", CRITERIA.join(", ")) });
         }
     }
-    let keys: Vec<Expr> = KEY_COLUMNS.iter().chain(&["criterion"]).map(|c| col(*c)).collect();
+    let keys: Vec<Expr> = KEY_COLUMNS.iter().chain(&[run::CRITERION]).map(|c| col(*c)).collect();
     let mut level_keys = keys.clone();
-    level_keys.extend([col("parameter"), col("value_index")]);
-    let pooled = POOLED.iter().fold(lit(false), |acc, c| acc.or(col("criterion").eq(lit(*c))));
+    level_keys.extend([col(run::PARAMETER), col(run::VALUE_INDEX)]);
+    let pooled = CriterionKind::ROBUSTNESS
+        .iter()
+        .filter(|c| c.def().pooling == Pooling::Pooled)
+        .fold(lit(false), |acc, c| acc.or(col(run::CRITERION).eq(lit(c.key()))));
     let out = runs
         .clone()
         .lazy()
-        .filter(col("criterion").neq(lit(NOMINAL)))
+        .filter(col(run::CRITERION).neq(lit(NOMINAL)))
         .group_by(level_keys)
         .agg([
-            col("success").cast(DataType::Float64).sum().alias("n_success"),
+            col(run::SUCCESS).cast(DataType::Float64).sum().alias("n_success"),
             len().cast(DataType::Float64).alias("n"),
         ])
         .group_by(keys)
@@ -61,9 +58,9 @@ pub fn criterion_robustness(runs: &DataFrame) -> Result<DataFrame> {
             (col("n_success").sum() / col("n").sum()).alias("pooled"),
             (col("n_success") * lit(2.0)).gt(col("n")).cast(DataType::Float64).mean().alias("majority"),
         ])
-        .with_column(when(pooled).then(col("pooled")).otherwise(col("majority")).alias("value"))
-        .select([col("scenario"), col("version"), col("robot"), col("controller"), col("criterion"), col("value")])
-        .sort(["scenario", "version", "robot", "controller", "criterion"], SortMultipleOptions::default())
+        .with_column(when(pooled).then(col("pooled")).otherwise(col("majority")).alias(run::VALUE))
+        .select(KEY_COLUMNS.iter().chain(&[run::CRITERION, run::VALUE]).map(|c| col(*c)).collect::<Vec<_>>())
+        .sort(KEY_COLUMNS.iter().chain(&[run::CRITERION]).copied().collect::<Vec<_>>(), SortMultipleOptions::default())
         .collect()?;
     Ok(out)
 }
@@ -146,7 +143,7 @@ mod tests {
 
     #[test]
     fn overall_reproduces_the_published_acrobot_v2_tvlqr_row() {
-        // spec §3 cross-check: scores.yml of acrobot v2 TVLQR → 0.6070
+        // cross-check with the published scores.yml of acrobot v2 TVLQR → 0.6070
         let s = [
             ("delay", 0.23809523809523808),
             ("measurement_noise", 0.19047619047619047),

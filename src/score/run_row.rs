@@ -3,7 +3,8 @@
 
 use polars::prelude::*;
 
-use super::Metrics;
+use super::{Metrics, Performance};
+use crate::schema::{run, PerformanceMetric};
 
 /// One run's result: a row of `runs.parquet`.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,32 +30,31 @@ pub struct RunRow {
 pub fn runs_dataframe(rows: &[RunRow]) -> PolarsResult<DataFrame> {
     let s = |f: fn(&RunRow) -> &str| rows.iter().map(f).collect::<Vec<&str>>();
     let m = |f: fn(&Metrics) -> f64| rows.iter().map(|r| f(&r.metrics)).collect::<Vec<f64>>();
-    let columns = vec![
-        Column::new("scenario".into(), s(|r| &r.scenario)),
-        Column::new("version".into(), s(|r| &r.version)),
-        Column::new("robot".into(), s(|r| &r.robot)),
-        Column::new("controller".into(), s(|r| &r.controller)),
-        Column::new("criterion".into(), s(|r| &r.criterion)),
-        Column::new("parameter".into(), s(|r| &r.parameter)),
-        Column::new("value".into(), rows.iter().map(|r| r.value).collect::<Vec<f64>>()),
-        Column::new("value_index".into(), rows.iter().map(|r| r.value_index).collect::<Vec<u32>>()),
-        Column::new("repetition".into(), rows.iter().map(|r| r.repetition).collect::<Vec<u32>>()),
-        Column::new("seed".into(), rows.iter().map(|r| r.seed).collect::<Vec<u64>>()),
-        Column::new("success".into(), rows.iter().map(|r| r.success).collect::<Vec<bool>>()),
-        Column::new("swingup_success".into(), rows.iter().map(|r| r.metrics.swingup_success).collect::<Vec<bool>>()),
-        Column::new("swingup_time_s".into(), m(|m| m.swingup_time_s)),
-        Column::new("energy_j".into(), m(|m| m.energy_j)),
-        Column::new("max_torque_nm".into(), m(|m| m.max_torque_nm)),
-        Column::new("integrated_torque_nms".into(), m(|m| m.integrated_torque_nms)),
-        Column::new("torque_cost_n2m2s".into(), m(|m| m.torque_cost)),
-        Column::new("torque_smoothness_nm".into(), m(|m| m.torque_smoothness_nm)),
-        Column::new("velocity_cost_rad2_s".into(), m(|m| m.velocity_cost)),
-        Column::new("cost".into(), m(|m| m.cost)),
+    let mut columns = vec![
+        Column::new(run::SCENARIO.into(), s(|r| &r.scenario)),
+        Column::new(run::VERSION.into(), s(|r| &r.version)),
+        Column::new(run::ROBOT.into(), s(|r| &r.robot)),
+        Column::new(run::CONTROLLER.into(), s(|r| &r.controller)),
+        Column::new(run::CRITERION.into(), s(|r| &r.criterion)),
+        Column::new(run::PARAMETER.into(), s(|r| &r.parameter)),
+        Column::new(run::VALUE.into(), rows.iter().map(|r| r.value).collect::<Vec<f64>>()),
+        Column::new(run::VALUE_INDEX.into(), rows.iter().map(|r| r.value_index).collect::<Vec<u32>>()),
+        Column::new(run::REPETITION.into(), rows.iter().map(|r| r.repetition).collect::<Vec<u32>>()),
+        Column::new(run::SEED.into(), rows.iter().map(|r| r.seed).collect::<Vec<u64>>()),
+        Column::new(run::SUCCESS.into(), rows.iter().map(|r| r.success).collect::<Vec<bool>>()),
+        Column::new(run::SWINGUP_SUCCESS.into(), rows.iter().map(|r| r.metrics.swingup_success).collect::<Vec<bool>>()),
+    ];
+    let performance: Vec<Performance> = rows.iter().map(|r| Performance::from(&r.metrics)).collect();
+    columns.extend(PerformanceMetric::ALL.iter().map(|pm| {
+        Column::new(pm.column().into(), performance.iter().map(|p| p.get(*pm)).collect::<Vec<f64>>())
+    }));
+    columns.extend([
+        Column::new(run::COST.into(), m(|m| m.cost)),
         Column::new(
-            "failure_reason".into(),
+            run::FAILURE_REASON.into(),
             rows.iter().map(|r| r.failure_reason.as_deref()).collect::<Vec<Option<&str>>>(),
         ),
-    ];
+    ]);
     DataFrame::new(rows.len(), columns)
 }
 
@@ -92,7 +92,8 @@ mod tests {
             failure_reason: None,
         };
         let df = runs_dataframe(&[row.clone(), RunRow { failure_reason: Some("blow-up".into()), ..row }]).unwrap();
-        assert_eq!(df.width(), 21);
+        let names: Vec<&str> = df.get_column_names().iter().map(|c| c.as_str()).collect();
+        assert_eq!(names, crate::schema::RUN_COLUMNS.iter().map(|c| c.name).collect::<Vec<_>>());
         assert_eq!(df.height(), 2);
         check_runs(&df).unwrap();
         assert_eq!(df.column("seed").unwrap().u64().unwrap().get(0), Some(u64::MAX));

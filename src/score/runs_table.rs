@@ -1,23 +1,43 @@
 //! Reading the run table (`runs.parquet`, `docs/formats.md`) for scoring: column checks with one
 //! clear error per problem, and the nominal runs' performance.
 
-use anyhow::{bail, Result};
 use polars::prelude::*;
 
-use super::realai::{Performance, PerformanceMetric};
+use super::realai::Performance;
+use super::ScoreError;
+use crate::schema::{run, ColumnDef, ColumnType, PerformanceMetric, CriterionKind, KEY_COLUMNS, RUN_COLUMNS};
 
-/// Key columns identifying a (scenario, robot, controller).
-pub const KEY_COLUMNS: [&str; 4] = ["scenario", "version", "robot", "controller"];
+type Result<T> = std::result::Result<T, ScoreError>;
 
-/// Check that `df` has each column with the given type; the error names the table, the column and
-/// the expected type.
-pub fn require_columns(df: &DataFrame, table: &str, columns: &[(&str, DataType)]) -> Result<()> {
-    for (name, dtype) in columns {
+/// The table library's type of a column.
+pub(crate) fn dtype(ty: ColumnType) -> DataType {
+    match ty {
+        ColumnType::Str => DataType::String,
+        ColumnType::F64 => DataType::Float64,
+        ColumnType::U32 => DataType::UInt32,
+        ColumnType::U64 => DataType::UInt64,
+        ColumnType::Bool => DataType::Boolean,
+    }
+}
+
+/// Check that `df` has each required column with its type and no nulls; the error names the
+/// table, the column and the expected type. Columns not required are not checked.
+pub(crate) fn require_columns(df: &DataFrame, table: &str, columns: &[ColumnDef]) -> Result<()> {
+    for c in columns.iter().filter(|c| c.required) {
+        let (name, dtype) = (c.name, dtype(c.ty));
+        let err = |column: &str| (table.to_string(), column.to_string());
         match df.column(name) {
-            Err(_) => bail!("{table}: column `{name}` is missing (expected {dtype})"),
-            Ok(c) if c.dtype() != dtype => bail!("{table}: column `{name}` has type {}, expected {dtype}", c.dtype()),
+            Err(_) => {
+                let (table, column) = err(name);
+                return Err(ScoreError::MissingColumn { table, column, expected: dtype });
+            }
+            Ok(c) if c.dtype() != &dtype => {
+                let (table, column) = err(name);
+                return Err(ScoreError::ColumnType { table, column, found: c.dtype().clone(), expected: dtype });
+            }
             Ok(c) if c.null_count() > 0 => {
-                bail!("{table}: column `{name}` has {} null value(s); expected none", c.null_count())
+                let (table, column) = err(name);
+                return Err(ScoreError::Nulls { table, column, count: c.null_count() });
             }
             Ok(_) => {}
         }
@@ -25,38 +45,24 @@ pub fn require_columns(df: &DataFrame, table: &str, columns: &[(&str, DataType)]
     Ok(())
 }
 
-/// Columns of the run table the scorer reads.
-pub fn runs_schema() -> Vec<(&'static str, DataType)> {
-    let mut cols: Vec<(&'static str, DataType)> = KEY_COLUMNS.iter().map(|c| (*c, DataType::String)).collect();
-    cols.extend([
-        ("criterion", DataType::String),
-        ("parameter", DataType::String),
-        ("value", DataType::Float64),
-        ("value_index", DataType::UInt32),
-        ("success", DataType::Boolean),
-        ("swingup_success", DataType::Boolean),
-    ]);
-    cols.extend(PerformanceMetric::ALL.iter().map(|m| (m.column(), DataType::Float64)));
-    cols
-}
-
-/// Check the run table's columns: present, typed as in `docs/formats.md`, no nulls.
+/// Check the run table's columns: the required ones of [`RUN_COLUMNS`] present, typed as in
+/// `docs/formats.md`, no nulls.
 pub fn check_runs(runs: &DataFrame) -> Result<()> {
-    require_columns(runs, "runs table", &runs_schema())
+    require_columns(runs, "runs table", &RUN_COLUMNS)
 }
 
 /// One string column as owned values (nulls, which [`check_runs`] rejects, as empty).
-pub fn strings(df: &DataFrame, name: &str) -> Result<Vec<String>> {
+pub(crate) fn strings(df: &DataFrame, name: &str) -> Result<Vec<String>> {
     Ok(df.column(name)?.str()?.iter().map(|v| v.unwrap_or_default().to_string()).collect())
 }
 
 /// One f64 column (nulls as NaN).
-pub fn floats(df: &DataFrame, name: &str) -> Result<Vec<f64>> {
+pub(crate) fn floats(df: &DataFrame, name: &str) -> Result<Vec<f64>> {
     Ok(df.column(name)?.f64()?.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
 /// One bool column (nulls as false; [`check_runs`] rejects them).
-pub fn bools(df: &DataFrame, name: &str) -> Result<Vec<bool>> {
+pub(crate) fn bools(df: &DataFrame, name: &str) -> Result<Vec<bool>> {
     Ok(df.column(name)?.bool()?.iter().map(|v| v.unwrap_or(false)).collect())
 }
 
@@ -77,13 +83,13 @@ pub struct NominalRun {
 /// scenario, robot and controller is an error.
 pub fn nominal_runs(runs: &DataFrame) -> Result<Vec<NominalRun>> {
     check_runs(runs)?;
-    let nominal = runs.clone().lazy().filter(col("criterion").eq(lit("nominal"))).collect()?;
+    let nominal = runs.clone().lazy().filter(col(run::CRITERION).eq(lit(CriterionKind::Nominal.key()))).collect()?;
     let [scenario, version, robot, controller] = KEY_COLUMNS.map(|c| strings(&nominal, c));
     let (scenario, version, robot, controller) = (scenario?, version?, robot?, controller?);
-    let success = bools(&nominal, "swingup_success")?;
+    let success = bools(&nominal, run::SWINGUP_SUCCESS)?;
     let metrics: Vec<Vec<f64>> =
         PerformanceMetric::ALL.iter().map(|m| floats(&nominal, m.column())).collect::<Result<_>>()?;
-    let reasons: Vec<Option<String>> = match nominal.column("failure_reason") {
+    let reasons: Vec<Option<String>> = match nominal.column(run::FAILURE_REASON) {
         Ok(c) => c.str()?.iter().map(|v| v.map(str::to_string)).collect(),
         Err(_) => vec![None; nominal.height()],
     };
@@ -102,7 +108,7 @@ pub fn nominal_runs(runs: &DataFrame) -> Result<Vec<NominalRun>> {
         .windows(2)
         .find(|w| (&w[0].scenario, &w[0].robot, &w[0].controller) == (&w[1].scenario, &w[1].robot, &w[1].controller))
     {
-        bail!("runs table: more than one `nominal` run for robot `{}`, controller `{}`", w[0].robot, w[0].controller);
+        return Err(ScoreError::DuplicateNominal { robot: w[0].robot.clone(), controller: w[0].controller.clone() });
     }
     Ok(out)
 }

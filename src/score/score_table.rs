@@ -8,28 +8,14 @@
 
 use std::collections::BTreeMap;
 
-use anyhow::{bail, Result};
 use polars::prelude::*;
 
 use super::robustness::{combined_score, criterion_robustness, overall_robustness, CRITERIA};
 use super::runs_table::{check_runs, floats, nominal_runs, require_columns, strings};
-use super::Weights;
+use super::{ScoreError, Weights};
+use crate::schema::{run, score, COMBINED, REALAI, ROBUSTNESS, SCORE_COLUMNS, SCORE_KEYS};
 
-/// Score keys in their canonical row order.
-pub const SCORE_KEYS: [&str; 9] = [
-    "model",
-    "measurement_noise",
-    "u_noise",
-    "u_responsiveness",
-    "delay",
-    "perturbation",
-    "robustness",
-    "realai",
-    "combined",
-];
-
-/// Columns of the scores table.
-pub const SCORE_COLUMNS: [&str; 6] = ["scenario", "version", "robot", "controller", "score", "value"];
+type Result<T> = std::result::Result<T, ScoreError>;
 
 type Key = (String, String, String); // scenario, robot, controller
 
@@ -37,19 +23,16 @@ type Key = (String, String, String); // scenario, robot, controller
 /// version. Rows are sorted by scenario, robot, controller, then [`SCORE_KEYS`] order.
 pub fn score_runs(runs: &DataFrame, weights: &Weights) -> Result<DataFrame> {
     check_runs(runs)?;
-    for v in unique(runs, "version")? {
+    for v in unique(runs, run::VERSION)? {
         if v != weights.version.name() {
-            bail!(
-                "runs table: column `version` holds `{v}`, but the scores are computed with {} weights",
-                weights.version
-            );
+            return Err(ScoreError::VersionMismatch { found: v, weights: weights.version });
         }
     }
     let mut table: BTreeMap<Key, Vec<(&'static str, f64)>> = BTreeMap::new();
     let per_criterion = criterion_robustness(runs)?;
-    let (scenario, robot) = (strings(&per_criterion, "scenario")?, strings(&per_criterion, "robot")?);
-    let (controller, criterion) = (strings(&per_criterion, "controller")?, strings(&per_criterion, "criterion")?);
-    let value = floats(&per_criterion, "value")?;
+    let (scenario, robot) = (strings(&per_criterion, run::SCENARIO)?, strings(&per_criterion, run::ROBOT)?);
+    let (controller, criterion) = (strings(&per_criterion, run::CONTROLLER)?, strings(&per_criterion, run::CRITERION)?);
+    let value = floats(&per_criterion, run::VALUE)?;
     for (i, c) in criterion.iter().enumerate() {
         let key = (scenario[i].clone(), robot[i].clone(), controller[i].clone());
         let c = CRITERIA.iter().find(|k| *k == c).expect("criterion_robustness checks the criteria");
@@ -58,28 +41,31 @@ pub fn score_runs(runs: &DataFrame, weights: &Weights) -> Result<DataFrame> {
     for scores in table.values_mut() {
         scores.sort_by_key(|(c, _)| SCORE_KEYS.iter().position(|k| k == c));
         if let Some(r) = overall_robustness(scores, weights) {
-            scores.push(("robustness", r));
+            scores.push((ROBUSTNESS.key, r));
         }
     }
     for n in nominal_runs(runs)? {
         let scores = table.entry((n.scenario, n.robot, n.controller)).or_default();
         let realai = weights.realai.score(&n.performance);
-        scores.push(("realai", realai));
-        if let Some((_, r)) = scores.iter().find(|(k, _)| *k == "robustness") {
+        scores.push((REALAI.key, realai));
+        if let Some((_, r)) = scores.iter().find(|(k, _)| *k == ROBUSTNESS.key) {
             let c = combined_score(realai, *r);
-            scores.push(("combined", c));
+            scores.push((COMBINED.key, c));
         }
     }
     let rows: Vec<(&Key, &str, f64)> =
         table.iter().flat_map(|(k, s)| s.iter().map(move |(c, v)| (k, *c, *v))).collect();
     let version = weights.version.name();
     let columns = vec![
-        Column::new("scenario".into(), rows.iter().map(|r| r.0 .0.as_str()).collect::<Vec<_>>()),
-        Column::new("version".into(), vec![version; rows.len()]),
-        Column::new("robot".into(), rows.iter().map(|r| r.0 .1.as_str()).collect::<Vec<_>>()),
-        Column::new("controller".into(), rows.iter().map(|r| r.0 .2.as_str()).collect::<Vec<_>>()),
-        Column::new("score".into(), rows.iter().map(|r| r.1).collect::<Vec<_>>()),
-        Column::new("value".into(), rows.iter().map(|r| r.2).collect::<Vec<f64>>()),
+        Column::new(run::SCENARIO.into(), rows.iter().map(|r| r.0 .0.as_str()).collect::<Vec<_>>()),
+        Column::new(run::VERSION.into(), vec![version; rows.len()]),
+        Column::new(run::ROBOT.into(), rows.iter().map(|r| r.0 .1.as_str()).collect::<Vec<_>>()),
+        Column::new(run::CONTROLLER.into(), rows.iter().map(|r| r.0 .2.as_str()).collect::<Vec<_>>()),
+        Column::new(score::SCORE.into(), rows.iter().map(|r| r.1).collect::<Vec<_>>()),
+        Column::new(score::VALUE.into(), rows.iter().map(|r| r.2).collect::<Vec<f64>>()),
+        // interval bounds of `value`: not computed yet
+        Column::full_null(score::CI_LOW.into(), rows.len(), &DataType::Float64),
+        Column::full_null(score::CI_HIGH.into(), rows.len(), &DataType::Float64),
     ];
     Ok(DataFrame::new(rows.len(), columns)?)
 }
@@ -101,43 +87,36 @@ pub struct ScoreTable {
 }
 
 impl ScoreTable {
-    /// Read and check a scores frame: the columns of [`SCORE_COLUMNS`], one scenario and version,
-    /// known score keys, finite values, no duplicate rows.
+    /// Read and check a scores frame: the required columns of [`SCORE_COLUMNS`] (files without
+    /// the later `ci_low`/`ci_high` columns are read too), one scenario and version, known score
+    /// keys, finite values, no duplicate rows.
     pub fn from_frame(df: &DataFrame) -> Result<Self> {
-        let mut schema: Vec<(&str, DataType)> = SCORE_COLUMNS[..5].iter().map(|c| (*c, DataType::String)).collect();
-        schema.push(("value", DataType::Float64));
-        require_columns(df, "scores table", &schema)?;
+        require_columns(df, "scores table", &SCORE_COLUMNS)?;
         let mut table = ScoreTable::default();
-        for (field, column) in [(&mut table.scenario, "scenario"), (&mut table.version, "version")] {
+        for (field, column) in [(&mut table.scenario, run::SCENARIO), (&mut table.version, run::VERSION)] {
             match unique(df, column)?.as_slice() {
                 [] => {}
                 [one] => *field = one.clone(),
                 many => {
-                    bail!("scores table: column `{column}` holds several values ({}); expected one", many.join(", "))
+                    return Err(ScoreError::SeveralValues { column: column.to_string(), values: many.join(", ") })
                 }
             }
         }
-        let [robot, controller, score] = ["robot", "controller", "score"].map(|c| strings(df, c));
-        let (robot, controller, score) = (robot?, controller?, score?);
-        for (i, v) in floats(df, "value")?.into_iter().enumerate() {
-            if !SCORE_KEYS.contains(&score[i].as_str()) {
-                bail!(
-                    "scores table: unknown score `{}` in column `score`; expected one of {}",
-                    score[i],
-                    SCORE_KEYS.join(", ")
-                );
+        let [robot, controller, key] = [run::ROBOT, run::CONTROLLER, score::SCORE].map(|c| strings(df, c));
+        let (robot, controller, key) = (robot?, controller?, key?);
+        for (i, v) in floats(df, score::VALUE)?.into_iter().enumerate() {
+            let names = || (key[i].clone(), robot[i].clone(), controller[i].clone());
+            if !SCORE_KEYS.contains(&key[i].as_str()) {
+                return Err(ScoreError::UnknownScore { score: key[i].clone(), expected: SCORE_KEYS.join(", ") });
             }
             if !v.is_finite() {
-                bail!(
-                    "scores table: score `{}` of {} / {} is {v}; expected a finite number",
-                    score[i],
-                    robot[i],
-                    controller[i]
-                );
+                let (score, robot, controller) = names();
+                return Err(ScoreError::NonFiniteScore { score, robot, controller, value: v });
             }
             let slot = table.scores.entry(robot[i].clone()).or_default().entry(controller[i].clone()).or_default();
-            if slot.insert(score[i].clone(), v).is_some() {
-                bail!("scores table: score `{}` of {} / {} appears twice", score[i], robot[i], controller[i]);
+            if slot.insert(key[i].clone(), v).is_some() {
+                let (score, robot, controller) = names();
+                return Err(ScoreError::DuplicateScore { score, robot, controller });
             }
         }
         Ok(table)
@@ -177,7 +156,11 @@ mod tests {
         let mut rows = rows_for("tvlqr", 3, 2, 3.0);
         rows.extend(rows_for("lqr", 1, 4, f64::INFINITY));
         let df = score_runs(&runs(rows), &Weights::v1()).unwrap();
-        assert_eq!(df.get_column_names().iter().map(|c| c.as_str()).collect::<Vec<_>>(), SCORE_COLUMNS.to_vec());
+        let names: Vec<&str> = SCORE_COLUMNS.iter().map(|c| c.name).collect();
+        assert_eq!(df.get_column_names().iter().map(|c| c.as_str()).collect::<Vec<_>>(), names);
+        // the interval bounds are written, all null
+        assert_eq!(df.column("ci_low").unwrap().null_count(), df.height());
+        assert_eq!(df.column("ci_high").unwrap().dtype(), &DataType::Float64);
         let t = ScoreTable::from_frame(&df).unwrap();
         assert_eq!((t.scenario.as_str(), t.version.as_str()), ("test", "v1"));
         assert_eq!(strings(&df, "score").unwrap()[..5], ["model", "delay", "robustness", "realai", "combined"]);
@@ -224,5 +207,15 @@ mod tests {
         assert!(ScoreTable::from_frame(&doubled).unwrap_err().to_string().contains("appears twice"));
         let e = ScoreTable::from_frame(&good.drop("value").unwrap()).unwrap_err().to_string();
         assert!(e.contains("column `value` is missing (expected f64)"), "{e}");
+    }
+
+    #[test]
+    fn a_scores_file_without_interval_columns_reads_the_same() {
+        let good = score_runs(&runs(rows_for("lqr", 1, 1, 3.0)), &Weights::v1()).unwrap();
+        let old = good.drop("ci_low").unwrap().drop("ci_high").unwrap();
+        let mut bytes = Vec::new();
+        ParquetWriter::new(&mut bytes).finish(&mut old.clone()).unwrap();
+        let back = ParquetReader::new(std::io::Cursor::new(bytes)).finish().unwrap();
+        assert_eq!(ScoreTable::from_frame(&back).unwrap(), ScoreTable::from_frame(&good).unwrap());
     }
 }

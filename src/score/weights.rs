@@ -1,8 +1,11 @@
 //! Score weights of a leaderboard version: the robustness weights of the overall robustness score
-//! (`benchmark-and-scores.md` §3) and the RealAI weights and normalisations (§4.3).
+//! and the RealAI weights and normalisations (`docs/scores.md`; the numbers are in
+//! [`crate::schema::VersionDef`]).
 
-use super::realai::{RealAiWeights, ScoreVersion};
+use super::realai::RealAiWeights;
 use super::robustness::CRITERIA;
+use super::WeightError;
+use crate::schema::ScoreVersion;
 
 /// All weights a scores table is computed with.
 #[derive(Debug, Clone, PartialEq)]
@@ -15,46 +18,41 @@ pub struct Weights {
 }
 
 impl Weights {
-    /// Robustness v1 (IJCAI 2023): 0.2 on each of model, measurement_noise, u_noise,
-    /// u_responsiveness, delay; RealAI v1.
+    /// Robustness v1 (IJCAI 2023); RealAI v1.
     pub fn v1() -> Self {
-        Weights {
-            version: ScoreVersion::V1,
-            robustness: CRITERIA[..5].iter().map(|c| (*c, 0.2)).collect(),
-            realai: RealAiWeights::v1(),
-        }
+        Self::for_version(ScoreVersion::V1)
     }
 
-    /// Robustness v2: 1/6 on each of the six criteria (with perturbation); RealAI v2.
+    /// Robustness v2 (with perturbation); RealAI v2.
     pub fn v2() -> Self {
-        Weights {
-            version: ScoreVersion::V2,
-            robustness: CRITERIA.iter().map(|c| (*c, 1.0 / 6.0)).collect(),
-            realai: RealAiWeights::v2(),
-        }
+        Self::for_version(ScoreVersion::V2)
     }
 
     /// The leaderboard weights of a version.
     pub fn for_version(version: ScoreVersion) -> Self {
-        match version {
-            ScoreVersion::V1 => Self::v1(),
-            ScoreVersion::V2 => Self::v2(),
+        Weights {
+            version,
+            robustness: version.def().robustness.iter().map(|(c, w)| (c.key(), *w)).collect(),
+            realai: RealAiWeights::for_version(version),
         }
     }
 
     /// Replace the robustness weights (e.g. by a scenario's `[scores] weights`). Keys must be
     /// criterion keys, each at most once; weights finite and ≥ 0. The error names the key.
-    pub fn with_robustness<'a>(mut self, weights: impl IntoIterator<Item = (&'a str, f64)>) -> Result<Self, String> {
+    pub fn with_robustness<'a>(
+        mut self,
+        weights: impl IntoIterator<Item = (&'a str, f64)>,
+    ) -> Result<Self, WeightError> {
         let mut given: Vec<(&'static str, f64)> = Vec::new();
         for (key, w) in weights {
             let Some(c) = CRITERIA.iter().find(|c| **c == key) else {
-                return Err(format!("unknown criterion `{key}`; expected one of {}", CRITERIA.join(", ")));
+                return Err(WeightError::UnknownCriterion { key: key.to_string(), expected: CRITERIA.join(", ") });
             };
             if !(w.is_finite() && w >= 0.0) {
-                return Err(format!("weight of `{key}` is {w}; expected a finite number ≥ 0"));
+                return Err(WeightError::BadWeight { key: key.to_string(), weight: w });
             }
             if given.iter().any(|(g, _)| g == c) {
-                return Err(format!("criterion `{key}` is given twice"));
+                return Err(WeightError::Twice { key: key.to_string() });
             }
             given.push((c, w));
         }
@@ -94,9 +92,9 @@ mod tests {
         let w = Weights::v1().with_robustness([("delay", 0.5), ("model", 0.5)]).unwrap();
         assert_eq!(w.robustness_weights(), &[("model", 0.5), ("delay", 0.5)]);
         assert_eq!(w.robustness_weight("u_noise"), 0.0);
-        assert!(Weights::v1().with_robustness([("modle", 1.0)]).unwrap_err().contains("unknown criterion `modle`"));
-        assert!(Weights::v1().with_robustness([("delay", -1.0)]).unwrap_err().contains("`delay`"));
+        assert!(Weights::v1().with_robustness([("modle", 1.0)]).unwrap_err().to_string().contains("unknown criterion `modle`"));
+        assert!(Weights::v1().with_robustness([("delay", -1.0)]).unwrap_err().to_string().contains("`delay`"));
         assert!(Weights::v1().with_robustness([("delay", f64::NAN)]).is_err());
-        assert!(Weights::v1().with_robustness([("delay", 1.0), ("delay", 1.0)]).unwrap_err().contains("twice"));
+        assert!(Weights::v1().with_robustness([("delay", 1.0), ("delay", 1.0)]).unwrap_err().to_string().contains("twice"));
     }
 }

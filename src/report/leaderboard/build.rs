@@ -1,0 +1,285 @@
+//! Building the [`Leaderboard`] from the scores: which tables and columns a robot gets, the
+//! ranking, the cells and the notes (`docs/scores.md`).
+//!
+//! Rounding: criteria as `100 × score` with one decimal, overall robustness 3 decimals; metrics 2
+//! decimals (smoothness 3), RealAI 3 (all from [`crate::schema`]). A failed swing-up has no
+//! swing-up time (the metric is the last time stamp or +∞ there, not a swing-up time), a
+//! non-finite metric (diverged run) no value, and a note says why. Ties keep the controllers'
+//! name order.
+
+use std::collections::BTreeMap;
+
+use super::model::{Align, Cell, Column, Gallery, Leaderboard, Link, Note, RobotBoard, Section, Table, TableKind};
+use super::Figures;
+use crate::report::labels::robot_title;
+use crate::schema::{CriterionKind, PerformanceMetric, ScoreDef, COMBINED, REALAI, ROBUSTNESS};
+use crate::score::{NominalRun, ScoreTable, Weights, CRITERIA};
+
+/// Who submitted a controller and what it is (the leaderboards' Username and Short Controller
+/// Description columns).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct ControllerInfo {
+    pub username: String,
+    pub description: String,
+}
+
+/// Controller name → its info. A controller without an entry gets empty cells.
+pub type ControllerInfos = BTreeMap<String, ControllerInfo>;
+
+/// A swing-up time at or below this (s) means the pendulum was up from the first examined rows: the
+/// run started upright (e.g. a stabilisation scenario), which the performance table must say.
+const STARTS_UP_S: f64 = 0.01;
+
+/// File names of the figures the leaderboard shows or links (`docs/formats.md`).
+pub(crate) fn bar_chart_file(robot: &str) -> String {
+    format!("robustness_{robot}.svg")
+}
+
+pub(crate) fn criterion_plot_file(robot: &str, criterion: &str) -> String {
+    format!("criterion_{robot}_{criterion}.svg")
+}
+
+pub(crate) fn timeseries_file(robot: &str, controller: &str) -> String {
+    format!("timeseries_{robot}_{controller}.svg")
+}
+
+fn column(key: &str, label: &str, align: Align) -> Column {
+    Column { key: key.to_string(), label: label.to_string(), align }
+}
+
+fn rank_column() -> Column {
+    column("rank", "Rank", Align::Right)
+}
+
+fn controller_column() -> Column {
+    column("controller", "Controller", Align::Left)
+}
+
+fn description_column() -> Column {
+    column("description", "Short Controller Description", Align::Left)
+}
+
+fn username_column() -> Column {
+    column("username", "Username", Align::Left)
+}
+
+fn score_column(d: &ScoreDef) -> Column {
+    column(d.key, &d.header(), Align::Right)
+}
+
+/// Controllers sorted by a score, descending (missing last), ties by name; with competition ranks.
+fn ranked<'a>(controllers: &[&'a str], score: impl Fn(&str) -> Option<f64>) -> Vec<(usize, &'a str)> {
+    let mut c: Vec<(&str, Option<f64>)> = controllers.iter().map(|c| (*c, score(c))).collect();
+    c.sort_by(|a, b| match (a.1, b.1) {
+        (Some(x), Some(y)) => y.total_cmp(&x).then(a.0.cmp(b.0)),
+        (Some(_), None) => std::cmp::Ordering::Less,
+        (None, Some(_)) => std::cmp::Ordering::Greater,
+        (None, None) => a.0.cmp(b.0),
+    });
+    let mut out = Vec::with_capacity(c.len());
+    for (i, (name, s)) in c.iter().enumerate() {
+        let rank = if i > 0 && c[i - 1].1 == *s { out.last().map_or(1, |(r, _)| *r) } else { i + 1 };
+        out.push((rank, *name));
+    }
+    out
+}
+
+/// `(description, username)` of a controller, empty when unknown.
+fn info(infos: &ControllerInfos, controller: &str) -> (Cell, Cell) {
+    let i = infos.get(controller).cloned().unwrap_or_default();
+    (Cell::Text(i.description), Cell::Text(i.username))
+}
+
+/// A score of the table as a cell, shown as its [`ScoreDef`] says.
+fn score_cell(scores: &ScoreTable, robot: &str, controller: &str, d: &ScoreDef) -> Cell {
+    Cell::number(scores.get(robot, controller, d.key).map(|v| d.scale * v), d.decimals, d.unit)
+}
+
+/// The robustness bar chart as an image and links to the criterion plots, for those that exist
+/// and belong to criteria with scores (a stale file of an earlier run is not linked).
+fn gallery(robot: &str, scores: &ScoreTable, figures: &Figures) -> Option<Gallery> {
+    let controllers = scores.controllers(robot);
+    let ran = |c: &str| controllers.iter().any(|k| scores.get(robot, k, c).is_some());
+    let chart = bar_chart_file(robot);
+    let image = (figures.contains(&chart) && CRITERIA.iter().any(|c| ran(c)))
+        .then(|| Link { text: format!("{} robustness", robot_title(robot)), target: chart });
+    let links: Vec<Link> = CriterionKind::ROBUSTNESS
+        .iter()
+        .filter(|c| ran(c.key()))
+        .filter_map(|c| {
+            let f = criterion_plot_file(robot, c.key());
+            figures.contains(&f).then(|| Link { text: c.def().short.to_string(), target: f })
+        })
+        .collect();
+    (image.is_some() || !links.is_empty()).then_some(Gallery { image, links })
+}
+
+fn robustness_table(robot: &str, scores: &ScoreTable, weights: &Weights, infos: &ControllerInfos) -> Option<Table> {
+    let controllers = scores.controllers(robot);
+    let criteria: Vec<ScoreDef> = CRITERIA
+        .iter()
+        .copied()
+        .filter(|c| weights.robustness_weight(c) > 0.0 || controllers.iter().any(|k| scores.get(robot, k, c).is_some()))
+        .filter_map(ScoreDef::of)
+        .collect();
+    if !controllers.iter().any(|k| criteria.iter().any(|c| scores.get(robot, k, c.key).is_some())) {
+        return None;
+    }
+    let mut columns = vec![rank_column(), controller_column(), description_column()];
+    columns.extend(criteria.iter().map(score_column));
+    columns.extend([score_column(&ROBUSTNESS), username_column()]);
+    let mut rows = Vec::new();
+    for (rank, k) in ranked(&controllers, |k| scores.get(robot, k, ROBUSTNESS.key)) {
+        let (description, username) = info(infos, k);
+        let mut row = vec![Cell::Rank(rank), Cell::Text(k.to_string()), description];
+        row.extend(criteria.iter().map(|c| score_cell(scores, robot, k, c)));
+        row.extend([score_cell(scores, robot, k, &ROBUSTNESS), username]);
+        rows.push(row);
+    }
+    let missing: Vec<String> = criteria
+        .iter()
+        .filter(|c| controllers.iter().all(|k| scores.get(robot, k, c.key).is_none()))
+        .map(|c| c.key.to_string())
+        .collect();
+    let notes = if missing.is_empty() { vec![] } else { vec![Note::CriteriaNotRun(missing)] };
+    Some(Table { kind: TableKind::Robustness, columns, rows, notes })
+}
+
+fn performance_table(
+    robot: &str,
+    nominal: &[&NominalRun],
+    scores: &ScoreTable,
+    weights: &Weights,
+    infos: &ControllerInfos,
+    figures: &Figures,
+) -> Option<Table> {
+    if nominal.is_empty() {
+        return None;
+    }
+    let metrics = if weights.version.def().shows_unweighted_metrics {
+        PerformanceMetric::ALL.to_vec()
+    } else {
+        weights.realai.weighted_metrics()
+    };
+    let mut columns = vec![
+        rank_column(),
+        controller_column(),
+        description_column(),
+        column("swingup_success", "Swingup Success", Align::Right),
+    ];
+    columns.extend(metrics.iter().map(|m| column(m.column(), &m.header(), Align::Right)));
+    columns.extend([score_column(&REALAI), username_column()]);
+    let linked = nominal.iter().any(|n| figures.contains(&timeseries_file(robot, &n.controller)));
+    if linked {
+        columns.push(column("data", "Data", Align::Left));
+    }
+    let names: Vec<&str> = nominal.iter().map(|n| n.controller.as_str()).collect();
+    let mut rows = Vec::new();
+    let mut notes = Vec::new();
+    for (rank, k) in ranked(&names, |k| scores.get(robot, k, REALAI.key)) {
+        let n = nominal.iter().find(|n| n.controller == k).expect("ranked names come from the nominal runs");
+        let p = &n.performance;
+        let (description, username) = info(infos, k);
+        let mut row = vec![
+            Cell::Rank(rank),
+            Cell::Text(k.to_string()),
+            description,
+            Cell::Count { successes: p.swingup_success as u32, runs: 1 },
+        ];
+        for m in &metrics {
+            let v = p.get(*m);
+            let shown = if *m == PerformanceMetric::SwingupTime && !p.swingup_success { None } else { Some(v) };
+            row.push(Cell::number(shown, m.decimals(), m.def().unit));
+        }
+        row.extend([score_cell(scores, robot, k, &REALAI), username]);
+        if linked {
+            let series = timeseries_file(robot, k);
+            row.push(if figures.contains(&series) {
+                Cell::Link(Link { text: "time series".into(), target: series })
+            } else {
+                Cell::Text(String::new())
+            });
+        }
+        rows.push(row);
+        let controller = k.to_string();
+        match (&n.failure_reason, p.swingup_success) {
+            (Some(reason), _) => notes.push(Note::Failed { controller, reason: reason.clone() }),
+            (None, false) => notes.push(Note::NoSwingUp { controller }),
+            (None, true) if p.get(PerformanceMetric::SwingupTime) <= STARTS_UP_S => {
+                notes.push(Note::StartsUp { controller, swingup_time_s: p.get(PerformanceMetric::SwingupTime) })
+            }
+            (None, true) => {}
+        }
+    }
+    Some(Table { kind: TableKind::Performance, columns, rows, notes })
+}
+
+fn combined_table(robot: &str, scores: &ScoreTable, infos: &ControllerInfos) -> Option<Table> {
+    let controllers: Vec<&str> =
+        scores.controllers(robot).into_iter().filter(|k| scores.get(robot, k, COMBINED.key).is_some()).collect();
+    if controllers.is_empty() {
+        return None;
+    }
+    let columns = vec![
+        rank_column(),
+        controller_column(),
+        score_column(&REALAI),
+        score_column(&ROBUSTNESS),
+        score_column(&COMBINED),
+        username_column(),
+    ];
+    let mut rows = Vec::new();
+    for (rank, k) in ranked(&controllers, |k| scores.get(robot, k, COMBINED.key)) {
+        let s = |d: &ScoreDef| score_cell(scores, robot, k, d);
+        rows.push(vec![Cell::Rank(rank), Cell::Text(k.to_string()), s(&REALAI), s(&ROBUSTNESS), s(&COMBINED), info(infos, k).1]);
+    }
+    Some(Table { kind: TableKind::Combined, columns, rows, notes: vec![Note::CombinedRule] })
+}
+
+impl Leaderboard {
+    /// The leaderboard of a scores table and its nominal runs: a board per robot (sorted by name),
+    /// each with the robustness table, the figures among `figures` (file names next to the
+    /// leaderboard), the performance table and the combined table, those that have data.
+    pub fn build(
+        scores: &ScoreTable,
+        nominal: &[NominalRun],
+        weights: &Weights,
+        infos: &ControllerInfos,
+        figures: &Figures,
+    ) -> Leaderboard {
+        let mut robots: Vec<&str> = scores.scores.keys().map(String::as_str).collect();
+        robots.extend(nominal.iter().map(|n| n.robot.as_str()));
+        robots.sort();
+        robots.dedup();
+        let boards = robots
+            .into_iter()
+            .map(|robot| {
+                let nominal: Vec<&NominalRun> = nominal.iter().filter(|n| n.robot == robot).collect();
+                let sections = [
+                    robustness_table(robot, scores, weights, infos).map(Section::Table),
+                    gallery(robot, scores, figures).map(Section::Gallery),
+                    performance_table(robot, &nominal, scores, weights, infos, figures).map(Section::Table),
+                    combined_table(robot, scores, infos).map(Section::Table),
+                ];
+                RobotBoard { robot: robot.to_string(), title: robot_title(robot), sections: sections.into_iter().flatten().collect() }
+            })
+            .collect();
+        Leaderboard { scenario: scores.scenario.clone(), version: weights.version.name().to_string(), robots: boards }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ties_share_the_better_rank() {
+        let got = ranked(&["a", "b", "c", "d"], |k| match k {
+            "a" => Some(0.5),
+            "b" => Some(0.9),
+            "c" => Some(0.5),
+            _ => None,
+        });
+        assert_eq!(got, vec![(1, "b"), (2, "a"), (2, "c"), (4, "d")]);
+    }
+}

@@ -1,0 +1,140 @@
+//! The leaderboard as data: per robot, its sections (ranked tables of typed cells with their
+//! notes, and the figures), built once from the scores by [`super::build`] and turned into text by
+//! the renderers, which see nothing else.
+
+/// A scenario's leaderboard.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Leaderboard {
+    pub scenario: String,
+    /// Score version name (`v1`, `v2`).
+    pub version: String,
+    /// One board per robot, sorted by name.
+    pub robots: Vec<RobotBoard>,
+}
+
+/// The sections of one robot, in display order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotBoard {
+    /// Robot key (`acrobot`).
+    pub robot: String,
+    /// Display name (`Acrobot`).
+    pub title: String,
+    pub sections: Vec<Section>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Section {
+    Table(Table),
+    Gallery(Gallery),
+}
+
+/// Which table a [`Table`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TableKind {
+    Robustness,
+    Performance,
+    Combined,
+}
+
+impl TableKind {
+    /// Section title.
+    pub fn title(self) -> &'static str {
+        match self {
+            TableKind::Robustness => "Robustness",
+            TableKind::Performance => "Performance",
+            TableKind::Combined => "Combined",
+        }
+    }
+}
+
+/// A ranked table: every row has one cell per column; notes follow the table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    pub kind: TableKind,
+    pub columns: Vec<Column>,
+    /// In rank order.
+    pub rows: Vec<Vec<Cell>>,
+    pub notes: Vec<Note>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Column {
+    /// Machine name: a score key, a metric column, or `rank`, `controller`, `description`,
+    /// `username`, `swingup_success`, `data`.
+    pub key: String,
+    /// Header as the published leaderboards write it.
+    pub label: String,
+    pub align: Align,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Align {
+    Left,
+    Right,
+}
+
+/// One table cell.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cell {
+    /// Competition rank (ties share the better rank).
+    Rank(usize),
+    /// Plain text (names, descriptions); may be empty.
+    Text(String),
+    Number(Number),
+    /// `successes` of `runs`.
+    Count { successes: u32, runs: u32 },
+    Link(Link),
+    /// No value (criterion not run, failed swing-up, diverged run): "—".
+    Missing,
+}
+
+/// A finite number, shown with `decimals` decimals.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Number {
+    pub value: f64,
+    pub decimals: usize,
+    /// Unit of `value` (`%`, `s`, …; empty for scores).
+    pub unit: &'static str,
+    /// Confidence interval of `value`, when computed.
+    pub interval: Option<(f64, f64)>,
+}
+
+impl Cell {
+    /// A number cell, or [`Cell::Missing`] for no value or a non-finite one.
+    pub fn number(value: Option<f64>, decimals: usize, unit: &'static str) -> Cell {
+        match value {
+            Some(value) if value.is_finite() => Cell::Number(Number { value, decimals, unit, interval: None }),
+            _ => Cell::Missing,
+        }
+    }
+}
+
+/// A link to a file next to the leaderboard (name relative to it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    pub text: String,
+    pub target: String,
+}
+
+/// The figures of a robot: the robustness bar chart shown as an image, and links to the
+/// per-criterion plots.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gallery {
+    pub image: Option<Link>,
+    pub links: Vec<Link>,
+}
+
+/// A note under a table.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Note {
+    /// Criteria with a column but no score (keys): not run in this scenario.
+    CriteriaNotRun(Vec<String>),
+    /// The nominal run failed; its RealAI score is 0.
+    Failed { controller: String, reason: String },
+    /// The nominal run did not swing up; its RealAI score is 0.
+    NoSwingUp { controller: String },
+    /// The nominal run started in the upright region.
+    StartsUp { controller: String, swingup_time_s: f64 },
+    /// How the combined score is computed.
+    CombinedRule,
+}

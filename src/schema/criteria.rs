@@ -1,0 +1,187 @@
+//! The criteria: key (as in scenario files and the `criterion` column), leaderboard labels,
+//! plot colour and pooling rule of each, in the benchmark's canonical order.
+
+/// Criterion keys: the reference's score keys, plus `nominal` for the ideal run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum CriterionKind {
+    Nominal,
+    Model,
+    MeasurementNoise,
+    UNoise,
+    UResponsiveness,
+    Delay,
+    Perturbation,
+}
+
+/// How the runs of a criterion become its robustness score (`docs/scores.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pooling {
+    /// No robustness score (the nominal run supplies the performance metrics).
+    None,
+    /// All runs pooled: successes / runs.
+    Pooled,
+    /// Each value passes iff strictly more than half of its repetitions succeed; passed / values.
+    Majority,
+}
+
+/// Everything the code knows about one criterion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CriterionDef {
+    pub kind: CriterionKind,
+    pub key: &'static str,
+    /// Column label of the published robustness leaderboards (the unit is
+    /// [`CRITERION_SCORE`](super::CRITERION_SCORE)'s).
+    pub label: &'static str,
+    /// Short legend name (the reference's bar-chart names).
+    pub short: &'static str,
+    /// Plot title (the reference's per-criterion figure titles).
+    pub title: &'static str,
+    /// x-axis label of the criterion's grid (σ is a standard deviation; the reference's "Noise
+    /// Variance" label is wrong). `model` plots one panel per parameter, named after it.
+    pub axis: &'static str,
+    /// Bar colour: the reference's (red, blue, green, purple, orange, magenta), slightly muted.
+    pub color: [u8; 3],
+    pub pooling: Pooling,
+    /// Whether it has a value axis to plot success against (`perturbation` draws random pulse
+    /// sets, so it has none).
+    pub plotted: bool,
+}
+
+/// Indexed by `CriterionKind as usize`.
+const DEFS: [CriterionDef; 7] = [
+    CriterionDef {
+        kind: CriterionKind::Nominal,
+        key: "nominal",
+        label: "nominal",
+        short: "nominal",
+        title: "nominal",
+        axis: "nominal",
+        color: [64, 64, 64],
+        pooling: Pooling::None,
+        plotted: false,
+    },
+    CriterionDef {
+        kind: CriterionKind::Model,
+        key: "model",
+        label: "Model",
+        short: "model",
+        title: "Model Robustness",
+        axis: "model",
+        color: [214, 39, 40],
+        pooling: Pooling::Pooled,
+        plotted: true,
+    },
+    CriterionDef {
+        kind: CriterionKind::MeasurementNoise,
+        key: "measurement_noise",
+        label: "Velocity Noise",
+        short: "velocity noise",
+        title: "Velocity Noise Robustness",
+        axis: "velocity noise σ [rad/s]",
+        color: [31, 119, 180],
+        pooling: Pooling::Majority,
+        plotted: true,
+    },
+    CriterionDef {
+        kind: CriterionKind::UNoise,
+        key: "u_noise",
+        label: "Torque Noise",
+        short: "torque noise",
+        title: "Torque Noise Robustness",
+        axis: "torque noise σ [Nm]",
+        color: [44, 160, 44],
+        pooling: Pooling::Majority,
+        plotted: true,
+    },
+    CriterionDef {
+        kind: CriterionKind::UResponsiveness,
+        key: "u_responsiveness",
+        label: "Torque Step Response",
+        short: "torque response",
+        title: "Motor Responsiveness Robustness",
+        axis: "responsiveness factor k",
+        color: [148, 103, 189],
+        pooling: Pooling::Majority,
+        plotted: true,
+    },
+    CriterionDef {
+        kind: CriterionKind::Delay,
+        key: "delay",
+        label: "Time delay",
+        short: "time delay",
+        title: "Time Delay Robustness",
+        axis: "time delay [s]",
+        color: [255, 127, 14],
+        pooling: Pooling::Majority,
+        plotted: true,
+    },
+    CriterionDef {
+        kind: CriterionKind::Perturbation,
+        key: "perturbation",
+        label: "Perturbations",
+        short: "perturbations",
+        title: "Perturbation Robustness",
+        axis: "perturbation draw",
+        color: [227, 119, 194],
+        pooling: Pooling::Pooled,
+        plotted: false,
+    },
+];
+
+impl CriterionKind {
+    /// The robustness criteria, in the canonical order of the benchmark.
+    pub const ROBUSTNESS: [CriterionKind; 6] = [
+        CriterionKind::Model,
+        CriterionKind::MeasurementNoise,
+        CriterionKind::UNoise,
+        CriterionKind::UResponsiveness,
+        CriterionKind::Delay,
+        CriterionKind::Perturbation,
+    ];
+
+    /// Its entry.
+    pub const fn def(self) -> &'static CriterionDef {
+        &DEFS[self as usize]
+    }
+
+    /// Its key.
+    pub const fn key(self) -> &'static str {
+        self.def().key
+    }
+
+    /// The criterion of a key (`nominal` included).
+    pub fn from_key(key: &str) -> Option<Self> {
+        DEFS.iter().find(|d| d.key == key).map(|d| d.kind)
+    }
+
+    /// The robustness criterion of a key (not `nominal`).
+    pub fn robustness(key: &str) -> Option<Self> {
+        Self::from_key(key).filter(|k| *k != CriterionKind::Nominal)
+    }
+
+    /// The keys of [`CriterionKind::ROBUSTNESS`].
+    pub const fn robustness_keys() -> [&'static str; 6] {
+        let mut keys = [""; 6];
+        let mut i = 0;
+        while i < keys.len() {
+            keys[i] = Self::ROBUSTNESS[i].key();
+            i += 1;
+        }
+        keys
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn entries_are_indexed_by_kind() {
+        for (i, d) in DEFS.iter().enumerate() {
+            assert_eq!(d.kind as usize, i);
+            assert_eq!(CriterionKind::from_key(d.key), Some(d.kind));
+        }
+        assert_eq!(CriterionKind::robustness("nominal"), None);
+        assert_eq!(CriterionKind::robustness_keys()[4], "delay");
+    }
+}

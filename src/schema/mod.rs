@@ -1,0 +1,39 @@
+//! The schema layer (a leaf: it imports nothing from the crate): every criterion key, score key
+//! and performance metric with its label, unit, decimals, pooling rule and per-version weights,
+//! and the column lists of `runs.parquet`, `scores.parquet` and the trace files
+//! (`docs/formats.md`). Data only; bench, score and report read it. Adding a criterion, a metric,
+//! a column or a score version is one entry here plus what is genuinely new.
+
+mod columns;
+mod criteria;
+mod metrics;
+mod scores;
+mod versions;
+
+pub use columns::{
+    run, score, ColumnDef, ColumnType, KEY_COLUMNS, RUN_COLUMNS, SCORE_COLUMNS, TRACE_COLUMNS, TRACE_COLUMN_COUNT,
+};
+pub use criteria::{CriterionDef, CriterionKind, Pooling};
+pub use metrics::{MetricDef, PerformanceMetric};
+pub use scores::{ScoreDef, COMBINED, CRITERION_SCORE, REALAI, ROBUSTNESS, SCORE_KEYS};
+pub use versions::{ScoreVersion, UnknownVersion, VersionDef};
+
+/// `a, b or c` (the items joined for an "expected …" message).
+pub fn one_of(items: &[&str]) -> String {
+    match items {
+        [] => String::new(),
+        [one] => one.to_string(),
+        [init @ .., last] => format!("{} or {last}", init.join(", ")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lists_read_naturally() {
+        assert_eq!(one_of(&["a"]), "a");
+        assert_eq!(one_of(&["a", "b", "c"]), "a, b or c");
+    }
+}

@@ -1,0 +1,123 @@
+//! Score keys of `scores.parquet`: the per-criterion robustness scores (one per robustness
+//! criterion, keyed like it) and the three aggregate scores, with their leaderboard labels and
+//! rounding.
+
+use super::CriterionKind;
+
+/// How one score is shown in the leaderboards: `scale × value` with `decimals` decimals.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScoreDef {
+    pub key: &'static str,
+    /// Column label of the published leaderboards (per-criterion scores: the criterion's label).
+    pub label: &'static str,
+    /// Short legend name.
+    pub short: &'static str,
+    /// Unit of the shown value (`%` for the per-criterion scores, none for the aggregates).
+    pub unit: &'static str,
+    pub scale: f64,
+    pub decimals: usize,
+    /// Bar colour of the aggregate (per-criterion scores use the criterion's colour).
+    pub color: [u8; 3],
+}
+
+/// How a per-criterion robustness score is shown: `100 × score` with one decimal, in %.
+/// (`key`, `label` and `short` are the criterion's.)
+pub const CRITERION_SCORE: ScoreDef =
+    ScoreDef { key: "", label: "", short: "", unit: "%", scale: 100.0, decimals: 1, color: [64, 64, 64] };
+
+/// Overall robustness: the weighted mean of the per-criterion scores.
+pub const ROBUSTNESS: ScoreDef = ScoreDef {
+    key: "robustness",
+    label: "Overall Robustness Score",
+    short: "overall",
+    unit: "",
+    scale: 1.0,
+    decimals: 3,
+    color: [64, 64, 64],
+};
+
+/// The RealAI performance score of the nominal run.
+pub const REALAI: ScoreDef = ScoreDef {
+    key: "realai",
+    label: "RealAI Score",
+    short: "RealAI",
+    unit: "",
+    scale: 1.0,
+    decimals: 3,
+    color: [64, 64, 64],
+};
+
+/// ½ (RealAI + overall robustness).
+pub const COMBINED: ScoreDef = ScoreDef {
+    key: "combined",
+    label: "Combined Score",
+    short: "combined",
+    unit: "",
+    scale: 1.0,
+    decimals: 3,
+    color: [64, 64, 64],
+};
+
+const AGGREGATES: [ScoreDef; 3] = [ROBUSTNESS, REALAI, COMBINED];
+
+/// Score keys in their canonical row order: the robustness criteria, then the aggregates.
+pub const SCORE_KEYS: [&str; CriterionKind::ROBUSTNESS.len() + AGGREGATES.len()] = {
+    let criteria = CriterionKind::robustness_keys();
+    let mut keys = [""; CriterionKind::ROBUSTNESS.len() + AGGREGATES.len()];
+    let mut i = 0;
+    while i < criteria.len() {
+        keys[i] = criteria[i];
+        i += 1;
+    }
+    while i < keys.len() {
+        keys[i] = AGGREGATES[i - criteria.len()].key;
+        i += 1;
+    }
+    keys
+};
+
+impl ScoreDef {
+    /// The display of a score key: a criterion's (with its label) or an aggregate's.
+    pub fn of(key: &str) -> Option<ScoreDef> {
+        if let Some(c) = CriterionKind::robustness(key) {
+            let d = c.def();
+            return Some(ScoreDef { key: d.key, label: d.label, short: d.short, color: d.color, ..CRITERION_SCORE });
+        }
+        AGGREGATES.iter().find(|a| a.key == key).copied()
+    }
+
+    /// Column header: label and unit (`Model [%]`), or the label alone.
+    pub fn header(&self) -> String {
+        if self.unit.is_empty() {
+            self.label.to_string()
+        } else {
+            format!("{} [{}]", self.label, self.unit)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_in_canonical_order() {
+        assert_eq!(
+            SCORE_KEYS,
+            [
+                "model",
+                "measurement_noise",
+                "u_noise",
+                "u_responsiveness",
+                "delay",
+                "perturbation",
+                "robustness",
+                "realai",
+                "combined"
+            ]
+        );
+        assert_eq!(ScoreDef::of("u_responsiveness").unwrap().header(), "Torque Step Response [%]");
+        assert_eq!(ScoreDef::of("realai").unwrap().header(), "RealAI Score");
+        assert_eq!(ScoreDef::of("nominal"), None);
+    }
+}
