@@ -9,8 +9,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use polars::prelude::DataFrame;
 
 use super::labels::{criterion_short, robot_title};
-use super::svg::{criterion_color, font, legend, legend_width, render, text_width, Mark};
 use super::leaderboard::bar_chart_file;
+use super::svg::{criterion_color, font, legend, legend_width, render, text_width, Mark};
 use super::{write_file, ReportError};
 use crate::schema::ROBUSTNESS;
 use crate::score::{ScoreTable, CRITERIA};

@@ -20,8 +20,8 @@ use plotters::prelude::*;
 use polars::prelude::*;
 
 use super::labels::{criterion_axis, criterion_title, robot_title};
-use super::svg::{font, legend, legend_width, render, series_color, Area, Mark};
 use super::leaderboard::criterion_plot_file;
+use super::svg::{font, legend, legend_width, render, series_color, Area, Mark};
 use super::{write_file, ReportError};
 use crate::schema::{run, CriterionKind, KEY_COLUMNS};
 use crate::score::{check_runs, CRITERIA};

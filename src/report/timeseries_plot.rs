@@ -135,9 +135,7 @@ where
     mesh.draw().map_err(plot)?;
     for (i, (&y, label)) in ys.iter().zip(labels).enumerate() {
         let color = if i == 0 { C1 } else { C2 };
-        chart
-            .draw_series(LineSeries::new(decimate(t, y), color.stroke_width(2)))
-            .map_err(plot)?;
+        chart.draw_series(LineSeries::new(decimate(t, y), color.stroke_width(2))).map_err(plot)?;
         legend.push((label.to_string(), color, false));
     }
     for (level, label) in levels {
@@ -182,8 +180,7 @@ where
             area.draw(&PathElement::new(vec![(0, y), (22, y)], style)).map_err(plot)?;
         }
         for (k, line) in wrap_label(label, LEGEND_CHARS).iter().enumerate() {
-            area.draw(&Text::new(line.clone(), (30, y - 7 + 17 * k as i32), font.clone()))
-                .map_err(plot)?;
+            area.draw(&Text::new(line.clone(), (30, y - 7 + 17 * k as i32), font.clone())).map_err(plot)?;
             if k > 0 {
                 y += 17;
             }

@@ -34,7 +34,10 @@ pub fn criterion_robustness(runs: &DataFrame) -> Result<DataFrame, ScoreError> {
     let criteria = runs.column(run::CRITERION)?.as_materialized_series().unique()?;
     for c in strings(&criteria.into_frame(), run::CRITERION)? {
         if CriterionKind::from_key(&c).is_none() {
-            return Err(ScoreError::UnknownCriterion { criterion: c, expected: format!("`{NOMINAL}` or one of {}", CRITERIA.join(", ")) });
+            return Err(ScoreError::UnknownCriterion {
+                criterion: c,
+                expected: format!("`{NOMINAL}` or one of {}", CRITERIA.join(", ")),
+            });
         }
     }
     let keys: Vec<Expr> = KEY_COLUMNS.iter().chain(&[run::CRITERION]).map(|c| col(*c)).collect();

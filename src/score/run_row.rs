@@ -45,9 +45,11 @@ pub fn runs_dataframe(rows: &[RunRow]) -> PolarsResult<DataFrame> {
         Column::new(run::SWINGUP_SUCCESS.into(), rows.iter().map(|r| r.metrics.swingup_success).collect::<Vec<bool>>()),
     ];
     let performance: Vec<Performance> = rows.iter().map(|r| Performance::from(&r.metrics)).collect();
-    columns.extend(PerformanceMetric::ALL.iter().map(|pm| {
-        Column::new(pm.column().into(), performance.iter().map(|p| p.get(*pm)).collect::<Vec<f64>>())
-    }));
+    columns.extend(
+        PerformanceMetric::ALL
+            .iter()
+            .map(|pm| Column::new(pm.column().into(), performance.iter().map(|p| p.get(*pm)).collect::<Vec<f64>>())),
+    );
     columns.extend([
         Column::new(run::COST.into(), m(|m| m.cost)),
         Column::new(

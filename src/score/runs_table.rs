@@ -5,7 +5,7 @@ use polars::prelude::*;
 
 use super::realai::Performance;
 use super::ScoreError;
-use crate::schema::{run, ColumnDef, ColumnType, PerformanceMetric, CriterionKind, KEY_COLUMNS, RUN_COLUMNS};
+use crate::schema::{run, ColumnDef, ColumnType, CriterionKind, PerformanceMetric, KEY_COLUMNS, RUN_COLUMNS};
 
 type Result<T> = std::result::Result<T, ScoreError>;
 

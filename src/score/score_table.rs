@@ -97,9 +97,7 @@ impl ScoreTable {
             match unique(df, column)?.as_slice() {
                 [] => {}
                 [one] => *field = one.clone(),
-                many => {
-                    return Err(ScoreError::SeveralValues { column: column.to_string(), values: many.join(", ") })
-                }
+                many => return Err(ScoreError::SeveralValues { column: column.to_string(), values: many.join(", ") }),
             }
         }
         let [robot, controller, key] = [run::ROBOT, run::CONTROLLER, score::SCORE].map(|c| strings(df, c));

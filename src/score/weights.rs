@@ -92,9 +92,17 @@ mod tests {
         let w = Weights::v1().with_robustness([("delay", 0.5), ("model", 0.5)]).unwrap();
         assert_eq!(w.robustness_weights(), &[("model", 0.5), ("delay", 0.5)]);
         assert_eq!(w.robustness_weight("u_noise"), 0.0);
-        assert!(Weights::v1().with_robustness([("modle", 1.0)]).unwrap_err().to_string().contains("unknown criterion `modle`"));
+        assert!(Weights::v1()
+            .with_robustness([("modle", 1.0)])
+            .unwrap_err()
+            .to_string()
+            .contains("unknown criterion `modle`"));
         assert!(Weights::v1().with_robustness([("delay", -1.0)]).unwrap_err().to_string().contains("`delay`"));
         assert!(Weights::v1().with_robustness([("delay", f64::NAN)]).is_err());
-        assert!(Weights::v1().with_robustness([("delay", 1.0), ("delay", 1.0)]).unwrap_err().to_string().contains("twice"));
+        assert!(Weights::v1()
+            .with_robustness([("delay", 1.0), ("delay", 1.0)])
+            .unwrap_err()
+            .to_string()
+            .contains("twice"));
     }
 }

@@ -231,7 +231,14 @@ fn combined_table(robot: &str, scores: &ScoreTable, infos: &ControllerInfos) -> 
     let mut rows = Vec::new();
     for (rank, k) in ranked(&controllers, |k| scores.get(robot, k, COMBINED.key)) {
         let s = |d: &ScoreDef| score_cell(scores, robot, k, d);
-        rows.push(vec![Cell::Rank(rank), Cell::Text(k.to_string()), s(&REALAI), s(&ROBUSTNESS), s(&COMBINED), info(infos, k).1]);
+        rows.push(vec![
+            Cell::Rank(rank),
+            Cell::Text(k.to_string()),
+            s(&REALAI),
+            s(&ROBUSTNESS),
+            s(&COMBINED),
+            info(infos, k).1,
+        ]);
     }
     Some(Table { kind: TableKind::Combined, columns, rows, notes: vec![Note::CombinedRule] })
 }
@@ -261,7 +268,11 @@ impl Leaderboard {
                     performance_table(robot, &nominal, scores, weights, infos, figures).map(Section::Table),
                     combined_table(robot, scores, infos).map(Section::Table),
                 ];
-                RobotBoard { robot: robot.to_string(), title: robot_title(robot), sections: sections.into_iter().flatten().collect() }
+                RobotBoard {
+                    robot: robot.to_string(),
+                    title: robot_title(robot),
+                    sections: sections.into_iter().flatten().collect(),
+                }
             })
             .collect();
         Leaderboard { scenario: scores.scenario.clone(), version: weights.version.name().to_string(), robots: boards }

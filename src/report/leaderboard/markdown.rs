@@ -124,13 +124,26 @@ mod tests {
                             col("model", "Model [%]", Align::Right),
                         ],
                         rows: vec![
-                            vec![Cell::Rank(1), Cell::Text("a|b".into()), Cell::number(Some(90.48), 1, "%"), Cell::Missing],
-                            vec![Cell::Rank(1), Cell::Text("c".into()), Cell::number(Some(f64::NAN), 1, "%"), Cell::Missing],
+                            vec![
+                                Cell::Rank(1),
+                                Cell::Text("a|b".into()),
+                                Cell::number(Some(90.48), 1, "%"),
+                                Cell::Missing,
+                            ],
+                            vec![
+                                Cell::Rank(1),
+                                Cell::Text("c".into()),
+                                Cell::number(Some(f64::NAN), 1, "%"),
+                                Cell::Missing,
+                            ],
                         ],
                         notes: vec![Note::CriteriaNotRun(vec!["model".into()])],
                     }),
                     Section::Gallery(Gallery {
-                        image: Some(Link { text: "Acrobot robustness".into(), target: "robustness_acrobot.svg".into() }),
+                        image: Some(Link {
+                            text: "Acrobot robustness".into(),
+                            target: "robustness_acrobot.svg".into(),
+                        }),
                         links: vec![Link { text: "time delay".into(), target: "criterion acrobot.svg".into() }],
                     }),
                     Section::Table(Table {

@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 
 use polars::prelude::DataFrame;
 
-pub use build::{ControllerInfo, ControllerInfos};
 pub(crate) use build::{bar_chart_file, criterion_plot_file, timeseries_file};
+pub use build::{ControllerInfo, ControllerInfos};
 pub use markdown::Markdown;
 pub use model::{Align, Cell, Column, Gallery, Leaderboard, Link, Note, Number, RobotBoard, Section, Table, TableKind};
 

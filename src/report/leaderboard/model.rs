@@ -82,7 +82,10 @@ pub enum Cell {
     Text(String),
     Number(Number),
     /// `successes` of `runs`.
-    Count { successes: u32, runs: u32 },
+    Count {
+        successes: u32,
+        runs: u32,
+    },
     Link(Link),
     /// No value (criterion not run, failed swing-up, diverged run): "—".
     Missing,
