@@ -3,6 +3,7 @@
 use polars::prelude::DataFrame;
 
 use super::{runs_dataframe, Metrics, RunRow};
+use crate::schema::CriterionKind;
 
 /// Metrics of a run that swung up at `t` s (`f64::INFINITY` = no swing-up).
 pub fn metrics(swingup_time_s: f64) -> Metrics {
@@ -35,7 +36,10 @@ pub fn run(
         controller: controller.into(),
         criterion: criterion.into(),
         parameter: parameter.into(),
-        value: if criterion == "nominal" || criterion == "perturbation" { f64::NAN } else { value_index as f64 * 0.1 },
+        value: match CriterionKind::from_key(criterion) {
+            Some(CriterionKind::Nominal | CriterionKind::Perturbation) => f64::NAN,
+            _ => value_index as f64 * 0.1,
+        },
         value_index,
         repetition,
         seed: 17,
