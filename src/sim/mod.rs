@@ -5,6 +5,7 @@ mod config;
 mod integrator;
 mod observers;
 mod perturbation;
+mod reset_schedule;
 mod simulator;
 pub mod success;
 mod trace;
@@ -12,5 +13,8 @@ mod trace;
 pub use config::{DelayMode, Imperfections, SimConfig};
 pub use integrator::{step_count, Integrator};
 pub use perturbation::{Perturbation, Pulse};
+pub use reset_schedule::{
+    DrawParams, Reset, ResetCsvError, ResetSchedule, ResetScheduleError, ResetSource, ResetSourceError, RESET_COLUMNS,
+};
 pub use simulator::{simulate, Divergence, Observer, SimOutcome, System};
 pub use trace::Trace;
