@@ -7,6 +7,7 @@ mod episode;
 mod integrator;
 mod observers;
 mod perturbation;
+mod reset_schedule;
 mod simulator;
 pub mod success;
 mod trace;
@@ -16,5 +17,8 @@ pub use controller::Controller;
 pub use episode::Episode;
 pub use integrator::{step_count, Integrator};
 pub use perturbation::{Perturbation, Pulse};
+pub use reset_schedule::{
+    DrawParams, Reset, ResetCsvError, ResetSchedule, ResetScheduleError, ResetSource, ResetSourceError, RESET_COLUMNS,
+};
 pub use simulator::{simulate, Divergence, Observer, SimOutcome, System};
 pub use trace::Trace;
