@@ -133,7 +133,7 @@ impl BuiltSpec {
 }
 
 /// The controller types, as named by the `type` key.
-pub const CONTROLLER_TYPES: &str = "zero, replay, lqr, tvlqr, combined, sac, sac_lqr, external";
+pub const CONTROLLER_TYPES: &str = "zero, replay, lqr, tvlqr, combined, energy_lqr, sac, sac_lqr, external";
 
 /// Build the spec of a controller table of type `kind` (its type-specific keys; the common keys
 /// belong to the file). `dir` is the folder paths are relative to. Nested controller tables (the
@@ -158,6 +158,7 @@ pub fn build_spec(
         }
         "tvlqr" => BuiltSpec::new(load_classical::read_tvlqr(r, dir, ctx)?),
         "combined" => BuiltSpec::new(Arc::new(load_classical::read_combined(r, dir, ctx)?)),
+        "energy_lqr" => BuiltSpec::new(Arc::new(super::energy::read_energy_lqr(r, dir, ctx)?)),
         "sac" => BuiltSpec::new(Arc::new(super::policy::SacPolicySpec::from_toml(r, dir, ctx.robot)?)),
         "sac_lqr" => BuiltSpec::new(Arc::new(super::sac_lqr::read_sac_lqr(r, dir, ctx)?)),
         "external" => {

@@ -13,6 +13,7 @@
 //! [`sac_lqr`].
 
 pub mod combined;
+pub mod energy;
 pub mod external;
 mod filter;
 mod load;
@@ -29,6 +30,7 @@ pub mod tvlqr;
 mod zero;
 
 pub use combined::{Combined, CombinedSpec, Condition, ErrorWrap, Region};
+pub use energy::{EnergyGains, EnergyLqrSpec, EnergySwingUp};
 pub use filter::{Filter, FilterSpec};
 pub use load::{
     build_spec, controller_name, load_controller, load_lqr, read_child, BuiltSpec, ControllerError, DesignContext,
