@@ -241,10 +241,11 @@ fn v3_uptime(ctrl: &mut dyn Controller, params: ModelParams, robot: Robot, rng: 
 fn measure_recovery_and_v3_uptime() {
     let n: usize = std::env::var("N_STARTS").ok().and_then(|s| s.parse().ok()).unwrap_or(200);
     let runs: usize = std::env::var("N_RUNS").ok().and_then(|s| s.parse().ok()).unwrap_or(20);
+    let seed: u64 = std::env::var("SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
     let params = v3_model();
     for robot in Robot::ALL {
         let c = load(&energy_file(robot), params, robot);
-        let starts = random_starts(n, 12);
+        let starts = random_starts(n, 12 + seed);
         let times: Vec<Option<f64>> = starts.iter().map(|q0| time_up(&c, params, robot, *q0, 10.0)).collect();
         let ok: Vec<f64> = times.iter().filter_map(|t| *t).collect();
         let within = |s: f64| ok.iter().filter(|t| **t <= s).count() as f64 / n as f64;
@@ -274,7 +275,7 @@ fn measure_recovery_and_v3_uptime() {
         }
         for (name, file) in files {
             let c = load(&file, params, robot);
-            let mut rng = ChaCha8Rng::seed_from_u64(2025);
+            let mut rng = ChaCha8Rng::seed_from_u64(2025 + seed);
             let ups: Vec<f64> =
                 (0..runs).map(|_| v3_uptime(c.spec.build(0).as_mut(), params, robot, &mut rng)).collect();
             let mean = ups.iter().sum::<f64>() / runs as f64;
