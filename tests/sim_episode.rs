@@ -35,6 +35,7 @@ fn noisy_delayed() -> SimConfig {
             torque_noise_sigma: [0.2, 0.2],
             response: 0.7,
             perturbation: Some(Perturbation { pulses: vec![], rows: [vec![0.01; 1000], vec![-0.02; 1000]] }),
+            resets: None,
         },
         ..SimConfig::leaderboard()
     }

@@ -11,6 +11,7 @@ mod runs_table;
 mod score_table;
 #[cfg(test)]
 pub(crate) mod testing;
+mod uptime;
 mod weights;
 
 pub use crate::schema::{PerformanceMetric, ScoreVersion};
@@ -21,4 +22,5 @@ pub use robustness::{combined_score, criterion_robustness, overall_robustness, C
 pub use run_row::{runs_dataframe, RunRow};
 pub use runs_table::{check_runs, nominal_runs, NominalRun};
 pub use score_table::{score_runs, ScoreTable};
+pub use uptime::{Uptime, UptimeTracker, SWINGUP_DEADTIME_S, UP_HEIGHT};
 pub use weights::Weights;

@@ -1,6 +1,6 @@
 //! Settings of one simulation: integrator, step, horizon, start state and the imperfections.
 
-use super::{Integrator, Perturbation};
+use super::{Integrator, Perturbation, Resets};
 use crate::State;
 
 /// Which part of the measured state is delayed (`docs/simulator.md`, "One step", 1).
@@ -42,6 +42,8 @@ pub struct Imperfections {
     pub response: f64,
     /// Additive torque pulses (after clipping).
     pub perturbation: Option<Perturbation>,
+    /// Random resets (simulation v3): a schedule and the reset controller.
+    pub resets: Option<Resets>,
 }
 
 impl Default for Imperfections {
@@ -53,6 +55,7 @@ impl Default for Imperfections {
             torque_noise_sigma: [0.0; 2],
             response: 1.0,
             perturbation: None,
+            resets: None,
         }
     }
 }

@@ -16,4 +16,9 @@ pub trait Controller: Send {
     fn failure(&self) -> Option<String> {
         None
     }
+
+    /// Told once, before the first `control` call after a reset of simulation v3 ended (the
+    /// controller was not asked during the reset). Built-in controllers ignore it, as the reference's
+    /// do; an external one passes it on to its process.
+    fn after_reset(&mut self) {}
 }

@@ -5,8 +5,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+use super::resets::ResetState;
 use super::simulator::{Divergence, Observer, SimOutcome, System, BLOW_UP};
-use super::{DelayMode, SimConfig};
+use super::{step_count, DelayMode, SimConfig};
 use crate::{seed, State, Torque};
 
 /// The state of one run between steps. A step `k` is split in two around the controller:
@@ -14,6 +15,8 @@ use crate::{seed, State, Torque};
 /// 1. [`Episode::measure`]: the true state, delayed by `trunc(delay/dt)` whole steps (clamped to `x_0`,
 ///    mode `posvel` or `vel`), plus Gaussian noise per component;
 /// 2. (the caller asks its controller for `u_cmd` at `t_k` and the measurement);
+///    With resets (simulation v3), [`Episode::reset_torque`] first says whether the reset controller
+///    drives this step instead; then both joints are actuated (`B = I`) and clipped to the reset limit;
 /// 3. [`Episode::apply`]: `ν = u_last + k·(u_cmd − u_last)` (applied literally, also for `k = 1`), plus
 ///    torque noise, clipped to `±torque_limit`, plus the perturbation sample `trunc(t_k/dt)`;
 ///    then `x_{k+1} = integrator(x_k, ν)`, `t_{k+1} = t_k + dt` (accumulated).
@@ -38,6 +41,9 @@ pub struct Episode<'a> {
     u_last: Torque,
     k: usize,
     divergence: Option<Divergence>,
+    resets: Option<ResetState<'a>>,
+    /// This step's torque comes from the reset controller.
+    reset_step: bool,
 }
 
 impl<'a> Episode<'a> {
@@ -65,6 +71,11 @@ impl<'a> Episode<'a> {
             u_last: Torque::zeros(),
             k: 0,
             divergence: None,
+            resets: imp
+                .resets
+                .as_ref()
+                .map(|r| ResetState::new(r, &system.plant.params, step_count(cfg.t0, cfg.t_final, cfg.dt))),
+            reset_step: false,
         }
     }
 
@@ -119,6 +130,27 @@ impl<'a> Episode<'a> {
         x_meas
     }
 
+    /// Step 2 of a run with resets (simulation v3), after [`Episode::measure`]: the reset controller's
+    /// torque when a reset drives this step (the wrapped controller is then not asked), else `None`.
+    /// Always `None` without resets. Call it once per step, before [`Episode::apply`].
+    #[inline]
+    pub fn reset_torque(&mut self, x_meas: &State) -> Option<Torque> {
+        let u = self.resets.as_mut()?.torque(self.t, x_meas);
+        self.reset_step = u.is_some();
+        u
+    }
+
+    /// True once, on the first step after a reset ended (before the wrapped controller is asked again).
+    #[inline]
+    pub fn take_after_reset(&mut self) -> bool {
+        self.resets.as_mut().is_some_and(|r| std::mem::take(&mut r.after_reset))
+    }
+
+    /// `(start, end)` times (s) of the resets finished so far.
+    pub fn reset_intervals(&self) -> &[(f64, f64)] {
+        self.resets.as_ref().map_or(&[], |r| &r.intervals)
+    }
+
     /// Step 3: apply the controller's torque `u_cmd` for the last measurement and integrate one step.
     /// On a non-finite applied torque the run ends; `failure` is then asked whether the controller failed
     /// (its reason) rather than computed a non-finite torque. A non-finite state or a blow-up also ends it.
@@ -130,7 +162,15 @@ impl<'a> Episode<'a> {
         failure: impl FnOnce() -> Option<String>,
     ) {
         let imp = &self.cfg.imperfections;
-        let tl = self.system.torque_limit;
+        let reset_step = std::mem::take(&mut self.reset_step);
+        let (tl, plant) = match &self.resets {
+            Some(r) if reset_step => {
+                debug_assert!(r.active());
+                let l = self.cfg.imperfections.resets.as_ref().map_or(0.0, |r| r.params.torque_limit);
+                (Torque::new(l, l), &r.full_plant)
+            }
+            _ => (self.system.torque_limit, &self.system.plant),
+        };
         let t = self.t;
         let mut u = self.u_last + (u_cmd - self.u_last) * imp.response;
         if self.has_u_noise {
@@ -158,8 +198,11 @@ impl<'a> Episode<'a> {
             });
             return;
         }
+        if self.resets.is_some() {
+            observer.reset_row(reset_step);
+        }
         observer.step(t, &self.x_meas, &self.x, &u_cmd, &u);
-        self.x = self.cfg.integrator.step(&self.system.plant, &self.x, &u, self.cfg.dt);
+        self.x = self.cfg.integrator.step(plant, &self.x, &u, self.cfg.dt);
         self.t += self.cfg.dt;
         self.k += 1;
         self.u_last = u;

@@ -8,6 +8,7 @@ mod integrator;
 mod observers;
 mod perturbation;
 mod reset_schedule;
+mod resets;
 mod simulator;
 pub mod success;
 mod trace;
@@ -20,5 +21,6 @@ pub use perturbation::{Perturbation, Pulse};
 pub use reset_schedule::{
     DrawParams, Reset, ResetCsvError, ResetSchedule, ResetScheduleError, ResetSource, ResetSourceError, RESET_COLUMNS,
 };
+pub use resets::{numpy_sum, ResetParams, Resets};
 pub use simulator::{simulate, Divergence, Observer, SimOutcome, System};
 pub use trace::Trace;

@@ -14,6 +14,10 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
         self.0.finish(t, x);
         self.1.finish(t, x);
     }
+    fn reset_row(&mut self, active: bool) {
+        self.0.reset_row(active);
+        self.1.reset_row(active);
+    }
 }
 
 /// An observer that may be absent.
@@ -27,6 +31,11 @@ impl<A: Observer> Observer for Option<A> {
     fn finish(&mut self, t: f64, x: &State) {
         if let Some(o) = self {
             o.finish(t, x);
+        }
+    }
+    fn reset_row(&mut self, active: bool) {
+        if let Some(o) = self {
+            o.reset_row(active);
         }
     }
 }

@@ -30,6 +30,9 @@ impl System {
 pub trait Observer {
     fn step(&mut self, t: f64, x_meas: &State, x: &State, u_cmd: &Torque, u: &Torque);
     fn finish(&mut self, t: f64, x: &State);
+    /// In runs with resets only: called before each `step`, true when that row's torque came from the
+    /// reset controller.
+    fn reset_row(&mut self, _active: bool) {}
 }
 
 /// Observer that records nothing.
@@ -71,7 +74,8 @@ pub struct SimOutcome {
 /// States beyond this magnitude (rad or rad/s) count as a blow-up and end the run.
 pub const BLOW_UP: f64 = 1e8;
 
-/// One simulation in the reference's order of operations: per step, [`Episode::measure`], then
+/// One simulation in the reference's order of operations: per step, [`Episode::measure`], then the
+/// reset controller's torque during a reset ([`Episode::reset_torque`]) or
 /// `u_cmd = controller.control(t_k, x_meas)` (the controller owns its filter), then [`Episode::apply`]
 /// (the steps are numbered in [`Episode`]'s documentation). Nothing is allocated per step.
 pub fn simulate<O: Observer + ?Sized>(
@@ -84,7 +88,15 @@ pub fn simulate<O: Observer + ?Sized>(
     let mut episode = Episode::new(system, cfg, noise_seed);
     while !episode.is_done() {
         let x_meas = episode.measure();
-        let u_cmd = controller.control(episode.t(), &x_meas);
+        let u_cmd = match episode.reset_torque(&x_meas) {
+            Some(u) => u,
+            None => {
+                if episode.take_after_reset() {
+                    controller.after_reset();
+                }
+                controller.control(episode.t(), &x_meas)
+            }
+        };
         episode.apply(u_cmd, observer, || controller.failure());
     }
     episode.finish(observer)

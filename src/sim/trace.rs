@@ -12,6 +12,8 @@ pub struct Trace {
     pub x: Vec<State>,
     pub u_cmd: Vec<Torque>,
     pub u: Vec<Torque>,
+    /// Runs with resets only (else empty): per row with a torque, whether the reset controller gave it.
+    pub reset: Vec<bool>,
 }
 
 impl Trace {
@@ -23,6 +25,7 @@ impl Trace {
             x: Vec::with_capacity(steps + 1),
             u_cmd: Vec::with_capacity(steps),
             u: Vec::with_capacity(steps),
+            reset: Vec::with_capacity(steps),
         }
     }
 
@@ -44,5 +47,9 @@ impl Observer for Trace {
     fn finish(&mut self, t: f64, x: &State) {
         self.t.push(t);
         self.x.push(*x);
+    }
+
+    fn reset_row(&mut self, active: bool) {
+        self.reset.push(active);
     }
 }

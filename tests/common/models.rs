@@ -11,6 +11,8 @@ pub const PENDUBOT_V1: &str = "design_A.0_model_2.0_leaderboard.toml";
 pub const ACROBOT_V1: &str = "design_C.0_model_3.0_leaderboard.toml";
 /// The v2 leaderboards' model of both robots (design C.1, model 1.0).
 pub const V2: &str = "design_C.1_model_1.0_leaderboard.toml";
+/// The simulation-v3 model of both robots (design C.1, model 1.1; no motor inertia, friction).
+pub const V3: &str = "design_C.1_model_1.1_v3.toml";
 
 /// `root()/scenarios/models/<name>`.
 pub fn path(name: &str) -> PathBuf {
