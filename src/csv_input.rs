@@ -3,13 +3,29 @@
 use std::fs::File;
 use std::path::Path;
 
+/// A CSV file that could not be opened or whose header could not be read; names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum CsvOpenError {
+    #[error("{file}: cannot read: {error}")]
+    Open { file: String, error: csv::Error },
+    #[error("{file}: cannot read the header: {error}")]
+    Header { file: String, error: csv::Error },
+}
+
+/// For readers that still report errors as text.
+impl From<CsvOpenError> for String {
+    fn from(e: CsvOpenError) -> String {
+        e.to_string()
+    }
+}
+
 /// Open `path` as a CSV with a header row, fields trimmed. Errors name the file.
-pub fn open_csv(path: &Path) -> Result<(csv::Reader<File>, csv::StringRecord), String> {
-    let file = path.display();
+pub fn open_csv(path: &Path) -> Result<(csv::Reader<File>, csv::StringRecord), CsvOpenError> {
+    let file = || path.display().to_string();
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_path(path)
-        .map_err(|e| format!("{file}: cannot read: {e}"))?;
-    let header = reader.headers().map_err(|e| format!("{file}: cannot read the header: {e}"))?.clone();
+        .map_err(|error| CsvOpenError::Open { file: file(), error })?;
+    let header = reader.headers().map_err(|error| CsvOpenError::Header { file: file(), error })?.clone();
     Ok((reader, header))
 }

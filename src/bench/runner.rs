@@ -84,7 +84,7 @@ pub fn run_one(s: &Scenario, spec: &RunSpec, keep_trace: bool) -> (RunRow, f64, 
 
 /// Run the plan on `threads` threads (0: all cores) with a progress bar on stderr (hidden when
 /// stderr is not a terminal). Rows come out in plan order whatever the thread count.
-pub fn run_plan(s: &Scenario, plan: &[RunSpec], threads: usize) -> anyhow::Result<SweepResult> {
+pub fn run_plan(s: &Scenario, plan: &[RunSpec], threads: usize) -> Result<SweepResult, rayon::ThreadPoolBuildError> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let bar = ProgressBar::new(plan.len() as u64);
     bar.set_style(

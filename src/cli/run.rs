@@ -40,7 +40,15 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let sweep = run_plan(&scenario, &plan, a.threads)?;
     let mut runs = runs_dataframe(&sweep.rows)?;
     write_parquet(&mut runs, &results.join("runs.parquet"))?;
-    let mut traces = traces_dataframe(&scenario, &sweep.traces)?;
+    let named: Vec<_> = sweep
+        .traces
+        .iter()
+        .map(|(ri, ci, trace)| {
+            let entry = &scenario.robots[*ri];
+            (entry.robot.name(), entry.controllers[*ci].name.as_str(), trace)
+        })
+        .collect();
+    let mut traces = traces_dataframe(&named)?;
     write_parquet(&mut traces, &results.join("traces.parquet"))?;
     let mut scores = score_runs(&runs, &scenario.weights)?;
     write_parquet(&mut scores, &results.join("scores.parquet"))?;

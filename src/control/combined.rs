@@ -48,15 +48,27 @@ impl ErrorWrap {
     }
 }
 
+/// A `wrap` name that is not one of the [`ErrorWrap`]s.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown wrap `{0}`; expected top, diff, diff_of_state or lqr")]
+pub struct UnknownWrap(pub String);
+
+/// For readers that report a key's problem as text.
+impl From<UnknownWrap> for String {
+    fn from(e: UnknownWrap) -> String {
+        e.to_string()
+    }
+}
+
 impl std::str::FromStr for ErrorWrap {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownWrap;
+    fn from_str(s: &str) -> Result<Self, UnknownWrap> {
         match s {
             "top" => Ok(ErrorWrap::Top),
             "diff" => Ok(ErrorWrap::Diff),
             "diff_of_state" => Ok(ErrorWrap::DiffOfState),
             "lqr" => Ok(ErrorWrap::Lqr),
-            other => Err(format!("unknown wrap `{other}`; expected top, diff, diff_of_state or lqr")),
+            other => Err(UnknownWrap(other.to_string())),
         }
     }
 }

@@ -1,41 +1,19 @@
+//! Controller files: [`load_controller`] reads a controller TOML's common keys (`type`,
+//! `robots`, `username`, `description`, `[filter]`) and builds its spec through the one table of
+//! controller types, [`TYPES`] (`type` name → reader).
+
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::{
-    load_classical, Controller, ControllerSpec, Filter, FilterSpec, Filtered, LqrSpec, ReplaySpec, TorqueTable,
-    ZeroSpec,
-};
-use crate::model::{ModelParams, Robot};
-use crate::sim::SimConfig;
+use super::context::{BuiltSpec, ControllerTypes, DesignContext};
+use super::error::ControllerError;
+use super::filter::{Filter, FilterSpec};
+use super::lqr::LqrSpec;
+use super::replay::{ReplaySpec, TorqueTable};
+use super::zero::ZeroSpec;
+use super::{load_classical, Controller, ControllerSpec, Filtered};
+use crate::model::Robot;
 use crate::toml_reader::{read_table, KeyError, TableReader};
-
-/// Error loading a controller file: one line naming the file and the key.
-#[derive(Debug, thiserror::Error)]
-pub enum ControllerError {
-    #[error(transparent)]
-    Key(#[from] KeyError),
-    #[error("{0}")]
-    Artifact(String),
-}
-
-/// What a controller designs on unless its TOML names its own model: the scenario's (or
-/// `simulate --model`) nominal model and robot, and the runs' simulation settings (start time,
-/// step, start state; without imperfections).
-#[derive(Debug, Clone)]
-pub struct DesignContext {
-    pub model: ModelParams,
-    pub robot: Robot,
-    pub sim: SimConfig,
-    /// Where external controllers' stderr logs go (`None`: dpbench's own stderr).
-    pub log_dir: Option<PathBuf>,
-}
-
-impl DesignContext {
-    /// The leaderboards' simulation settings (`SimConfig::leaderboard`), no log folder.
-    pub fn new(model: ModelParams, robot: Robot) -> Self {
-        DesignContext { model, robot, sim: SimConfig::leaderboard(), log_dir: None }
-    }
-}
 
 /// A controller file, loaded once: its name, type, leaderboard metadata and the spec that builds
 /// a fresh instance per run.
@@ -99,7 +77,7 @@ fn load_file(path: &Path, ctx: &DesignContext) -> Result<(LoadedController, Opti
         None => None,
         Some(f) => Some(read_filter(f)?),
     };
-    let built = build_spec(&kind, &mut r, dir, ctx)?;
+    let built = TYPES.build(&kind, &mut r, dir, ctx)?;
     let inner = built.spec;
     r.finish()?;
     let spec = match filter {
@@ -132,59 +110,88 @@ impl BuiltSpec {
     }
 }
 
-/// The controller types, as named by the `type` key.
-pub const CONTROLLER_TYPES: &str = "zero, replay, lqr, tvlqr, combined, sac, sac_lqr, external";
+/// The controller types, as named by the `type` key, with their readers.
+pub const TYPES: ControllerTypes = ControllerTypes(&[
+    ("zero", read_zero),
+    ("replay", read_replay),
+    ("lqr", read_lqr),
+    ("tvlqr", read_tvlqr),
+    ("combined", read_combined),
+    ("sac", read_sac),
+    ("sac_lqr", read_sac_lqr),
+    ("external", read_external),
+]);
 
-/// Build the spec of a controller table of type `kind` (its type-specific keys; the common keys
-/// belong to the file). `dir` is the folder paths are relative to. Nested controller tables (the
-/// children of `combined`) are read by the same function.
-pub fn build_spec(
-    kind: &str,
-    r: &mut TableReader<'_>,
-    dir: &Path,
-    ctx: &DesignContext,
-) -> Result<BuiltSpec, ControllerError> {
-    Ok(match kind {
-        "zero" => BuiltSpec::new(Arc::new(ZeroSpec)),
-        "replay" => {
-            let trace = dir.join(r.str("trace")?);
-            let table = TorqueTable::load(&trace).map_err(ControllerError::Artifact)?;
-            table.check_start(ctx.sim.t0, &trace.display().to_string()).map_err(ControllerError::Artifact)?;
-            BuiltSpec::new(Arc::new(ReplaySpec { table: Arc::new(table) }))
-        }
-        "lqr" => {
-            let lqr = load_classical::read_lqr(r, dir, ctx)?;
-            BuiltSpec { spec: Arc::new(lqr), lqr: Some(lqr) }
-        }
-        "tvlqr" => BuiltSpec::new(load_classical::read_tvlqr(r, dir, ctx)?),
-        "combined" => BuiltSpec::new(Arc::new(load_classical::read_combined(r, dir, ctx)?)),
-        "sac" => BuiltSpec::new(Arc::new(super::policy::SacPolicySpec::from_toml(r, dir, ctx.robot)?)),
-        "sac_lqr" => BuiltSpec::new(Arc::new(super::sac_lqr::read_sac_lqr(r, dir, ctx)?)),
-        "external" => {
-            let name = controller_name(Path::new(&r.file));
-            BuiltSpec::new(Arc::new(super::external::read_external(r, dir, &name, ctx)?))
-        }
-        other => {
-            return Err(r
-                .error("type", format!("unknown controller type `{other}`; expected one of {CONTROLLER_TYPES}"))
-                .into())
-        }
-    })
+fn read_zero(_: &mut TableReader<'_>, _: &Path, _: &DesignContext, _: &ControllerTypes) -> Result<BuiltSpec, ControllerError> {
+    Ok(BuiltSpec::new(Arc::new(ZeroSpec)))
 }
 
-/// A nested controller table `key` (with its own `type`), read strictly.
-pub fn read_child(
+fn read_replay(
     r: &mut TableReader<'_>,
-    key: &str,
     dir: &Path,
     ctx: &DesignContext,
+    _: &ControllerTypes,
 ) -> Result<BuiltSpec, ControllerError> {
-    let mut c =
-        r.opt_table(key)?.ok_or_else(|| r.error(key, "missing (expected a controller table with a `type` key)"))?;
-    let kind = c.str("type")?;
-    let built = build_spec(kind, &mut c, dir, ctx)?;
-    c.finish()?;
-    Ok(built)
+    let trace = dir.join(r.str("trace")?);
+    let table = TorqueTable::load(&trace)?;
+    table.check_start(ctx.sim.t0, &trace.display().to_string())?;
+    Ok(BuiltSpec::new(Arc::new(ReplaySpec { table: Arc::new(table) })))
+}
+
+fn read_lqr(
+    r: &mut TableReader<'_>,
+    dir: &Path,
+    ctx: &DesignContext,
+    _: &ControllerTypes,
+) -> Result<BuiltSpec, ControllerError> {
+    let lqr = load_classical::read_lqr(r, dir, ctx)?;
+    Ok(BuiltSpec { spec: Arc::new(lqr), lqr: Some(lqr) })
+}
+
+fn read_tvlqr(
+    r: &mut TableReader<'_>,
+    dir: &Path,
+    ctx: &DesignContext,
+    _: &ControllerTypes,
+) -> Result<BuiltSpec, ControllerError> {
+    Ok(BuiltSpec::new(load_classical::read_tvlqr(r, dir, ctx)?))
+}
+
+fn read_combined(
+    r: &mut TableReader<'_>,
+    dir: &Path,
+    ctx: &DesignContext,
+    types: &ControllerTypes,
+) -> Result<BuiltSpec, ControllerError> {
+    Ok(BuiltSpec::new(Arc::new(load_classical::read_combined(r, dir, ctx, types)?)))
+}
+
+fn read_sac(
+    r: &mut TableReader<'_>,
+    dir: &Path,
+    ctx: &DesignContext,
+    _: &ControllerTypes,
+) -> Result<BuiltSpec, ControllerError> {
+    Ok(BuiltSpec::new(Arc::new(super::policy::SacPolicySpec::from_toml(r, dir, ctx.robot)?)))
+}
+
+fn read_sac_lqr(
+    r: &mut TableReader<'_>,
+    dir: &Path,
+    ctx: &DesignContext,
+    _: &ControllerTypes,
+) -> Result<BuiltSpec, ControllerError> {
+    Ok(BuiltSpec::new(Arc::new(super::sac_lqr::read_sac_lqr(r, dir, ctx)?)))
+}
+
+fn read_external(
+    r: &mut TableReader<'_>,
+    dir: &Path,
+    ctx: &DesignContext,
+    _: &ControllerTypes,
+) -> Result<BuiltSpec, ControllerError> {
+    let name = controller_name(Path::new(&r.file));
+    Ok(BuiltSpec::new(Arc::new(super::external::read_external(r, dir, &name, ctx)?)))
 }
 
 /// Load an LQR controller file (`type = "lqr"`) and return its design, e.g. for the

@@ -7,7 +7,8 @@ use std::sync::Arc;
 use nalgebra::{Matrix2, Matrix4};
 
 use super::combined::{CombinedSpec, Condition, ErrorWrap, Region};
-use super::load::{read_child, BuiltSpec, ControllerError, DesignContext};
+use super::context::{BuiltSpec, ControllerTypes, DesignContext};
+use super::error::ControllerError;
 use super::lqr::{LqrSpec, LqrWeights, DEFAULT_COST_TO_GO_CUT, UPRIGHT};
 use super::trajectory::Trajectory;
 use super::tvlqr::{TvlqrSpec, TvlqrWeights, NUM_BREAK};
@@ -67,14 +68,16 @@ pub fn read_lqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Res
 }
 
 /// `type = "combined"`: `[first]`, `[second]` (controller tables), `[to_second]` (required) and
-/// `[to_first]` (optional; absent: one-way), `compute_both` (default false).
+/// `[to_first]` (optional; absent: one-way), `compute_both` (default false). The children are
+/// read through `types`.
 pub fn read_combined(
     r: &mut TableReader<'_>,
     dir: &Path,
     ctx: &DesignContext,
+    types: &ControllerTypes,
 ) -> Result<CombinedSpec, ControllerError> {
-    let first = read_child(r, "first", dir, ctx)?;
-    let second = read_child(r, "second", dir, ctx)?;
+    let first = types.read_child(r, "first", dir, ctx)?;
+    let second = types.read_child(r, "second", dir, ctx)?;
     let children = [&first, &second];
     let to_second = match r.opt_table("to_second")? {
         None => return Err(r.error("to_second", "missing (expected a condition table)").into()),

@@ -13,6 +13,8 @@
 //! [`sac_lqr`].
 
 pub mod combined;
+mod context;
+mod error;
 pub mod external;
 mod filter;
 mod load;
@@ -28,15 +30,14 @@ pub mod trajectory;
 pub mod tvlqr;
 mod zero;
 
-pub use combined::{Combined, CombinedSpec, Condition, ErrorWrap, Region};
+pub use combined::{Combined, CombinedSpec, Condition, ErrorWrap, Region, UnknownWrap};
 pub use filter::{Filter, FilterSpec};
-pub use load::{
-    build_spec, controller_name, load_controller, load_lqr, read_child, BuiltSpec, ControllerError, DesignContext,
-    LoadedController, CONTROLLER_TYPES,
-};
+pub use context::{BuiltSpec, ControllerTypes, DesignContext, ReadFn};
+pub use error::ControllerError;
+pub use load::{controller_name, load_controller, load_lqr, LoadedController, TYPES};
 pub use lqr::{LqrSpec, LqrWeights};
-pub use replay::{ReplaySpec, TorqueTable};
-pub use trajectory::Trajectory;
+pub use replay::{ReplaySpec, TorqueTable, TorqueTableError};
+pub use trajectory::{Trajectory, TrajectoryError};
 pub use tvlqr::{TvlqrSpec, TvlqrWeights};
 pub use zero::ZeroSpec;
 

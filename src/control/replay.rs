@@ -1,7 +1,34 @@
+//! `type = "replay"`: recorded torques ([`TorqueTable`], read from a CSV) played back with a
+//! zero-order hold.
+
 use std::path::Path;
 
 use super::{Controller, ControllerSpec};
+use crate::csv_input::CsvOpenError;
 use crate::{State, Torque};
+
+/// A torque table that cannot be used; names the file (and the row and column).
+#[derive(Debug, thiserror::Error)]
+pub enum TorqueTableError {
+    #[error(transparent)]
+    Open(#[from] CsvOpenError),
+    #[error("{file}: no `t` or `time` column")]
+    NoTime { file: String },
+    #[error("{file}: no torque columns (`u1_cmd,u2_cmd`, `u1,u2` or `tau1,tau2`)")]
+    NoTorques { file: String },
+    #[error("{file}: row {row}: {error}")]
+    Record { file: String, row: usize, error: csv::Error },
+    #[error("{file}: row {row}, column `{column}`: expected a number, found `{found}`")]
+    NotANumber { file: String, row: usize, column: String, found: String },
+    #[error("{file}: row {row}: time `{time}` is not finite")]
+    TimeNotFinite { file: String, row: usize, time: f64 },
+    #[error("{file}: row {row}: time {time} does not increase (previous {previous})")]
+    TimeNotIncreasing { file: String, row: usize, time: f64, previous: f64 },
+    #[error("{file}: no rows with torques")]
+    Empty { file: String },
+    #[error("{file}: first torque at t = {first} s, after the run's start t = {t0} s")]
+    LateStart { file: String, first: f64, t0: f64 },
+}
 
 /// Times within this tolerance (s) of a grid point count as having reached it, so accumulated
 /// simulator time (which drifts a few ulps below `k·dt`) picks the intended row.
@@ -19,49 +46,53 @@ impl TorqueTable {
     /// dpbench traces (`t`, `u1_cmd`, `u2_cmd`), open-loop recordings (`t`, `u1`, `u2`) and the
     /// reference's trajectory files (`time`, `tau1`, `tau2`). Rows with a `nan` torque are
     /// skipped; times must increase strictly.
-    pub fn load(path: &Path) -> Result<Self, String> {
-        let file = path.display();
+    pub fn load(path: &Path) -> Result<Self, TorqueTableError> {
+        let file = path.display().to_string();
         let (mut reader, header) = crate::csv_input::open_csv(path)?;
         let col = |name: &str| header.iter().position(|h| h.trim() == name);
-        let time = col("t").or_else(|| col("time")).ok_or_else(|| format!("{file}: no `t` or `time` column"))?;
+        let time = col("t").or_else(|| col("time")).ok_or_else(|| TorqueTableError::NoTime { file: file.clone() })?;
         let (c1, c2) = [("u1_cmd", "u2_cmd"), ("u1", "u2"), ("tau1", "tau2")]
             .iter()
             .find_map(|(a, b)| Some((col(a)?, col(b)?)))
-            .ok_or_else(|| format!("{file}: no torque columns (`u1_cmd,u2_cmd`, `u1,u2` or `tau1,tau2`)"))?;
+            .ok_or_else(|| TorqueTableError::NoTorques { file: file.clone() })?;
         let mut table = TorqueTable { t: Vec::new(), u: Vec::new() };
         for (i, record) in reader.records().enumerate() {
             let row = i + 2;
-            let record = record.map_err(|e| format!("{file}: row {row}: {e}"))?;
-            let num = |c: usize| -> Result<f64, String> {
+            let record = record.map_err(|error| TorqueTableError::Record { file: file.clone(), row, error })?;
+            let num = |c: usize| -> Result<f64, TorqueTableError> {
                 let s = record.get(c).unwrap_or("").trim();
-                s.parse::<f64>()
-                    .map_err(|_| format!("{file}: row {row}, column `{}`: expected a number, found `{s}`", &header[c]))
+                s.parse::<f64>().map_err(|_| TorqueTableError::NotANumber {
+                    file: file.clone(),
+                    row,
+                    column: header[c].to_string(),
+                    found: s.to_string(),
+                })
             };
             let (t, u1, u2) = (num(time)?, num(c1)?, num(c2)?);
             if u1.is_nan() || u2.is_nan() {
                 continue;
             }
             if !t.is_finite() {
-                return Err(format!("{file}: row {row}: time `{t}` is not finite"));
+                return Err(TorqueTableError::TimeNotFinite { file, row, time: t });
             }
             if let Some(&prev) = table.t.last() {
                 if t <= prev {
-                    return Err(format!("{file}: row {row}: time {t} does not increase (previous {prev})"));
+                    return Err(TorqueTableError::TimeNotIncreasing { file, row, time: t, previous: prev });
                 }
             }
             table.t.push(t);
             table.u.push(Torque::new(u1, u2));
         }
         if table.t.is_empty() {
-            return Err(format!("{file}: no rows with torques"));
+            return Err(TorqueTableError::Empty { file });
         }
         Ok(table)
     }
 
     /// Check that the first torque is not after the run's start `t0`.
-    pub fn check_start(&self, t0: f64, file: &str) -> Result<(), String> {
+    pub fn check_start(&self, t0: f64, file: &str) -> Result<(), TorqueTableError> {
         if self.t[0] > t0 + TIME_TOLERANCE {
-            return Err(format!("{file}: first torque at t = {} s, after the run's start t = {t0} s", self.t[0]));
+            return Err(TorqueTableError::LateStart { file: file.to_string(), first: self.t[0], t0 });
         }
         Ok(())
     }
@@ -104,7 +135,7 @@ mod tests {
     use super::*;
     use std::io::Write;
 
-    fn table_from(text: &str) -> Result<TorqueTable, String> {
+    fn table_from(text: &str) -> Result<TorqueTable, TorqueTableError> {
         let mut f = tempfile::NamedTempFile::new().unwrap();
         f.write_all(text.as_bytes()).unwrap();
         TorqueTable::load(f.path())
@@ -126,10 +157,10 @@ mod tests {
 
     #[test]
     fn bad_tables_are_errors() {
-        assert!(table_from("t,u1,u2\n0,1,1\n0,1,1\n").unwrap_err().contains("does not increase"));
-        assert!(table_from("t,x\n0,1\n").unwrap_err().contains("no torque columns"));
-        assert!(table_from("t,u1,u2\n0,a,1\n").unwrap_err().contains("column `u1`"));
+        assert!(table_from("t,u1,u2\n0,1,1\n0,1,1\n").unwrap_err().to_string().contains("does not increase"));
+        assert!(table_from("t,x\n0,1\n").unwrap_err().to_string().contains("no torque columns"));
+        assert!(table_from("t,u1,u2\n0,a,1\n").unwrap_err().to_string().contains("column `u1`"));
         let t = table_from("t,u1,u2\n0.1,1,1\n").unwrap();
-        assert!(t.check_start(0.0, "f.csv").unwrap_err().contains("after the run's start"));
+        assert!(t.check_start(0.0, "f.csv").unwrap_err().to_string().contains("after the run's start"));
     }
 }

@@ -17,7 +17,8 @@ use std::sync::Arc;
 use nalgebra::Matrix4;
 
 use super::combined::{Combined, CombinedSpec, Condition, ErrorWrap, Region};
-use super::load::{ControllerError, DesignContext};
+use super::context::DesignContext;
+use super::error::ControllerError;
 use super::load_classical::read_lqr;
 use super::lqr::LqrSpec;
 use super::policy::SacPolicySpec;

@@ -1,4 +1,4 @@
-//! Trajectory files in the reference's CSV format (spec `controllers.md` §4.4, §4.6):
+//! Trajectory files in the reference's CSV format (docs/controllers.md, "Trajectory files"):
 //! header `time,pos1,pos2,vel1,vel2,tau1,tau2`, optionally followed by the iLQR gains
 //! `K11,K12,K13,K14,K21,K22,K23,K24,k1,k2` (feedback `u = u_ref + k + K (x − x_ref)`). Columns are
 //! found by name; the separator may be `,` or `, ` (the reference's C++ writer).
@@ -8,8 +8,33 @@ use std::path::Path;
 
 use nalgebra::Matrix2x4;
 
-use crate::report::write_atomic_with;
+use crate::csv_input::CsvOpenError;
+use crate::io::{write_atomic_with, AtomicWriteError};
 use crate::{State, Torque};
+
+/// A trajectory file that cannot be used; names the file (and the row and column).
+#[derive(Debug, thiserror::Error)]
+pub enum TrajectoryError {
+    #[error(transparent)]
+    Open(#[from] CsvOpenError),
+    #[error("{file}: no `{column}` column (expected {})", STATE_COLUMNS.join(","))]
+    MissingColumn { file: String, column: &'static str },
+    #[error("{file}: row {row}: {error}")]
+    Record { file: String, row: usize, error: csv::Error },
+    #[error("{file}: row {row}, column `{column}`: expected a finite number, found `{found}`")]
+    NotFinite { file: String, row: usize, column: String, found: String },
+    #[error("{file}: row {row}: time {time} does not increase (previous {previous})")]
+    TimeNotIncreasing { file: String, row: usize, time: f64, previous: f64 },
+    #[error("{file}: expected at least 2 rows, found {rows}")]
+    TooShort { file: String, rows: usize },
+}
+
+/// For readers that report a key's problem as text.
+impl From<TrajectoryError> for String {
+    fn from(e: TrajectoryError) -> String {
+        e.to_string()
+    }
+}
 
 /// A state and torque trajectory on a time grid. `u[i]` acts over `[t_i, t_{i+1}]`.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -37,35 +62,36 @@ impl Trajectory {
 
     /// Read a trajectory CSV. Errors name the file, the row and the column. Needs at least two
     /// rows with strictly increasing, finite times and finite values.
-    pub fn load(path: &Path) -> Result<Self, String> {
-        let file = path.display();
+    pub fn load(path: &Path) -> Result<Self, TrajectoryError> {
+        let file = path.display().to_string();
         let (mut reader, header) = crate::csv_input::open_csv(path)?;
         let col = |name: &str| header.iter().position(|h| h == name);
         let mut base = [0usize; 7];
         for (slot, name) in base.iter_mut().zip(STATE_COLUMNS) {
-            *slot = col(name)
-                .ok_or_else(|| format!("{file}: no `{name}` column (expected {})", STATE_COLUMNS.join(",")))?;
+            *slot = col(name).ok_or_else(|| TrajectoryError::MissingColumn { file: file.clone(), column: name })?;
         }
         let gain_cols: Option<Vec<usize>> = GAIN_COLUMNS.iter().map(|n| col(n)).collect();
         let mut tr = Trajectory::default();
         let (mut gains, mut ff) = (Vec::new(), Vec::new());
         for (i, record) in reader.records().enumerate() {
             let row = i + 2;
-            let record = record.map_err(|e| format!("{file}: row {row}: {e}"))?;
-            let num = |c: usize| -> Result<f64, String> {
+            let record = record.map_err(|error| TrajectoryError::Record { file: file.clone(), row, error })?;
+            let num = |c: usize| -> Result<f64, TrajectoryError> {
                 let s = record.get(c).unwrap_or("");
                 match s.parse::<f64>() {
                     Ok(v) if v.is_finite() => Ok(v),
-                    _ => Err(format!(
-                        "{file}: row {row}, column `{}`: expected a finite number, found `{s}`",
-                        &header[c]
-                    )),
+                    _ => Err(TrajectoryError::NotFinite {
+                        file: file.clone(),
+                        row,
+                        column: header[c].to_string(),
+                        found: s.to_string(),
+                    }),
                 }
             };
             let v: Vec<f64> = base.iter().map(|&c| num(c)).collect::<Result<_, _>>()?;
             if let Some(&prev) = tr.t.last() {
                 if v[0] <= prev {
-                    return Err(format!("{file}: row {row}: time {} does not increase (previous {prev})", v[0]));
+                    return Err(TrajectoryError::TimeNotIncreasing { file, row, time: v[0], previous: prev });
                 }
             }
             tr.t.push(v[0]);
@@ -78,7 +104,7 @@ impl Trajectory {
             }
         }
         if tr.t.len() < 2 {
-            return Err(format!("{file}: expected at least 2 rows, found {}", tr.t.len()));
+            return Err(TrajectoryError::TooShort { file, rows: tr.t.len() });
         }
         if gain_cols.is_some() {
             tr.gains = Some(gains);
@@ -89,7 +115,7 @@ impl Trajectory {
 
     /// Write atomically with full precision (shortest round-trip decimals), comma-separated;
     /// gain columns only when the trajectory has gains.
-    pub fn write(&self, path: &Path) -> anyhow::Result<()> {
+    pub fn write(&self, path: &Path) -> Result<(), AtomicWriteError> {
         write_atomic_with(path, |f| {
             let mut w = std::io::BufWriter::new(f);
             let mut header: Vec<&str> = STATE_COLUMNS.to_vec();
@@ -140,10 +166,10 @@ mod tests {
         t.write(&g).unwrap();
         assert_eq!(Trajectory::load(&g).unwrap(), t);
         std::fs::write(&f, "time,pos1,pos2,vel1,vel2,tau1,tau2\n0,0,0,0,0,1,0\n0.005,0,0,0,0,nan,0\n").unwrap();
-        assert!(Trajectory::load(&f).unwrap_err().contains("row 3, column `tau1`: expected a finite number"));
+        assert!(Trajectory::load(&f).unwrap_err().to_string().contains("row 3, column `tau1`: expected a finite number"));
         std::fs::write(&f, "time,pos1,pos2,vel1,vel2,tau1\n0,0,0,0,0,1\n").unwrap();
-        assert!(Trajectory::load(&f).unwrap_err().contains("no `tau2` column"));
+        assert!(Trajectory::load(&f).unwrap_err().to_string().contains("no `tau2` column"));
         std::fs::write(&f, "time,pos1,pos2,vel1,vel2,tau1,tau2\n0,0,0,0,0,1,0\n0,0,0,0,0,1,0\n").unwrap();
-        assert!(Trajectory::load(&f).unwrap_err().contains("does not increase"));
+        assert!(Trajectory::load(&f).unwrap_err().to_string().contains("does not increase"));
     }
 }

@@ -10,4 +10,4 @@ pub mod wrap;
 pub use linearize::Linearization;
 pub use params::{ModelError, ModelParams, PARAM_KEYS};
 pub use plant::{end_effector_height, Plant};
-pub use robot::Robot;
+pub use robot::{Robot, UnknownRobot};

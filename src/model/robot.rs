@@ -1,3 +1,6 @@
+//! The two robots, [`Robot::Acrobot`] (only the elbow actuated) and [`Robot::Pendubot`] (only
+//! the shoulder), and their names.
+
 use std::fmt;
 use std::str::FromStr;
 
@@ -47,13 +50,25 @@ impl fmt::Display for Robot {
     }
 }
 
+/// A robot name that is neither `acrobot` nor `pendubot`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown robot `{0}`: expected `acrobot` or `pendubot`")]
+pub struct UnknownRobot(pub String);
+
+/// For readers that report a key's problem as text.
+impl From<UnknownRobot> for String {
+    fn from(e: UnknownRobot) -> String {
+        e.to_string()
+    }
+}
+
 impl FromStr for Robot {
-    type Err = String;
+    type Err = UnknownRobot;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "acrobot" => Ok(Robot::Acrobot),
             "pendubot" => Ok(Robot::Pendubot),
-            other => Err(format!("unknown robot `{other}`: expected `acrobot` or `pendubot`")),
+            other => Err(UnknownRobot(other.to_string())),
         }
     }
 }

@@ -1,6 +1,5 @@
-//! Output files: atomic writing, trace files (CSV, Parquet), the leaderboard, SVG plots, baselines.
+//! Output files: trace files (CSV, Parquet), the leaderboard, SVG plots, baselines.
 
-mod atomic;
 mod bar_chart;
 mod baseline;
 mod criterion_plot;
@@ -14,7 +13,8 @@ pub mod timeseries_plot;
 mod trace_file;
 mod trace_read;
 
-pub use atomic::{write_atomic, write_atomic_with};
+/// Atomic writes live in [`crate::io`]; re-exported here for the report writers.
+pub use crate::io::{write_atomic, write_atomic_with};
 pub use bar_chart::{robustness_bar_chart_svg, write_robustness_bar_charts};
 pub use baseline::{
     baseline_rows, compare_with_baseline, has_regression, read_baseline, render_differences, write_baseline,

@@ -1,11 +1,11 @@
-//! `runs.parquet`, `traces.parquet`, `timings.parquet` (docs/formats.md).
+//! `runs.parquet`, `traces.parquet`, `timings.parquet` (docs/formats.md): their frames, and
+//! Parquet writing (atomic) and reading. Takes plain names, not the scenario.
 
 use std::path::Path;
 
 use polars::prelude::*;
 
 use super::{trace_dataframe, write_atomic_with};
-use crate::bench::Scenario;
 use crate::score::RunRow;
 
 /// Wall times per run (`wall_times_s[i]` belongs to `rows[i]`).
@@ -25,16 +25,16 @@ pub fn timings_dataframe(rows: &[RunRow], wall_times_s: &[f64]) -> PolarsResult<
     )
 }
 
-/// The nominal traces, stacked, with `robot` and `controller` columns first.
-pub fn traces_dataframe(s: &Scenario, traces: &[(usize, usize, crate::sim::Trace)]) -> PolarsResult<DataFrame> {
+/// The nominal traces, stacked, with `robot` and `controller` columns first; each trace comes
+/// with its robot's and controller's names.
+pub fn traces_dataframe(traces: &[(&str, &str, &crate::sim::Trace)]) -> PolarsResult<DataFrame> {
     let mut frames = Vec::new();
-    for (ri, ci, trace) in traces {
-        let entry = &s.robots[*ri];
+    for (robot, controller, trace) in traces {
         let df = trace_dataframe(trace)?;
         let n = df.height();
         let mut cols = vec![
-            Column::new("robot".into(), vec![entry.robot.name(); n]),
-            Column::new("controller".into(), vec![entry.controllers[*ci].name.clone(); n]),
+            Column::new("robot".into(), vec![*robot; n]),
+            Column::new("controller".into(), vec![controller.to_string(); n]),
         ];
         cols.extend(df.columns().iter().cloned());
         frames.push(DataFrame::new(n, cols)?);
@@ -54,7 +54,8 @@ pub fn write_parquet(df: &mut DataFrame, path: &Path) -> anyhow::Result<()> {
     write_atomic_with(path, |f| {
         ParquetWriter::new(f).finish(df)?;
         Ok(())
-    })
+    })?;
+    Ok(())
 }
 
 /// Read a Parquet file.

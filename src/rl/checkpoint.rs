@@ -1,19 +1,79 @@
 //! Checkpoints: the complete training state in one safetensors file — networks, optimiser
 //! moments, entropy coefficient, replay buffer, environment states, every RNG's exact position,
 //! counters and the evaluation history — so a resumed run continues bit-identically.
+//!
+//! Each component saves and restores itself ([`Checkpointed`]) under its tensor names; the
+//! composite ones list each field once ([`composite!`]). Tensor names and the format
+//! (`dpbench-sac-checkpoint-1`, one metadata entry: format → configuration text) are fixed: old
+//! checkpoints load. A missing, mistyped, short or empty tensor is refused with an error naming
+//! it.
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use safetensors::tensor::{Dtype, TensorView};
-use safetensors::SafeTensors;
+use safetensors::{SafeTensorError, SafeTensors};
 
 use super::adam::Adam;
 use super::mlp::Mlp;
-use super::train::{EvalRecord, TrainState};
+use super::replay::ReplayBuffer;
+use super::sac::Sac;
+use super::state::{EvalRecord, Rngs, TrainState};
+use super::vec_env::VecEnv;
+use crate::io::{write_atomic, AtomicWriteError};
 
 const FORMAT: &str = "dpbench-sac-checkpoint-1";
+
+/// Saving or resuming a checkpoint failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("could not read {}", path.display())]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is not a checkpoint of this configuration, or one of its tensors is unusable.
+    #[error("{}: cannot resume", path.display())]
+    Resume {
+        path: PathBuf,
+        #[source]
+        source: TensorError,
+    },
+    #[error(transparent)]
+    Serialize(#[from] SafeTensorError),
+    #[error(transparent)]
+    Write(#[from] AtomicWriteError),
+}
+
+/// What is wrong with a checkpoint's content.
+#[derive(Debug, thiserror::Error)]
+pub enum TensorError {
+    #[error(transparent)]
+    Format(#[from] SafeTensorError),
+    #[error("not a {FORMAT} file")]
+    NotACheckpoint,
+    #[error("the checkpoint was written with a different train.toml; resume with the same configuration")]
+    OtherConfiguration,
+    #[error("tensor `{name}`: {error}")]
+    Missing { name: String, error: SafeTensorError },
+    #[error("tensor `{name}`: expected {expected:?}, found {found:?}")]
+    Dtype { name: String, expected: Dtype, found: Dtype },
+    /// A tensor of the wrong size for the configured state (`problem` says what was expected).
+    #[error("tensor `{name}`: {problem}")]
+    Size { name: String, problem: String },
+    /// The state as a whole does not fit the configuration.
+    #[error("{0}")]
+    Mismatch(&'static str),
+}
+
+/// The tensors of a checkpoint being written.
+#[derive(Default)]
+pub struct TensorMap {
+    tensors: Vec<Owned>,
+}
 
 /// An owned tensor for serialisation.
 struct Owned {
@@ -23,213 +83,324 @@ struct Owned {
     data: Vec<u8>,
 }
 
-fn f32s(name: &str, v: &[f32]) -> Owned {
-    Owned {
-        name: name.into(),
-        dtype: Dtype::F32,
-        shape: vec![v.len()],
-        data: v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+impl TensorMap {
+    fn push(&mut self, name: &str, dtype: Dtype, data: Vec<u8>, elem: usize) {
+        let shape = vec![data.len() / elem];
+        self.tensors.push(Owned { name: name.into(), dtype, shape, data });
+    }
+
+    pub fn f32s(&mut self, name: &str, v: &[f32]) {
+        self.push(name, Dtype::F32, v.iter().flat_map(|x| x.to_le_bytes()).collect(), 4);
+    }
+
+    pub fn f64s(&mut self, name: &str, v: &[f64]) {
+        self.push(name, Dtype::F64, v.iter().flat_map(|x| x.to_le_bytes()).collect(), 8);
+    }
+
+    pub fn u64s(&mut self, name: &str, v: &[u64]) {
+        self.push(name, Dtype::U64, v.iter().flat_map(|x| x.to_le_bytes()).collect(), 8);
+    }
+
+    pub fn bytes(&mut self, name: &str, data: Vec<u8>) {
+        self.push(name, Dtype::U8, data, 1);
+    }
+
+    /// The safetensors bytes, with `config_text` as the one metadata entry (so the bytes are
+    /// deterministic).
+    fn serialize(&self, config_text: &str) -> Result<Vec<u8>, SafeTensorError> {
+        let views = self
+            .tensors
+            .iter()
+            .map(|o| Ok((o.name.clone(), TensorView::new(o.dtype, o.shape.clone(), &o.data)?)))
+            .collect::<Result<Vec<_>, SafeTensorError>>()?;
+        let meta = HashMap::from([(FORMAT.to_string(), config_text.to_string())]);
+        safetensors::serialize(views, Some(meta))
     }
 }
 
-fn f64s(name: &str, v: &[f64]) -> Owned {
-    Owned {
-        name: name.into(),
-        dtype: Dtype::F64,
-        shape: vec![v.len()],
-        data: v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+/// The tensors of a checkpoint being read.
+pub struct Stored<'a> {
+    st: SafeTensors<'a>,
+}
+
+impl Stored<'_> {
+    fn read<T, const N: usize>(&self, name: &str, dtype: Dtype, conv: fn([u8; N]) -> T) -> Result<Vec<T>, TensorError> {
+        let t = self.st.tensor(name).map_err(|error| TensorError::Missing { name: name.into(), error })?;
+        if t.dtype() != dtype {
+            return Err(TensorError::Dtype { name: name.into(), expected: dtype, found: t.dtype() });
+        }
+        Ok(t.data().chunks_exact(N).map(|c| conv(c.try_into().expect("chunks of N bytes"))).collect())
+    }
+
+    pub fn f32s(&self, name: &str) -> Result<Vec<f32>, TensorError> {
+        self.read(name, Dtype::F32, f32::from_le_bytes)
+    }
+
+    pub fn f64s(&self, name: &str) -> Result<Vec<f64>, TensorError> {
+        self.read(name, Dtype::F64, f64::from_le_bytes)
+    }
+
+    pub fn u64s(&self, name: &str) -> Result<Vec<u64>, TensorError> {
+        self.read(name, Dtype::U64, u64::from_le_bytes)
+    }
+
+    /// The raw bytes of a tensor of any type.
+    pub fn bytes(&self, name: &str) -> Result<&[u8], TensorError> {
+        let t = self.st.tensor(name).map_err(|error| TensorError::Missing { name: name.into(), error })?;
+        Ok(t.data())
     }
 }
 
-fn u64s(name: &str, v: &[u64]) -> Owned {
-    Owned {
-        name: name.into(),
-        dtype: Dtype::U64,
-        shape: vec![v.len()],
-        data: v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+/// `v` when it holds exactly `n` values, else an error naming the tensor.
+fn exactly<T>(name: &str, v: Vec<T>, n: usize) -> Result<Vec<T>, TensorError> {
+    if v.len() != n {
+        let plural = if n == 1 { "value" } else { "values" };
+        return Err(TensorError::Size { name: name.into(), problem: format!("expected {n} {plural}, found {}", v.len()) });
+    }
+    Ok(v)
+}
+
+/// `prefix.name`, or `name` without a prefix.
+fn join(prefix: &str, name: &str) -> String {
+    if prefix.is_empty() {
+        name.to_string()
+    } else {
+        format!("{prefix}.{name}")
     }
 }
 
-/// ChaCha state: 32-byte seed, stream, 128-bit word position.
-fn rng_bytes(name: &str, rng: &ChaCha8Rng) -> Owned {
-    let mut data = rng.get_seed().to_vec();
-    data.extend(rng.get_stream().to_le_bytes());
-    data.extend(rng.get_word_pos().to_le_bytes());
-    Owned { name: name.into(), dtype: Dtype::U8, shape: vec![data.len()], data }
+/// A part of the training state that saves itself under `name` (a tensor name, or the prefix
+/// of its tensors) and restores itself in place (it was built from the same configuration, so
+/// it knows its sizes).
+pub trait Checkpointed {
+    fn save(&self, out: &mut TensorMap, name: &str);
+    fn load(&mut self, map: &Stored<'_>, name: &str) -> Result<(), TensorError>;
 }
 
-fn adam(prefix: &str, a: &Adam, out: &mut Vec<Owned>) {
-    out.push(f32s(&format!("{prefix}.m"), &a.m));
-    out.push(f32s(&format!("{prefix}.v"), &a.v));
-    out.push(u64s(&format!("{prefix}.t"), &[a.t]));
+/// A composite component: `"tensor name or prefix" => (field path)`, each field listed once for
+/// both directions.
+macro_rules! composite {
+    ($ty:ty { $($name:literal => ($($field:tt)+)),* $(,)? }) => {
+        impl Checkpointed for $ty {
+            fn save(&self, out: &mut TensorMap, prefix: &str) {
+                $( self.$($field)+.save(out, &join(prefix, $name)); )*
+            }
+            fn load(&mut self, map: &Stored<'_>, prefix: &str) -> Result<(), TensorError> {
+                $( self.$($field)+.load(map, &join(prefix, $name))?; )*
+                Ok(())
+            }
+        }
+    };
 }
 
-/// Serialise `state` (with the training config text) and write it atomically to `path`.
-pub fn save(path: &Path, state: &TrainState, config_text: &str) -> anyhow::Result<()> {
-    let sac = &state.sac;
-    let mut t = vec![
-        f32s("actor", &sac.actor.params),
-        f32s("critic0", &sac.critics[0].params),
-        f32s("critic1", &sac.critics[1].params),
-        f32s("target0", &sac.targets[0].params),
-        f32s("target1", &sac.targets[1].params),
-        f32s("log_alpha", &[sac.log_alpha]),
-    ];
-    adam("adam.actor", &sac.opt_actor, &mut t);
-    adam("adam.critic0", &sac.opt_critics[0], &mut t);
-    adam("adam.critic1", &sac.opt_critics[1], &mut t);
-    adam("adam.alpha", &sac.opt_alpha, &mut t);
-    let b = &state.buffer;
-    t.push(u64s("buffer.pos_len", &[b.pos as u64, b.len as u64]));
-    t.push(f32s("buffer.obs", &b.obs[..b.len * b.obs_dim]));
-    t.push(f32s("buffer.act", &b.act[..b.len * b.act_dim]));
-    t.push(f32s("buffer.rew", &b.rew[..b.len]));
-    t.push(f32s("buffer.next_obs", &b.next_obs[..b.len * b.obs_dim]));
-    t.push(f32s("buffer.done", &b.done[..b.len]));
-    let v = &state.envs;
-    t.push(f64s("env.obs", &v.envs.iter().flat_map(|e| e.obs).collect::<Vec<_>>()));
-    t.push(u64s("env.t", &v.envs.iter().map(|e| e.t as u64).collect::<Vec<_>>()));
-    t.push(f64s("env.episode_return", &v.episode_return));
-    t.push(f64s("env.finished", &v.finished));
-    t.push(u64s("counters", &[state.steps, state.vector_steps, sac.updates, v.episodes]));
-    t.push(f64s("wall_s", &[state.wall_s]));
-    let h: Vec<f64> = state
-        .history
-        .iter()
-        .flat_map(|r| [r.steps as f64, r.updates as f64, r.wall_s, r.mean_return, r.success_rate])
-        .collect();
-    t.push(f64s("history", &h));
-    t.push(u64s("best_index", &[state.best.map(|i| i as u64 + 1).unwrap_or(0)]));
-    for (name, rng) in [
-        ("rng.reset", &state.rngs.reset),
-        ("rng.explore", &state.rngs.explore),
-        ("rng.sample", &state.rngs.sample),
-        ("rng.update", &state.rngs.update),
-    ] {
-        t.push(rng_bytes(name, rng));
+/// A scalar, as a one-element tensor.
+impl Checkpointed for f32 {
+    fn save(&self, out: &mut TensorMap, name: &str) {
+        out.f32s(name, &[*self]);
     }
-    let views = t
-        .iter()
-        .map(|o| Ok((o.name.clone(), TensorView::new(o.dtype, o.shape.clone(), &o.data)?)))
-        .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()?;
-    // one metadata entry (format → configuration), so the bytes are deterministic
-    let meta = HashMap::from([(FORMAT.to_string(), config_text.to_string())]);
-    let bytes = safetensors::serialize(views, Some(meta))?;
-    crate::report::write_atomic(path, &bytes)
+    fn load(&mut self, map: &Stored<'_>, name: &str) -> Result<(), TensorError> {
+        *self = exactly(name, map.f32s(name)?, 1)?[0];
+        Ok(())
+    }
 }
 
-fn read<T, const N: usize>(
-    st: &SafeTensors<'_>,
-    name: &str,
-    dtype: Dtype,
-    conv: fn([u8; N]) -> T,
-) -> anyhow::Result<Vec<T>> {
-    let t = st.tensor(name).map_err(|e| anyhow::anyhow!("tensor `{name}`: {e}"))?;
-    anyhow::ensure!(t.dtype() == dtype, "tensor `{name}`: expected {dtype:?}, found {:?}", t.dtype());
-    Ok(t.data().chunks_exact(N).map(|c| conv(c.try_into().unwrap())).collect())
+/// A network's parameters, whose count the configured network fixes.
+impl Checkpointed for Mlp {
+    fn save(&self, out: &mut TensorMap, name: &str) {
+        out.f32s(name, &self.params);
+    }
+    fn load(&mut self, map: &Stored<'_>, name: &str) -> Result<(), TensorError> {
+        let v = map.f32s(name)?;
+        if v.len() != self.params.len() {
+            return Err(TensorError::Size {
+                name: name.into(),
+                problem: format!("expected {} values for the configured network, found {}", self.params.len(), v.len()),
+            });
+        }
+        self.params = v;
+        Ok(())
+    }
 }
 
-fn rf32(st: &SafeTensors<'_>, name: &str) -> anyhow::Result<Vec<f32>> {
-    read(st, name, Dtype::F32, f32::from_le_bytes)
-}
-fn rf64(st: &SafeTensors<'_>, name: &str) -> anyhow::Result<Vec<f64>> {
-    read(st, name, Dtype::F64, f64::from_le_bytes)
-}
-fn ru64(st: &SafeTensors<'_>, name: &str) -> anyhow::Result<Vec<u64>> {
-    read(st, name, Dtype::U64, u64::from_le_bytes)
-}
-
-fn into_params(net: &mut Mlp, v: Vec<f32>, name: &str) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        v.len() == net.params.len(),
-        "tensor `{name}`: expected {} values for the configured network, found {}",
-        net.params.len(),
-        v.len()
-    );
-    net.params = v;
-    Ok(())
-}
-
-fn restore_adam(st: &SafeTensors<'_>, prefix: &str, a: &mut Adam) -> anyhow::Result<()> {
-    let m = rf32(st, &format!("{prefix}.m"))?;
-    let v = rf32(st, &format!("{prefix}.v"))?;
-    anyhow::ensure!(
-        m.len() == a.m.len() && v.len() == a.v.len(),
-        "tensor `{prefix}`: size does not match the configured network"
-    );
-    a.m = m;
-    a.v = v;
-    a.t = ru64(st, &format!("{prefix}.t"))?[0];
-    Ok(())
+/// `{name}.m`, `{name}.v` (moments) and `{name}.t` (step count).
+impl Checkpointed for Adam {
+    fn save(&self, out: &mut TensorMap, name: &str) {
+        out.f32s(&join(name, "m"), &self.m);
+        out.f32s(&join(name, "v"), &self.v);
+        out.u64s(&join(name, "t"), &[self.t]);
+    }
+    fn load(&mut self, map: &Stored<'_>, name: &str) -> Result<(), TensorError> {
+        let m = map.f32s(&join(name, "m"))?;
+        let v = map.f32s(&join(name, "v"))?;
+        if m.len() != self.m.len() || v.len() != self.v.len() {
+            return Err(TensorError::Size {
+                name: name.into(),
+                problem: "size does not match the configured network".into(),
+            });
+        }
+        let t = join(name, "t");
+        self.t = exactly(&t, map.u64s(&t)?, 1)?[0];
+        self.m = m;
+        self.v = v;
+        Ok(())
+    }
 }
 
-fn restore_rng(st: &SafeTensors<'_>, name: &str) -> anyhow::Result<ChaCha8Rng> {
-    use rand::SeedableRng;
-    let t = st.tensor(name).map_err(|e| anyhow::anyhow!("tensor `{name}`: {e}"))?;
-    let d = t.data();
-    anyhow::ensure!(d.len() == 56, "tensor `{name}`: expected 56 bytes");
-    let mut rng = ChaCha8Rng::from_seed(d[..32].try_into().unwrap());
-    rng.set_stream(u64::from_le_bytes(d[32..40].try_into().unwrap()));
-    rng.set_word_pos(u128::from_le_bytes(d[40..56].try_into().unwrap()));
-    Ok(rng)
+/// ChaCha state: 32-byte seed, stream, 128-bit word position (56 bytes).
+impl Checkpointed for ChaCha8Rng {
+    fn save(&self, out: &mut TensorMap, name: &str) {
+        let mut data = self.get_seed().to_vec();
+        data.extend(self.get_stream().to_le_bytes());
+        data.extend(self.get_word_pos().to_le_bytes());
+        out.bytes(name, data);
+    }
+    fn load(&mut self, map: &Stored<'_>, name: &str) -> Result<(), TensorError> {
+        let d: &[u8; 56] = map
+            .bytes(name)?
+            .try_into()
+            .map_err(|_| TensorError::Size { name: name.into(), problem: "expected 56 bytes".into() })?;
+        let (seed, rest) = d.split_at(32);
+        let (stream, pos) = rest.split_at(8);
+        let seed: [u8; 32] = seed.try_into().expect("32 bytes");
+        let stream: [u8; 8] = stream.try_into().expect("8 bytes");
+        let pos: [u8; 16] = pos.try_into().expect("16 bytes");
+        let mut rng = ChaCha8Rng::from_seed(seed);
+        rng.set_stream(u64::from_le_bytes(stream));
+        rng.set_word_pos(u128::from_le_bytes(pos));
+        *self = rng;
+        Ok(())
+    }
 }
 
-/// Load a checkpoint into `state` (freshly built from the same configuration). Fails if the
-/// checkpoint was written for a different configuration text.
-pub fn load(path: &Path, state: &mut TrainState, config_text: &str) -> anyhow::Result<()> {
-    use anyhow::Context;
-    let bytes = std::fs::read(path).with_context(|| format!("could not read {}", path.display()))?;
-    let mut inner = || -> anyhow::Result<()> {
-        let (_, header) = SafeTensors::read_metadata(&bytes)?;
-        let meta = header.metadata().clone().unwrap_or_default();
-        let Some(stored) = meta.get(FORMAT) else { anyhow::bail!("not a {FORMAT} file") };
-        anyhow::ensure!(
-            stored == config_text,
-            "the checkpoint was written with a different train.toml; resume with the same configuration"
-        );
-        let st = SafeTensors::deserialize(&bytes)?;
-        let sac = &mut state.sac;
-        into_params(&mut sac.actor, rf32(&st, "actor")?, "actor")?;
-        into_params(&mut sac.critics[0], rf32(&st, "critic0")?, "critic0")?;
-        into_params(&mut sac.critics[1], rf32(&st, "critic1")?, "critic1")?;
-        into_params(&mut sac.targets[0], rf32(&st, "target0")?, "target0")?;
-        into_params(&mut sac.targets[1], rf32(&st, "target1")?, "target1")?;
-        sac.log_alpha = rf32(&st, "log_alpha")?[0];
-        restore_adam(&st, "adam.actor", &mut sac.opt_actor)?;
-        restore_adam(&st, "adam.critic0", &mut sac.opt_critics[0])?;
-        restore_adam(&st, "adam.critic1", &mut sac.opt_critics[1])?;
-        restore_adam(&st, "adam.alpha", &mut sac.opt_alpha)?;
-        let pl = ru64(&st, "buffer.pos_len")?;
-        let b = &mut state.buffer;
+/// `{name}.pos_len` (`[pos, len]`), and the `len` stored transitions: `{name}.obs`, `.act`,
+/// `.rew`, `.next_obs`, `.done`.
+impl Checkpointed for ReplayBuffer {
+    fn save(&self, out: &mut TensorMap, name: &str) {
+        let len = self.len;
+        out.u64s(&join(name, "pos_len"), &[self.pos as u64, len as u64]);
+        out.f32s(&join(name, "obs"), &self.obs[..len * self.obs_dim]);
+        out.f32s(&join(name, "act"), &self.act[..len * self.act_dim]);
+        out.f32s(&join(name, "rew"), &self.rew[..len]);
+        out.f32s(&join(name, "next_obs"), &self.next_obs[..len * self.obs_dim]);
+        out.f32s(&join(name, "done"), &self.done[..len]);
+    }
+    fn load(&mut self, map: &Stored<'_>, name: &str) -> Result<(), TensorError> {
+        let key = join(name, "pos_len");
+        let pl = exactly(&key, map.u64s(&key)?, 2)?;
         let (pos, len) = (pl[0] as usize, pl[1] as usize);
-        anyhow::ensure!(len <= b.capacity && pos < b.capacity, "replay buffer larger than the configured buffer_size");
-        b.pos = pos;
-        b.len = len;
-        b.obs[..len * b.obs_dim].copy_from_slice(&rf32(&st, "buffer.obs")?);
-        b.act[..len * b.act_dim].copy_from_slice(&rf32(&st, "buffer.act")?);
-        b.rew[..len].copy_from_slice(&rf32(&st, "buffer.rew")?);
-        b.next_obs[..len * b.obs_dim].copy_from_slice(&rf32(&st, "buffer.next_obs")?);
-        b.done[..len].copy_from_slice(&rf32(&st, "buffer.done")?);
-        let obs = rf64(&st, "env.obs")?;
-        let ts = ru64(&st, "env.t")?;
-        let v = &mut state.envs;
-        anyhow::ensure!(
-            ts.len() == v.envs.len() && obs.len() == 4 * ts.len(),
-            "checkpoint has a different number of environments"
-        );
-        for (i, e) in v.envs.iter_mut().enumerate() {
+        if !(len <= self.capacity && pos < self.capacity) {
+            return Err(TensorError::Mismatch("replay buffer larger than the configured buffer_size"));
+        }
+        let (obs_dim, act_dim) = (self.obs_dim, self.act_dim);
+        for (field, dst) in [
+            ("obs", &mut self.obs[..len * obs_dim]),
+            ("act", &mut self.act[..len * act_dim]),
+            ("rew", &mut self.rew[..len]),
+            ("next_obs", &mut self.next_obs[..len * obs_dim]),
+            ("done", &mut self.done[..len]),
+        ] {
+            let key = join(name, field);
+            let n = dst.len();
+            dst.copy_from_slice(&exactly(&key, map.f32s(&key)?, n)?);
+        }
+        self.pos = pos;
+        self.len = len;
+        Ok(())
+    }
+}
+
+/// `{name}.obs` (4 per environment), `{name}.t`, `{name}.episode_return`, `{name}.finished`
+/// (the episode count is one of the state's `counters`).
+impl Checkpointed for VecEnv {
+    fn save(&self, out: &mut TensorMap, name: &str) {
+        out.f64s(&join(name, "obs"), &self.envs.iter().flat_map(|e| e.obs).collect::<Vec<_>>());
+        out.u64s(&join(name, "t"), &self.envs.iter().map(|e| e.t as u64).collect::<Vec<_>>());
+        out.f64s(&join(name, "episode_return"), &self.episode_return);
+        out.f64s(&join(name, "finished"), &self.finished);
+    }
+    fn load(&mut self, map: &Stored<'_>, name: &str) -> Result<(), TensorError> {
+        let obs = map.f64s(&join(name, "obs"))?;
+        let ts = map.u64s(&join(name, "t"))?;
+        if !(ts.len() == self.envs.len() && obs.len() == 4 * ts.len()) {
+            return Err(TensorError::Mismatch("checkpoint has a different number of environments"));
+        }
+        let key = join(name, "episode_return");
+        let episode_return = exactly(&key, map.f64s(&key)?, self.envs.len())?;
+        let finished = map.f64s(&join(name, "finished"))?;
+        for (i, e) in self.envs.iter_mut().enumerate() {
             e.obs.copy_from_slice(&obs[4 * i..4 * i + 4]);
             e.t = ts[i] as usize;
         }
-        v.episode_return = rf64(&st, "env.episode_return")?;
-        v.finished = rf64(&st, "env.finished")?;
-        let c = ru64(&st, "counters")?;
-        state.steps = c[0];
-        state.vector_steps = c[1];
-        sac.updates = c[2];
-        v.episodes = c[3];
-        state.wall_s = rf64(&st, "wall_s")?[0];
-        state.history = rf64(&st, "history")?
+        self.episode_return = episode_return;
+        self.finished = finished;
+        Ok(())
+    }
+}
+
+composite!(Sac {
+    "actor" => (actor),
+    "critic0" => (critics[0]),
+    "critic1" => (critics[1]),
+    "target0" => (targets[0]),
+    "target1" => (targets[1]),
+    "log_alpha" => (log_alpha),
+    "adam.actor" => (opt_actor),
+    "adam.critic0" => (opt_critics[0]),
+    "adam.critic1" => (opt_critics[1]),
+    "adam.alpha" => (opt_alpha),
+});
+
+composite!(Rngs {
+    "reset" => (reset),
+    "explore" => (explore),
+    "sample" => (sample),
+    "update" => (update),
+});
+
+/// The whole state: the agent (no prefix), `buffer.*`, `env.*`, `counters` (`[steps,
+/// vector_steps, updates, episodes]`), `wall_s`, `history` (5 numbers per evaluation),
+/// `best_index` (index + 1, 0: none) and `rng.*`.
+impl Checkpointed for TrainState {
+    fn save(&self, out: &mut TensorMap, prefix: &str) {
+        self.sac.save(out, prefix);
+        self.buffer.save(out, &join(prefix, "buffer"));
+        self.envs.save(out, &join(prefix, "env"));
+        out.u64s(
+            &join(prefix, "counters"),
+            &[self.steps, self.vector_steps, self.sac.updates, self.envs.episodes],
+        );
+        out.f64s(&join(prefix, "wall_s"), &[self.wall_s]);
+        let h: Vec<f64> = self
+            .history
+            .iter()
+            .flat_map(|r| [r.steps as f64, r.updates as f64, r.wall_s, r.mean_return, r.success_rate])
+            .collect();
+        out.f64s(&join(prefix, "history"), &h);
+        out.u64s(&join(prefix, "best_index"), &[self.best.map(|i| i as u64 + 1).unwrap_or(0)]);
+        self.rngs.save(out, &join(prefix, "rng"));
+    }
+
+    fn load(&mut self, map: &Stored<'_>, prefix: &str) -> Result<(), TensorError> {
+        self.sac.load(map, prefix)?;
+        self.buffer.load(map, &join(prefix, "buffer"))?;
+        self.envs.load(map, &join(prefix, "env"))?;
+        let key = join(prefix, "counters");
+        let c = exactly(&key, map.u64s(&key)?, 4)?;
+        self.steps = c[0];
+        self.vector_steps = c[1];
+        self.sac.updates = c[2];
+        self.envs.episodes = c[3];
+        let key = join(prefix, "wall_s");
+        self.wall_s = exactly(&key, map.f64s(&key)?, 1)?[0];
+        let key = join(prefix, "history");
+        let h = map.f64s(&key)?;
+        if h.len() % 5 != 0 {
+            return Err(TensorError::Size {
+                name: key,
+                problem: format!("expected 5 values per evaluation, found {}", h.len()),
+            });
+        }
+        let history: Vec<EvalRecord> = h
             .chunks_exact(5)
             .map(|r| EvalRecord {
                 steps: r[0] as u64,
@@ -239,13 +410,50 @@ pub fn load(path: &Path, state: &mut TrainState, config_text: &str) -> anyhow::R
                 success_rate: r[4],
             })
             .collect();
-        let best = ru64(&st, "best_index")?[0];
-        state.best = if best == 0 { None } else { Some(best as usize - 1) };
-        state.rngs.reset = restore_rng(&st, "rng.reset")?;
-        state.rngs.explore = restore_rng(&st, "rng.explore")?;
-        state.rngs.sample = restore_rng(&st, "rng.sample")?;
-        state.rngs.update = restore_rng(&st, "rng.update")?;
-        Ok(())
-    };
-    inner().with_context(|| format!("{}: cannot resume", path.display()))
+        let key = join(prefix, "best_index");
+        let best = exactly(&key, map.u64s(&key)?, 1)?[0];
+        if best as usize > history.len() {
+            return Err(TensorError::Size {
+                name: key,
+                problem: format!("index {best} is beyond the {} evaluations of `history`", history.len()),
+            });
+        }
+        self.history = history;
+        self.best = if best == 0 { None } else { Some(best as usize - 1) };
+        self.rngs.load(map, &join(prefix, "rng"))
+    }
+}
+
+/// The checkpoint file's bytes for `state` (with the training config text).
+pub fn to_bytes(state: &TrainState, config_text: &str) -> Result<Vec<u8>, SafeTensorError> {
+    let mut out = TensorMap::default();
+    state.save(&mut out, "");
+    out.serialize(config_text)
+}
+
+/// Restore `state` (freshly built from the same configuration) from a checkpoint file's bytes.
+pub fn from_bytes(bytes: &[u8], state: &mut TrainState, config_text: &str) -> Result<(), TensorError> {
+    let (_, header) = SafeTensors::read_metadata(bytes)?;
+    let meta = header.metadata().clone().unwrap_or_default();
+    let Some(stored) = meta.get(FORMAT) else { return Err(TensorError::NotACheckpoint) };
+    if stored != config_text {
+        return Err(TensorError::OtherConfiguration);
+    }
+    let map = Stored { st: SafeTensors::deserialize(bytes)? };
+    state.load(&map, "")
+}
+
+/// Serialise `state` (with the training config text) and write it atomically to `path`.
+pub fn save(path: &Path, state: &TrainState, config_text: &str) -> Result<(), CheckpointError> {
+    let bytes = to_bytes(state, config_text)?;
+    Ok(write_atomic(path, &bytes)?)
+}
+
+/// Load a checkpoint into `state` (freshly built from the same configuration). Fails if the
+/// checkpoint was written for a different configuration text.
+pub fn load(path: &Path, state: &mut TrainState, config_text: &str) -> Result<(), CheckpointError> {
+    let bytes =
+        std::fs::read(path).map_err(|source| CheckpointError::Read { path: path.to_path_buf(), source })?;
+    from_bytes(&bytes, state, config_text)
+        .map_err(|source| CheckpointError::Resume { path: path.to_path_buf(), source })
 }

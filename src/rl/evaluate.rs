@@ -8,11 +8,13 @@ use rand_chacha::ChaCha8Rng;
 
 use super::config::TrainConfig;
 use super::env::TrainEnv;
-use super::export::write_sb3_actor;
+use super::export::{write_sb3_actor, ExportError};
 use super::mlp::{Mlp, MlpCache};
 use super::reward::{RewardConfig, RoaError};
-use crate::control::{load_controller, DesignContext};
-use crate::model::ModelParams;
+use crate::control::{load_controller, ControllerError, DesignContext};
+use crate::io::AtomicWriteError;
+use crate::model::{ModelError, ModelParams};
+use crate::toml_reader::KeyError;
 use crate::sim::success::{in_goal, SuccessTest};
 use crate::sim::{simulate, Observer, SimConfig, System};
 use crate::{State, Torque};
@@ -27,11 +29,30 @@ pub struct EvalResult {
     pub episodes: usize,
 }
 
+/// Why an evaluation (or setting one up) failed.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    #[error(transparent)]
+    Key(#[from] KeyError),
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    #[error(transparent)]
+    Toml(#[from] toml::ser::Error),
+    #[error(transparent)]
+    Export(#[from] ExportError),
+    #[error(transparent)]
+    Write(#[from] AtomicWriteError),
+    #[error(transparent)]
+    Controller(#[from] ControllerError),
+}
+
 /// Evaluates an actor.
 pub trait Evaluator {
     /// What counts as success, for logs and provenance.
     fn description(&self) -> String;
-    fn evaluate(&mut self, actor: &Mlp) -> anyhow::Result<EvalResult>;
+    fn evaluate(&mut self, actor: &Mlp) -> Result<EvalResult, EvalError>;
 }
 
 /// Deterministic actor (`tanh μ`) in the training environment. The first episode starts at
@@ -74,7 +95,7 @@ impl Evaluator for TrainEnvEvaluator {
         )
     }
 
-    fn evaluate(&mut self, actor: &Mlp) -> anyhow::Result<EvalResult> {
+    fn evaluate(&mut self, actor: &Mlp) -> Result<EvalResult, EvalError> {
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         let (mut total, mut ok) = (0.0, 0usize);
         for ep in 0..self.episodes {
@@ -119,7 +140,7 @@ pub struct SimEvaluator {
 }
 
 impl SimEvaluator {
-    pub fn new(cfg: &TrainConfig, actor: &Mlp, out_dir: &std::path::Path) -> anyhow::Result<Self> {
+    pub fn new(cfg: &TrainConfig, actor: &Mlp, out_dir: &std::path::Path) -> Result<Self, EvalError> {
         let path = cfg.eval.controller.clone();
         let mut controller = crate::toml_reader::read_table(&path)?;
         // the copy lives in the output directory: make the file's own relative paths absolute
@@ -199,7 +220,7 @@ impl Evaluator for SimEvaluator {
         )
     }
 
-    fn evaluate(&mut self, actor: &Mlp) -> anyhow::Result<EvalResult> {
+    fn evaluate(&mut self, actor: &Mlp) -> Result<EvalResult, EvalError> {
         let mut res = self.returns.evaluate(actor)?;
         write_sb3_actor(&self.policy_path, actor, Default::default())?;
         let mut table = self.controller.clone();
@@ -207,7 +228,7 @@ impl Evaluator for SimEvaluator {
             "policy".into(),
             toml::Value::String(std::fs::canonicalize(&self.policy_path)?.display().to_string()),
         );
-        crate::report::write_atomic(&self.controller_file, toml::to_string(&table)?.as_bytes())?;
+        crate::io::write_atomic(&self.controller_file, toml::to_string(&table)?.as_bytes())?;
         let loaded = load_controller(&self.controller_file, &self.ctx)?;
         let mut ok = 0usize;
         for (k, x0) in self.starts.iter().enumerate() {

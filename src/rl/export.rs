@@ -6,8 +6,19 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use safetensors::tensor::{Dtype, TensorView};
+use safetensors::SafeTensorError;
 
 use super::mlp::Mlp;
+use crate::io::{write_atomic, AtomicWriteError};
+
+/// Serialising or writing an actor failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error(transparent)]
+    Serialize(#[from] SafeTensorError),
+    #[error(transparent)]
+    Write(#[from] AtomicWriteError),
+}
 
 fn bytes(v: &[f32]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
@@ -34,19 +45,19 @@ pub fn sb3_actor_tensors(actor: &Mlp) -> Vec<(String, Vec<usize>, Vec<f32>)> {
 }
 
 /// Serialise the actor (with string metadata) to safetensors bytes.
-pub fn sb3_actor_bytes(actor: &Mlp, metadata: HashMap<String, String>) -> anyhow::Result<Vec<u8>> {
+pub fn sb3_actor_bytes(actor: &Mlp, metadata: HashMap<String, String>) -> Result<Vec<u8>, SafeTensorError> {
     let tensors = sb3_actor_tensors(actor);
     let data: Vec<(String, Vec<usize>, Vec<u8>)> = tensors.into_iter().map(|(n, s, d)| (n, s, bytes(&d))).collect();
     let views = data
         .iter()
         .map(|(n, s, d)| Ok((n.clone(), TensorView::new(Dtype::F32, s.clone(), d)?)))
-        .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()?;
-    Ok(safetensors::serialize(views, Some(metadata))?)
+        .collect::<Result<Vec<_>, SafeTensorError>>()?;
+    safetensors::serialize(views, Some(metadata))
 }
 
 /// Write the actor atomically to `path`.
-pub fn write_sb3_actor(path: &Path, actor: &Mlp, metadata: HashMap<String, String>) -> anyhow::Result<()> {
-    crate::report::write_atomic(path, &sb3_actor_bytes(actor, metadata)?)
+pub fn write_sb3_actor(path: &Path, actor: &Mlp, metadata: HashMap<String, String>) -> Result<(), ExportError> {
+    Ok(write_atomic(path, &sb3_actor_bytes(actor, metadata)?)?)
 }
 
 #[cfg(test)]

@@ -14,8 +14,10 @@ pub mod policy;
 pub mod replay;
 pub mod reward;
 pub mod sac;
+pub mod state;
 pub mod train;
 pub mod vec_env;
 
 pub use config::TrainConfig;
-pub use train::{train, OutPaths, TrainState};
+pub use state::TrainState;
+pub use train::{train, OutPaths};

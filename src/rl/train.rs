@@ -11,77 +11,26 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-
-use super::checkpoint;
+use super::checkpoint::{self, CheckpointError};
 use super::config::TrainConfig;
-use super::evaluate::{EvalResult, Evaluator};
-use super::export::write_sb3_actor;
-use super::replay::{Batch, ReplayBuffer};
-use super::sac::{Sac, UpdateStats, ACT_DIM, OBS_DIM};
-use super::vec_env::VecEnv;
-use crate::seed;
+use super::evaluate::{EvalError, EvalResult, Evaluator};
+use super::export::{write_sb3_actor, ExportError};
+use super::replay::Batch;
+use super::sac::{UpdateStats, ACT_DIM, OBS_DIM};
+use super::state::{EvalRecord, TrainState};
+use crate::io::{write_atomic, AtomicWriteError};
 
-/// The random streams of a training run.
-#[derive(Debug, Clone)]
-pub struct Rngs {
-    pub reset: ChaCha8Rng,
-    pub explore: ChaCha8Rng,
-    pub sample: ChaCha8Rng,
-    pub update: ChaCha8Rng,
-}
-
-/// One periodic evaluation.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EvalRecord {
-    pub steps: u64,
-    pub updates: u64,
-    pub wall_s: f64,
-    pub mean_return: f64,
-    pub success_rate: f64,
-}
-
-/// Everything a checkpoint holds.
-pub struct TrainState {
-    pub sac: Sac,
-    pub envs: VecEnv,
-    pub buffer: ReplayBuffer,
-    pub rngs: Rngs,
-    /// Environment steps so far (all environments).
-    pub steps: u64,
-    pub vector_steps: u64,
-    /// Training wall time so far (s), summed over resumed runs.
-    pub wall_s: f64,
-    pub history: Vec<EvalRecord>,
-    /// Index into `history` of the best evaluation (highest success rate, then return).
-    pub best: Option<usize>,
-}
-
-impl TrainState {
-    /// A fresh state for `cfg` with `seed`.
-    pub fn new(cfg: &TrainConfig, seed_value: u64) -> Self {
-        let mut init = ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "init"));
-        let sac = Sac::new(cfg.sac.clone(), &mut init);
-        let mut reset = ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "reset"));
-        let envs = VecEnv::new(&cfg.env, cfg.n_envs, &sac.actor, &mut reset);
-        TrainState {
-            sac,
-            envs,
-            buffer: ReplayBuffer::new(cfg.buffer_size, OBS_DIM, ACT_DIM),
-            rngs: Rngs {
-                reset,
-                explore: ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "explore")),
-                sample: ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "sample")),
-                update: ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "update")),
-            },
-            steps: 0,
-            vector_steps: 0,
-            wall_s: 0.0,
-            history: Vec::new(),
-            best: None,
-        }
-    }
+/// Why a training stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+    #[error(transparent)]
+    Export(#[from] ExportError),
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    #[error(transparent)]
+    Write(#[from] AtomicWriteError),
 }
 
 /// Where a run writes.
@@ -130,7 +79,7 @@ pub fn train(
     out: &OutPaths,
     report: &mut dyn FnMut(&Progress<'_>),
     tick: &mut dyn FnMut(u64),
-) -> anyhow::Result<()> {
+) -> Result<(), TrainError> {
     let mut batch = Batch::new(cfg.sac.batch_size, OBS_DIM, ACT_DIM);
     let mut last = UpdateStats::default();
     let mut window_start = (Instant::now(), state.steps, state.sac.updates);
@@ -223,12 +172,12 @@ fn policy_metadata(cfg: &TrainConfig, seed_value: u64, rec: &EvalRecord) -> Hash
     HashMap::from([("dpbench".to_string(), text)])
 }
 
-fn write_progress(path: &Path, history: &[EvalRecord]) -> anyhow::Result<()> {
+fn write_progress(path: &Path, history: &[EvalRecord]) -> Result<(), AtomicWriteError> {
     let mut s = String::from("steps,updates,wall_s,eval_mean_return,eval_success_rate\n");
     for r in history {
         s.push_str(&format!("{},{},{:.3},{:.6e},{}\n", r.steps, r.updates, r.wall_s, r.mean_return, r.success_rate));
     }
-    crate::report::write_atomic(path, s.as_bytes())
+    write_atomic(path, s.as_bytes())
 }
 
 fn toml_str(s: &str) -> String {
@@ -243,7 +192,7 @@ fn write_provenance(
     state: &TrainState,
     evaluator: &dyn Evaluator,
     last: &EvalResult,
-) -> anyhow::Result<()> {
+) -> Result<(), AtomicWriteError> {
     let stop = stop_at.map(|s| format!(" --stop-at {s}")).unwrap_or_default();
     let best = state.best.map(|i| state.history[i]);
     let mut s = String::new();
@@ -275,5 +224,5 @@ fn write_provenance(
         toml_str(&cfg.path.display().to_string()),
         toml_str(&cfg.text)
     ));
-    crate::report::write_atomic(path, s.as_bytes())
+    write_atomic(path, s.as_bytes())
 }

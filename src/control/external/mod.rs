@@ -23,7 +23,9 @@ use std::time::{Duration, Instant};
 
 use self::config::ProcessConfig;
 use self::process::{describe_exit, Fault, Process, EXIT_GRACE};
-use super::{Controller, ControllerError, ControllerSpec, DesignContext};
+use super::context::DesignContext;
+use super::error::ControllerError;
+use super::{Controller, ControllerSpec};
 use crate::model::Robot;
 use crate::sim::System;
 use crate::toml_reader::TableReader;
