@@ -41,7 +41,7 @@ const TINY_MU: f64 = 1.53125;
 const TINY_LOG_STD: f64 = 0.375;
 
 fn actor(tensors: &[T]) -> Result<SacActor, String> {
-    sb3_actor_from_bytes(&bytes(tensors), "p.safetensors")
+    sb3_actor_from_bytes(&bytes(tensors), "p.safetensors").map_err(|e| e.to_string())
 }
 
 #[test]
@@ -120,6 +120,7 @@ fn replaced(name: &str, new: T) -> Vec<T> {
 fn malformed_files_are_clear_errors() {
     assert!(sb3_actor_from_bytes(b"not a safetensors file", "p.safetensors")
         .unwrap_err()
+        .to_string()
         .contains("not a safetensors file"));
     fails(&without("actor.mu.bias"), &["missing tensor `actor.mu.bias`"]);
     fails(&without("actor.log_std.weight"), &["missing tensor `actor.log_std.weight`"]);

@@ -38,7 +38,7 @@ pub use load::{controller_name, load_controller, load_lqr, LoadedController, TYP
 pub use lqr::{LqrSpec, LqrWeights};
 pub use replay::{ReplaySpec, TorqueTable, TorqueTableError};
 pub use trajectory::{Trajectory, TrajectoryError};
-pub use tvlqr::{TvlqrSpec, TvlqrWeights};
+pub use tvlqr::{RiccatiError, TvlqrSpec, TvlqrWeights};
 pub use zero::ZeroSpec;
 
 use crate::{State, Torque};

@@ -37,8 +37,24 @@ pub struct TvlqrWeights {
     pub qf: Matrix4<f64>,
 }
 
+/// The time-varying Riccati recursion failed at sample `sample` (time `t`, s).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RiccatiError {
+    #[error("R + BᵀPB is singular at sample {sample} (t = {t})")]
+    Singular { sample: usize, t: f64 },
+    #[error("the Riccati recursion diverged at sample {sample} (t = {t})")]
+    Diverged { sample: usize, t: f64 },
+}
+
+/// For readers that report a key's problem as text.
+impl From<RiccatiError> for String {
+    fn from(e: RiccatiError) -> String {
+        e.to_string()
+    }
+}
+
 /// The raw gains `K_0 … K_{N−1}` of the recursion (`K_{N−1} = 0`).
-pub fn riccati_gains(plant: &Plant, traj: &Trajectory, w: &TvlqrWeights) -> Result<Vec<Matrix2x4<f64>>, String> {
+pub fn riccati_gains(plant: &Plant, traj: &Trajectory, w: &TvlqrWeights) -> Result<Vec<Matrix2x4<f64>>, RiccatiError> {
     let n = traj.len();
     let mut gains = vec![Matrix2x4::zeros(); n];
     let mut p = w.qf;
@@ -47,12 +63,12 @@ pub fn riccati_gains(plant: &Plant, traj: &Trajectory, w: &TvlqrWeights) -> Resu
         let (ad, bd) = plant.linearize(&traj.x[i], &traj.u[i]).discretize_euler(dt);
         let pb = p * bd;
         let m = w.r + bd.transpose() * pb;
-        let m_inv = m.try_inverse().ok_or_else(|| format!("R + BᵀPB is singular at sample {i} (t = {})", traj.t[i]))?;
+        let m_inv = m.try_inverse().ok_or(RiccatiError::Singular { sample: i, t: traj.t[i] })?;
         let k = m_inv * (pb.transpose() * ad);
         p = w.q + ad.transpose() * p * (ad - bd * k);
         p = (p + p.transpose()) * 0.5;
         if k.iter().any(|v| !v.is_finite()) {
-            return Err(format!("the Riccati recursion diverged at sample {i} (t = {})", traj.t[i]));
+            return Err(RiccatiError::Diverged { sample: i, t: traj.t[i] });
         }
         gains[i] = k;
     }
@@ -76,7 +92,7 @@ impl TvlqrSpec {
         traj: &Trajectory,
         w: &TvlqrWeights,
         num_break: usize,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, RiccatiError> {
         let plant = Plant::for_robot(*params, robot);
         let gains = riccati_gains(&plant, traj, w)?;
         let samples: Vec<[f64; 14]> = (0..traj.len())

@@ -90,7 +90,7 @@ impl ModelParams {
                 Some(toml::Value::Integer(v)) => *v as f64,
                 Some(other) => return Err(err(key, format!("expected a number, found {}", other.type_str()))),
             };
-            check_value(key, value).map_err(|p| err(key, p))?;
+            check_value(key, value).map_err(|p| err(key, p.to_string()))?;
             *slot = value;
         }
         let [m1, m2, l1, l2, r1, r2, i1, i2, b1, b2, cf1, cf2, ir, gr, g, tl1, tl2] = values;
@@ -103,7 +103,7 @@ impl ModelParams {
             check_value(key, value).map_err(|problem| ModelError::Key {
                 file: file.to_string(),
                 key: key.to_string(),
-                problem,
+                problem: problem.to_string(),
             })?;
         }
         Ok(())
@@ -128,13 +128,24 @@ impl ModelParams {
     }
 }
 
-fn check_value(key: &str, value: f64) -> Result<(), String> {
+/// A parameter value outside its range (the problem part of a [`ModelError::Key`]).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+enum BadValue {
+    #[error("expected a finite number, found {0}")]
+    NotFinite(f64),
+    #[error("expected a number > 0, found {0}")]
+    NotPositive(f64),
+    #[error("expected a number >= 0, found {0}")]
+    Negative(f64),
+}
+
+fn check_value(key: &str, value: f64) -> Result<(), BadValue> {
     if !value.is_finite() {
-        return Err(format!("expected a finite number, found {value}"));
+        return Err(BadValue::NotFinite(value));
     }
     match bound_of(key) {
-        Bound::Positive if value <= 0.0 => Err(format!("expected a number > 0, found {value}")),
-        Bound::NonNegative if value < 0.0 => Err(format!("expected a number >= 0, found {value}")),
+        Bound::Positive if value <= 0.0 => Err(BadValue::NotPositive(value)),
+        Bound::NonNegative if value < 0.0 => Err(BadValue::Negative(value)),
         _ => Ok(()),
     }
 }

@@ -15,6 +15,15 @@
 
 use rand::Rng;
 
+/// A parameter vector of the wrong length for the layer sizes.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("expected {expected} parameters for sizes {sizes:?}, found {found}")]
+pub struct ParamCountError {
+    pub expected: usize,
+    pub sizes: Vec<usize>,
+    pub found: usize,
+}
+
 /// Network shape and parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mlp {
@@ -50,10 +59,10 @@ impl Mlp {
     }
 
     /// A network with the given parameters (length checked).
-    pub fn from_params(sizes: &[usize], params: Vec<f32>) -> Result<Self, String> {
+    pub fn from_params(sizes: &[usize], params: Vec<f32>) -> Result<Self, ParamCountError> {
         let n = Self::param_count_of(sizes);
         if params.len() != n {
-            return Err(format!("expected {n} parameters for sizes {sizes:?}, found {}", params.len()));
+            return Err(ParamCountError { expected: n, sizes: sizes.to_vec(), found: params.len() });
         }
         Ok(Mlp { sizes: sizes.to_vec(), params })
     }

@@ -51,22 +51,34 @@ impl Weights {
     }
 }
 
+/// A layer or a chain of layers that does not form a network.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NetworkError {
+    #[error("empty layer ({out_dim}×{in_dim})")]
+    EmptyLayer { out_dim: usize, in_dim: usize },
+    #[error("weight has {weights} values and bias {biases}, expected {} and {out_dim} for a {out_dim}×{in_dim} layer", out_dim * in_dim)]
+    LayerSize { weights: usize, biases: usize, out_dim: usize, in_dim: usize },
+    #[error("non-finite parameter {0}")]
+    NonFinite(f64),
+    #[error("hidden layer {layer} takes {inputs} inputs, the previous layer gives {width}")]
+    HiddenInputs { layer: usize, inputs: usize, width: usize },
+    #[error("the {head} head takes {inputs} inputs, the last hidden layer gives {width}")]
+    HeadInputs { head: &'static str, inputs: usize, width: usize },
+    #[error("mu has {mu} outputs but log_std {log_std}")]
+    HeadOutputs { mu: usize, log_std: usize },
+}
+
 impl Dense {
     /// From PyTorch's row-major weight `w[i·in + j] = W[i][j]` and bias `b[i]`.
-    pub fn from_row_major(out_dim: usize, in_dim: usize, w: &[f64], b: &[f64]) -> Result<Self, String> {
+    pub fn from_row_major(out_dim: usize, in_dim: usize, w: &[f64], b: &[f64]) -> Result<Self, NetworkError> {
         if out_dim == 0 || in_dim == 0 {
-            return Err(format!("empty layer ({out_dim}×{in_dim})"));
+            return Err(NetworkError::EmptyLayer { out_dim, in_dim });
         }
         if w.len() != out_dim * in_dim || b.len() != out_dim {
-            return Err(format!(
-                "weight has {} values and bias {}, expected {} and {out_dim} for a {out_dim}×{in_dim} layer",
-                w.len(),
-                b.len(),
-                out_dim * in_dim
-            ));
+            return Err(NetworkError::LayerSize { weights: w.len(), biases: b.len(), out_dim, in_dim });
         }
         if let Some(v) = w.iter().chain(b).find(|v| !v.is_finite()) {
-            return Err(format!("non-finite parameter {v}"));
+            return Err(NetworkError::NonFinite(*v));
         }
         let mut w_t = vec![0.0; w.len()];
         for i in 0..out_dim {
@@ -236,28 +248,22 @@ pub struct ActorWorkspace {
 
 impl SacActor {
     /// Chain `hidden` layers and the two heads; every layer's input must be the previous output.
-    pub fn new(hidden: Vec<Dense>, mu: Dense, log_std: Dense) -> Result<Self, String> {
+    pub fn new(hidden: Vec<Dense>, mu: Dense, log_std: Dense) -> Result<Self, NetworkError> {
         let obs_dim = hidden.first().unwrap_or(&mu).in_dim;
         let mut width = obs_dim;
         for (k, layer) in hidden.iter().enumerate() {
             if layer.in_dim != width {
-                return Err(format!(
-                    "hidden layer {k} takes {} inputs, the previous layer gives {width}",
-                    layer.in_dim
-                ));
+                return Err(NetworkError::HiddenInputs { layer: k, inputs: layer.in_dim, width });
             }
             width = layer.out_dim;
         }
         for (name, head) in [("mu", &mu), ("log_std", &log_std)] {
             if head.in_dim != width {
-                return Err(format!(
-                    "the {name} head takes {} inputs, the last hidden layer gives {width}",
-                    head.in_dim
-                ));
+                return Err(NetworkError::HeadInputs { head: name, inputs: head.in_dim, width });
             }
         }
         if mu.out_dim != log_std.out_dim {
-            return Err(format!("mu has {} outputs but log_std {}", mu.out_dim, log_std.out_dim));
+            return Err(NetworkError::HeadOutputs { mu: mu.out_dim, log_std: log_std.out_dim });
         }
         let act_dim = mu.out_dim;
         Ok(SacActor { heads: mu.stacked(&log_std), hidden, obs_dim, act_dim })
@@ -418,8 +424,8 @@ mod tests {
         let mut ws = a.workspace();
         assert_eq!(a.forward(&[1.0, -1.0], &mut ws).mu[0], 0.0);
         let l0 = Dense::from_row_major(3, 2, &[0.0; 6], &[0.0; 3]).unwrap();
-        assert!(SacActor::new(vec![l0], mu, ls).unwrap_err().contains("mu head takes 2 inputs"));
-        assert!(Dense::from_row_major(1, 2, &[1.0, f64::NAN], &[0.0]).unwrap_err().contains("non-finite"));
+        assert!(SacActor::new(vec![l0], mu, ls).unwrap_err().to_string().contains("mu head takes 2 inputs"));
+        assert!(Dense::from_row_major(1, 2, &[1.0, f64::NAN], &[0.0]).unwrap_err().to_string().contains("non-finite"));
         assert!(Dense::from_row_major(2, 2, &[1.0; 3], &[0.0; 2]).is_err());
     }
 }

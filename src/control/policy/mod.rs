@@ -1,5 +1,5 @@
 //! Learned policies: inference of Stable-Baselines3 SAC actors stored as safetensors files with
-//! SB3's state-dict names (spec `controllers.md` §6).
+//! SB3's state-dict names (docs/controllers.md, `type = "sac"`).
 //!
 //! * [`actor`]: the network (hidden ReLU layers, `μ` and `log σ` heads), allocation-free;
 //! * [`sb3`]: reading it from SB3's tensor names, shapes checked;
@@ -11,7 +11,7 @@ pub mod observation;
 pub mod sac;
 pub mod sb3;
 
-pub use actor::{ActorOutput, ActorWorkspace, Dense, SacActor, LOG_STD_MAX, LOG_STD_MIN};
+pub use actor::{ActorOutput, ActorWorkspace, Dense, NetworkError, SacActor, LOG_STD_MAX, LOG_STD_MIN};
 pub use observation::Scaling;
-pub use sac::{ActionMode, SacPolicy, SacPolicySpec};
-pub use sb3::{load_sb3_actor, sb3_actor_from_bytes};
+pub use sac::{ActionMode, ActorShapeError, SacPolicy, SacPolicySpec};
+pub use sb3::{load_sb3_actor, sb3_actor_from_bytes, PolicyFileError};

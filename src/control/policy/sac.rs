@@ -42,15 +42,19 @@ pub struct SacPolicySpec {
     pub scaling: Scaling,
 }
 
+/// An actor whose input and output sizes do not fit the double pendulum.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("the actor maps {obs} observations to {act} actions; the double pendulum needs 4 → 1")]
+pub struct ActorShapeError {
+    pub obs: usize,
+    pub act: usize,
+}
+
 impl SacPolicySpec {
     /// Check that `actor` fits the double pendulum: 4 observations, 1 action.
-    pub fn new(actor: SacActor, robot: Robot, mode: ActionMode, scaling: Scaling) -> Result<Self, String> {
+    pub fn new(actor: SacActor, robot: Robot, mode: ActionMode, scaling: Scaling) -> Result<Self, ActorShapeError> {
         if actor.obs_dim() != 4 || actor.act_dim() != 1 {
-            return Err(format!(
-                "the actor maps {} observations to {} actions; the double pendulum needs 4 → 1",
-                actor.obs_dim(),
-                actor.act_dim()
-            ));
+            return Err(ActorShapeError { obs: actor.obs_dim(), act: actor.act_dim() });
         }
         Ok(SacPolicySpec { actor: Arc::new(actor), robot, mode, scaling })
     }

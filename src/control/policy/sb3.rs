@@ -14,18 +14,53 @@ use std::path::Path;
 
 use safetensors::{Dtype, SafeTensors};
 
-use super::actor::{Dense, SacActor};
+use super::actor::{Dense, NetworkError, SacActor};
+
+/// A policy file that does not hold a usable SB3 SAC actor; names the file and the tensor.
+#[derive(Debug, thiserror::Error)]
+pub enum PolicyFileError {
+    #[error("{file}: cannot read the policy: {error}")]
+    Read { file: String, error: std::io::Error },
+    #[error("{file}: not a safetensors file: {error}")]
+    NotSafetensors { file: String, error: safetensors::SafeTensorError },
+    #[error("{file}: no `actor.*` tensors; expected an SB3 SAC policy state dict{hint}")]
+    NoActor { file: String, hint: &'static str },
+    #[error("{file}: unexpected tensor `{tensor}`: a latent_pi layer out of sequence ({found}; SB3 numbers its Linear layers 0, 2, 4, … without gaps)")]
+    LayerOutOfSequence { file: String, tensor: String, found: String },
+    #[error("{file}: tensor `actor.log_std` is a gSDE parameter (use_sde=True), which is not supported")]
+    Gsde { file: String },
+    #[error("{file}: unexpected tensor `{tensor}`: a part of the actor this reader does not evaluate (only latent_pi, mu and log_std are)")]
+    UnexpectedTensor { file: String, tensor: String },
+    #[error("{file}: {error}")]
+    Network { file: String, error: NetworkError },
+    #[error("{file}: tensor `{tensor}`: expected shape {expected}, found {found:?}")]
+    Shape { file: String, tensor: String, expected: String, found: Vec<usize> },
+    #[error("{file}: tensor `{prefix}.*`: {error}")]
+    Layer { file: String, prefix: String, error: NetworkError },
+    #[error("{file}: missing tensor `{tensor}`")]
+    Missing { file: String, tensor: String },
+    #[error("{file}: tensor `{tensor}`: dtype {dtype:?}, expected F32 or F64")]
+    Dtype { file: String, tensor: String, dtype: Dtype },
+}
+
+/// For readers that report a key's problem as text.
+impl From<PolicyFileError> for String {
+    fn from(e: PolicyFileError) -> String {
+        e.to_string()
+    }
+}
 
 /// Load the actor from `path`. Errors are one line naming the file and the tensor.
-pub fn load_sb3_actor(path: &Path) -> Result<SacActor, String> {
+pub fn load_sb3_actor(path: &Path) -> Result<SacActor, PolicyFileError> {
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| format!("{file}: cannot read the policy: {e}"))?;
+    let bytes = std::fs::read(path).map_err(|error| PolicyFileError::Read { file: file.clone(), error })?;
     sb3_actor_from_bytes(&bytes, &file)
 }
 
 /// Parse the actor from the bytes of a safetensors file; `file` names it in errors.
-pub fn sb3_actor_from_bytes(bytes: &[u8], file: &str) -> Result<SacActor, String> {
-    let st = SafeTensors::deserialize(bytes).map_err(|e| format!("{file}: not a safetensors file: {e}"))?;
+pub fn sb3_actor_from_bytes(bytes: &[u8], file: &str) -> Result<SacActor, PolicyFileError> {
+    let st = SafeTensors::deserialize(bytes)
+        .map_err(|error| PolicyFileError::NotSafetensors { file: file.to_string(), error })?;
     let mut reader = Reader { st: &st, file, used: BTreeSet::new() };
     let names = st.names();
     if !names.iter().any(|n| n.starts_with("actor.")) {
@@ -34,7 +69,7 @@ pub fn sb3_actor_from_bytes(bytes: &[u8], file: &str) -> Result<SacActor, String
         } else {
             ""
         };
-        return Err(format!("{file}: no `actor.*` tensors; expected an SB3 SAC policy state dict{hint}"));
+        return Err(PolicyFileError::NoActor { file: file.to_string(), hint });
     }
 
     let mut hidden = Vec::new();
@@ -48,23 +83,17 @@ pub fn sb3_actor_from_bytes(bytes: &[u8], file: &str) -> Result<SacActor, String
     }
     let found = if k == 0 { "no layer 0".to_string() } else { format!("layers 0 to {} read", k - 2) };
     if let Some(extra) = names.iter().find(|n| n.starts_with("actor.latent_pi.") && !reader.used.contains(**n)) {
-        return Err(format!(
-            "{file}: unexpected tensor `{extra}`: a latent_pi layer out of sequence ({found}; SB3 numbers its Linear layers 0, 2, 4, … without gaps)"
-        ));
+        return Err(PolicyFileError::LayerOutOfSequence { file: file.to_string(), tensor: extra.to_string(), found });
     }
     if st.tensor("actor.log_std").is_ok() {
-        return Err(format!(
-            "{file}: tensor `actor.log_std` is a gSDE parameter (use_sde=True), which is not supported"
-        ));
+        return Err(PolicyFileError::Gsde { file: file.to_string() });
     }
     let mu = reader.linear("actor.mu", None, width)?;
     let log_std = reader.linear("actor.log_std", Some(mu.out_dim()), Some(mu.in_dim()))?;
     if let Some(extra) = names.iter().find(|n| n.starts_with("actor.") && !reader.used.contains(**n)) {
-        return Err(format!(
-            "{file}: unexpected tensor `{extra}`: a part of the actor this reader does not evaluate (only latent_pi, mu and log_std are)"
-        ));
+        return Err(PolicyFileError::UnexpectedTensor { file: file.to_string(), tensor: extra.to_string() });
     }
-    SacActor::new(hidden, mu, log_std).map_err(|e| format!("{file}: {e}"))
+    SacActor::new(hidden, mu, log_std).map_err(|error| PolicyFileError::Network { file: file.to_string(), error })
 }
 
 struct Reader<'a, 'd> {
@@ -76,7 +105,7 @@ struct Reader<'a, 'd> {
 impl Reader<'_, '_> {
     /// `{prefix}.weight` of shape `(out, in)` and `{prefix}.bias` of shape `(out,)`, with `out`
     /// and `in` checked when given.
-    fn linear(&mut self, prefix: &str, out: Option<usize>, inp: Option<usize>) -> Result<Dense, String> {
+    fn linear(&mut self, prefix: &str, out: Option<usize>, inp: Option<usize>) -> Result<Dense, PolicyFileError> {
         let file = self.file;
         let (w, wshape) = self.tensor(&format!("{prefix}.weight"))?;
         let want = format!(
@@ -85,25 +114,44 @@ impl Reader<'_, '_> {
             inp.map_or("in".into(), |i| i.to_string())
         );
         if wshape.len() != 2 || out.is_some_and(|o| o != wshape[0]) || inp.is_some_and(|i| i != wshape[1]) {
-            return Err(format!("{file}: tensor `{prefix}.weight`: expected shape {want}, found {wshape:?}"));
+            return Err(PolicyFileError::Shape {
+                file: file.to_string(),
+                tensor: format!("{prefix}.weight"),
+                expected: want,
+                found: wshape,
+            });
         }
         let (b, bshape) = self.tensor(&format!("{prefix}.bias"))?;
         if bshape != [wshape[0]] {
-            return Err(format!("{file}: tensor `{prefix}.bias`: expected shape [{}], found {bshape:?}", wshape[0]));
+            return Err(PolicyFileError::Shape {
+                file: file.to_string(),
+                tensor: format!("{prefix}.bias"),
+                expected: format!("[{}]", wshape[0]),
+                found: bshape,
+            });
         }
-        Dense::from_row_major(wshape[0], wshape[1], &w, &b).map_err(|e| format!("{file}: tensor `{prefix}.*`: {e}"))
+        Dense::from_row_major(wshape[0], wshape[1], &w, &b).map_err(|error| PolicyFileError::Layer {
+            file: file.to_string(),
+            prefix: prefix.to_string(),
+            error,
+        })
     }
 
     /// The values (widened to `f64`) and shape of tensor `name`.
-    fn tensor(&mut self, name: &str) -> Result<(Vec<f64>, Vec<usize>), String> {
+    fn tensor(&mut self, name: &str) -> Result<(Vec<f64>, Vec<usize>), PolicyFileError> {
         let file = self.file;
-        let view = self.st.tensor(name).map_err(|_| format!("{file}: missing tensor `{name}`"))?;
+        let view = self
+            .st
+            .tensor(name)
+            .map_err(|_| PolicyFileError::Missing { file: file.to_string(), tensor: name.to_string() })?;
         self.used.insert(name.to_string());
         let data = view.data();
         let values: Vec<f64> = match view.dtype() {
             Dtype::F32 => data.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap()) as f64).collect(),
             Dtype::F64 => data.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect(),
-            other => return Err(format!("{file}: tensor `{name}`: dtype {other:?}, expected F32 or F64")),
+            other => {
+                return Err(PolicyFileError::Dtype { file: file.to_string(), tensor: name.to_string(), dtype: other })
+            }
         };
         Ok((values, view.shape().to_vec()))
     }
