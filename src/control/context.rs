@@ -86,9 +86,8 @@ impl ControllerTypes {
         dir: &Path,
         ctx: &DesignContext,
     ) -> Result<BuiltSpec, ControllerError> {
-        let mut c = r
-            .opt_table(key)?
-            .ok_or_else(|| r.error(key, "missing (expected a controller table with a `type` key)"))?;
+        let mut c =
+            r.opt_table(key)?.ok_or_else(|| r.error(key, "missing (expected a controller table with a `type` key)"))?;
         let kind = c.str("type")?;
         let built = self.build(kind, &mut c, dir, ctx)?;
         c.finish()?;

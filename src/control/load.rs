@@ -122,7 +122,12 @@ pub const TYPES: ControllerTypes = ControllerTypes(&[
     ("external", read_external),
 ]);
 
-fn read_zero(_: &mut TableReader<'_>, _: &Path, _: &DesignContext, _: &ControllerTypes) -> Result<BuiltSpec, ControllerError> {
+fn read_zero(
+    _: &mut TableReader<'_>,
+    _: &Path,
+    _: &DesignContext,
+    _: &ControllerTypes,
+) -> Result<BuiltSpec, ControllerError> {
     Ok(BuiltSpec::new(Arc::new(ZeroSpec)))
 }
 

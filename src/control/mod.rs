@@ -31,9 +31,9 @@ pub mod tvlqr;
 mod zero;
 
 pub use combined::{Combined, CombinedSpec, Condition, ErrorWrap, Region, UnknownWrap};
-pub use filter::{Filter, FilterSpec};
 pub use context::{BuiltSpec, ControllerTypes, DesignContext, ReadFn};
 pub use error::ControllerError;
+pub use filter::{Filter, FilterSpec};
 pub use load::{controller_name, load_controller, load_lqr, LoadedController, TYPES};
 pub use lqr::{LqrSpec, LqrWeights};
 pub use replay::{ReplaySpec, TorqueTable, TorqueTableError};

@@ -186,22 +186,41 @@ fn same_s(a: &Matrix4<f64>, b: &Matrix4<f64>) -> bool {
     (0..16).all(|k| (a[k] - b[k]).abs() <= 1e-6 * b[k].abs())
 }
 
+/// A `rho_file` that cannot give the level; names the file and the key.
+#[derive(Debug, thiserror::Error)]
+pub enum RhoFileError {
+    #[error(transparent)]
+    Read(#[from] crate::toml_reader::KeyError),
+    #[error("{file}: key `rho`: missing (expected a number)")]
+    MissingRho { file: String },
+    #[error("{file}: key `rho`: expected a number > 0, found {rho}")]
+    BadRho { file: String, rho: f64 },
+    #[error("{file}: key `command`: missing (expected a string)")]
+    MissingCommand { file: String },
+    #[error("{file}: key `S`: missing or not 4 rows of 4 numbers")]
+    BadS { file: String },
+    #[error("{file}: its S (S11 = {file_s11:.6}) is not the [lqr] stage's (S11 = {s11:.6}): the level belongs to another LQR design")]
+    OtherS { file: String, file_s11: f64, s11: f64 },
+}
+
+impl From<RhoFileError> for String {
+    fn from(e: RhoFileError) -> String {
+        e.to_string()
+    }
+}
+
 /// `rho`, `S` (4 rows of 4) and `command` of a `dpbench roa` output file; its `S` must be `s`.
 /// The recorded source names the file and the command.
-fn read_rho_file(path: &Path, s: &Matrix4<f64>) -> Result<(f64, String), String> {
+fn read_rho_file(path: &Path, s: &Matrix4<f64>) -> Result<(f64, String), RhoFileError> {
     let name = path.display();
-    let table = crate::toml_reader::read_table(path).map_err(|e| e.to_string())?;
-    let rho = table
-        .get("rho")
-        .and_then(|v| v.as_float())
-        .ok_or_else(|| format!("{name}: key `rho`: missing (expected a number)"))?;
+    let file = || name.to_string();
+    let table = crate::toml_reader::read_table(path)?;
+    let rho = table.get("rho").and_then(|v| v.as_float()).ok_or_else(|| RhoFileError::MissingRho { file: file() })?;
     if !(rho > 0.0 && rho.is_finite()) {
-        return Err(format!("{name}: key `rho`: expected a number > 0, found {rho}"));
+        return Err(RhoFileError::BadRho { file: file(), rho });
     }
-    let command = table
-        .get("command")
-        .and_then(|v| v.as_str())
-        .ok_or_else(|| format!("{name}: key `command`: missing (expected a string)"))?;
+    let command =
+        table.get("command").and_then(|v| v.as_str()).ok_or_else(|| RhoFileError::MissingCommand { file: file() })?;
     let rows = table.get("S").and_then(|v| v.as_array()).filter(|a| a.len() == 4);
     let file_s = rows.and_then(|rows| {
         let mut m = Matrix4::zeros();
@@ -213,13 +232,9 @@ fn read_rho_file(path: &Path, s: &Matrix4<f64>) -> Result<(f64, String), String>
         }
         Some(m)
     });
-    let file_s = file_s.ok_or_else(|| format!("{name}: key `S`: missing or not 4 rows of 4 numbers"))?;
+    let file_s = file_s.ok_or_else(|| RhoFileError::BadS { file: file() })?;
     if !same_s(s, &file_s) {
-        return Err(format!(
-            "{name}: its S (S11 = {:.6}) is not the [lqr] stage's (S11 = {:.6}): the level belongs to another LQR design",
-            file_s[(0, 0)],
-            s[(0, 0)]
-        ));
+        return Err(RhoFileError::OtherS { file: file(), file_s11: file_s[(0, 0)], s11: s[(0, 0)] });
     }
     Ok((rho, format!("dpbench roa output {name} ({command})")))
 }

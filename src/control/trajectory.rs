@@ -166,7 +166,10 @@ mod tests {
         t.write(&g).unwrap();
         assert_eq!(Trajectory::load(&g).unwrap(), t);
         std::fs::write(&f, "time,pos1,pos2,vel1,vel2,tau1,tau2\n0,0,0,0,0,1,0\n0.005,0,0,0,0,nan,0\n").unwrap();
-        assert!(Trajectory::load(&f).unwrap_err().to_string().contains("row 3, column `tau1`: expected a finite number"));
+        assert!(Trajectory::load(&f)
+            .unwrap_err()
+            .to_string()
+            .contains("row 3, column `tau1`: expected a finite number"));
         std::fs::write(&f, "time,pos1,pos2,vel1,vel2,tau1\n0,0,0,0,0,1\n").unwrap();
         assert!(Trajectory::load(&f).unwrap_err().to_string().contains("no `tau2` column"));
         std::fs::write(&f, "time,pos1,pos2,vel1,vel2,tau1,tau2\n0,0,0,0,0,1,0\n0,0,0,0,0,1,0\n").unwrap();

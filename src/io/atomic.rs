@@ -33,8 +33,7 @@ where
     F: FnOnce(&mut std::fs::File) -> Result<(), FillError>,
 {
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)
-        .map_err(|source| AtomicWriteError::CreateDir { dir: dir.to_path_buf(), source })?;
+    std::fs::create_dir_all(dir).map_err(|source| AtomicWriteError::CreateDir { dir: dir.to_path_buf(), source })?;
     let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     let result = (|| -> Result<(), FillError> {
@@ -48,8 +47,7 @@ where
         let _ = std::fs::remove_file(&tmp);
         return Err(AtomicWriteError::Write { path: path.to_path_buf(), source });
     }
-    std::fs::rename(&tmp, path)
-        .map_err(|e| AtomicWriteError::Write { path: path.to_path_buf(), source: Box::new(e) })
+    std::fs::rename(&tmp, path).map_err(|e| AtomicWriteError::Write { path: path.to_path_buf(), source: Box::new(e) })
 }
 
 /// [`write_atomic_with`] for a byte buffer.

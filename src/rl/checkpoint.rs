@@ -155,7 +155,10 @@ impl Stored<'_> {
 fn exactly<T>(name: &str, v: Vec<T>, n: usize) -> Result<Vec<T>, TensorError> {
     if v.len() != n {
         let plural = if n == 1 { "value" } else { "values" };
-        return Err(TensorError::Size { name: name.into(), problem: format!("expected {n} {plural}, found {}", v.len()) });
+        return Err(TensorError::Size {
+            name: name.into(),
+            problem: format!("expected {n} {plural}, found {}", v.len()),
+        });
     }
     Ok(v)
 }
@@ -365,10 +368,7 @@ impl Checkpointed for TrainState {
         self.sac.save(out, prefix);
         self.buffer.save(out, &join(prefix, "buffer"));
         self.envs.save(out, &join(prefix, "env"));
-        out.u64s(
-            &join(prefix, "counters"),
-            &[self.steps, self.vector_steps, self.sac.updates, self.envs.episodes],
-        );
+        out.u64s(&join(prefix, "counters"), &[self.steps, self.vector_steps, self.sac.updates, self.envs.episodes]);
         out.f64s(&join(prefix, "wall_s"), &[self.wall_s]);
         let h: Vec<f64> = self
             .history
@@ -452,8 +452,7 @@ pub fn save(path: &Path, state: &TrainState, config_text: &str) -> Result<(), Ch
 /// Load a checkpoint into `state` (freshly built from the same configuration). Fails if the
 /// checkpoint was written for a different configuration text.
 pub fn load(path: &Path, state: &mut TrainState, config_text: &str) -> Result<(), CheckpointError> {
-    let bytes =
-        std::fs::read(path).map_err(|source| CheckpointError::Read { path: path.to_path_buf(), source })?;
+    let bytes = std::fs::read(path).map_err(|source| CheckpointError::Read { path: path.to_path_buf(), source })?;
     from_bytes(&bytes, state, config_text)
         .map_err(|source| CheckpointError::Resume { path: path.to_path_buf(), source })
 }

@@ -14,9 +14,9 @@ use super::reward::{RewardConfig, RoaError};
 use crate::control::{load_controller, ControllerError, DesignContext};
 use crate::io::AtomicWriteError;
 use crate::model::{ModelError, ModelParams};
-use crate::toml_reader::KeyError;
 use crate::sim::success::{in_goal, SuccessTest};
 use crate::sim::{simulate, Observer, SimConfig, System};
+use crate::toml_reader::KeyError;
 use crate::{State, Torque};
 
 /// Result of one evaluation.
