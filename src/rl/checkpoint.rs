@@ -456,3 +456,121 @@ pub fn load(path: &Path, state: &mut TrainState, config_text: &str) -> Result<()
     from_bytes(&bytes, state, config_text)
         .map_err(|source| CheckpointError::Resume { path: path.to_path_buf(), source })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rl::TrainConfig;
+
+    /// A small pendubot configuration, a state after a few random vector steps, and its key.
+    fn state() -> (TrainConfig, TrainState) {
+        let root = env!("CARGO_MANIFEST_DIR");
+        let text = std::fs::read_to_string(format!("{root}/controllers/pendubot/sac_lqr/train.toml")).unwrap();
+        let text = text
+            .replace("model = \"../../../scenarios/models/", &format!("model = \"{root}/scenarios/models/"))
+            .replace("buffer_size = 1000000", "buffer_size = 500")
+            .replace("hidden = [64, 64]", "hidden = [8, 8]");
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("train.toml");
+        std::fs::write(&path, text).unwrap();
+        let cfg = TrainConfig::load(&path).unwrap();
+        let mut s = TrainState::new(&cfg, 7);
+        for _ in 0..3 {
+            s.envs.step(
+                &s.sac.actor,
+                true,
+                &cfg.reward,
+                &mut s.buffer,
+                cfg.time_limit_terminal,
+                &mut s.rngs.explore,
+                &mut s.rngs.reset,
+            );
+        }
+        s.steps = 3 * cfg.n_envs as u64;
+        s.vector_steps = 3;
+        s.history.push(EvalRecord { steps: 48, updates: 0, wall_s: 0.5, mean_return: -3.0, success_rate: 0.25 });
+        s.best = Some(0);
+        (cfg, s)
+    }
+
+    #[test]
+    fn save_load_save_gives_the_same_bytes() {
+        let (cfg, s) = state();
+        let bytes = to_bytes(&s, "key").unwrap();
+        let mut fresh = TrainState::new(&cfg, 7);
+        from_bytes(&bytes, &mut fresh, "key").unwrap();
+        assert_eq!(to_bytes(&fresh, "key").unwrap(), bytes);
+        assert_eq!((fresh.steps, fresh.buffer.len, fresh.best), (s.steps, s.buffer.len, s.best));
+        assert!(matches!(from_bytes(&bytes, &mut fresh, "other"), Err(TensorError::OtherConfiguration)));
+    }
+
+    /// `bytes` with tensor `name` replaced by `data` (same dtype, 1-D).
+    fn with_tensor(bytes: &[u8], name: &str, data: Vec<u8>) -> Vec<u8> {
+        let st = SafeTensors::deserialize(bytes).unwrap();
+        let (_, header) = SafeTensors::read_metadata(bytes).unwrap();
+        let owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = st
+            .tensors()
+            .into_iter()
+            .map(|(n, t)| {
+                if n == name {
+                    let elem = t.data().len() / t.shape().iter().product::<usize>().max(1);
+                    let len = data.len() / elem.max(1);
+                    (n, t.dtype(), vec![len], data.clone())
+                } else {
+                    (n, t.dtype(), t.shape().to_vec(), t.data().to_vec())
+                }
+            })
+            .collect();
+        let views: Vec<_> =
+            owned.iter().map(|(n, d, s, b)| (n.clone(), TensorView::new(*d, s.clone(), b).unwrap())).collect();
+        safetensors::serialize(views, header.metadata().clone()).unwrap()
+    }
+
+    #[test]
+    fn a_short_or_empty_tensor_is_refused_naming_it() {
+        let (cfg, s) = state();
+        let bytes = to_bytes(&s, "key").unwrap();
+        let err = |b: &[u8]| {
+            let mut fresh = TrainState::new(&cfg, 7);
+            from_bytes(b, &mut fresh, "key").unwrap_err().to_string()
+        };
+        assert_eq!(err(&with_tensor(&bytes, "log_alpha", vec![])), "tensor `log_alpha`: expected 1 value, found 0");
+        assert_eq!(
+            err(&with_tensor(&bytes, "adam.actor.t", vec![])),
+            "tensor `adam.actor.t`: expected 1 value, found 0"
+        );
+        let n = s.buffer.len * s.buffer.obs_dim;
+        assert_eq!(
+            err(&with_tensor(&bytes, "buffer.obs", vec![0; 4 * (n - 1)])),
+            format!("tensor `buffer.obs`: expected {n} values, found {}", n - 1)
+        );
+        assert_eq!(err(&with_tensor(&bytes, "rng.update", vec![0; 40])), "tensor `rng.update`: expected 56 bytes");
+        assert_eq!(err(&with_tensor(&bytes, "counters", vec![0; 8])), "tensor `counters`: expected 4 values, found 1");
+        let e = err(&with_tensor(&bytes, "actor", vec![0; 8]));
+        assert!(
+            e.starts_with("tensor `actor`: expected ") && e.ends_with("values for the configured network, found 2"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn resume_errors_name_the_file() {
+        let (cfg, mut s) = state();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("checkpoint.safetensors");
+        save(&path, &s, "key").unwrap();
+        load(&path, &mut s, "key").unwrap();
+        let _ = cfg;
+        let e = load(&path, &mut s, "other").unwrap_err();
+        let chain = format!("{e}: {}", std::error::Error::source(&e).unwrap());
+        assert_eq!(
+            chain,
+            format!(
+                "{}: cannot resume: the checkpoint was written with a different train.toml; resume with the same configuration",
+                path.display()
+            )
+        );
+        std::fs::write(&path, b"").unwrap();
+        assert!(load(&path, &mut s, "key").unwrap_err().to_string().ends_with("cannot resume"));
+    }
+}
