@@ -275,7 +275,7 @@ fn read_robots(
         let mut t = TableReader::new(r.file.clone(), t);
         t.prefix = key.clone();
         let name = t.str("robot")?;
-        let robot: Robot = name.parse().map_err(|e: String| t.error("robot", e))?;
+        let robot: Robot = name.parse().map_err(|e: crate::model::UnknownRobot| t.error("robot", e))?;
         if out.iter().any(|e| e.robot == robot) {
             return Err(t.error("robot", format!("{robot} listed twice")).into());
         }

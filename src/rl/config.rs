@@ -85,7 +85,7 @@ impl TrainConfig {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).unwrap_or_default();
         let mut r = TableReader::new(file.clone(), &table);
-        let robot: Robot = r.str("robot")?.parse().map_err(|e: String| r.error("robot", e))?;
+        let robot: Robot = r.str("robot")?.parse().map_err(|e: crate::model::UnknownRobot| r.error("robot", e))?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let model_path = dir.join(r.str("model")?);
         let params = ModelParams::load(&model_path).map_err(|e| r.error("model", e.to_string()))?;

@@ -60,7 +60,7 @@ impl TrajoptConfig {
         let mut r = TableReader::new(file, &table);
         let robot: Robot = {
             let s = r.str("robot")?;
-            s.parse().map_err(|e: String| r.error("robot", e))?
+            s.parse().map_err(|e: crate::model::UnknownRobot| r.error("robot", e))?
         };
         let model_path = dir.join(r.str("model")?);
         let model = ModelParams::load(&model_path).map_err(|e| r.error("model", e.to_string()))?;
