@@ -96,20 +96,6 @@ fn load_file(path: &Path, ctx: &DesignContext) -> Result<(LoadedController, Opti
     Ok((loaded, built.lqr))
 }
 
-/// What a controller table builds: the spec, and the design itself when the type is `lqr` (a
-/// combined controller's cost-to-go condition and the region-of-attraction estimate need `S`).
-#[derive(Debug, Clone)]
-pub struct BuiltSpec {
-    pub spec: Arc<dyn ControllerSpec>,
-    pub lqr: Option<LqrSpec>,
-}
-
-impl BuiltSpec {
-    pub fn new(spec: Arc<dyn ControllerSpec>) -> Self {
-        BuiltSpec { spec, lqr: None }
-    }
-}
-
 /// The controller types, as named by the `type` key, with their readers.
 pub const TYPES: ControllerTypes = ControllerTypes(&[
     ("zero", read_zero),

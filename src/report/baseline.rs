@@ -97,7 +97,7 @@ pub fn write_baseline(path: &Path, scores: &DataFrame) -> Result<()> {
     for r in baseline_rows(&table) {
         writeln!(text, "{},{},{},{:?}", r.robot, r.controller, r.score, r.value)?;
     }
-    write_atomic(path, text.as_bytes())
+    Ok(write_atomic(path, text.as_bytes())?)
 }
 
 /// How one score compares with its baseline.

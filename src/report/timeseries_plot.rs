@@ -253,7 +253,7 @@ pub fn plot_timeseries(trace: &Trace, opts: &TimeseriesOptions, path: &Path) -> 
         )?;
         root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
     }
-    write_atomic(path, svg.as_bytes())
+    Ok(write_atomic(path, svg.as_bytes())?)
 }
 
 #[cfg(test)]

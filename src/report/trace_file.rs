@@ -41,7 +41,7 @@ fn fmt(v: f64) -> String {
 /// Write a trace as CSV with the header [`TRACE_COLUMNS`] (values round-trip exactly).
 pub fn write_trace_csv(trace: &Trace, path: &Path) -> anyhow::Result<()> {
     let cols = columns(trace);
-    write_atomic_with(path, |f| {
+    Ok(write_atomic_with(path, |f| {
         let mut w = std::io::BufWriter::new(f);
         writeln!(w, "{}", TRACE_COLUMNS.join(","))?;
         for row in 0..trace.t.len() {
@@ -50,7 +50,7 @@ pub fn write_trace_csv(trace: &Trace, path: &Path) -> anyhow::Result<()> {
         }
         w.flush()?;
         Ok(())
-    })
+    })?)
 }
 
 /// A trace as a polars data frame with the columns [`TRACE_COLUMNS`] (all `f64`).
@@ -67,10 +67,10 @@ pub fn write_trace(trace: &Trace, path: &Path) -> anyhow::Result<()> {
     match path.extension().and_then(|e| e.to_str()) {
         Some("parquet") => {
             let mut df = trace_dataframe(trace)?;
-            write_atomic_with(path, |f| {
+            Ok(write_atomic_with(path, |f| {
                 ParquetWriter::new(f).finish(&mut df)?;
                 Ok(())
-            })
+            })?)
         }
         Some("csv") => write_trace_csv(trace, path),
         _ => anyhow::bail!("{}: unknown trace format; expected a .csv or .parquet extension", path.display()),
