@@ -41,7 +41,8 @@ impl Timeouts {
 /// Read the type-specific keys; `dir` is the controller file's folder.
 pub fn read(r: &mut TableReader<'_>, dir: &Path) -> Result<ProcessConfig, KeyError> {
     let command = r.str("command")?.to_string();
-    let program = resolve_program(&command, dir, std::env::var_os("PATH")).map_err(|e| r.error("command", e))?;
+    let program =
+        resolve_program(&command, dir, std::env::var_os("PATH")).map_err(|e| r.error("command", e.to_string()))?;
     let args = r.opt_str_array("args")?.unwrap_or_default().into_iter().map(String::from).collect();
     let workdir = dir.join(r.opt_str("workdir")?.unwrap_or("."));
     if !workdir.is_dir() {
@@ -78,26 +79,41 @@ pub fn read(r: &mut TableReader<'_>, dir: &Path) -> Result<ProcessConfig, KeyErr
     Ok(ProcessConfig { program, command, args, workdir, env, timeouts, pin_cpu })
 }
 
+/// Why a controller's `command` does not name a program to run (the text is the problem reported
+/// on key `command`).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ProgramError {
+    #[error("empty command")]
+    Empty,
+    /// A path (the command has a `/`), joined to the controller file's folder.
+    #[error("`{}` is not an executable file", .0.display())]
+    NotExecutable(PathBuf),
+    #[error("`{0}`: PATH is not set, so the command cannot be found")]
+    NoPath(String),
+    #[error("`{0}` not found on PATH")]
+    NotFound(String),
+}
+
 /// A bare program name looked up on dpbench's `PATH`.
-pub fn find_on_path(command: &str) -> Result<PathBuf, String> {
+pub fn find_on_path(command: &str) -> Result<PathBuf, ProgramError> {
     resolve_program(command, Path::new("."), std::env::var_os("PATH"))
 }
 
 /// `command` with a `/` is a path relative to `dir`; a bare name is looked up on `path` (dpbench's
 /// own `PATH`), as a shell would, but without one.
-pub fn resolve_program(command: &str, dir: &Path, path: Option<std::ffi::OsString>) -> Result<PathBuf, String> {
+pub fn resolve_program(command: &str, dir: &Path, path: Option<std::ffi::OsString>) -> Result<PathBuf, ProgramError> {
     if command.is_empty() {
-        return Err("empty command".into());
+        return Err(ProgramError::Empty);
     }
     if command.contains('/') {
         let p = dir.join(command);
-        return if is_executable(&p) { Ok(p) } else { Err(format!("`{}` is not an executable file", p.display())) };
+        return if is_executable(&p) { Ok(p) } else { Err(ProgramError::NotExecutable(p)) };
     }
-    let path = path.ok_or_else(|| format!("`{command}`: PATH is not set, so the command cannot be found"))?;
+    let path = path.ok_or_else(|| ProgramError::NoPath(command.to_string()))?;
     std::env::split_paths(&path)
         .map(|d| d.join(command))
         .find(|p| is_executable(p))
-        .ok_or_else(|| format!("`{command}` not found on PATH"))
+        .ok_or_else(|| ProgramError::NotFound(command.to_string()))
 }
 
 fn is_executable(p: &Path) -> bool {
@@ -115,11 +131,12 @@ mod tests {
         assert!(sh.ends_with("sh") && sh.is_absolute());
         assert!(resolve_program("sh", Path::new("."), Some("/nonexistent".into()))
             .unwrap_err()
+            .to_string()
             .contains("not found on PATH"));
-        assert!(resolve_program("sh", Path::new("."), None).unwrap_err().contains("PATH is not set"));
+        assert!(resolve_program("sh", Path::new("."), None).unwrap_err().to_string().contains("PATH is not set"));
         assert_eq!(resolve_program("sh", Path::new("/bin"), None).ok(), None);
         assert_eq!(resolve_program("./sh", Path::new("/bin"), None), Ok(PathBuf::from("/bin/./sh")));
-        let err = resolve_program("./missing.py", Path::new("/tmp"), None).unwrap_err();
+        let err = resolve_program("./missing.py", Path::new("/tmp"), None).unwrap_err().to_string();
         assert!(err.contains("/tmp/./missing.py") && err.contains("not an executable"), "{err}");
         assert!(resolve_program("", Path::new("."), None).is_err());
     }

@@ -12,7 +12,7 @@ mod config;
 mod process;
 mod protocol;
 
-pub use config::find_on_path;
+pub use config::{find_on_path, ProgramError};
 
 use std::fs::{File, OpenOptions};
 use std::io::Write;
@@ -94,18 +94,18 @@ impl Shared {
         }
     }
 
-    fn spawn(&self) -> Result<Process, String> {
+    fn spawn(&self) -> Result<Process, SpawnError> {
         let stderr = {
             let mut file = self.log_file.lock().expect("log lock");
             if file.is_none() {
                 if let Some(path) = &self.log {
-                    *file = Some(open_log(path).map_err(|e| format!("cannot open the log {}: {e}", path.display()))?);
+                    *file = Some(open_log(path).map_err(|err| SpawnError::Log { path: path.clone(), err })?);
                 }
             }
-            process::stderr_to(file.as_ref()).map_err(|e| format!("cannot pass the log to the process: {e}"))?
+            process::stderr_to(file.as_ref()).map_err(SpawnError::PassLog)?
         };
         let cfg = &self.process;
-        let p = Process::spawn(cfg, stderr).map_err(|e| format!("cannot start {}: {e}", cfg.program.display()))?;
+        let p = Process::spawn(cfg, stderr).map_err(|err| SpawnError::Start { program: cfg.program.clone(), err })?;
         self.note(&format!("started pid {} for the {}: {} {:?}", p.id(), self.robot, cfg.command, cfg.args));
         Ok(p)
     }
@@ -116,6 +116,18 @@ impl Shared {
         let (status, _) = p.terminate(Instant::now());
         self.note(&format!("pid {id} ended ({}), killed after: {why}", describe_exit(&status)));
     }
+}
+
+/// Why a fresh process could not be started; the text is the run's failure reason (the cause is
+/// part of it, not a separate source).
+#[derive(Debug, thiserror::Error)]
+enum SpawnError {
+    #[error("cannot open the log {}: {err}", path.display())]
+    Log { path: PathBuf, err: std::io::Error },
+    #[error("cannot pass the log to the process: {0}")]
+    PassLog(std::io::Error),
+    #[error("cannot start {}: {err}", program.display())]
+    Start { program: PathBuf, err: std::io::Error },
 }
 
 impl Drop for Shared {
@@ -181,7 +193,7 @@ impl External {
         let p = match idle.map_or_else(|| self.shared.spawn(), Ok) {
             Ok(p) => p,
             Err(why) => {
-                self.failure = Some(why);
+                self.failure = Some(why.to_string());
                 self.count_start();
                 return;
             }
@@ -192,7 +204,7 @@ impl External {
         let timeout = self.shared.process.timeouts.reset;
         if let Some(reply) = self.exchange(line.as_bytes(), "reset", timeout) {
             if let Err(why) = protocol::parse_ready(self.reply(reply)) {
-                self.fail(why);
+                self.fail(why.to_string());
             }
         }
         if fresh {
@@ -287,7 +299,7 @@ impl Controller for External {
         match protocol::parse_step_reply(self.reply(reply)) {
             Ok(u) => u,
             Err(why) => {
-                self.fail(why);
+                self.fail(why.to_string());
                 FAILED
             }
         }

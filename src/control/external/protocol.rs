@@ -87,30 +87,52 @@ fn spells_non_finite(line: &[u8]) -> bool {
     text.contains("NaN") || text.contains("Infinity")
 }
 
+/// A reply that fails the run; the text is the run's failure reason. Excerpts are quoted in
+/// backticks (the first 80 bytes of the reply).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReplyError {
+    /// The reply carried `error`.
+    #[error("controller reported: {0}")]
+    Reported(String),
+    #[error("non-finite torque [{0}, {1}]")]
+    NonFinite(f64, f64),
+    /// The reply spells NaN or infinity, which JSON cannot hold.
+    #[error("non-finite torque in the reply {0}")]
+    NonFiniteSpelled(String),
+    #[error("reply to step without `u`: {0}")]
+    NoTorque(String),
+    #[error("unparseable reply to step: {0}")]
+    Unparseable(String),
+    #[error("speaks protocol {0}, dpbench speaks {PROTOCOL}")]
+    Protocol(u64),
+    #[error("expected {{\"type\":\"ready\",\"protocol\":{PROTOCOL}}} after reset, got {0}")]
+    NotReady(String),
+}
+
 /// Parse a reply to `step`: the torques, or the reason the run fails.
-pub fn parse_step_reply(line: &[u8]) -> Result<Torque, String> {
+pub fn parse_step_reply(line: &[u8]) -> Result<Torque, ReplyError> {
     match serde_json::from_slice::<StepReply>(line) {
-        Ok(StepReply { error: Some(why), .. }) => Err(format!("controller reported: {why}")),
+        Ok(StepReply { error: Some(why), .. }) => Err(ReplyError::Reported(why.into_owned())),
         Ok(StepReply { u: Some(u), .. }) if u.iter().all(|v| v.is_finite()) => Ok(Torque::from(u)),
-        Ok(StepReply { u: Some(u), .. }) => Err(format!("non-finite torque [{}, {}]", u[0], u[1])),
-        Ok(StepReply { u: None, .. }) => Err(format!("reply to step without `u`: {}", excerpt(line))),
-        Err(_) if spells_non_finite(line) => Err(format!("non-finite torque in the reply {}", excerpt(line))),
-        Err(_) => Err(format!("unparseable reply to step: {}", excerpt(line))),
+        Ok(StepReply { u: Some(u), .. }) => Err(ReplyError::NonFinite(u[0], u[1])),
+        Ok(StepReply { u: None, .. }) => Err(ReplyError::NoTorque(excerpt(line))),
+        Err(_) if spells_non_finite(line) => Err(ReplyError::NonFiniteSpelled(excerpt(line))),
+        Err(_) => Err(ReplyError::Unparseable(excerpt(line))),
     }
 }
 
 /// Check a reply to `reset`: `{"type":"ready","protocol":1}`.
-pub fn parse_ready(line: &[u8]) -> Result<(), String> {
+pub fn parse_ready(line: &[u8]) -> Result<(), ReplyError> {
     match serde_json::from_slice::<ReadyReply>(line) {
-        Ok(ReadyReply { error: Some(why), .. }) => Err(format!("controller reported: {why}")),
+        Ok(ReadyReply { error: Some(why), .. }) => Err(ReplyError::Reported(why.into_owned())),
         Ok(ReadyReply { kind: Some(k), protocol: Some(p), .. }) if k == "ready" => {
             if p == PROTOCOL {
                 Ok(())
             } else {
-                Err(format!("speaks protocol {p}, dpbench speaks {PROTOCOL}"))
+                Err(ReplyError::Protocol(p))
             }
         }
-        _ => Err(format!("expected {{\"type\":\"ready\",\"protocol\":{PROTOCOL}}} after reset, got {}", excerpt(line))),
+        _ => Err(ReplyError::NotReady(excerpt(line))),
     }
 }
 
@@ -152,7 +174,7 @@ mod tests {
     fn step_replies() {
         assert_eq!(parse_step_reply(br#"{"u":[1.5,-2]}"#), Ok(Torque::new(1.5, -2.0)));
         assert_eq!(parse_step_reply(br#"{"u":[1,0],"debug":{"k":3}}"#), Ok(Torque::new(1.0, 0.0)));
-        let err = |line: &[u8]| parse_step_reply(line).unwrap_err();
+        let err = |line: &[u8]| parse_step_reply(line).unwrap_err().to_string();
         assert_eq!(err(br#"{"error":"lost it"}"#), "controller reported: lost it");
         assert!(err(br#"{"u":[NaN,0]}"#).starts_with("non-finite torque"), "{}", err(br#"{"u":[NaN,0]}"#));
         assert!(err(br#"{"u":[1e999,0]}"#).starts_with("unparseable"));
@@ -176,10 +198,13 @@ mod tests {
     fn ready_replies() {
         assert_eq!(parse_ready(br#"{"type":"ready","protocol":1}"#), Ok(()));
         assert_eq!(
-            parse_ready(br#"{"type":"ready","protocol":2}"#).unwrap_err(),
+            parse_ready(br#"{"type":"ready","protocol":2}"#).unwrap_err().to_string(),
             "speaks protocol 2, dpbench speaks 1"
         );
-        assert!(parse_ready(br#"{"u":[0,0]}"#).unwrap_err().starts_with("expected {\"type\":\"ready\""));
-        assert_eq!(parse_ready(br#"{"error":"no GPU"}"#).unwrap_err(), "controller reported: no GPU");
+        assert_eq!(
+            parse_ready(br#"{"u":[0,0]}"#).unwrap_err().to_string(),
+            "expected {\"type\":\"ready\",\"protocol\":1} after reset, got `{\"u\":[0,0]}`"
+        );
+        assert_eq!(parse_ready(br#"{"error":"no GPU"}"#).unwrap_err().to_string(), "controller reported: no GPU");
     }
 }
