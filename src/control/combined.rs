@@ -1,5 +1,5 @@
 //! A controller combined from two children with the reference's switching rule
-//! (`CombinedController`, spec `controllers.md` §1.4):
+//! (`CombinedController`; `docs/controllers.md`, `type = "combined"`):
 //!
 //! the first child is active at the start of a run; on every call, if the *inactive* child's
 //! condition holds at `(t, x)`, that child becomes active (in the same call); the active child's
@@ -19,7 +19,7 @@ use super::{Controller, ControllerSpec};
 use crate::model::wrap::{wrap_diff, wrap_pm_pi, wrap_top};
 use crate::{seed, State, Torque};
 
-/// How the error to the goal `x*` is formed (spec `controllers.md` §0.2 and §3.4).
+/// How the error to the goal `x*` is formed (`docs/controllers.md`, "Angle wrapping").
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ErrorWrap {
     /// `wrap_top(x) − x*` (acrobot SAC→LQR switch, TVLQR→LQR box).

@@ -1,4 +1,4 @@
-//! Controller-side measurement filters (spec `plant-and-simulator.md` §4.7). Each controller
+//! Controller-side measurement filters (`docs/controllers.md`, `[filter]`). Each controller
 //! owns its filter, as in the reference; the leaderboard controllers use the identity.
 
 use crate::{State, Torque};

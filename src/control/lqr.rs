@@ -1,4 +1,4 @@
-//! LQR stabilisation at the upright goal (spec `controllers.md` §2).
+//! LQR stabilisation at the upright goal (`docs/controllers.md`, `type = "lqr"`).
 //!
 //! Design: `A = ∂f/∂x`, `B = ∂f/∂u` of the continuous plant at `(x*, u = 0)`; `S` the stabilising
 //! solution of `Aᵀ S + S A − S B R⁻¹ Bᵀ S + Q = 0`; `K = R⁻¹ Bᵀ S`.
@@ -160,8 +160,8 @@ mod tests {
         }
     }
 
-    /// Spec §2.5: the S hard-coded in the reference's acrobot `con_sac_lqr.py` (16 digits), to
-    /// 1e-8 relative per entry (the spec checked its independent computation to 9 digits).
+    /// The S hard-coded in the reference's acrobot `con_sac_lqr.py` (16 digits), to 1e-8 relative
+    /// per entry (`docs/controllers.md`, reference solutions under `type = "lqr"`).
     #[test]
     fn acrobot_v1_s_matrix() {
         let w = LqrWeights::diagonal([0.97, 0.93, 0.39, 0.26], 0.11, 15.0, 0.0);
@@ -182,8 +182,8 @@ mod tests {
         }
     }
 
-    /// Spec §2.5: pendubot A.0/2.0 S of `con_sac_lqr.py`, and the S of `ilqr_tvlqr_lqr`'s LQR
-    /// stage (printed to 9 digits: 5e-9 relative).
+    /// Pendubot A.0/2.0 S of `con_sac_lqr.py`, and the S of `ilqr_tvlqr_lqr`'s LQR stage (printed
+    /// to 9 digits: 5e-9 relative; `docs/controllers.md`, reference solutions).
     #[test]
     fn pendubot_v1_s_matrices() {
         let p = model("design_A.0_model_2.0_leaderboard.toml");
@@ -217,8 +217,8 @@ mod tests {
         }
     }
 
-    /// Spec §2.5, design C.1 (model 1.1 = model 1.0 with the leaderboard overrides): S11 to the
-    /// printed 8 digits and K to the printed 7.
+    /// Design C.1 (model 1.1 = model 1.0 with the leaderboard overrides): S11 to the printed 8
+    /// digits and K to the printed 7 (`docs/controllers.md`, reference solutions).
     #[test]
     fn design_c1_values() {
         let p = model("design_C.1_model_1.0_leaderboard.toml");

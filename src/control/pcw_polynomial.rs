@@ -1,5 +1,5 @@
 //! Piecewise-cubic least-squares fits of sampled series (the reference's `pcw_polynomial.py`,
-//! spec `controllers.md` §5.3).
+//! `docs/controllers.md`, `type = "tvlqr"`).
 //!
 //! The samples are split into `num_break` consecutive groups by NumPy's `array_split` rule (the
 //! first `N mod num_break` groups get `⌈N/num_break⌉` samples, the rest `⌊N/num_break⌋`); each

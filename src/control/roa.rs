@@ -9,7 +9,7 @@
 //! 0.01 until a pilot batch on the level set `ρ_hi` has a failure.
 //!
 //! This is an upper estimate of the true (invariant) sublevel set — a failure between samples can
-//! be missed — whereas the reference's SOS values (spec `controllers.md` §3.2) are certified lower
+//! be missed — whereas the reference's SOS values are certified lower
 //! bounds of a Taylor-approximated system; see `docs/controllers.md` for the comparison.
 
 use rand::{Rng, SeedableRng};

@@ -1,13 +1,13 @@
 //! `type = "sac_lqr"`: the seed paper's controller as run by the reference's v1 leaderboards
-//! (`con_sac_lqr.py`, spec `controllers.md` §6.4) — an SB3 SAC policy swings up, an LQR balances,
-//! switched by the combined controller (§1.4) on the LQR's cost-to-go `V = eᵀ S e`, `S` from the
+//! (`con_sac_lqr.py`; `docs/controllers.md`, `type = "sac_lqr"`) — an SB3 SAC policy swings up, an
+//! LQR balances, switched by the combined controller on the LQR's cost-to-go `V = eᵀ S e`, `S` from the
 //! LQR stage:
 //!
 //! * acrobot: one-way into LQR when `V < 1.5 ρ` with `e = wrap_top(x) − x*`;
 //! * pendubot: into LQR when `V < ρ`, back to SAC when `V > 1.1 ρ` (hysteresis), with
 //!   `e = wrap_diff(x − x*)`.
 //!
-//! `ρ` is the region-of-attraction level; by default the reference's SOS value of §3.3, which
+//! `ρ` is the region-of-attraction level; by default the reference's hard-coded SOS value, which
 //! holds only for the reference's LQR design, so the default is refused when the LQR stage's `S`
 //! is another one. The policy runs every call of the SAC phase (500 Hz at the leaderboard's dt).
 
@@ -30,10 +30,11 @@ use crate::toml_reader::TableReader;
 /// 0.3, 0.3), R 0.82), hard-coded in `leaderboard/pendubot/*_v1/con_sac_lqr.py`.
 pub const REFERENCE_RHO_PENDUBOT: f64 = 0.169_067_382_909_118_657_5;
 /// The acrobot's (C.0/3.0, Q diag(0.97, 0.93, 0.39, 0.26), R 0.11), hard-coded in
-/// `leaderboard/acrobot/*_v1/con_sac_lqr.py` (no stored file has it; spec §3.3, §8.4).
+/// `leaderboard/acrobot/*_v1/con_sac_lqr.py` (no stored RoA file has it; `docs/controllers.md`).
 pub const REFERENCE_RHO_ACROBOT: f64 = 0.234_985_351_657_800_323_2;
 
-/// The `S` those levels belong to (spec §2.5; upper triangles, rows listed).
+/// The `S` those levels belong to (upper triangles, rows listed; `docs/controllers.md`, reference
+/// solutions under `type = "lqr"`).
 const REFERENCE_S_PENDUBOT: [[f64; 4]; 4] = [
     [78.57934201124567, 56.53751913776947, 17.89996146741197, 8.073612858295814],
     [0.0, 43.62786774581156, 13.06971194928728, 6.041705515910111],
@@ -49,7 +50,7 @@ const REFERENCE_S_ACROBOT: [[f64; 4]; 4] = [
 
 /// The recorded source of the default level.
 pub const REFERENCE_RHO_SOURCE: &str =
-    "reference SOS estimate hard-coded in the v1 leaderboard con_sac_lqr.py (spec controllers.md §3.3)";
+    "reference SOS estimate hard-coded in the v1 leaderboard con_sac_lqr.py (docs/controllers.md, type = \"sac_lqr\")";
 
 /// The reference's default `ρ` for `robot` and the `S` it was computed for.
 pub fn reference_rho(robot: Robot) -> (f64, Matrix4<f64>) {

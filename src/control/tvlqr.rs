@@ -1,4 +1,5 @@
-//! Time-varying LQR along a trajectory, as the reference computes it (spec `controllers.md` §5).
+//! Time-varying LQR along a trajectory, as the reference computes it (`docs/controllers.md`,
+//! `type = "tvlqr"`).
 //!
 //! Gains: at every sample `i` of the trajectory, `A_i, B_i` are the continuous Jacobians of the
 //! plant at `(X_i, U_i)`, discretised by forward Euler, `A_d = I + Δt_i A_i`, `B_d = Δt_i B_i`

@@ -1,3 +1,5 @@
+//! `type = "zero"`: the controller that always returns zero torque.
+
 use super::{Controller, ControllerSpec};
 use crate::{State, Torque};
 

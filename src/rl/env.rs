@@ -1,4 +1,4 @@
-//! The SAC training environment (spec `controllers.md` §6.1, §6.5).
+//! The SAC training environment (`docs/training.md`, "What is trained").
 //!
 //! The environment's state *is* the normalised observation
 //! `o = [((q1 mod 2π) − π)/π, ((q2 mod 2π) − π)/π, clip(q̇1, ±v_max)/v_max, clip(q̇2, ±v_max)/v_max]`.

@@ -1,4 +1,4 @@
-//! SAC training of swing-up policies (spec `controllers.md` §6.5–§6.6, §8): the training
+//! SAC training of swing-up policies (`docs/training.md`): the training
 //! environment and its reward, a batched MLP with hand-written backpropagation, Adam, a replay
 //! buffer, the SAC agent, vectorised environments, periodic evaluations, checkpoints and the
 //! export of the actor as an SB3 policy (run-time inference lives in `control`).

@@ -1,5 +1,5 @@
 //! The three-stage swing-up reward of the seed paper with the reference code's structure
-//! (spec `controllers.md` §6.6, decisions of §8).
+//! (`docs/training.md`: the reward and the decisions).
 //!
 //! From the new observation `o` and the action `a`: `s = [π o1 + π, ((π o2 + 2π) mod 2π) − π,
 //! v_max o3, v_max o4]`, `u = τ_max a`, `x* = [π, 0, 0, 0]`, `y = wrap_diff(s)`, and
@@ -17,7 +17,8 @@ use nalgebra::Matrix4;
 use crate::model::wrap::{wrap_diff_angle, wrap_pm_pi};
 use crate::State;
 
-/// How the RoA bonus measures the distance to the goal (spec §3.4, §8.2).
+/// How the RoA bonus measures the distance to the goal (`docs/controllers.md`, "Angle wrapping";
+/// `docs/training.md`, `roa_error`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RoaError {
     /// The reference: `e = wrap_diff(s) − x*`, which only counts `q1 mod 2π ≤ π` (one-sided).
@@ -26,7 +27,7 @@ pub enum RoaError {
     TwoSided,
 }
 
-/// How the velocity penalty counts fast joints (spec §6.7).
+/// How the velocity penalty counts fast joints (`docs/training.md`: the paper and the code differ).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum VelocityPenalty {
     /// The reference code: one `r_vel` if either joint is fast.

@@ -1,4 +1,4 @@
-//! Soft Actor-Critic (Haarnoja et al. 2018) as SB3 implements it (spec `controllers.md` §6.5):
+//! Soft Actor-Critic (Haarnoja et al. 2018) as SB3 implements it (`docs/training.md`, "SAC"):
 //! twin critics with Polyak-averaged targets, automatic entropy tuning, one update per call.
 //!
 //! One [`Sac::update_with_noise`] on a batch of `B` transitions, in SB3's order:

@@ -6,7 +6,7 @@
 //! `J = Σ_{i<N−1} [eᵢᵀ Q eᵢ + r uᵢ²] / (N − 1) + e_{N−1}ᵀ Q_f e_{N−1}`, `eᵢ = xᵢ − x*`,
 //!
 //! with diagonal `Q = diag(sCp1, sCp2, sCv1, sCv2)`, `r = sCu`, `Q_f = diag(fCp1, fCp2, fCv1, fCv2)`
-//! (the reference's parametrisation, spec `controllers.md` §4.1, without its energy terms and
+//! (the reference's parametrisation, `docs/controllers.md` "Trajectory optimisation", without its energy terms and
 //! with the unwrapped error: the swing-up goes to `x*` itself).
 //!
 //! Each iteration: exact step Jacobians `A_i = ∂F/∂x`, `B_i = ∂F/∂u` (chain rule through the RK4
@@ -57,7 +57,7 @@ pub struct IlqrProblem {
     pub cost: IlqrCost,
 }
 
-/// Solver settings (the reference's names and meaning, spec §4.3).
+/// Solver settings (the reference's names and meaning; `docs/controllers.md`, "Trajectory optimisation").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IlqrOptions {
     pub max_iter: usize,

@@ -1,4 +1,4 @@
-//! The SB3 SAC actor network (spec `controllers.md` §6.2): hidden layers
+//! The SB3 SAC actor network (`docs/controllers.md`, `type = "sac"`): hidden layers
 //! `h_{k+1} = ReLU(W_k h_k + b_k)` from the observation `h_0 = o`, then two linear heads
 //! `μ = W_μ h_L + b_μ` and `log σ = W_σ h_L + b_σ` (SB3's `latent_pi`, `mu`, `log_std`).
 //!

@@ -1,5 +1,5 @@
-//! Observation normalisation and action scaling of the reference's gym environment (spec
-//! `controllers.md` §6.1, "state representation 2"):
+//! Observation normalisation and action scaling of the reference's gym environment
+//! ("state representation 2"; `docs/controllers.md`, `type = "sac"`):
 //!
 //! `o1 = ((q1 mod 2π) − π)/π`, `o2 = ((q2 mod 2π) − π)/π`, `o3,4 = clip(q̇1,2, ±v_max)/v_max`,
 //! and the action `a ∈ [−1, 1]` becomes the torque `τ_max·a` on the actuated joint (0 on the

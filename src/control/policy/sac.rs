@@ -1,11 +1,11 @@
-//! `type = "sac"`: an SB3 SAC actor as a controller (spec `controllers.md` §6.4, the policy half
+//! `type = "sac"`: an SB3 SAC actor as a controller (`docs/controllers.md`; the policy half
 //! of SAC+LQR): `u = τ_max·a` on the actuated joint with
 //!
 //! * deterministic (default): `a = tanh(μ(o))`;
 //! * sampled (the reference's run-time behaviour): `a = tanh(μ(o) + σ(o)·ξ)`, `ξ ~ N(0, 1)`,
 //!   `σ = exp(clamp(log σ(o), −20, 2))`, one draw per call from the instance's seeded stream;
 //!
-//! where `o` is the normalised observation of §6.1. No clipping beyond the `tanh`; time is
+//! where `o` is the normalised observation (`super::observation`). No clipping beyond the `tanh`; time is
 //! ignored. A call allocates nothing (buffers live in the instance).
 
 use std::path::Path;
