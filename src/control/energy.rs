@@ -20,7 +20,8 @@ use std::path::Path;
 use std::sync::Arc;
 
 use super::combined::{CombinedSpec, Condition, ErrorWrap, Region};
-use super::load::{ControllerError, DesignContext};
+use super::context::DesignContext;
+use super::error::ControllerError;
 use super::load_classical::{design_model, read_diagonal, read_r};
 use super::lqr::{clip, LqrSpec, LqrWeights, UPRIGHT};
 use super::{Controller, ControllerSpec};

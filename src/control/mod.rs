@@ -14,6 +14,8 @@
 
 pub mod combined;
 pub mod energy;
+mod context;
+mod error;
 pub mod external;
 mod filter;
 mod load;
@@ -29,17 +31,16 @@ pub mod trajectory;
 pub mod tvlqr;
 mod zero;
 
-pub use combined::{Combined, CombinedSpec, Condition, ErrorWrap, Region};
 pub use energy::{EnergyGains, EnergyLqrSpec, EnergySwingUp};
+pub use combined::{Combined, CombinedSpec, Condition, ErrorWrap, Region, UnknownWrap};
+pub use context::{BuiltSpec, ControllerTypes, DesignContext, ReadFn};
+pub use error::ControllerError;
 pub use filter::{Filter, FilterSpec};
-pub use load::{
-    build_spec, controller_name, load_controller, load_lqr, read_child, BuiltSpec, ControllerError, DesignContext,
-    LoadedController, CONTROLLER_TYPES,
-};
+pub use load::{controller_name, load_controller, load_lqr, LoadedController, TYPES};
 pub use lqr::{LqrSpec, LqrWeights};
-pub use replay::{ReplaySpec, TorqueTable};
-pub use trajectory::Trajectory;
-pub use tvlqr::{TvlqrSpec, TvlqrWeights};
+pub use replay::{ReplaySpec, TorqueTable, TorqueTableError};
+pub use trajectory::{Trajectory, TrajectoryError};
+pub use tvlqr::{RiccatiError, TvlqrSpec, TvlqrWeights};
 pub use zero::ZeroSpec;
 
 pub use crate::sim::Controller;

@@ -1,13 +1,13 @@
 //! `type = "sac_lqr"`: the seed paper's controller as run by the reference's v1 leaderboards
-//! (`con_sac_lqr.py`, spec `controllers.md` §6.4) — an SB3 SAC policy swings up, an LQR balances,
-//! switched by the combined controller (§1.4) on the LQR's cost-to-go `V = eᵀ S e`, `S` from the
+//! (`con_sac_lqr.py`; `docs/controllers.md`, `type = "sac_lqr"`) — an SB3 SAC policy swings up, an
+//! LQR balances, switched by the combined controller on the LQR's cost-to-go `V = eᵀ S e`, `S` from the
 //! LQR stage:
 //!
 //! * acrobot: one-way into LQR when `V < 1.5 ρ` with `e = wrap_top(x) − x*`;
 //! * pendubot: into LQR when `V < ρ`, back to SAC when `V > 1.1 ρ` (hysteresis), with
 //!   `e = wrap_diff(x − x*)`.
 //!
-//! `ρ` is the region-of-attraction level; by default the reference's SOS value of §3.3, which
+//! `ρ` is the region-of-attraction level; by default the reference's hard-coded SOS value, which
 //! holds only for the reference's LQR design, so the default is refused when the LQR stage's `S`
 //! is another one. The policy runs every call of the SAC phase (500 Hz at the leaderboard's dt).
 
@@ -17,7 +17,8 @@ use std::sync::Arc;
 use nalgebra::Matrix4;
 
 use super::combined::{Combined, CombinedSpec, Condition, ErrorWrap, Region};
-use super::load::{ControllerError, DesignContext};
+use super::context::DesignContext;
+use super::error::ControllerError;
 use super::load_classical::read_lqr;
 use super::lqr::LqrSpec;
 use super::policy::SacPolicySpec;
@@ -29,10 +30,11 @@ use crate::toml_reader::TableReader;
 /// 0.3, 0.3), R 0.82), hard-coded in `leaderboard/pendubot/*_v1/con_sac_lqr.py`.
 pub const REFERENCE_RHO_PENDUBOT: f64 = 0.169_067_382_909_118_657_5;
 /// The acrobot's (C.0/3.0, Q diag(0.97, 0.93, 0.39, 0.26), R 0.11), hard-coded in
-/// `leaderboard/acrobot/*_v1/con_sac_lqr.py` (no stored file has it; spec §3.3, §8.4).
+/// `leaderboard/acrobot/*_v1/con_sac_lqr.py` (no stored RoA file has it; `docs/controllers.md`).
 pub const REFERENCE_RHO_ACROBOT: f64 = 0.234_985_351_657_800_323_2;
 
-/// The `S` those levels belong to (spec §2.5; upper triangles, rows listed).
+/// The `S` those levels belong to (upper triangles, rows listed; `docs/controllers.md`, reference
+/// solutions under `type = "lqr"`).
 const REFERENCE_S_PENDUBOT: [[f64; 4]; 4] = [
     [78.57934201124567, 56.53751913776947, 17.89996146741197, 8.073612858295814],
     [0.0, 43.62786774581156, 13.06971194928728, 6.041705515910111],
@@ -48,7 +50,7 @@ const REFERENCE_S_ACROBOT: [[f64; 4]; 4] = [
 
 /// The recorded source of the default level.
 pub const REFERENCE_RHO_SOURCE: &str =
-    "reference SOS estimate hard-coded in the v1 leaderboard con_sac_lqr.py (spec controllers.md §3.3)";
+    "reference SOS estimate hard-coded in the v1 leaderboard con_sac_lqr.py (docs/controllers.md, type = \"sac_lqr\")";
 
 /// The reference's default `ρ` for `robot` and the `S` it was computed for.
 pub fn reference_rho(robot: Robot) -> (f64, Matrix4<f64>) {
@@ -185,22 +187,41 @@ fn same_s(a: &Matrix4<f64>, b: &Matrix4<f64>) -> bool {
     (0..16).all(|k| (a[k] - b[k]).abs() <= 1e-6 * b[k].abs())
 }
 
+/// A `rho_file` that cannot give the level; names the file and the key.
+#[derive(Debug, thiserror::Error)]
+pub enum RhoFileError {
+    #[error(transparent)]
+    Read(#[from] crate::toml_reader::KeyError),
+    #[error("{file}: key `rho`: missing (expected a number)")]
+    MissingRho { file: String },
+    #[error("{file}: key `rho`: expected a number > 0, found {rho}")]
+    BadRho { file: String, rho: f64 },
+    #[error("{file}: key `command`: missing (expected a string)")]
+    MissingCommand { file: String },
+    #[error("{file}: key `S`: missing or not 4 rows of 4 numbers")]
+    BadS { file: String },
+    #[error("{file}: its S (S11 = {file_s11:.6}) is not the [lqr] stage's (S11 = {s11:.6}): the level belongs to another LQR design")]
+    OtherS { file: String, file_s11: f64, s11: f64 },
+}
+
+impl From<RhoFileError> for String {
+    fn from(e: RhoFileError) -> String {
+        e.to_string()
+    }
+}
+
 /// `rho`, `S` (4 rows of 4) and `command` of a `dpbench roa` output file; its `S` must be `s`.
 /// The recorded source names the file and the command.
-fn read_rho_file(path: &Path, s: &Matrix4<f64>) -> Result<(f64, String), String> {
+fn read_rho_file(path: &Path, s: &Matrix4<f64>) -> Result<(f64, String), RhoFileError> {
     let name = path.display();
-    let table = crate::toml_reader::read_table(path).map_err(|e| e.to_string())?;
-    let rho = table
-        .get("rho")
-        .and_then(|v| v.as_float())
-        .ok_or_else(|| format!("{name}: key `rho`: missing (expected a number)"))?;
+    let file = || name.to_string();
+    let table = crate::toml_reader::read_table(path)?;
+    let rho = table.get("rho").and_then(|v| v.as_float()).ok_or_else(|| RhoFileError::MissingRho { file: file() })?;
     if !(rho > 0.0 && rho.is_finite()) {
-        return Err(format!("{name}: key `rho`: expected a number > 0, found {rho}"));
+        return Err(RhoFileError::BadRho { file: file(), rho });
     }
-    let command = table
-        .get("command")
-        .and_then(|v| v.as_str())
-        .ok_or_else(|| format!("{name}: key `command`: missing (expected a string)"))?;
+    let command =
+        table.get("command").and_then(|v| v.as_str()).ok_or_else(|| RhoFileError::MissingCommand { file: file() })?;
     let rows = table.get("S").and_then(|v| v.as_array()).filter(|a| a.len() == 4);
     let file_s = rows.and_then(|rows| {
         let mut m = Matrix4::zeros();
@@ -212,13 +233,9 @@ fn read_rho_file(path: &Path, s: &Matrix4<f64>) -> Result<(f64, String), String>
         }
         Some(m)
     });
-    let file_s = file_s.ok_or_else(|| format!("{name}: key `S`: missing or not 4 rows of 4 numbers"))?;
+    let file_s = file_s.ok_or_else(|| RhoFileError::BadS { file: file() })?;
     if !same_s(s, &file_s) {
-        return Err(format!(
-            "{name}: its S (S11 = {:.6}) is not the [lqr] stage's (S11 = {:.6}): the level belongs to another LQR design",
-            file_s[(0, 0)],
-            s[(0, 0)]
-        ));
+        return Err(RhoFileError::OtherS { file: file(), file_s11: file_s[(0, 0)], s11: s[(0, 0)] });
     }
     Ok((rho, format!("dpbench roa output {name} ({command})")))
 }

@@ -1,11 +1,11 @@
-//! `type = "sac"`: an SB3 SAC actor as a controller (spec `controllers.md` §6.4, the policy half
+//! `type = "sac"`: an SB3 SAC actor as a controller (`docs/controllers.md`; the policy half
 //! of SAC+LQR): `u = τ_max·a` on the actuated joint with
 //!
 //! * deterministic (default): `a = tanh(μ(o))`;
 //! * sampled (the reference's run-time behaviour): `a = tanh(μ(o) + σ(o)·ξ)`, `ξ ~ N(0, 1)`,
 //!   `σ = exp(clamp(log σ(o), −20, 2))`, one draw per call from the instance's seeded stream;
 //!
-//! where `o` is the normalised observation of §6.1. No clipping beyond the `tanh`; time is
+//! where `o` is the normalised observation (`super::observation`). No clipping beyond the `tanh`; time is
 //! ignored. A call allocates nothing (buffers live in the instance).
 
 use std::path::Path;
@@ -42,15 +42,19 @@ pub struct SacPolicySpec {
     pub scaling: Scaling,
 }
 
+/// An actor whose input and output sizes do not fit the double pendulum.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("the actor maps {obs} observations to {act} actions; the double pendulum needs 4 → 1")]
+pub struct ActorShapeError {
+    pub obs: usize,
+    pub act: usize,
+}
+
 impl SacPolicySpec {
     /// Check that `actor` fits the double pendulum: 4 observations, 1 action.
-    pub fn new(actor: SacActor, robot: Robot, mode: ActionMode, scaling: Scaling) -> Result<Self, String> {
+    pub fn new(actor: SacActor, robot: Robot, mode: ActionMode, scaling: Scaling) -> Result<Self, ActorShapeError> {
         if actor.obs_dim() != 4 || actor.act_dim() != 1 {
-            return Err(format!(
-                "the actor maps {} observations to {} actions; the double pendulum needs 4 → 1",
-                actor.obs_dim(),
-                actor.act_dim()
-            ));
+            return Err(ActorShapeError { obs: actor.obs_dim(), act: actor.act_dim() });
         }
         Ok(SacPolicySpec { actor: Arc::new(actor), robot, mode, scaling })
     }

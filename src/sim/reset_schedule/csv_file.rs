@@ -39,7 +39,7 @@ impl ResetSchedule {
     /// The target velocities are zero.
     pub fn from_csv(path: &Path) -> Result<Self, ResetCsvError> {
         let file = path.display().to_string();
-        let (mut reader, header) = crate::csv_input::open_csv(path).map_err(ResetCsvError::Open)?;
+        let (mut reader, header) = crate::csv_input::open_csv(path).map_err(|e| ResetCsvError::Open(e.to_string()))?;
         let mut cols = [0usize; 3];
         for (slot, column) in cols.iter_mut().zip(RESET_COLUMNS) {
             *slot = header
