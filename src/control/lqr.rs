@@ -22,7 +22,7 @@ use crate::{State, Torque};
 pub const UPRIGHT: State = State::new(std::f64::consts::PI, 0.0, 0.0, 0.0);
 
 /// The reference's default cost-to-go cut.
-pub const DEFAULT_COST_TO_GO_CUT: f64 = 15.0;
+pub(crate) const DEFAULT_COST_TO_GO_CUT: f64 = 15.0;
 
 /// Weights and settings of an LQR design.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -3,8 +3,8 @@
 //! A controller is two things: a [`ControllerSpec`] (immutable, `Sync`, loaded once from TOML
 //! with its artifacts) and a [`Controller`] built fresh for every run (per-run state and RNG).
 //!
-//! Classical controllers: [`lqr`] (on the CARE solver of [`riccati`]), [`tvlqr`] along
-//! [`trajectory`] files (fits in [`pcw_polynomial`]), the switching [`combined`] controller, and
+//! Classical controllers: [`lqr`] (on the CARE solver of `riccati`), [`tvlqr`] along
+//! [`Trajectory`] files (fits in `pcw_polynomial`), the switching [`Combined`] controller, and
 //! the simulation estimate of an LQR's region of attraction in [`roa`].
 //!
 //! Submitted controllers in any language run as [`external`] processes.
@@ -12,29 +12,29 @@
 //! Learned: SB3 SAC actors from safetensors files in [`policy`], and the seed paper's SAC+LQR in
 //! [`sac_lqr`].
 
-pub mod combined;
+mod combined;
 mod context;
 mod error;
 pub mod external;
 mod filter;
 mod load;
-pub mod load_classical;
+mod load_classical;
 pub mod lqr;
-pub mod pcw_polynomial;
+mod pcw_polynomial;
 pub mod policy;
 mod replay;
-pub mod riccati;
+mod riccati;
 pub mod roa;
 pub mod sac_lqr;
-pub mod trajectory;
+mod trajectory;
 pub mod tvlqr;
 mod zero;
 
 pub use combined::{Combined, CombinedSpec, Condition, ErrorWrap, Region, UnknownWrap};
-pub use context::{BuiltSpec, ControllerTypes, DesignContext, ReadFn};
+pub use context::DesignContext;
 pub use error::ControllerError;
-pub use filter::{Filter, FilterSpec};
-pub use load::{controller_name, load_controller, load_lqr, LoadedController, TYPES};
+use filter::Filter;
+pub use load::{load_controller, load_lqr, LoadedController};
 pub use lqr::{LqrSpec, LqrWeights};
 pub use replay::{ReplaySpec, TorqueTable, TorqueTableError};
 pub use trajectory::{Trajectory, TrajectoryError};
@@ -64,7 +64,7 @@ pub trait ControllerSpec: Send + Sync + std::fmt::Debug {
 
 /// A control law behind its filter stage, as the reference's `AbstractController` does: the
 /// filter sees the raw measurement and the controller's previous output.
-pub struct Filtered {
+pub(crate) struct Filtered {
     pub filter: Filter,
     pub inner: Box<dyn Controller>,
     u_prev: Torque,

@@ -87,7 +87,9 @@ impl<const M: usize> PiecewiseCubic<M> {
         out
     }
 
-    pub fn pieces(&self) -> usize {
+    /// The number of pieces (for the tests).
+    #[cfg(test)]
+    fn pieces(&self) -> usize {
         self.pieces.len()
     }
 }

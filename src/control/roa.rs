@@ -60,7 +60,7 @@ fn start_on_level(lqr: &LqrSpec, l_inv_t: &nalgebra::Matrix4<f64>, g: &State, rh
 }
 
 /// Does the closed loop converge from `x0`?
-pub fn converges(lqr: &LqrSpec, system: &System, x0: State, s: &RoaSettings) -> bool {
+pub(crate) fn converges(lqr: &LqrSpec, system: &System, x0: State, s: &RoaSettings) -> bool {
     let cfg = SimConfig {
         integrator: Integrator::Rk4,
         dt: s.dt,

@@ -53,7 +53,7 @@ pub const REFERENCE_RHO_SOURCE: &str =
     "reference SOS estimate hard-coded in the v1 leaderboard con_sac_lqr.py (docs/controllers.md, type = \"sac_lqr\")";
 
 /// The reference's default `ρ` for `robot` and the `S` it was computed for.
-pub fn reference_rho(robot: Robot) -> (f64, Matrix4<f64>) {
+pub(crate) fn reference_rho(robot: Robot) -> (f64, Matrix4<f64>) {
     let (rho, s) = match robot {
         Robot::Pendubot => (REFERENCE_RHO_PENDUBOT, REFERENCE_S_PENDUBOT),
         Robot::Acrobot => (REFERENCE_RHO_ACROBOT, REFERENCE_S_ACROBOT),

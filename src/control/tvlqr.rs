@@ -28,7 +28,7 @@ use crate::sim::System;
 use crate::{State, Torque};
 
 /// The reference's number of fit pieces.
-pub const NUM_BREAK: usize = 40;
+pub(crate) const NUM_BREAK: usize = 40;
 
 /// Per-step weights of the discrete Riccati recursion.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -71,7 +71,7 @@ pub enum TensorError {
 
 /// The tensors of a checkpoint being written.
 #[derive(Default)]
-pub struct TensorMap {
+pub(crate) struct TensorMap {
     tensors: Vec<Owned>,
 }
 
@@ -119,7 +119,7 @@ impl TensorMap {
 }
 
 /// The tensors of a checkpoint being read.
-pub struct Stored<'a> {
+pub(crate) struct Stored<'a> {
     st: SafeTensors<'a>,
 }
 
@@ -175,7 +175,7 @@ fn join(prefix: &str, name: &str) -> String {
 /// A part of the training state that saves itself under `name` (a tensor name, or the prefix
 /// of its tensors) and restores itself in place (it was built from the same configuration, so
 /// it knows its sizes).
-pub trait Checkpointed {
+pub(crate) trait Checkpointed {
     fn save(&self, out: &mut TensorMap, name: &str);
     fn load(&mut self, map: &Stored<'_>, name: &str) -> Result<(), TensorError>;
 }
@@ -425,14 +425,14 @@ impl Checkpointed for TrainState {
 }
 
 /// The checkpoint file's bytes for `state` (with the training config text).
-pub fn to_bytes(state: &TrainState, config_text: &str) -> Result<Vec<u8>, SafeTensorError> {
+pub(crate) fn to_bytes(state: &TrainState, config_text: &str) -> Result<Vec<u8>, SafeTensorError> {
     let mut out = TensorMap::default();
     state.save(&mut out, "");
     out.serialize(config_text)
 }
 
 /// Restore `state` (freshly built from the same configuration) from a checkpoint file's bytes.
-pub fn from_bytes(bytes: &[u8], state: &mut TrainState, config_text: &str) -> Result<(), TensorError> {
+pub(crate) fn from_bytes(bytes: &[u8], state: &mut TrainState, config_text: &str) -> Result<(), TensorError> {
     let (_, header) = SafeTensors::read_metadata(bytes)?;
     let meta = header.metadata().clone().unwrap_or_default();
     let Some(stored) = meta.get(FORMAT) else { return Err(TensorError::NotACheckpoint) };

@@ -59,7 +59,7 @@ pub trait Evaluator {
 /// rest, hanging down; the others from the training reset distribution with a fixed seed (the
 /// same starts at every evaluation). Success: the state enters the LQR region of attraction
 /// (two-sided test) — the moment SAC+LQR hands over to LQR.
-pub struct TrainEnvEvaluator {
+pub(crate) struct TrainEnvEvaluator {
     env: TrainEnv,
     reward: RewardConfig,
     roa: RewardConfig,

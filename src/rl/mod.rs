@@ -5,18 +5,18 @@
 
 pub mod adam;
 pub mod checkpoint;
-pub mod config;
-pub mod env;
+mod config;
+mod env;
 pub mod evaluate;
-pub mod export;
+mod export;
 pub mod mlp;
-pub mod policy;
+mod policy;
 pub mod replay;
-pub mod reward;
+mod reward;
 pub mod sac;
-pub mod state;
+mod state;
 pub mod train;
-pub mod vec_env;
+mod vec_env;
 
 pub use config::TrainConfig;
 pub use state::TrainState;

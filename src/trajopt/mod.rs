@@ -1,7 +1,7 @@
 //! Trajectory optimisation: iLQR swing-up trajectories (`dpbench trajopt`).
 
 pub mod config;
-pub mod ilqr;
+mod ilqr;
 
 pub use config::TrajoptConfig;
 pub use ilqr::{solve, IlqrCost, IlqrOptions, IlqrProblem, IlqrSolution, IterationInfo, StopReason};

@@ -33,7 +33,7 @@ use crate::{State, Torque};
 
 /// Read an external controller's keys (`dir`: the file's folder; `name`: the controller's name,
 /// for its log file).
-pub fn read_external(
+pub(crate) fn read_external(
     r: &mut TableReader<'_>,
     dir: &Path,
     name: &str,
@@ -58,7 +58,7 @@ pub fn read_external(
 /// After this many fresh processes in a row fail before their first `ready`, with the same
 /// reason, no more are started: the remaining runs fail at once with that reason (a broken
 /// submission costs seconds, not one start-up per run).
-pub const GIVE_UP_AFTER: usize = 3;
+pub(crate) const GIVE_UP_AFTER: usize = 3;
 
 /// Consecutive fresh processes that failed before their first `ready`.
 #[derive(Debug, Default)]
@@ -69,7 +69,7 @@ struct StartFailures {
 
 /// An external controller for one robot: its process settings and its pool of idle processes.
 #[derive(Debug, Clone)]
-pub struct ExternalSpec {
+pub(crate) struct ExternalSpec {
     shared: Arc<Shared>,
 }
 
@@ -168,7 +168,7 @@ impl ControllerSpec for ExternalSpec {
 }
 
 /// One run's view of a submission process.
-pub struct External {
+pub(crate) struct External {
     shared: Arc<Shared>,
     /// `None` once the run failed.
     process: Option<Process>,

@@ -334,7 +334,7 @@ impl std::fmt::Debug for SacActor {
 
 /// `log σ` clamped to SB3's range.
 #[inline]
-pub fn clamp_log_std(log_std: f64) -> f64 {
+pub(crate) fn clamp_log_std(log_std: f64) -> f64 {
     log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
 }
 

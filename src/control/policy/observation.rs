@@ -12,8 +12,8 @@ use crate::model::Robot;
 use crate::{State, Torque};
 
 /// The reference's scales: `τ_max = 5` N·m, `v_max = 20` rad/s.
-pub const REFERENCE_TORQUE_SCALE: f64 = 5.0;
-pub const REFERENCE_VELOCITY_SCALE: f64 = 20.0;
+pub(crate) const REFERENCE_TORQUE_SCALE: f64 = 5.0;
+pub(crate) const REFERENCE_VELOCITY_SCALE: f64 = 20.0;
 
 /// Scales between the physical state/torque and the policy's observation/action.
 #[derive(Debug, Clone, Copy, PartialEq)]
