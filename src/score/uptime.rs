@@ -92,15 +92,15 @@ mod tests {
     #[test]
     fn uptime_and_swingups_on_a_synthetic_height_series() {
         let mut u = UptimeTracker::new(0.2, 0.3, 16);
-        // up at rows 1–2 (t 0.5, 1.0), down at 1.5, up again at 1.8 (< 1 s after the swing-up at 0.5:
-        // not counted), down, up at 3.0 (counted)
-        let rows = [(0.0, 0.0), (0.5, 3.1), (1.0, 3.1), (1.5, 0.0), (1.8, 3.1), (2.0, 3.1), (2.5, 0.0), (3.0, 3.1)];
+        // up at 0.5 (a swing-up), down at 0.8, up again at 1.2 (0.7 s after the counted one: not counted),
+        // down at 2.0, up at 3.0 (counted)
+        let rows = [(0.0, 0.0), (0.5, 3.1), (0.8, 0.0), (1.2, 3.1), (1.4, 3.1), (2.0, 0.0), (3.0, 3.1)];
         for (t, q1) in rows {
             u.row(t, &at(q1));
         }
         let r = u.uptime();
-        // Δt of up rows: 0.5, 0.5, 0.3, 0.2, 0.5
-        assert!((r.uptime_s - 2.0).abs() < 1e-12, "{r:?}");
+        // Δt of the up rows: 0.5, 0.4, 0.2, 1.0
+        assert!((r.uptime_s - 2.1).abs() < 1e-12, "{r:?}");
         assert_eq!(r.swingups, 2);
         assert_eq!(r.realai_v3(4.0), r.uptime_s / 4.0);
     }
