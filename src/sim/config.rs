@@ -16,14 +16,19 @@ pub enum DelayMode {
     Vel,
 }
 
+/// A delay mode name other than `posvel`, `vel` or `none`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown delay mode `{0}`: expected `posvel`, `vel` or `none`")]
+pub struct UnknownDelayMode(pub String);
+
 impl std::str::FromStr for DelayMode {
-    type Err = String;
+    type Err = UnknownDelayMode;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "posvel" => Ok(DelayMode::Posvel),
             "vel" => Ok(DelayMode::Vel),
             "none" => Ok(DelayMode::None),
-            other => Err(format!("unknown delay mode `{other}`: expected `posvel`, `vel` or `none`")),
+            other => Err(UnknownDelayMode(other.to_string())),
         }
     }
 }

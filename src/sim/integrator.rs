@@ -40,13 +40,25 @@ impl Integrator {
     }
 }
 
+/// An integrator name that is neither `rk4` (alias `runge_kutta`) nor `euler`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown integrator `{0}`: expected `rk4` or `euler`")]
+pub struct UnknownIntegrator(pub String);
+
+/// For readers that report a key's problem as text.
+impl From<UnknownIntegrator> for String {
+    fn from(e: UnknownIntegrator) -> String {
+        e.to_string()
+    }
+}
+
 impl FromStr for Integrator {
-    type Err = String;
+    type Err = UnknownIntegrator;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "rk4" | "runge_kutta" => Ok(Integrator::Rk4),
             "euler" => Ok(Integrator::Euler),
-            other => Err(format!("unknown integrator `{other}`: expected `rk4` or `euler`")),
+            other => Err(UnknownIntegrator(other.to_string())),
         }
     }
 }

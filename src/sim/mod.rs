@@ -13,10 +13,10 @@ mod simulator;
 pub mod success;
 mod trace;
 
-pub use config::{DelayMode, Imperfections, SimConfig};
+pub use config::{DelayMode, Imperfections, SimConfig, UnknownDelayMode};
 pub use controller::Controller;
 pub use episode::Episode;
-pub use integrator::{step_count, Integrator};
+pub use integrator::{step_count, Integrator, UnknownIntegrator};
 pub use perturbation::{Perturbation, Pulse};
 pub use reset_schedule::{
     DrawParams, Reset, ResetCsvError, ResetSchedule, ResetScheduleError, ResetSource, ResetSourceError, RESET_COLUMNS,

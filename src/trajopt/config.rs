@@ -68,7 +68,7 @@ impl TrajoptConfig {
         let u_max = positive(&mut r, "torque_limit", Some(file_limit))?;
         let integrator = match r.opt_str("integrator")? {
             None => Integrator::Rk4,
-            Some(s) => s.parse().map_err(|e: String| r.error("integrator", e))?,
+            Some(s) => s.parse().map_err(|e: crate::sim::UnknownIntegrator| r.error("integrator", e))?,
         };
         let dt = positive(&mut r, "dt", None)?;
         let n =
