@@ -1,3 +1,5 @@
+//! The `dpbench` binary: parse the command line, run it, print errors with their context (exit 2).
+
 use std::process::ExitCode;
 
 use clap::Parser;

@@ -111,7 +111,7 @@ mod tests {
 
     #[test]
     fn relative_grid_matches_spec_ranges() {
-        // pendubot v1 m1·r1 (spec benchmark §1.6): 0.12586063840706352 … 0.20976773067843923
+        // pendubot v1 m1·r1 (the reference's grid): 0.12586063840706352 … 0.20976773067843923
         let g = Grid::Relative { min_rel: 0.75, max_rel: 1.25, n: 21 };
         let v = g.values(Some(0.5593806151425046 * 0.3)).unwrap();
         assert_eq!(v.len(), 21);

@@ -1,3 +1,5 @@
+//! `dpbench check`: compare scores with a committed baseline (the CI gate).
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 

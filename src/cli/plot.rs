@@ -1,3 +1,5 @@
+//! `dpbench plot`: draw a trace's time series (positions, velocities, torques) as SVG.
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -1,3 +1,5 @@
+//! `dpbench roa`: estimate the region of attraction ρ of an LQR controller by closed-loop simulation.
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;

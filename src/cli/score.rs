@@ -1,3 +1,5 @@
+//! `dpbench score`: recompute scores, tables and plots from a runs.parquet.
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 

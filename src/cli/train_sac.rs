@@ -1,3 +1,5 @@
+//! `dpbench train-sac`: SAC training of a policy from a train.toml, with resume.
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 

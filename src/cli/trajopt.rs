@@ -1,3 +1,5 @@
+//! `dpbench trajopt`: optimise a swing-up trajectory with iLQR; write it (reference CSV format) and its provenance.
+
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;

@@ -1,3 +1,5 @@
+//! The seven performance metrics of one run, computed while it runs (an observer), `docs/scores.md`.
+
 use crate::model::end_effector_height;
 use crate::sim::Observer;
 use crate::{State, Torque};
@@ -171,7 +173,7 @@ mod tests {
     use crate::sim::success::swingup_time;
     use std::f64::consts::PI;
 
-    /// Direct (batch) evaluation of the formulas of `benchmark-and-scores.md` §4.2 for comparison.
+    /// Direct (batch) evaluation of the formulas (`docs/scores.md`) for comparison.
     fn batch(t: &[f64], x: &[State], u: &[Torque]) -> [f64; 6] {
         let n = t.len();
         let mut e = [0.0; 6];
