@@ -4,8 +4,9 @@
 //! - a top-level module is `src/X.rs` or any `.rs` file under `src/X/` (named `X`); `main.rs` and `lib.rs`
 //!   are not modules;
 //! - module `X` imports module `Y` if one of its files contains `crate::Y` (`use crate::Y…`, a path
-//!   `crate::Y::…`; a word character just before `crate` or an upper-case `Y` is no reference; grouped
-//!   imports `use crate::{Y, Z}` are not seen, so write one `use` per module), `Y` a module other than `X`;
+//!   `crate::Y::…`, or an item of a grouped import `use crate::{Y, Z::w}`; a word character just before `crate`
+//!   or an upper-case `Y` is no reference), `Y` a module other than `X` (stricter than
+//!   `modgraph.py`, which does not see grouped imports);
 //! - a file's unit tests do not count: the text from its first `#[cfg(test)] mod tests {` on is ignored;
 //! - a cycle is a group of two or more modules each reachable from every other (a strongly connected
 //!   component); the test prints each group as `cycle: a <-> b | edges: a->b, b->a` and fails.
@@ -68,7 +69,8 @@ fn strip_unit_tests(text: &str) -> &str {
     text
 }
 
-/// The `Y` of every `crate::Y` in `text` (`Y`: `[a-z_][a-z0-9_]*`, not preceded by a word character).
+/// The `Y` of every `crate::Y` in `text` (`Y`: `[a-z_][a-z0-9_]*`, not preceded by a word character), and
+/// of every item `Y…` of a grouped import `crate::{Y, Z::w, …}` (nested groups included).
 fn crate_refs(text: &str) -> Vec<&str> {
     const PREFIX: &str = "crate::";
     let is_word = |c: char| c.is_alphanumeric() || c == '_';
@@ -78,13 +80,45 @@ fn crate_refs(text: &str) -> Vec<&str> {
             continue;
         }
         let rest = &text[i + PREFIX.len()..];
-        if !rest.starts_with(|c: char| c.is_ascii_lowercase() || c == '_') {
-            continue;
+        if let Some(group) = rest.strip_prefix('{') {
+            out.extend(group_items(group));
+        } else if let Some(name) = leading_module_name(rest) {
+            out.push(name);
         }
-        let len =
-            rest.find(|c: char| !(c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')).unwrap_or(rest.len());
-        out.push(&rest[..len]);
     }
+    out
+}
+
+/// A lower-case identifier at the start of `s`.
+fn leading_module_name(s: &str) -> Option<&str> {
+    if !s.starts_with(|c: char| c.is_ascii_lowercase() || c == '_') {
+        return None;
+    }
+    let len = s.find(|c: char| !(c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')).unwrap_or(s.len());
+    Some(&s[..len])
+}
+
+/// The first path segment of each top-level item of a group whose `{` was just consumed.
+fn group_items(group: &str) -> Vec<&str> {
+    let mut out = Vec::new();
+    let mut depth = 0usize;
+    let mut item_start = 0;
+    for (i, c) in group.char_indices() {
+        match c {
+            '{' => depth += 1,
+            '}' if depth == 0 => {
+                out.extend(leading_module_name(group[item_start..i].trim_start()));
+                break;
+            }
+            '}' => depth -= 1,
+            ',' if depth == 0 => {
+                out.extend(leading_module_name(group[item_start..i].trim_start()));
+                item_start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    out.retain(|m| *m != "self");
     out
 }
 
@@ -210,7 +244,9 @@ fn cycles_are_the_groups_that_reach_each_other() {
 fn references_are_crate_paths_outside_unit_tests() {
     let text = "use crate::model::Robot;\nlet x = crate::sim::step();\nuse my_crate::bench;\nuse crate::Foo;\n\
                 $crate::io::write\nuse crate::{score, report};\ncrate::seed";
-    assert_eq!(crate_refs(text), ["model", "sim", "io", "seed"]);
+    assert_eq!(crate_refs(text), ["model", "sim", "io", "score", "report", "seed"]);
+    let nested = "use crate::{seed, State, sim::{Episode, Observer}, model::{self, wrap}};";
+    assert_eq!(crate_refs(nested), ["seed", "sim", "model"]);
     assert_eq!(crate_refs("crate::bench2x::y crate::ab_cD"), ["bench2x", "ab_c"]);
     let with_tests = "use crate::a;\n#[cfg(test)]\nmod helpers { use crate::b; }\n#[cfg(test)]\n  mod tests\n{ use crate::c; }\nuse crate::d;";
     assert_eq!(crate_refs(strip_unit_tests(with_tests)), ["a", "b"]);
