@@ -6,6 +6,8 @@
 //! Whatever goes wrong — the program will not start, exits, answers garbage or late, sends a
 //! non-finite torque — the run's controller returns a NaN torque and reports the reason through
 //! [`Controller::failure`]; the simulator ends the run as failed, and the process is killed.
+//! In runs with resets (simulation v3) the process is not asked during a reset, and the first `step`
+//! after one carries `"after_reset":true` ([`Controller::after_reset`]).
 
 mod affinity;
 mod config;
@@ -161,6 +163,7 @@ impl ControllerSpec for ExternalSpec {
             failure: None,
             waited: Duration::ZERO,
             line: String::with_capacity(256),
+            after_reset: false,
         };
         c.reset(seed);
         Box::new(c)
@@ -177,6 +180,8 @@ pub(crate) struct External {
     waited: Duration,
     /// The outgoing line, reused every step.
     line: String,
+    /// The next `step` is the first after a reset of simulation v3 (it carries `"after_reset":true`).
+    after_reset: bool,
 }
 
 impl External {
@@ -291,7 +296,7 @@ impl Controller for External {
             return FAILED;
         }
         let mut line = std::mem::take(&mut self.line);
-        protocol::write_step(&mut line, t, x);
+        protocol::write_step(&mut line, t, x, std::mem::take(&mut self.after_reset));
         let timeout = self.shared.process.timeouts.step;
         let reply = self.exchange(line.as_bytes(), "step", timeout);
         self.line = line;
@@ -307,6 +312,12 @@ impl Controller for External {
 
     fn failure(&self) -> Option<String> {
         self.failure.clone()
+    }
+
+    /// The next `step` message tells the process (a reset of simulation v3 just ended; it was not asked
+    /// for torques during it).
+    fn after_reset(&mut self) {
+        self.after_reset = true;
     }
 }
 

@@ -44,11 +44,17 @@ pub fn reset_line(members: &str, seed: u64) -> String {
 }
 
 /// Write the `step` line for `(t, x)` into `line` (cleared first; no allocation once `line` has
-/// grown). Floats use Rust's shortest round-trip form, which is valid JSON for finite values.
-pub fn write_step(line: &mut String, t: f64, x: &State) {
+/// grown). Floats use Rust's shortest round-trip form, which is valid JSON for finite values. On the
+/// first step after a reset of simulation v3 (`after_reset`) the line ends with `"after_reset":true`;
+/// otherwise the key is absent and the line is the one protocol 1 always had.
+pub fn write_step(line: &mut String, t: f64, x: &State, after_reset: bool) {
     line.clear();
-    writeln!(line, "{{\"type\":\"step\",\"t\":{t:?},\"x\":[{:?},{:?},{:?},{:?}]}}", x[0], x[1], x[2], x[3])
+    write!(line, "{{\"type\":\"step\",\"t\":{t:?},\"x\":[{:?},{:?},{:?},{:?}]", x[0], x[1], x[2], x[3])
         .expect("writing to a String");
+    if after_reset {
+        line.push_str(",\"after_reset\":true");
+    }
+    line.push_str("}\n");
 }
 
 /// A reply to `step`: torques, or the controller giving up. Unknown keys are ignored.
@@ -144,7 +150,7 @@ mod tests {
     fn step_line_round_trips_every_bit() {
         let mut line = String::new();
         let x = State::new(std::f64::consts::PI + 1e-17, -1.234e-300, 7.0, -0.1);
-        write_step(&mut line, 0.002 * 3.0, &x);
+        write_step(&mut line, 0.002 * 3.0, &x, false);
         assert!(line.ends_with("]}\n"));
         let v: serde_json::Value = serde_json::from_str(&line).unwrap();
         assert_eq!(v["type"], "step");
@@ -152,6 +158,18 @@ mod tests {
         for i in 0..4 {
             assert_eq!(v["x"][i].as_f64().unwrap().to_bits(), x[i].to_bits(), "x[{i}]");
         }
+    }
+
+    #[test]
+    fn only_the_first_step_after_a_reset_carries_after_reset() {
+        let mut line = String::new();
+        let x = State::new(0.5, -1.0, 0.0, 2.5);
+        write_step(&mut line, 1.25, &x, false);
+        assert_eq!(line, "{\"type\":\"step\",\"t\":1.25,\"x\":[0.5,-1.0,0.0,2.5]}\n", "protocol 1's line, unchanged");
+        write_step(&mut line, 1.25, &x, true);
+        assert_eq!(line, "{\"type\":\"step\",\"t\":1.25,\"x\":[0.5,-1.0,0.0,2.5],\"after_reset\":true}\n");
+        let v: serde_json::Value = serde_json::from_str(&line).unwrap();
+        assert_eq!(v["after_reset"], true);
     }
 
     #[test]
