@@ -64,7 +64,9 @@ fn the_python_lqr_submission_scores_like_the_built_in_lqr() {
     let one = run_plan(&scenario, &filter(expand(&scenario), &scenario, &only), 1).unwrap();
     let key = |rows: Vec<&RunRow>| rows.iter().map(|r| format!("{r:?}")).collect::<Vec<_>>();
     let two = python.iter().copied().filter(|r| r.robot == "acrobot").collect();
-    assert!(key(one.rows.iter().collect()) == key(two), "1 and 2 threads give different rows");
+    let (one, two) = (key(one.rows.iter().collect()), key(two));
+    let first_difference = one.iter().zip(&two).find(|(a, b)| a != b);
+    assert!(one == two, "1 and 2 threads give different rows; first difference: {first_difference:#?}");
     let log: PathBuf = logs.path().join("python_lqr.acrobot.stderr.log");
     assert!(Path::new(&log).is_file(), "the submission's stderr is logged beside the results");
 }
