@@ -7,6 +7,7 @@ mod roa;
 mod run;
 mod score;
 mod simulate;
+mod site;
 mod train_sac;
 mod trajopt;
 
@@ -40,6 +41,8 @@ enum Command {
     Roa(roa::Args),
     /// Draw a trace's time series (positions, velocities, torques) as SVG.
     Plot(plot::Args),
+    /// Build the leaderboard website from report directories (static files, no external requests).
+    Site(site::Args),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -52,6 +55,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Trajopt(args) => trajopt::run(args),
         Command::Roa(args) => roa::run(args),
         Command::Plot(args) => plot::run(args),
+        Command::Site(args) => site::run(args),
     }
 }
 

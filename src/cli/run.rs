@@ -53,13 +53,14 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let mut scores = score_runs(&runs, &scenario.weights)?;
     write_parquet(&mut scores, &results.join("scores.parquet"))?;
     write_parquet(&mut timings_dataframe(&sweep.rows, &sweep.wall_times_s)?, &results.join("timings.parquet"))?;
-    dpbench::report::write_report(
+    dpbench::report::write_report_with_site(
         &report,
         &scores,
         &runs,
         Some(&traces),
         &scenario.weights,
         &super::report_outputs::controller_infos(&scenario),
+        &super::report_outputs::report_meta(Some(&scenario)),
     )?;
     let failed = sweep.rows.iter().filter(|r| r.failure_reason.is_some()).count();
     eprintln!(

@@ -24,6 +24,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let runs = read_parquet(&a.runs)?;
     let scenario = a.scenario.as_deref().map(Scenario::load).transpose()?;
     let infos = scenario.as_ref().map(super::report_outputs::controller_infos).unwrap_or_default();
+    let meta = super::report_outputs::report_meta(scenario.as_ref());
     let weights = match scenario {
         Some(s) => s.weights,
         None => {
@@ -42,7 +43,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     write_parquet(&mut scores, &dir.join("scores.parquet"))?;
     let traces_path = a.runs.with_file_name("traces.parquet");
     let traces = if traces_path.is_file() { Some(read_parquet(&traces_path)?) } else { None };
-    dpbench::report::write_report(&dir, &scores, &runs, traces.as_ref(), &weights, &infos)?;
+    dpbench::report::write_report_with_site(&dir, &scores, &runs, traces.as_ref(), &weights, &infos, &meta)?;
     println!("{scores}");
     Ok(ExitCode::SUCCESS)
 }

@@ -9,6 +9,7 @@ mod labels;
 pub mod leaderboard;
 mod report_set;
 mod runs_table;
+pub mod site;
 mod svg;
 mod timeseries_outputs;
 pub mod timeseries_plot;
@@ -30,7 +31,7 @@ pub use leaderboard::{
     leaderboard_markdown, leaderboard_markdown_linked, write_leaderboard_md, ControllerInfo, ControllerInfos, Figures,
     Leaderboard, Markdown, Renderer,
 };
-pub use report_set::write_report;
+pub use report_set::{write_report, write_report_with_site};
 pub use runs_table::{read_parquet, timings_dataframe, traces_dataframe, write_parquet};
 pub use timeseries_outputs::{traces_from_dataframe, write_timeseries_plots};
 pub use timeseries_plot::{plot_timeseries, TimeseriesOptions};

@@ -1,6 +1,7 @@
 //! All report outputs of a scenario at once: the robustness bar charts, the criterion plots, the
 //! nominal time series (when traces are given) and `leaderboard.md`, each written atomically into
-//! one directory. (The Parquet tables are written by their own writers.)
+//! one directory; with the site files too ([`write_report_with_site`]). (The Parquet tables are
+//! written by their own writers.)
 
 use std::path::{Path, PathBuf};
 
@@ -30,6 +31,26 @@ pub fn write_report(
     }
     // last, so it links the figures (and any time series already in `dir`)
     written.insert(0, write_leaderboard_md(dir, scores, runs, weights, infos)?);
+    Ok(written)
+}
+
+/// [`write_report`], then the site files of the report (`index.html`, controller pages, downloads,
+/// `leaderboard_<robot>.csv`, `report.toml`: [`super::site::write_report_site`]).
+pub fn write_report_with_site(
+    dir: &Path,
+    scores: &DataFrame,
+    runs: &DataFrame,
+    traces: Option<&DataFrame>,
+    weights: &Weights,
+    infos: &ControllerInfos,
+    meta: &super::site::ReportMeta,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let mut written = write_report(dir, scores, runs, traces, weights, infos)?;
+    for p in super::site::write_report_site(dir, scores, runs, traces, weights, infos, meta)? {
+        if !written.contains(&p) {
+            written.push(p);
+        }
+    }
     Ok(written)
 }
 

@@ -1,10 +1,12 @@
 //! The leaderboard: a typed model ([`Leaderboard`]: sections, ranked rows, typed cells, notes)
 //! built once from the scores, and renderers behind one trait that see only the model — Markdown
-//! (`leaderboard.md`) for now; HTML and CSV renderers are one file each beside it.
+//! (`leaderboard.md`), HTML (the site's board page) and the reference site's CSV, one file each.
 
 mod build;
+mod html;
 mod markdown;
 mod model;
+mod reference_csv;
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -13,8 +15,11 @@ use polars::prelude::DataFrame;
 
 pub(crate) use build::{bar_chart_file, criterion_plot_file, timeseries_file};
 pub use build::{ControllerInfo, ControllerInfos};
+pub(crate) use html::{cell_html, page_end, page_start};
+pub use html::{controller_page_file, esc, file_safe, href, Html, SITE_NAV};
 pub use markdown::Markdown;
 pub use model::{Align, Cell, Column, Gallery, Leaderboard, Link, Note, Number, RobotBoard, Section, Table, TableKind};
+pub use reference_csv::{reference_csv_file, ReferenceCsv};
 
 use super::{write_file, ReportError};
 use crate::score::{nominal_runs, NominalRun, ScoreTable, Weights};

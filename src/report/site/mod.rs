@@ -1,0 +1,188 @@
+//! The leaderboard as a website (`docs/site.md`): per report directory the board page
+//! (`index.html`), a page per controller, the downloads, the reference site's CSVs and
+//! `report.toml` ([`write_report_site`]); over many report directories the site with an index of
+//! every board ([`build_site`]).
+
+mod assemble;
+mod controller_page;
+mod data;
+mod meta;
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use polars::prelude::DataFrame;
+
+pub use assemble::{build_site, SiteError, SiteSummary, MANIFEST};
+pub use controller_page::{render_controller_page, ControllerPage};
+pub use data::{
+    nominal_traces, runs_csv_file, runs_parquet_file, trajectory_csv, trajectory_file, Animation, NominalTrace,
+    TRAJECTORY_HEADER,
+};
+pub use meta::{score_rules, MetaError, ReportMeta, RobotMeta, REPORT_TOML};
+
+use super::leaderboard::{
+    bar_chart_file, controller_page_file, reference_csv_file, timeseries_file, Cell, ControllerInfos, Figures, Html,
+    Leaderboard, ReferenceCsv, Renderer, Section,
+};
+use super::{criterion_curves, robot_title, write_file, ReportError};
+use crate::schema::CriterionKind;
+use crate::score::{nominal_runs, ScoreTable, Weights};
+
+/// Write the site files of a report into `dir` (after the plots, which they show): `index.html`,
+/// `controller_<robot>_<controller>.html`, `data/…` downloads, `leaderboard_<robot>.csv` and
+/// `report.toml`. `meta` brings what the scenario knows (source, rules, robot geometry); the
+/// score rules, version and file list are filled in here. Returns the report's files (those of
+/// `report.toml`'s list).
+pub fn write_report_site(
+    dir: &Path,
+    scores: &DataFrame,
+    runs: &DataFrame,
+    traces: Option<&DataFrame>,
+    weights: &Weights,
+    infos: &ControllerInfos,
+    meta: &ReportMeta,
+) -> Result<Vec<std::path::PathBuf>, ReportError> {
+    let table = ScoreTable::from_frame(scores)?;
+    let nominal = nominal_runs(runs)?;
+    let figures: Figures = match std::fs::read_dir(dir) {
+        Ok(entries) => {
+            entries.filter_map(|e| e.ok()?.file_name().into_string().ok()).filter(|n| n.ends_with(".svg")).collect()
+        }
+        Err(_) => Figures::new(),
+    };
+    let board = Leaderboard::build(&table, &nominal, weights, infos, &figures);
+    let traces = match traces {
+        Some(t) => nominal_traces(t)?,
+        None => Vec::new(),
+    };
+    let mut files: Vec<String> = Vec::new();
+    let write = |name: String, bytes: &[u8], files: &mut Vec<String>| -> Result<(), ReportError> {
+        write_file(&dir.join(&name), bytes)?;
+        files.push(name);
+        Ok(())
+    };
+    let mut pages: BTreeSet<(String, String)> = BTreeSet::new();
+    let mut robots_meta = Vec::new();
+    let mut downloads = Vec::new();
+    for robot in &board.robots {
+        let r = robot.robot.as_str();
+        let mut controllers: Vec<String> = Vec::new();
+        for s in &robot.sections {
+            if let Section::Table(t) = s {
+                let at = t.columns.iter().position(|c| c.key == "controller");
+                for row in &t.rows {
+                    if let Some(Cell::Text(name)) = at.map(|i| &row[i]) {
+                        if !controllers.contains(name) {
+                            controllers.push(name.clone());
+                        }
+                    }
+                }
+            }
+        }
+        let geometry = meta.robots.iter().find(|m| m.robot == r).cloned().unwrap_or_default();
+        let mut csv = ReferenceCsv { robot: r.to_string(), ..Default::default() };
+        let criteria: Vec<(String, Vec<(String, Vec<super::Curve>)>)> = CriterionKind::ROBUSTNESS
+            .iter()
+            .filter(|c| c.def().plotted)
+            .map(|c| Ok((c.def().short.to_string(), criterion_curves(runs, r, c.key())?)))
+            .collect::<Result<_, ReportError>>()?;
+        for k in &controllers {
+            let [runs_csv, runs_parquet] = data::write_runs_downloads(dir, runs, r, k)?;
+            files.extend([runs_csv.clone(), runs_parquet.clone()]);
+            let mut page_downloads =
+                vec![("runs (CSV)".to_string(), runs_csv.clone()), ("runs (Parquet)".to_string(), runs_parquet)];
+            let mut data_links = Vec::new();
+            let trace = traces.iter().find(|t| t.robot == r && t.controller == *k);
+            let animation = trace.map(|t| {
+                Animation::of(t, geometry.l1, geometry.l2, geometry.actuated_joint, geometry.torque_limit).to_json()
+            });
+            if let Some(t) = trace {
+                let file = trajectory_file(r, k);
+                write(file.clone(), trajectory_csv(t).as_bytes(), &mut files)?;
+                page_downloads.push(("nominal trace (CSV, reference trajectory columns)".to_string(), file.clone()));
+                data_links.push(("data".to_string(), file));
+            }
+            let ts = timeseries_file(r, k);
+            let timeseries = figures.contains(&ts).then_some(ts);
+            if let Some(ts) = &timeseries {
+                data_links.push(("plot".to_string(), ts.clone()));
+            }
+            let curves = criteria
+                .iter()
+                .flat_map(|(title, panels)| {
+                    panels.iter().filter_map(move |(parameter, curves)| {
+                        curves
+                            .iter()
+                            .find(|c| c.controller == *k)
+                            .map(|c| (title.clone(), parameter.clone(), c.clone()))
+                    })
+                })
+                .collect();
+            let info = infos.get(k).cloned().unwrap_or_default();
+            let page = ControllerPage {
+                robot: r.to_string(),
+                controller: k.clone(),
+                description: info.description,
+                username: info.username,
+                animation,
+                has_resets: trace.is_some_and(|t| t.reset.is_some()),
+                timeseries,
+                curves,
+                downloads: page_downloads,
+            };
+            let page_file = controller_page_file(r, k);
+            write(page_file.clone(), render_controller_page(&board, &page).as_bytes(), &mut files)?;
+            data_links.push(("page".to_string(), page_file.clone()));
+            csv.pages.insert(k.clone(), page_file);
+            csv.data.insert(k.clone(), data_links);
+            pages.insert((r.to_string(), k.clone()));
+        }
+        let csv_file = reference_csv_file(r);
+        write(csv_file.clone(), csv.render(&board).as_bytes(), &mut files)?;
+        downloads.push((format!("{} board as the reference site's CSV", robot.title), csv_file));
+        robots_meta.push(RobotMeta {
+            robot: r.to_string(),
+            title: robot_title(r),
+            controllers: controllers.len(),
+            leader: controllers.first().cloned().unwrap_or_default(),
+            ..geometry
+        });
+    }
+    let mut rules = meta.rules.clone();
+    rules.extend(score_rules(weights));
+    let html =
+        Html { rules: rules.iter().map(|[a, b]| (a.clone(), b.clone())).collect(), controller_pages: pages, downloads };
+    write("index.html".to_string(), html.render(&board).as_bytes(), &mut files)?;
+    // the figures the pages show are part of the report too
+    let shown: BTreeSet<String> = figures
+        .iter()
+        .filter(|f| {
+            board.robots.iter().any(|r| {
+                **f == bar_chart_file(&r.robot)
+                    || f.starts_with(&format!("criterion_{}_", r.robot))
+                    || f.starts_with(&format!("timeseries_{}_", r.robot))
+            })
+        })
+        .cloned()
+        .collect();
+    files.extend(shown);
+    if dir.join("leaderboard.md").is_file() {
+        files.push("leaderboard.md".to_string());
+    }
+    files.push(REPORT_TOML.to_string());
+    files.sort();
+    files.dedup();
+    let out = ReportMeta {
+        scenario: board.scenario.clone(),
+        version: board.version.clone(),
+        source: meta.source.clone(),
+        rules,
+        robots: robots_meta,
+        files,
+    };
+    let mut written: Vec<std::path::PathBuf> = out.files.iter().map(|f| dir.join(f)).collect();
+    write_file(&dir.join(REPORT_TOML), out.to_toml().as_bytes())?;
+    written.sort();
+    Ok(written)
+}
