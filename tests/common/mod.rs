@@ -1,12 +1,14 @@
 //! Helpers shared by the integration tests: paths into the repository, running the `dpbench` binary,
 //! temporary directories, the shipped models (`models`), hand-built run-table rows (`runs`), the Python
-//! check (`python`), the reference-data check (`reference`) and SB3 policy files (`sb3_files`).
+//! check (`python`), the browser check (`browser`), the reference-data check (`reference`) and SB3
+//! policy files (`sb3_files`).
 //!
 //! Every `tests/*.rs` file that needs one of them declares `mod common;`; each test crate uses only
 //! some of the helpers, hence the crate-wide `dead_code` allowance.
 
 #![allow(dead_code)]
 
+pub mod browser;
 pub mod models;
 pub mod python;
 pub mod reference;

@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 
 use super::model::{Cell, Leaderboard, Section, Table, TableKind};
 use super::Renderer;
+use crate::schema::PerformanceMetric;
 
 /// Renders one robot's board as the reference site's CSV.
 #[derive(Debug, Clone, Default)]
@@ -25,11 +26,11 @@ pub fn reference_csv_file(robot: &str) -> String {
 
 /// The published header of a column, where it differs from `leaderboard.md`'s.
 fn reference_label(kind: TableKind, key: &str, label: &str) -> String {
-    match (kind, key) {
-        // the published simulation board writes no space before the unit
-        (TableKind::Performance, "torque_cost") => "Torque Cost[N²m²]".to_string(),
-        _ => label.to_string(),
+    // the published simulation board writes no space before the unit
+    if kind == TableKind::Performance && key == PerformanceMetric::TorqueCost.column() {
+        return "Torque Cost[N²m²]".to_string();
     }
+    label.to_string()
 }
 
 /// A CSV field, quoted when it holds a comma, a quote or a line break.
@@ -128,7 +129,7 @@ mod tests {
                         col("rank", "Rank"),
                         col("controller", "Controller"),
                         col("description", "Short Controller Description"),
-                        col("torque_cost", "Torque Cost [N²m²]"),
+                        col(PerformanceMetric::TorqueCost.column(), "Torque Cost [N²m²]"),
                         col("realai", "RealAI Score"),
                     ],
                     rows: vec![vec![

@@ -148,7 +148,7 @@ pub fn render_controller_page(board: &Leaderboard, page: &ControllerPage) -> Str
     );
     let _ = writeln!(
         out,
-        "<section id=\"about\"><dl><dt>Description</dt><dd>{}</dd><dt>Username</dt><dd>{}</dd></dl></section>",
+        "<section id=\"about\"><h2>About</h2><dl><dt>Description</dt><dd>{}</dd><dt>Username</dt><dd>{}</dd></dl></section>",
         esc(if page.description.is_empty() { "—" } else { &page.description }),
         esc(if page.username.is_empty() { "—" } else { &page.username })
     );
