@@ -100,22 +100,30 @@ const cellValues = (page, table, col) => page.$$eval(`${table} tbody tr`, (rows,
   const { page } = await open(fileBase, boards[0]);
   const table = await page.$eval("table.sortable[id$='-performance']", (t) => "#" + t.id);
   const heads = await page.$$eval(`${table} thead th`, (ths) => ths.map((th) => th.getAttribute("data-key")));
-  for (const [key, numeric] of [["swingup_time_s", true], ["realai", true], ["controller", false]]) {
+  // controller names first (ascending puts the rows without a swing-up time first), so that sorting
+  // by swing-up time has to move the "—" cells to the end
+  const steps = [["controller", false, "ascending"], ["swingup_time_s", true, "ascending"], ["swingup_time_s", true, "descending"],
+    ["controller", false, "ascending"], ["swingup_time_s", true, "descending"], ["realai", true, "ascending"],
+    ["realai", true, "descending"], ["controller", false, "ascending"], ["controller", false, "descending"]];
+  for (const [key, numeric, dir] of steps) {
     const col = heads.indexOf(key);
     check(col >= 0, `${table}: column ${key}`);
     if (col < 0) continue;
-    for (const dir of ["ascending", "descending"]) {
-      await page.click(`${table} thead th:nth-child(${col + 1}) button`);
-      const got = await cellValues(page, table, col);
-      const present = got.filter((v) => v !== null);
-      const firstMissing = got.indexOf(null);
-      check(firstMissing < 0 || got.slice(firstMissing).every((v) => v === null), `${key} ${dir}: "—" cells last: ${got}`);
-      const want = [...present].sort((a, b) => (numeric ? parseFloat(a) - parseFloat(b) : a.localeCompare(b)));
-      if (dir === "descending") want.reverse();
-      check(JSON.stringify(present) === JSON.stringify(want), `${key} ${dir}: ${present} != ${want}`);
-      const aria = await page.$eval(`${table} thead th:nth-child(${col + 1})`, (th) => th.getAttribute("aria-sort"));
-      check(aria === dir, `${key}: aria-sort ${aria}, expected ${dir}`);
-    }
+    const before = await cellValues(page, table, col);
+    const was = await page.$eval(`${table} thead th:nth-child(${col + 1})`, (th) => th.getAttribute("aria-sort"));
+    // a header sorts ascending on its first click (other headers' clicks reset it), then reverses
+    const clicks = was === null ? (dir === "ascending" ? 1 : 2) : (was === dir ? 2 : 1);
+    for (let c = 0; c < clicks; c++) await page.click(`${table} thead th:nth-child(${col + 1}) button`);
+    const got = await cellValues(page, table, col);
+    check(got.length === before.length, `${key} ${dir}: rows kept`);
+    const present = got.filter((v) => v !== null);
+    const firstMissing = got.indexOf(null);
+    check(firstMissing < 0 || got.slice(firstMissing).every((v) => v === null), `${key} ${dir}: "—" cells last: ${got}`);
+    const want = [...present].sort((a, b) => (numeric ? parseFloat(a) - parseFloat(b) : a.localeCompare(b)));
+    if (dir === "descending") want.reverse();
+    check(JSON.stringify(present) === JSON.stringify(want), `${key} ${dir}: ${present} != ${want}`);
+    const aria = await page.$eval(`${table} thead th:nth-child(${col + 1})`, (th) => th.getAttribute("aria-sort"));
+    check(aria === dir, `${key}: aria-sort ${aria}, expected ${dir}`);
   }
   if (shots) await page.screenshot({ path: path.join(shots, "board.png"), fullPage: true });
   await page.close();

@@ -44,6 +44,7 @@
   var link1 = document.getElementById("link1"), link2 = document.getElementById("link2");
   var elbow = document.getElementById("elbow"), tip = document.getElementById("tip");
   var torque = document.getElementById("torque");
+  var ring = document.getElementById("torque-scale");
   var clock = document.getElementById("clock");
   var slider = document.getElementById("scrub");
   var play = document.getElementById("play");
@@ -65,7 +66,8 @@
     var frac = Math.max(-1, Math.min(1, u / tr.umax));
     var jx = tr.joint === 1 ? cx : ex, jy = tr.joint === 1 ? cy : ey;
     // an arc around the actuated joint, its sweep proportional to the torque (counter-clockwise positive)
-    var r = 22, a = frac * Math.PI * 0.95;
+    var r = 24, a = frac * Math.PI * 0.999;
+    ring.setAttribute("cx", jx.toFixed(2)); ring.setAttribute("cy", jy.toFixed(2));
     var x0 = jx + r, y0 = jy, x1 = jx + r * Math.cos(a), y1 = jy - r * Math.sin(a);
     torque.setAttribute("d", "M " + x0.toFixed(2) + " " + y0.toFixed(2) + " A " + r + " " + r + " 0 0 " +
       (a > 0 ? 0 : 1) + " " + x1.toFixed(2) + " " + y1.toFixed(2));

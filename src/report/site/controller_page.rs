@@ -105,7 +105,8 @@ fn animation_html(json: &str, resets: bool) -> String {
         "<circle cx=\"150\" cy=\"150\" r=\"130\" fill=\"none\" stroke=\"#eee\"/>",
         "<circle id=\"goal\" cx=\"150\" cy=\"20\" r=\"7\" fill=\"none\" stroke=\"#2ca02c\" stroke-width=\"2\" stroke-dasharray=\"3 2\"><title>goal: upright</title></circle>",
         "<line x1=\"150\" y1=\"150\" x2=\"150\" y2=\"20\" stroke=\"#2ca02c\" stroke-width=\"1\" stroke-dasharray=\"4 4\"/>",
-        "<path id=\"torque\" d=\"M 172 150\" fill=\"none\" stroke=\"#d62728\" stroke-width=\"4\"/>",
+        "<circle id=\"torque-scale\" cx=\"150\" cy=\"150\" r=\"24\" fill=\"none\" stroke=\"#f4c7c7\" stroke-width=\"1\"/>",
+        "<path id=\"torque\" d=\"M 174 150\" fill=\"none\" stroke=\"#d62728\" stroke-width=\"5\" stroke-linecap=\"round\"/>",
         "<line id=\"link1\" x1=\"150\" y1=\"150\" x2=\"150\" y2=\"210\" stroke=\"#333\" stroke-width=\"6\" stroke-linecap=\"round\"/>",
         "<line id=\"link2\" x1=\"150\" y1=\"210\" x2=\"150\" y2=\"280\" stroke=\"#1f77b4\" stroke-width=\"6\" stroke-linecap=\"round\"/>",
         "<circle cx=\"150\" cy=\"150\" r=\"5\" fill=\"#000\"/>",
@@ -121,7 +122,7 @@ fn animation_html(json: &str, resets: bool) -> String {
         "<label>speed <select id=\"speed\"><option value=\"0.25\">0.25×</option><option value=\"0.5\">0.5×</option>",
         "<option value=\"1\" selected>1×</option><option value=\"2\">2×</option><option value=\"4\">4×</option></select></label>\n",
         "<p id=\"readout\"></p>\n",
-        "<p class=\"note\">Red arc: torque on the actuated joint (full circle half = the torque limit). Dashed green: the goal, upright.",
+        "<p class=\"note\">Red arc on the actuated joint: the applied torque (counter-clockwise positive; half a turn = the torque limit). Dashed green: the goal, upright.",
     ));
     if resets {
         s.push_str(" A red background marks the time a reset moves the pendulum.");

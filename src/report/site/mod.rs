@@ -186,3 +186,77 @@ pub fn write_report_site(
     written.sort();
     Ok(written)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::score::score_runs;
+    use crate::score::testing::{run, runs};
+    use polars::prelude::{Column, DataFrame};
+
+    /// A nominal trace of `n` rows with a `reset` column (as simulation v3 writes), and its run table.
+    fn fixture(n: usize) -> (DataFrame, DataFrame) {
+        let mut rows = vec![run("lqr", "nominal", "nominal", 0, 0, true)];
+        for i in 0..3 {
+            rows.push(run("lqr", "delay", "delay", i, 0, i < 2));
+        }
+        let f = |name: &str, v: Vec<f64>| Column::new(name.into(), v);
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.002).collect();
+        let traces = DataFrame::new(
+            n,
+            vec![
+                Column::new("robot".into(), vec!["acrobot"; n]),
+                Column::new("controller".into(), vec!["lqr"; n]),
+                f("t", t.clone()),
+                f("q1", t.iter().map(|x| x.sin()).collect()),
+                f("q2", vec![0.0; n]),
+                f("dq1", vec![0.0; n]),
+                f("dq2", vec![0.0; n]),
+                f("u1", vec![0.0; n]),
+                f("u2", vec![1.0; n]),
+                Column::new("reset".into(), (0..n).map(|i| i32::from(i >= n / 2)).collect::<Vec<i32>>()),
+            ],
+        )
+        .unwrap();
+        (runs(rows), traces)
+    }
+
+    #[test]
+    fn writes_pages_downloads_csv_and_report_toml_and_shades_resets() {
+        let (runs, traces) = fixture(200);
+        let scores = score_runs(&runs, &Weights::v1()).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let meta = ReportMeta {
+            robots: vec![RobotMeta {
+                robot: "acrobot".into(),
+                l1: 0.2,
+                l2: 0.3,
+                torque_limit: 6.0,
+                actuated_joint: 2,
+                ..Default::default()
+            }],
+            rules: ReportMeta::unknown_scenario_rules(),
+            ..Default::default()
+        };
+        write_report_site(dir.path(), &scores, &runs, Some(&traces), &Weights::v1(), &ControllerInfos::new(), &meta)
+            .unwrap();
+        let read = ReportMeta::read(&dir.path().join(REPORT_TOML)).unwrap();
+        assert_eq!(read.scenario, "test");
+        assert_eq!(read.robots[0].leader, "lqr");
+        for f in &read.files {
+            assert!(dir.path().join(f).is_file(), "{f}");
+        }
+        assert!(read.files.contains(&"controller_acrobot_lqr.html".to_string()));
+        let page = std::fs::read_to_string(dir.path().join("controller_acrobot_lqr.html")).unwrap();
+        assert!(page.contains("\"reset\":[0,") && page.contains("a reset moves the pendulum"), "{page}");
+        assert!(page.contains("data/acrobot_lqr_trajectory.csv"));
+        let traj = std::fs::read_to_string(dir.path().join("data/acrobot_lqr_trajectory.csv")).unwrap();
+        assert_eq!(traj.lines().count(), 201);
+        let runs_csv = std::fs::read_to_string(dir.path().join("data/acrobot_lqr_runs.csv")).unwrap();
+        assert_eq!(runs_csv.lines().count(), 5, "header and the controller's 4 runs");
+        let board = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
+        assert!(board.contains("unknown: this report was scored") && board.contains("RealAI = 1 − Σ"));
+        let csv = std::fs::read_to_string(dir.path().join("leaderboard_acrobot.csv")).unwrap();
+        assert!(csv.starts_with("Controller,Short Controller Description,Model [%],"), "{csv}");
+    }
+}
