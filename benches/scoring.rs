@@ -36,6 +36,8 @@ fn table() -> polars::prelude::DataFrame {
                 success: (i as usize * 7 + rep as usize * 3 + c) % 5 < 3,
                 metrics,
                 failure_reason: None,
+                uptime: None,
+                realai_v3: None,
             };
             rows.push(row("nominal", "nominal", 0, 0));
             for p in ["Ir", "m1r1", "I1", "b1", "cf1", "m2r2", "m2", "I2", "b2", "cf2"] {

@@ -3,6 +3,7 @@
 use std::sync::Arc;
 
 use super::{variation, Criterion, CriterionKind, Scenario};
+use crate::schema::ScoreVersion;
 use crate::seed::{derive, hash_str};
 
 /// One run of the plan. Indices point into the scenario's robots and their controllers.
@@ -11,15 +12,28 @@ pub struct RunSpec {
     pub robot: usize,
     pub controller: usize,
     pub criterion: CriterionKind,
-    /// Index into `Scenario::criteria` (`None` for the nominal run).
+    /// Index into `Scenario::criteria` (`None` for the nominal run and v3's `resets` runs).
     pub criterion_index: Option<usize>,
     /// Model parameter for `model`; otherwise the criterion key.
     pub parameter: Arc<str>,
-    /// The varied value; NaN for `nominal` and `perturbation`.
+    /// The varied value; NaN for `nominal`, `perturbation` and `resets`.
     pub value: f64,
     pub value_index: usize,
+    /// Repetition index; for `resets` the reset schedule's index.
     pub repetition: usize,
     pub seed: u64,
+}
+
+impl RunSpec {
+    /// Whether the run's trace is kept: the nominal run's, and v3's first schedule's (there is no
+    /// nominal run in v3).
+    pub fn keeps_trace(&self) -> bool {
+        match self.criterion {
+            CriterionKind::Nominal => true,
+            CriterionKind::Resets => self.repetition == 0,
+            _ => false,
+        }
+    }
 }
 
 /// The run seed: SplitMix64 chained over (scenario seed, robot, criterion, parameter, value index,
@@ -40,14 +54,21 @@ pub fn run_seed(
 
 /// All runs of a scenario, in the reference's order: per robot and controller the nominal run,
 /// then model (parameters in the listed order) → measurement noise → torque noise →
-/// responsiveness → delay → perturbation, each value × repetitions.
+/// responsiveness → delay → perturbation, each value × repetitions. A v3 scenario has instead one
+/// `resets` run per reset schedule (`repetitions` of them), seeded like every other run.
 pub fn expand(s: &Scenario) -> Vec<RunSpec> {
     let mut plan = Vec::new();
     for (ri, entry) in s.robots.iter().enumerate() {
         let robot = entry.robot.name();
         // the per-robot cases, shared by every controller of the robot
         let mut cases: Vec<(CriterionKind, Option<usize>, Arc<str>, f64, usize, usize)> = Vec::new();
-        cases.push((CriterionKind::Nominal, None, CriterionKind::Nominal.key().into(), f64::NAN, 0, 0));
+        if s.version == ScoreVersion::V3 {
+            // v3: one run per reset schedule, no nominal run and no criteria
+            let key: Arc<str> = CriterionKind::Resets.key().into();
+            cases.extend((0..s.repetitions).map(|rep| (CriterionKind::Resets, None, key.clone(), f64::NAN, 0, rep)));
+        } else {
+            cases.push((CriterionKind::Nominal, None, CriterionKind::Nominal.key().into(), f64::NAN, 0, 0));
+        }
         for (ci, c) in s.criteria.iter().enumerate() {
             let kind = c.kind();
             let key: Arc<str> = kind.key().into();

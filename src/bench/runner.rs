@@ -6,8 +6,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 use rayon::prelude::*;
 
-use super::{variation, Criterion, CriterionKind, RunSpec, Scenario};
-use crate::score::{MetricsTracker, RunRow};
+use super::{variation, Criterion, RunSpec, Scenario};
+use crate::score::{realai_v3, MetricsTracker, RunRow, ScoreVersion, UptimeTracker};
 use crate::sim::{simulate, step_count, Perturbation, SimConfig, System, Trace};
 use crate::{seed, State};
 
@@ -18,7 +18,8 @@ pub struct SweepResult {
     pub rows: Vec<RunRow>,
     /// Wall time of each run (s), for `timings.parquet` only.
     pub wall_times_s: Vec<f64>,
-    /// Traces of the nominal runs: (robot index, controller index, trace).
+    /// Traces of the nominal runs (v3: of the first reset schedule): (robot index, controller
+    /// index, trace).
     pub traces: Vec<(usize, usize, Trace)>,
 }
 
@@ -54,16 +55,26 @@ pub fn run_one(s: &Scenario, spec: &RunSpec, keep_trace: bool) -> (RunRow, f64, 
             _ => {}
         }
     }
+    // resets (every run of a scenario with [resets]): the reset controller compensates the nominal gravity
+    cfg.imperfections.resets = s.resets.as_ref().map(|r| r.for_run(spec.seed, entry.model));
     let system = System::for_robot(params, entry.robot);
     let mut instance = controller.spec.build(seed::stream(spec.seed, "controller"));
     let goal = State::from(s.success.goal);
     let tracker = s.success.tracker();
     let metrics = MetricsTracker::new(params.l1, params.l2, cfg.t_final, goal);
-    let trace = keep_trace.then(|| Trace::with_capacity(step_count(cfg.t0, cfg.t_final, cfg.dt)));
-    let mut obs = ((tracker, metrics), trace);
+    let steps = step_count(cfg.t0, cfg.t_final, cfg.dt);
+    let trace = keep_trace.then(|| Trace::with_capacity(steps));
+    let uptime = cfg.imperfections.resets.is_some().then(|| UptimeTracker::new(params.l1, params.l2, steps));
+    let mut obs = (((tracker, metrics), uptime), trace);
     let outcome = simulate(&system, &cfg, instance.as_mut(), spec.seed, &mut obs);
-    let ((tracker, metrics), trace) = obs;
+    let (((tracker, metrics), uptime), trace) = obs;
     let failure_reason = outcome.divergence.map(|d| d.describe());
+    let uptime = uptime.map(|u| u.uptime());
+    // v3: success = at least one counted swing-up; otherwise the scenario's test
+    let passed = match (s.version, uptime) {
+        (ScoreVersion::V3, Some(u)) => u.swingups >= 1,
+        _ => tracker.success(),
+    };
     let row = RunRow {
         scenario: s.name.clone(),
         version: s.version.name().to_string(),
@@ -75,9 +86,11 @@ pub fn run_one(s: &Scenario, spec: &RunSpec, keep_trace: bool) -> (RunRow, f64, 
         value_index: spec.value_index as u32,
         repetition: spec.repetition as u32,
         seed: spec.seed,
-        success: failure_reason.is_none() && tracker.success(),
+        success: failure_reason.is_none() && passed,
         metrics: metrics.metrics(),
         failure_reason,
+        realai_v3: uptime.map(|u| realai_v3(u.uptime_s)),
+        uptime,
     };
     (row, start.elapsed().as_secs_f64(), trace)
 }
@@ -96,7 +109,7 @@ pub fn run_plan(s: &Scenario, plan: &[RunSpec], threads: usize) -> Result<SweepR
     let results: Vec<(RunRow, f64, Option<Trace>)> = pool.install(|| {
         plan.par_iter()
             .map(|spec| {
-                let out = run_one(s, spec, spec.criterion == CriterionKind::Nominal);
+                let out = run_one(s, spec, spec.keeps_trace());
                 bar.inc(1);
                 out
             })

@@ -3,10 +3,11 @@
 use std::path::{Path, PathBuf};
 
 use super::criterion::{NoiseMode, PulseSettings};
+use super::resets::ScenarioResets;
 use super::{variation, Criterion, CriterionKind, Grid};
 use crate::control::{load_controller, DesignContext, LoadedController};
 use crate::model::{ModelParams, Robot};
-use crate::score::{ScoreVersion, Weights};
+use crate::score::{bootstrap, Bootstrap, ScoreVersion, Weights};
 use crate::sim::success::{Check, SuccessTest};
 use crate::sim::{DelayMode, Integrator, SimConfig};
 use crate::toml_reader::{read_table, KeyError, TableReader};
@@ -34,7 +35,13 @@ pub struct Scenario {
     pub success: SuccessTest,
     pub robots: Vec<RobotEntry>,
     pub criteria: Vec<Criterion>,
-    /// Score weights: the version's, with the robustness weights of `[scores] weights` if given.
+    /// The top-level `repetitions` (default 10): of the noise criteria, and v3's number of reset
+    /// schedules per robot and controller.
+    pub repetitions: usize,
+    /// `[resets]`: applied to every run (required in v3).
+    pub resets: Option<ScenarioResets>,
+    /// Score weights: the version's, with the robustness weights of `[scores] weights` if given,
+    /// and the bootstrap of `[statistics]` seeded with the scenario seed.
     pub weights: Weights,
 }
 
@@ -74,10 +81,52 @@ impl Scenario {
             None => Vec::new(),
             Some(c) => read_criteria(c, repetitions)?,
         };
+        let resets = match r.opt_table("resets")? {
+            None => None,
+            Some(t) => Some(ScenarioResets::read(t, dir, sim.t_final)?),
+        };
+        let v3 = version == ScoreVersion::V3;
+        if v3 {
+            if !criteria.is_empty() {
+                return Err(r
+                    .error(
+                        "criteria",
+                        "a v3 scenario has no robustness criteria (it scores uptime over reset schedules)",
+                    )
+                    .into());
+            }
+            match &resets {
+                None => return Err(r.error("resets", "missing (a v3 scenario needs a [resets] table)").into()),
+                Some(ScenarioResets { fixed: Some((source, _)), .. }) if repetitions > 1 => {
+                    return Err(r
+                        .error(
+                            "resets.source",
+                            format!(
+                                "`{source}` gives the same schedule for every repetition; set repetitions = 1 \
+                                 (or leave `source` out for a seeded draw per repetition)"
+                            ),
+                        )
+                        .into())
+                }
+                Some(_) => {}
+            }
+        }
         let mut weights = Weights::for_version(version);
         if let Some(mut s) = r.opt_table("scores")? {
             if let Some(w) = s.opt_table("weights")? {
+                if v3 {
+                    return Err(s.error("weights", "v3 has no robustness criteria to weight").into());
+                }
                 weights = read_weights(w, weights)?;
+            }
+            s.finish()?;
+        }
+        weights.bootstrap = Bootstrap { resamples: bootstrap::DEFAULT_RESAMPLES, seed };
+        if let Some(mut s) = r.opt_table("statistics")? {
+            match s.opt_u64("resamples")? {
+                None => {}
+                Some(0) => return Err(s.error("resamples", "expected an integer >= 1").into()),
+                Some(n) => weights.bootstrap.resamples = n as usize,
             }
             s.finish()?;
         }
@@ -98,7 +147,19 @@ impl Scenario {
             }
         }
         let name = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-        Ok(Scenario { name, path: path.to_path_buf(), version, seed, sim, success, robots, criteria, weights })
+        Ok(Scenario {
+            name,
+            path: path.to_path_buf(),
+            version,
+            seed,
+            sim,
+            success,
+            robots,
+            criteria,
+            repetitions,
+            resets,
+            weights,
+        })
     }
 }
 
@@ -130,10 +191,20 @@ fn read_simulation(r: &mut TableReader<'_>) -> Result<SimConfig, KeyError> {
 
 fn read_success(r: &mut TableReader<'_>, version: ScoreVersion) -> Result<SuccessTest, KeyError> {
     let mut test = match version {
-        ScoreVersion::V1 => SuccessTest::v1(),
+        // v3's success is a counted swing-up (the runner's); the test only supplies the goal
+        ScoreVersion::V1 | ScoreVersion::V3 => SuccessTest::v1(),
         ScoreVersion::V2 => SuccessTest::v2(),
     };
     if let Some(mut s) = r.opt_table("success")? {
+        if version == ScoreVersion::V3 {
+            for key in ["check", "eps"] {
+                if s.has(key) {
+                    return Err(
+                        s.error(key, "not used in v3 (success = at least one counted swing-up); only `goal` is")
+                    );
+                }
+            }
+        }
         match s.opt_str("check")? {
             None => {}
             Some("any_state") => test.check = Check::AnyState,
@@ -168,7 +239,7 @@ fn read_criteria(mut c: TableReader<'_>, default_reps: usize) -> Result<Vec<Crit
     let mut out = Vec::new();
     let keys: Vec<String> = c.table().keys().cloned().collect();
     for key in &keys {
-        if CriterionKind::from_key(key).is_none_or(|k| k == CriterionKind::Nominal) {
+        if CriterionKind::robustness(key).is_none() {
             let expected = crate::schema::one_of(&CriterionKind::robustness_keys());
             return Err(c.error(key, format!("unknown criterion; expected {expected}")));
         }
@@ -238,7 +309,7 @@ fn read_criteria(mut c: TableReader<'_>, default_reps: usize) -> Result<Vec<Crit
                 }
                 Criterion::Perturbation { repetitions: read_reps(&mut t, 50)?, pulses }
             }
-            CriterionKind::Nominal => unreachable!("not in ROBUSTNESS"),
+            CriterionKind::Nominal | CriterionKind::Resets => unreachable!("not in ROBUSTNESS"),
         };
         t.finish()?;
         out.push(criterion);

@@ -1,5 +1,6 @@
-//! `timeseries_<robot>_<controller>.svg` for every nominal run, from `traces.parquet` and the run
-//! table (for the swing-up time), so `dpbench score` can redraw them without simulating.
+//! `timeseries_<robot>_<controller>.svg` for every nominal run (v3: the first reset schedule's run,
+//! its resets shaded), from `traces.parquet` and the run table (for the swing-up time), so
+//! `dpbench score` can redraw them without simulating.
 
 use std::path::{Path, PathBuf};
 
@@ -7,7 +8,7 @@ use polars::prelude::*;
 
 use super::leaderboard::timeseries_file;
 use super::{plot_timeseries, ReportError, TimeseriesOptions};
-use crate::schema::{run, PerformanceMetric, TRACE_COLUMNS};
+use crate::schema::{run, PerformanceMetric, TRACE_COLUMNS, TRACE_RESET};
 use crate::score::nominal_runs;
 
 type Result<T> = std::result::Result<T, ReportError>;
@@ -20,6 +21,11 @@ pub fn traces_from_dataframe(df: &DataFrame) -> Result<Vec<(String, String, Trac
     let controllers = df.column(run::CONTROLLER)?.str()?.clone();
     let cols: Vec<Float64Chunked> =
         TRACE_COLUMNS.iter().map(|c| Ok(df.column(c)?.f64()?.clone())).collect::<Result<_>>()?;
+    // runs with resets only: their reset flags
+    let reset = match df.column(TRACE_RESET) {
+        Ok(c) => Some(c.f64()?.clone()),
+        Err(_) => None,
+    };
     let v = |c: usize, i: usize| cols[c].get(i).unwrap_or(f64::NAN);
     let mut out: Vec<(String, String, Trace)> = Vec::new();
     for i in 0..df.height() {
@@ -35,6 +41,9 @@ pub fn traces_from_dataframe(df: &DataFrame) -> Result<Vec<(String, String, Trac
             trace.x_meas.push(State::new(v(1, i), v(2, i), v(3, i), v(4, i)));
             trace.u_cmd.push(Torque::new(v(9, i), v(10, i)));
             trace.u.push(Torque::new(v(11, i), v(12, i)));
+            if let Some(r) = &reset {
+                trace.reset.push(r.get(i).is_some_and(|f| f == 1.0));
+            }
         }
     }
     Ok(out)
@@ -50,10 +59,9 @@ pub fn write_timeseries_plots(dir: &Path, runs: &DataFrame, traces: &DataFrame) 
             .iter()
             .find(|n| n.robot == robot && n.controller == controller && n.performance.swingup_success)
             .map(|n| (n.performance.get(PerformanceMetric::SwingupTime), "swing-up".to_string()));
+        let run = if trace.reset.is_empty() { "nominal run" } else { "reset schedule 0" };
         let opts =
-            TimeseriesOptions {
-                title: format!("{robot} — {controller}, nominal run"), swingup, ..Default::default()
-            };
+            TimeseriesOptions { title: format!("{robot} — {controller}, {run}"), swingup, ..Default::default() };
         let path = dir.join(timeseries_file(&robot, &controller));
         plot_timeseries(&trace, &opts, &path)?;
         written.push(path);

@@ -1,6 +1,7 @@
 //! The standard time-series plot of one run (like the reference's `plot_timeseries`): joint
 //! positions, velocities and torques against time in three stacked panels, the goal drawn as
-//! dashed lines and the swing-up time as a dashed vertical line. SVG only (plotters' SVG backend
+//! dashed lines and the swing-up time as a dashed vertical line; the reset intervals of a run with
+//! resets (v3) shaded. SVG only (plotters' SVG backend
 //! writes text as `<text>` elements, so no font files are needed).
 
 use std::path::Path;
@@ -93,6 +94,28 @@ const C1: RGBColor = RGBColor(31, 119, 180);
 const C2: RGBColor = RGBColor(214, 39, 40);
 const GOAL: RGBColor = RGBColor(90, 90, 90);
 const SWINGUP: RGBColor = RGBColor(44, 160, 44);
+const RESET: RGBColor = RGBColor(255, 190, 120);
+
+/// The reset intervals of a trace with resets: per run of consecutive rows whose torque came from
+/// the reset controller, `(t of its first row, t of the row after its last)`.
+pub fn reset_intervals(trace: &Trace) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let mut start: Option<f64> = None;
+    for (k, &r) in trace.reset.iter().enumerate() {
+        match (r, start) {
+            (true, None) => start = Some(trace.t[k]),
+            (false, Some(s)) => {
+                out.push((s, trace.t[k]));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = start {
+        out.push((s, trace.t[trace.reset.len().min(trace.t.len() - 1)]));
+    }
+    out
+}
 
 /// One panel: two series (joint 1, joint 2) with dashed reference levels and the swing-up line.
 #[allow(clippy::too_many_arguments)]
@@ -106,6 +129,7 @@ fn panel<DB: DrawingBackend>(
     levels: &[(f64, &str)],
     swingup: Option<&(f64, String)>,
     x_label: Option<&str>,
+    shaded: &[(f64, f64)],
 ) -> Result<(), ReportError>
 where
     DB::ErrorType: 'static,
@@ -133,6 +157,12 @@ where
         mesh.x_desc(x);
     }
     mesh.draw().map_err(plot)?;
+    if !shaded.is_empty() {
+        chart
+            .draw_series(shaded.iter().map(|(a, b)| Rectangle::new([(*a, lo), (*b, hi)], RESET.mix(0.45).filled())))
+            .map_err(plot)?;
+        legend.push(("reset".to_string(), RESET, false));
+    }
     for (i, (&y, label)) in ys.iter().zip(labels).enumerate() {
         let color = if i == 0 { C1 } else { C2 };
         chart.draw_series(LineSeries::new(decimate(t, y), color.stroke_width(2))).map_err(plot)?;
@@ -210,7 +240,7 @@ const LEGEND_WIDTH: u32 = 170;
 const LEGEND_CHARS: usize = 18;
 
 /// Draw the time series of `trace` (true states and applied torques) into an SVG at `path`
-/// (written atomically).
+/// (written atomically). A trace with resets gets its reset intervals shaded.
 pub fn plot_timeseries(trace: &Trace, opts: &TimeseriesOptions, path: &Path) -> Result<(), ReportError> {
     if trace.t.len() < 2 {
         return Err(ReportError::Plot("plot: the trace has fewer than 2 rows".into()));
@@ -233,10 +263,12 @@ pub fn plot_timeseries(trace: &Trace, opts: &TimeseriesOptions, path: &Path) -> 
         let u2: Vec<f64> = trace.u.iter().map(|u| u[1]).collect();
         let g = &opts.goal;
         let swingup = opts.swingup.as_ref();
+        let shaded = reset_intervals(trace);
         let pos_levels = [(g[0], "goal"), (g[1], "")];
-        panel(&panels[0], t, t_range, [&q1, &q2], ["q1", "q2"], "position [rad]", &pos_levels, swingup, None)?;
+        let (pos, vel) = ("position [rad]", "velocity [rad/s]");
+        panel(&panels[0], t, t_range, [&q1, &q2], ["q1", "q2"], pos, &pos_levels, swingup, None, &shaded)?;
         let vel_levels = [(g[2], "goal"), (g[3], "")];
-        panel(&panels[1], t, t_range, [&v1, &v2], ["dq1", "dq2"], "velocity [rad/s]", &vel_levels, swingup, None)?;
+        panel(&panels[1], t, t_range, [&v1, &v2], ["dq1", "dq2"], vel, &vel_levels, swingup, None, &shaded)?;
         let limits: Vec<(f64, &str)> = match opts.torque_limit {
             Some(l) => {
                 let a = l.amax();
@@ -254,6 +286,7 @@ pub fn plot_timeseries(trace: &Trace, opts: &TimeseriesOptions, path: &Path) -> 
             &limits,
             swingup,
             Some("time [s]"),
+            &shaded,
         )?;
         root.present().map_err(plot)?;
     }
@@ -263,6 +296,16 @@ pub fn plot_timeseries(trace: &Trace, opts: &TimeseriesOptions, path: &Path) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reset_intervals_come_from_the_reset_flags() {
+        let mut tr = Trace::default();
+        tr.t = (0..7).map(|k| k as f64 * 0.5).collect();
+        tr.reset = vec![false, true, true, false, false, true];
+        assert_eq!(reset_intervals(&tr), vec![(0.5, 1.5), (2.5, 3.0)]);
+        tr.reset.clear();
+        assert!(reset_intervals(&tr).is_empty());
+    }
 
     #[test]
     fn legend_labels_wrap_at_spaces() {

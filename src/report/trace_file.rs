@@ -1,5 +1,5 @@
 //! Writing a trace (one run's time series) as CSV or Parquet with the columns
-//! [`TRACE_COLUMNS`] (`docs/formats.md`).
+//! [`TRACE_COLUMNS`], plus [`TRACE_RESET`] for runs with resets (`docs/formats.md`).
 
 use std::io::Write;
 use std::path::Path;
@@ -7,10 +7,20 @@ use std::path::Path;
 use polars::prelude::*;
 
 use super::{write_atomic_with, ReportError};
-use crate::schema::{TRACE_COLUMNS, TRACE_COLUMN_COUNT};
+use crate::schema::{TRACE_COLUMNS, TRACE_COLUMN_COUNT, TRACE_RESET};
 use crate::sim::Trace;
 
-/// The columns of a trace as vectors, in [`TRACE_COLUMNS`] order (final row padded with NaN).
+/// The column names of a trace: [`TRACE_COLUMNS`], then [`TRACE_RESET`] for a run with resets.
+fn names(trace: &Trace) -> Vec<&'static str> {
+    let mut names = TRACE_COLUMNS.to_vec();
+    if !trace.reset.is_empty() {
+        names.push(TRACE_RESET);
+    }
+    names
+}
+
+/// The columns of a trace as vectors, in [`names`] order (final row padded with NaN; the reset
+/// flags as 0/1).
 fn columns(trace: &Trace) -> Vec<Vec<f64>> {
     let n = trace.t.len();
     let mut cols: Vec<Vec<f64>> = (0..TRACE_COLUMN_COUNT).map(|_| Vec::with_capacity(n)).collect();
@@ -26,6 +36,9 @@ fn columns(trace: &Trace) -> Vec<Vec<f64>> {
             cols[11 + i].push(trace.u.get(row).map_or(f64::NAN, |u| u[i]));
         }
     }
+    if !trace.reset.is_empty() {
+        cols.push((0..n).map(|row| trace.reset.get(row).map_or(f64::NAN, |r| if *r { 1.0 } else { 0.0 })).collect());
+    }
     cols
 }
 
@@ -38,12 +51,13 @@ fn fmt(v: f64) -> String {
     }
 }
 
-/// Write a trace as CSV with the header [`TRACE_COLUMNS`] (values round-trip exactly).
+/// Write a trace as CSV with the header [`TRACE_COLUMNS`] (and [`TRACE_RESET`] for a run with
+/// resets; values round-trip exactly).
 pub fn write_trace_csv(trace: &Trace, path: &Path) -> Result<(), ReportError> {
     let cols = columns(trace);
     let written = write_atomic_with(path, |f| {
         let mut w = std::io::BufWriter::new(f);
-        writeln!(w, "{}", TRACE_COLUMNS.join(","))?;
+        writeln!(w, "{}", names(trace).join(","))?;
         for row in 0..trace.t.len() {
             let line: Vec<String> = cols.iter().map(|c| fmt(c[row])).collect();
             writeln!(w, "{}", line.join(","))?;
@@ -54,12 +68,13 @@ pub fn write_trace_csv(trace: &Trace, path: &Path) -> Result<(), ReportError> {
     written.map_err(|e| ReportError::Write(e.into()))
 }
 
-/// A trace as a polars data frame with the columns [`TRACE_COLUMNS`] (all `f64`).
+/// A trace as a polars data frame with the columns [`TRACE_COLUMNS`] (and [`TRACE_RESET`] for a
+/// run with resets; all `f64`).
 pub fn trace_dataframe(trace: &Trace) -> PolarsResult<DataFrame> {
     let cols = columns(trace);
     DataFrame::new(
         trace.t.len(),
-        TRACE_COLUMNS.iter().zip(cols).map(|(name, c)| Column::new((*name).into(), c)).collect(),
+        names(trace).iter().zip(cols).map(|(name, c)| Column::new((*name).into(), c)).collect(),
     )
 }
 

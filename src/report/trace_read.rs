@@ -1,14 +1,16 @@
-//! Reading a trace CSV back (columns [`TRACE_COLUMNS`], `docs/formats.md`).
+//! Reading a trace CSV back (columns [`TRACE_COLUMNS`], and the optional [`TRACE_RESET`] of runs
+//! with resets; `docs/formats.md`).
 
 use std::path::Path;
 
 use super::ReportError;
-use crate::schema::{TRACE_COLUMNS, TRACE_COLUMN_COUNT};
+use crate::schema::{TRACE_COLUMNS, TRACE_COLUMN_COUNT, TRACE_RESET};
 use crate::sim::Trace;
 use crate::{State, Torque};
 
 /// Read a trace CSV written by [`write_trace_csv`](super::write_trace_csv) (columns
-/// [`TRACE_COLUMNS`], found by name; the last row holds only `t` and the true state).
+/// [`TRACE_COLUMNS`], found by name, and [`TRACE_RESET`] if present; the last row holds only `t`
+/// and the true state).
 pub fn read_trace_csv(path: &Path) -> Result<Trace, ReportError> {
     read(path).map_err(ReportError::TraceRead)
 }
@@ -22,6 +24,7 @@ fn read(path: &Path) -> Result<Trace, String> {
             format!("{file}: no `{name}` column (expected a dpbench trace: {})", TRACE_COLUMNS.join(","))
         })?;
     }
+    let reset_col = header.iter().position(|h| h == TRACE_RESET);
     let mut trace = Trace::default();
     let mut ended = false;
     for (i, record) in reader.records().enumerate() {
@@ -49,6 +52,16 @@ fn read(path: &Path) -> Result<Trace, String> {
             trace.x_meas.push(State::new(v[1], v[2], v[3], v[4]));
             trace.u_cmd.push(Torque::new(v[9], v[10]));
             trace.u.push(Torque::new(v[11], v[12]));
+            if let Some(c) = reset_col {
+                let s = record.get(c).unwrap_or("").trim();
+                trace.reset.push(match s {
+                    "1" | "1.0" => true,
+                    "0" | "0.0" => false,
+                    _ => {
+                        return Err(format!("{file}: row {row}, column `{TRACE_RESET}`: expected 0 or 1, found `{s}`"))
+                    }
+                });
+            }
         }
     }
     if trace.t.len() < 2 {
@@ -77,6 +90,16 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("t.csv");
         crate::report::write_trace_csv(&tr, &p).unwrap();
+        assert_eq!(read_trace_csv(&p).unwrap(), tr);
+        // with resets: the reset column after the others, NaN on the final row
+        tr.reset = vec![false, true, true];
+        crate::report::write_trace_csv(&tr, &p).unwrap();
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert!(
+            text.starts_with("t,q1_meas,q2_meas,dq1_meas,dq2_meas,q1,q2,dq1,dq2,u1_cmd,u2_cmd,u1,u2,reset\n"),
+            "{text}"
+        );
+        assert!(text.trim_end().ends_with(",nan,nan,nan,nan,nan"), "{text}");
         assert_eq!(read_trace_csv(&p).unwrap(), tr);
         std::fs::write(&p, "t,q1\n0,0\n").unwrap();
         assert!(read_trace_csv(&p).unwrap_err().to_string().contains("no `q1_meas` column"));

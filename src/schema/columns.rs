@@ -47,6 +47,10 @@ pub mod run {
     pub const SWINGUP_SUCCESS: &str = "swingup_success";
     pub const COST: &str = "cost";
     pub const FAILURE_REASON: &str = "failure_reason";
+    /// Runs with resets (v3): time up (s), counted swing-ups, RealAI v3 of the run.
+    pub const UPTIME_S: &str = "uptime_s";
+    pub const SWINGUPS: &str = "swingups";
+    pub const REALAI_V3: &str = "realai_v3";
 }
 
 /// Column names of `scores.parquet` besides the key columns.
@@ -103,11 +107,18 @@ const RUN_HEAD: [ColumnDef; 12] = {
     ]
 };
 
-/// The run columns after the metrics.
-const RUN_TAIL: [ColumnDef; 2] = [opt(run::COST, ColumnType::F64), opt(run::FAILURE_REASON, ColumnType::Str)];
+/// The run columns after the metrics (the v3 columns are null on runs without resets and absent
+/// in files written before they existed).
+const RUN_TAIL: [ColumnDef; 5] = [
+    opt(run::COST, ColumnType::F64),
+    opt(run::FAILURE_REASON, ColumnType::Str),
+    opt(run::UPTIME_S, ColumnType::F64),
+    opt(run::SWINGUPS, ColumnType::U32),
+    opt(run::REALAI_V3, ColumnType::F64),
+];
 
 /// The columns of `scores.parquet`, in file order. `ci_low` and `ci_high` (interval bounds of
-/// `value`) are null for now and may be absent in older files.
+/// `value`; the v3 scores have them, the others are null) may be absent in older files.
 pub const SCORE_COLUMNS: [ColumnDef; 8] = {
     use ColumnType::*;
     [
@@ -129,6 +140,10 @@ pub const TRACE_COLUMN_COUNT: usize = 13;
 /// applied torques. The last row holds `t` and the true state; its other columns are NaN.
 pub const TRACE_COLUMNS: [&str; TRACE_COLUMN_COUNT] =
     ["t", "q1_meas", "q2_meas", "dq1_meas", "dq2_meas", "q1", "q2", "dq1", "dq2", "u1_cmd", "u2_cmd", "u1", "u2"];
+
+/// The extra trace column of runs with resets, after [`TRACE_COLUMNS`] (f64): 1 on rows whose
+/// torque came from the reset controller, else 0; NaN on the final row. Optional for readers.
+pub const TRACE_RESET: &str = "reset";
 
 #[cfg(test)]
 mod tests {

@@ -1,7 +1,8 @@
 //! The criteria: key (as in scenario files and the `criterion` column), leaderboard labels,
 //! plot colour and pooling rule of each, in the benchmark's canonical order.
 
-/// Criterion keys: the reference's score keys, plus `nominal` for the ideal run.
+/// Criterion keys: the reference's score keys, plus `nominal` for the ideal run and `resets` for
+/// the runs of a v3 scenario (one per reset schedule).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum CriterionKind {
     Nominal,
@@ -11,12 +12,14 @@ pub enum CriterionKind {
     UResponsiveness,
     Delay,
     Perturbation,
+    Resets,
 }
 
 /// How the runs of a criterion become its robustness score (`docs/scores.md`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Pooling {
-    /// No robustness score (the nominal run supplies the performance metrics).
+    /// No robustness score (the nominal run supplies the performance metrics; the `resets` runs
+    /// the v3 uptime scores).
     None,
     /// All runs pooled: successes / runs.
     Pooled,
@@ -48,7 +51,7 @@ pub struct CriterionDef {
 }
 
 /// Indexed by `CriterionKind as usize`.
-const DEFS: [CriterionDef; 7] = [
+const DEFS: [CriterionDef; 8] = [
     CriterionDef {
         kind: CriterionKind::Nominal,
         key: "nominal",
@@ -126,6 +129,17 @@ const DEFS: [CriterionDef; 7] = [
         pooling: Pooling::Pooled,
         plotted: false,
     },
+    CriterionDef {
+        kind: CriterionKind::Resets,
+        key: "resets",
+        label: "Resets",
+        short: "resets",
+        title: "Random resets (v3)",
+        axis: "reset schedule",
+        color: [23, 190, 207],
+        pooling: Pooling::None,
+        plotted: false,
+    },
 ];
 
 impl CriterionKind {
@@ -149,14 +163,15 @@ impl CriterionKind {
         self.def().key
     }
 
-    /// The criterion of a key (`nominal` included).
+    /// The criterion of a key (`nominal` and `resets` included).
     pub fn from_key(key: &str) -> Option<Self> {
         DEFS.iter().find(|d| d.key == key).map(|d| d.kind)
     }
 
-    /// The robustness criterion of a key (not `nominal`).
+    /// The robustness criterion of a key (one of [`CriterionKind::ROBUSTNESS`]: not `nominal`,
+    /// not `resets`).
     pub fn robustness(key: &str) -> Option<Self> {
-        Self::from_key(key).filter(|k| *k != CriterionKind::Nominal)
+        Self::from_key(key).filter(|k| Self::ROBUSTNESS.contains(k))
     }
 
     /// The keys of [`CriterionKind::ROBUSTNESS`].
@@ -182,6 +197,8 @@ mod tests {
             assert_eq!(CriterionKind::from_key(d.key), Some(d.kind));
         }
         assert_eq!(CriterionKind::robustness("nominal"), None);
+        assert_eq!(CriterionKind::robustness("resets"), None);
+        assert_eq!(CriterionKind::from_key("resets"), Some(CriterionKind::Resets));
         assert_eq!(CriterionKind::robustness_keys()[4], "delay");
     }
 }

@@ -12,11 +12,12 @@ mod versions;
 
 pub use columns::{
     run, score, ColumnDef, ColumnType, KEY_COLUMNS, RUN_COLUMNS, SCORE_COLUMNS, TRACE_COLUMNS, TRACE_COLUMN_COUNT,
+    TRACE_RESET,
 };
 pub use criteria::{CriterionDef, CriterionKind, Pooling};
 pub use metrics::{MetricDef, PerformanceMetric};
-pub use scores::{ScoreDef, COMBINED, CRITERION_SCORE, REALAI, ROBUSTNESS, SCORE_KEYS};
-pub use versions::{ScoreVersion, UnknownVersion, VersionDef};
+pub use scores::{ScoreDef, COMBINED, CRITERION_SCORE, REALAI, ROBUSTNESS, SCORE_KEYS, SWINGUPS, UPTIME_S};
+pub use versions::{ScoreVersion, UnknownVersion, UptimeWeight, VersionDef};
 
 /// `a, b or c` (the items joined for an "expected …" message).
 pub fn one_of(items: &[&str]) -> String {

@@ -1,6 +1,6 @@
 //! Score keys of `scores.parquet`: the per-criterion robustness scores (one per robustness
-//! criterion, keyed like it) and the three aggregate scores, with their leaderboard labels and
-//! rounding.
+//! criterion, keyed like it), the three aggregate scores and v3's uptime and swing-ups, with their
+//! leaderboard labels and rounding.
 
 use super::CriterionKind;
 
@@ -58,9 +58,32 @@ pub const COMBINED: ScoreDef = ScoreDef {
     color: [64, 64, 64],
 };
 
-const AGGREGATES: [ScoreDef; 3] = [ROBUSTNESS, REALAI, COMBINED];
+/// v3: mean uptime over the reset schedules (s; not in [0, 1]).
+pub const UPTIME_S: ScoreDef = ScoreDef {
+    key: "uptime_s",
+    label: "Uptime",
+    short: "uptime",
+    unit: "s",
+    scale: 1.0,
+    decimals: 3,
+    color: [31, 119, 180],
+};
 
-/// Score keys in their canonical row order: the robustness criteria, then the aggregates.
+/// v3: mean number of counted swing-ups over the reset schedules (not in [0, 1]).
+pub const SWINGUPS: ScoreDef = ScoreDef {
+    key: "swingups",
+    label: "#swingups",
+    short: "swing-ups",
+    unit: "",
+    scale: 1.0,
+    decimals: 2,
+    color: [44, 160, 44],
+};
+
+const AGGREGATES: [ScoreDef; 5] = [ROBUSTNESS, REALAI, COMBINED, UPTIME_S, SWINGUPS];
+
+/// Score keys in their canonical row order: the robustness criteria, then the aggregates (v1/v2),
+/// then v3's uptime and swing-ups.
 pub const SCORE_KEYS: [&str; CriterionKind::ROBUSTNESS.len() + AGGREGATES.len()] = {
     let criteria = CriterionKind::robustness_keys();
     let mut keys = [""; CriterionKind::ROBUSTNESS.len() + AGGREGATES.len()];
@@ -113,11 +136,15 @@ mod tests {
                 "perturbation",
                 "robustness",
                 "realai",
-                "combined"
+                "combined",
+                "uptime_s",
+                "swingups"
             ]
         );
         assert_eq!(ScoreDef::of("u_responsiveness").unwrap().header(), "Torque Step Response [%]");
         assert_eq!(ScoreDef::of("realai").unwrap().header(), "RealAI Score");
         assert_eq!(ScoreDef::of("nominal"), None);
+        assert_eq!(ScoreDef::of("uptime_s").unwrap().header(), "Uptime [s]");
+        assert_eq!(ScoreDef::of("swingups").unwrap().header(), "#swingups");
     }
 }

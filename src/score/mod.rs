@@ -1,7 +1,8 @@
-//! Scores: performance metrics of a run, RealAI scores, robustness scores, combined score
-//! (`docs/scores.md`), and the scores table computed from the run table. Keys, labels and weights
+//! Scores: performance metrics of a run, RealAI scores, robustness scores, combined score, v3 uptime
+//! (`docs/scores.md`), bootstrap intervals, and the scores table computed from the run table. Keys, labels and weights
 //! come from [`crate::schema`].
 
+pub mod bootstrap;
 mod error;
 mod metrics;
 mod realai;
@@ -15,9 +16,10 @@ mod uptime;
 mod weights;
 
 pub use crate::schema::{PerformanceMetric, ScoreVersion};
+pub use bootstrap::Bootstrap;
 pub use error::{ScoreError, WeightError};
 pub use metrics::{Metrics, MetricsTracker};
-pub use realai::{Performance, RealAiWeights};
+pub use realai::{realai_v3, Performance, RealAiWeights};
 pub use robustness::{combined_score, criterion_robustness, overall_robustness, CRITERIA, NOMINAL};
 pub use run_row::{runs_dataframe, RunRow};
 pub use runs_table::{check_runs, nominal_runs, NominalRun};

@@ -6,6 +6,8 @@
 //! * v2: `S = success · (1 − (1/K) Σ_i tanh(π w_i c_i / n_i))`, `K` = number of non-zero weights,
 //!   so `S ∈ [0, 1]`.
 //!
+//! * v3: `S = 1.0 · uptime / 60` ([`realai_v3`]), from the uptime of a run with resets.
+//!
 //! A failed swing-up scores exactly 0 (the reference gives NaN for `0 · ∞` in v1; its published
 //! numbers equal 0). A run whose weighted metrics are not all finite (a diverged run) is a failure.
 
@@ -87,8 +89,17 @@ impl RealAiWeights {
                 let k = weighted.len().max(1) as f64;
                 1.0 - weighted.iter().map(|m| (std::f64::consts::PI * term(m)).tanh()).sum::<f64>() / k
             }
+            // v3 scores the uptime ([`realai_v3`]), not the metrics
+            ScoreVersion::V3 => 0.0,
         }
     }
+}
+
+/// RealAI v3 of a run: `weight · uptime / norm` with the v3 entry of [`crate::schema::VersionDef`]
+/// (1.0 and 60 s: uptime / 60).
+pub fn realai_v3(uptime_s: f64) -> f64 {
+    let w = ScoreVersion::V3.def().uptime.expect("v3 has an uptime weight");
+    w.weight * uptime_s / w.norm
 }
 
 #[cfg(test)]

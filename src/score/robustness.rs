@@ -50,7 +50,7 @@ pub fn criterion_robustness(runs: &DataFrame) -> Result<DataFrame, ScoreError> {
     let out = runs
         .clone()
         .lazy()
-        .filter(col(run::CRITERION).neq(lit(NOMINAL)))
+        .filter(col(run::CRITERION).neq(lit(NOMINAL)).and(col(run::CRITERION).neq(lit(CriterionKind::Resets.key()))))
         .group_by(level_keys)
         .agg([
             col(run::SUCCESS).cast(DataType::Float64).sum().alias("n_success"),

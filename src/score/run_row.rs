@@ -3,7 +3,7 @@
 
 use polars::prelude::*;
 
-use super::{Metrics, Performance};
+use super::{Metrics, Performance, Uptime};
 use crate::schema::{run, PerformanceMetric};
 
 /// One run's result: a row of `runs.parquet`.
@@ -24,6 +24,10 @@ pub struct RunRow {
     pub success: bool,
     pub metrics: Metrics,
     pub failure_reason: Option<String>,
+    /// Runs with resets: uptime and counted swing-ups (`None` otherwise: null columns).
+    pub uptime: Option<Uptime>,
+    /// Runs with resets: the run's RealAI v3, `weight · uptime / norm` (`docs/scores.md`).
+    pub realai_v3: Option<f64>,
 }
 
 /// The run table of `docs/formats.md` from rows, in the given row order.
@@ -56,6 +60,9 @@ pub fn runs_dataframe(rows: &[RunRow]) -> PolarsResult<DataFrame> {
             run::FAILURE_REASON.into(),
             rows.iter().map(|r| r.failure_reason.as_deref()).collect::<Vec<Option<&str>>>(),
         ),
+        Column::new(run::UPTIME_S.into(), rows.iter().map(|r| r.uptime.map(|u| u.uptime_s)).collect::<Vec<_>>()),
+        Column::new(run::SWINGUPS.into(), rows.iter().map(|r| r.uptime.map(|u| u.swingups)).collect::<Vec<_>>()),
+        Column::new(run::REALAI_V3.into(), rows.iter().map(|r| r.realai_v3).collect::<Vec<_>>()),
     ]);
     DataFrame::new(rows.len(), columns)
 }
@@ -92,14 +99,24 @@ mod tests {
             success: true,
             metrics,
             failure_reason: None,
+            uptime: None,
+            realai_v3: None,
         };
-        let df = runs_dataframe(&[row.clone(), RunRow { failure_reason: Some("blow-up".into()), ..row }]).unwrap();
+        let v3 = RunRow {
+            uptime: Some(Uptime { uptime_s: 12.5, swingups: 3 }),
+            realai_v3: Some(12.5 / 60.0),
+            ..row.clone()
+        };
+        let df = runs_dataframe(&[row.clone(), RunRow { failure_reason: Some("blow-up".into()), ..row }, v3]).unwrap();
         let names: Vec<&str> = df.get_column_names().iter().map(|c| c.as_str()).collect();
         assert_eq!(names, crate::schema::RUN_COLUMNS.iter().map(|c| c.name).collect::<Vec<_>>());
-        assert_eq!(df.height(), 2);
+        assert_eq!(df.height(), 3);
         check_runs(&df).unwrap();
+        assert_eq!(df.column("uptime_s").unwrap().null_count(), 2);
+        assert_eq!(df.column("swingups").unwrap().u32().unwrap().get(2), Some(3));
+        assert_eq!(df.column("realai_v3").unwrap().f64().unwrap().get(2), Some(12.5 / 60.0));
         assert_eq!(df.column("seed").unwrap().u64().unwrap().get(0), Some(u64::MAX));
-        assert_eq!(df.column("failure_reason").unwrap().null_count(), 1);
+        assert_eq!(df.column("failure_reason").unwrap().null_count(), 2);
         assert_eq!(df.column("torque_cost_n2m2s").unwrap().f64().unwrap().get(1), Some(30.0));
     }
 

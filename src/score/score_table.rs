@@ -3,24 +3,30 @@
 //!
 //! Long format, one row per (scenario, robot, controller, score): the per-criterion robustness
 //! scores of the criteria that ran, `robustness` (overall, when a weighted criterion ran), `realai`
-//! (from the `nominal` run), `combined` (when both exist). See [`super::robustness`] and
-//! [`super::realai`] for the formulas.
+//! (from the `nominal` run), `combined` (when both exist). v3 instead: `uptime_s`, `swingups` and
+//! `realai` as means over the reset schedules with bootstrap intervals (`ci_low`, `ci_high`). See
+//! [`super::robustness`], [`super::realai`] and [`super::bootstrap`] for the formulas.
 
 use std::collections::BTreeMap;
 
 use polars::prelude::*;
 
+use super::bootstrap::mean_of;
 use super::robustness::{combined_score, criterion_robustness, overall_robustness, CRITERIA};
 use super::runs_table::{check_runs, floats, nominal_runs, require_columns, strings};
 use super::{ScoreError, Weights};
-use crate::schema::{run, score, COMBINED, REALAI, ROBUSTNESS, SCORE_COLUMNS, SCORE_KEYS};
+use crate::schema::{
+    run, score, ColumnDef, ColumnType, CriterionKind, COMBINED, REALAI, ROBUSTNESS, SCORE_COLUMNS, SCORE_KEYS,
+    SWINGUPS, UPTIME_S,
+};
 
 type Result<T> = std::result::Result<T, ScoreError>;
 
 type Key = (String, String, String); // scenario, robot, controller
 
 /// Score a run table with the given weights. Every `version` in the runs must be the weights'
-/// version. Rows are sorted by scenario, robot, controller, then [`SCORE_KEYS`] order.
+/// version. Rows are sorted by scenario, robot, controller, then [`SCORE_KEYS`] order (v3: the
+/// version's score keys, uptime_s, swingups, realai).
 pub fn score_runs(runs: &DataFrame, weights: &Weights) -> Result<DataFrame> {
     check_runs(runs)?;
     for v in unique(runs, run::VERSION)? {
@@ -28,33 +34,13 @@ pub fn score_runs(runs: &DataFrame, weights: &Weights) -> Result<DataFrame> {
             return Err(ScoreError::VersionMismatch { found: v, weights: weights.version });
         }
     }
-    let mut table: BTreeMap<Key, Vec<(&'static str, f64)>> = BTreeMap::new();
-    let per_criterion = criterion_robustness(runs)?;
-    let (scenario, robot) = (strings(&per_criterion, run::SCENARIO)?, strings(&per_criterion, run::ROBOT)?);
-    let (controller, criterion) = (strings(&per_criterion, run::CONTROLLER)?, strings(&per_criterion, run::CRITERION)?);
-    let value = floats(&per_criterion, run::VALUE)?;
-    for (i, c) in criterion.iter().enumerate() {
-        let key = (scenario[i].clone(), robot[i].clone(), controller[i].clone());
-        let c = CRITERIA.iter().find(|k| *k == c).expect("criterion_robustness checks the criteria");
-        table.entry(key).or_default().push((c, value[i]));
-    }
-    for scores in table.values_mut() {
-        scores.sort_by_key(|(c, _)| SCORE_KEYS.iter().position(|k| k == c));
-        if let Some(r) = overall_robustness(scores, weights) {
-            scores.push((ROBUSTNESS.key, r));
-        }
-    }
-    for n in nominal_runs(runs)? {
-        let scores = table.entry((n.scenario, n.robot, n.controller)).or_default();
-        let realai = weights.realai.score(&n.performance);
-        scores.push((REALAI.key, realai));
-        if let Some((_, r)) = scores.iter().find(|(k, _)| *k == ROBUSTNESS.key) {
-            let c = combined_score(realai, *r);
-            scores.push((COMBINED.key, c));
-        }
-    }
-    let rows: Vec<(&Key, &str, f64)> =
-        table.iter().flat_map(|(k, s)| s.iter().map(move |(c, v)| (k, *c, *v))).collect();
+    let table = if weights.version.def().uptime.is_some() {
+        uptime_scores(runs, weights)?
+    } else {
+        robustness_scores(runs, weights)?
+    };
+    let rows: Vec<(&Key, &str, f64, Option<(f64, f64)>)> =
+        table.iter().flat_map(|(k, s)| s.iter().map(move |(c, v, ci)| (k, *c, *v, *ci))).collect();
     let version = weights.version.name();
     let columns = vec![
         Column::new(run::SCENARIO.into(), rows.iter().map(|r| r.0 .0.as_str()).collect::<Vec<_>>()),
@@ -63,11 +49,86 @@ pub fn score_runs(runs: &DataFrame, weights: &Weights) -> Result<DataFrame> {
         Column::new(run::CONTROLLER.into(), rows.iter().map(|r| r.0 .2.as_str()).collect::<Vec<_>>()),
         Column::new(score::SCORE.into(), rows.iter().map(|r| r.1).collect::<Vec<_>>()),
         Column::new(score::VALUE.into(), rows.iter().map(|r| r.2).collect::<Vec<f64>>()),
-        // interval bounds of `value`: not computed yet
-        Column::full_null(score::CI_LOW.into(), rows.len(), &DataType::Float64),
-        Column::full_null(score::CI_HIGH.into(), rows.len(), &DataType::Float64),
+        // interval bounds of `value`: null where no interval is computed
+        Column::new(score::CI_LOW.into(), rows.iter().map(|r| r.3.map(|c| c.0)).collect::<Vec<Option<f64>>>()),
+        Column::new(score::CI_HIGH.into(), rows.iter().map(|r| r.3.map(|c| c.1)).collect::<Vec<Option<f64>>>()),
     ];
     Ok(DataFrame::new(rows.len(), columns)?)
+}
+
+/// One score row: key, value, interval.
+type ScoreRow = (&'static str, f64, Option<(f64, f64)>);
+
+/// v1/v2: the per-criterion robustness scores, overall robustness, RealAI of the nominal run and
+/// the combined score (no intervals).
+fn robustness_scores(runs: &DataFrame, weights: &Weights) -> Result<BTreeMap<Key, Vec<ScoreRow>>> {
+    let mut table: BTreeMap<Key, Vec<ScoreRow>> = BTreeMap::new();
+    let per_criterion = criterion_robustness(runs)?;
+    let (scenario, robot) = (strings(&per_criterion, run::SCENARIO)?, strings(&per_criterion, run::ROBOT)?);
+    let (controller, criterion) = (strings(&per_criterion, run::CONTROLLER)?, strings(&per_criterion, run::CRITERION)?);
+    let value = floats(&per_criterion, run::VALUE)?;
+    for (i, c) in criterion.iter().enumerate() {
+        let key = (scenario[i].clone(), robot[i].clone(), controller[i].clone());
+        let c = CRITERIA.iter().find(|k| *k == c).expect("criterion_robustness checks the criteria");
+        table.entry(key).or_default().push((c, value[i], None));
+    }
+    for scores in table.values_mut() {
+        scores.sort_by_key(|(c, _, _)| SCORE_KEYS.iter().position(|k| k == c));
+        let pairs: Vec<(&'static str, f64)> = scores.iter().map(|(c, v, _)| (*c, *v)).collect();
+        if let Some(r) = overall_robustness(&pairs, weights) {
+            scores.push((ROBUSTNESS.key, r, None));
+        }
+    }
+    for n in nominal_runs(runs)? {
+        let scores = table.entry((n.scenario, n.robot, n.controller)).or_default();
+        let realai = weights.realai.score(&n.performance);
+        scores.push((REALAI.key, realai, None));
+        if let Some((_, r, _)) = scores.iter().find(|(k, _, _)| *k == ROBUSTNESS.key) {
+            let c = combined_score(realai, *r);
+            scores.push((COMBINED.key, c, None));
+        }
+    }
+    Ok(table)
+}
+
+/// v3: per robot and controller, the means over its `resets` runs (one per reset schedule) of the
+/// uptime, the counted swing-ups and RealAI v3, each with its percentile-bootstrap interval over
+/// the schedules. The resamples are drawn per robot (stream = robot name), so every controller of a
+/// robot is resampled with the same schedule indices and its three scores jointly.
+fn uptime_scores(runs: &DataFrame, weights: &Weights) -> Result<BTreeMap<Key, Vec<ScoreRow>>> {
+    let resets = runs.clone().lazy().filter(col(run::CRITERION).eq(lit(CriterionKind::Resets.key()))).collect()?;
+    let needed =
+        [(run::UPTIME_S, ColumnType::F64), (run::SWINGUPS, ColumnType::U32), (run::REALAI_V3, ColumnType::F64)]
+            .map(|(name, ty)| ColumnDef { name, ty, required: true });
+    require_columns(&resets, "runs table", &needed)?;
+    let [scenario, robot, controller] = [run::SCENARIO, run::ROBOT, run::CONTROLLER].map(|c| strings(&resets, c));
+    let (scenario, robot, controller) = (scenario?, robot?, controller?);
+    let uptime = floats(&resets, run::UPTIME_S)?;
+    let swingups: Vec<f64> = resets.column(run::SWINGUPS)?.u32()?.iter().map(|v| v.unwrap_or(0) as f64).collect();
+    let realai = floats(&resets, run::REALAI_V3)?;
+    let repetition: Vec<u32> = match resets.column(run::REPETITION) {
+        Ok(c) => c.u32()?.iter().map(|v| v.unwrap_or(0)).collect(),
+        Err(_) => (0..resets.height() as u32).collect(),
+    };
+    // per key: (schedule, [uptime, swingups, realai]) sorted by schedule
+    let mut groups: BTreeMap<Key, Vec<(u32, [f64; 3])>> = BTreeMap::new();
+    for i in 0..resets.height() {
+        let key = (scenario[i].clone(), robot[i].clone(), controller[i].clone());
+        groups.entry(key).or_default().push((repetition[i], [uptime[i], swingups[i], realai[i]]));
+    }
+    let mut table: BTreeMap<Key, Vec<ScoreRow>> = BTreeMap::new();
+    for (key, mut schedules) in groups {
+        schedules.sort_by_key(|s| s.0);
+        let mut rows = Vec::with_capacity(3);
+        for (j, score) in [UPTIME_S.key, SWINGUPS.key, REALAI.key].into_iter().enumerate() {
+            let values: Vec<f64> = schedules.iter().map(|s| s.1[j]).collect();
+            let all: Vec<&f64> = values.iter().collect();
+            let interval = weights.bootstrap.interval(&values, &key.1, mean_of);
+            rows.push((score, mean_of(&all), interval));
+        }
+        table.insert(key, rows);
+    }
+    Ok(table)
 }
 
 /// Distinct values of a string column, sorted.
@@ -84,6 +145,8 @@ pub struct ScoreTable {
     pub scenario: String,
     pub version: String,
     pub scores: BTreeMap<String, BTreeMap<String, BTreeMap<String, f64>>>,
+    /// `(robot, controller, score)` → `(ci_low, ci_high)`, for the rows with both bounds.
+    pub intervals: BTreeMap<(String, String, String), (f64, f64)>,
 }
 
 impl ScoreTable {
@@ -102,6 +165,13 @@ impl ScoreTable {
         }
         let [robot, controller, key] = [run::ROBOT, run::CONTROLLER, score::SCORE].map(|c| strings(df, c));
         let (robot, controller, key) = (robot?, controller?, key?);
+        let bound = |name: &str| -> Result<Vec<f64>> {
+            match df.column(name) {
+                Ok(c) if c.dtype() == &DataType::Float64 => floats(df, name),
+                _ => Ok(vec![f64::NAN; df.height()]),
+            }
+        };
+        let (low, high) = (bound(score::CI_LOW)?, bound(score::CI_HIGH)?);
         for (i, v) in floats(df, score::VALUE)?.into_iter().enumerate() {
             let names = || (key[i].clone(), robot[i].clone(), controller[i].clone());
             if !SCORE_KEYS.contains(&key[i].as_str()) {
@@ -116,6 +186,9 @@ impl ScoreTable {
                 let (score, robot, controller) = names();
                 return Err(ScoreError::DuplicateScore { score, robot, controller });
             }
+            if low[i].is_finite() && high[i].is_finite() {
+                table.intervals.insert((robot[i].clone(), controller[i].clone(), key[i].clone()), (low[i], high[i]));
+            }
         }
         Ok(table)
     }
@@ -123,6 +196,11 @@ impl ScoreTable {
     /// One score, if present.
     pub fn get(&self, robot: &str, controller: &str, score: &str) -> Option<f64> {
         self.scores.get(robot)?.get(controller)?.get(score).copied()
+    }
+
+    /// The interval `(ci_low, ci_high)` of one score, if it has one.
+    pub fn interval(&self, robot: &str, controller: &str, score: &str) -> Option<(f64, f64)> {
+        self.intervals.get(&(robot.to_string(), controller.to_string(), score.to_string())).copied()
     }
 
     /// The controllers of a robot, sorted by name.

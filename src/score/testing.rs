@@ -46,6 +46,25 @@ pub fn run(
         success,
         metrics: metrics(if success { 3.0 } else { f64::INFINITY }),
         failure_reason: None,
+        uptime: None,
+        realai_v3: None,
+    }
+}
+
+/// A v3 run of scenario `test`: schedule `repetition` of `robot` and `controller`, `uptime_s` s up
+/// (RealAI v3 = uptime / 60), `swingups` counted swing-ups.
+pub fn v3_run(robot: &str, controller: &str, repetition: u32, uptime_s: f64, swingups: u32) -> RunRow {
+    RunRow {
+        version: "v3".into(),
+        robot: robot.into(),
+        criterion: "resets".into(),
+        parameter: "resets".into(),
+        value: f64::NAN,
+        value_index: 0,
+        success: swingups > 0,
+        uptime: Some(super::Uptime { uptime_s, swingups }),
+        realai_v3: Some(uptime_s / 60.0),
+        ..run(controller, "nominal", "nominal", 0, repetition, swingups > 0)
     }
 }
 

@@ -1,13 +1,14 @@
 //! Score weights of a leaderboard version: the robustness weights of the overall robustness score
 //! and the RealAI weights and normalisations (`docs/scores.md`; the numbers are in
-//! [`crate::schema::VersionDef`]).
+//! [`crate::schema::VersionDef`]), with the bootstrap settings of the intervals.
 
+use super::bootstrap::Bootstrap;
 use super::realai::RealAiWeights;
 use super::robustness::CRITERIA;
 use super::WeightError;
 use crate::schema::ScoreVersion;
 
-/// All weights a scores table is computed with.
+/// All weights a scores table is computed with, and how its intervals are computed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Weights {
     pub version: ScoreVersion,
@@ -15,6 +16,9 @@ pub struct Weights {
     /// weight are absent (weight 0).
     robustness: Vec<(&'static str, f64)>,
     pub realai: RealAiWeights,
+    /// Resamples and seed of the bootstrap intervals (a scenario's `[statistics]` and seed; the
+    /// default: [`super::bootstrap::DEFAULT_RESAMPLES`], seed 0).
+    pub bootstrap: Bootstrap,
 }
 
 impl Weights {
@@ -34,6 +38,7 @@ impl Weights {
             version,
             robustness: version.def().robustness.iter().map(|(c, w)| (c.key(), *w)).collect(),
             realai: RealAiWeights::for_version(version),
+            bootstrap: Bootstrap::default(),
         }
     }
 

@@ -20,5 +20,7 @@ pub fn run_row(scenario: &str, version: &str, robot: &str, controller: &str, met
         success: true,
         metrics,
         failure_reason: None,
+        uptime: None,
+        realai_v3: None,
     }
 }

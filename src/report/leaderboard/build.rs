@@ -2,7 +2,8 @@
 //! ranking, the cells and the notes (`docs/scores.md`).
 //!
 //! Rounding: criteria as `100 × score` with one decimal, overall robustness 3 decimals; metrics 2
-//! decimals (smoothness 3), RealAI 3 (all from [`crate::schema`]). A failed swing-up has no
+//! decimals (smoothness 3), RealAI 3, v3 uptime 3 and swing-ups 2 (all from [`crate::schema`]);
+//! intervals with the value's decimals. A failed swing-up has no
 //! swing-up time (the metric is the last time stamp or +∞ there, not a swing-up time), a
 //! non-finite metric (diverged run) no value, and a note says why. Ties keep the controllers'
 //! name order.
@@ -12,7 +13,7 @@ use std::collections::BTreeMap;
 use super::model::{Align, Cell, Column, Gallery, Leaderboard, Link, Note, RobotBoard, Section, Table, TableKind};
 use super::Figures;
 use crate::report::labels::robot_title;
-use crate::schema::{CriterionKind, PerformanceMetric, ScoreDef, COMBINED, REALAI, ROBUSTNESS};
+use crate::schema::{CriterionKind, PerformanceMetric, ScoreDef, COMBINED, REALAI, ROBUSTNESS, SWINGUPS, UPTIME_S};
 use crate::score::{NominalRun, ScoreTable, Weights, CRITERIA};
 
 /// Who submitted a controller and what it is (the leaderboards' Username and Short Controller
@@ -90,9 +91,13 @@ fn info(infos: &ControllerInfos, controller: &str) -> (Cell, Cell) {
     (Cell::Text(i.description), Cell::Text(i.username))
 }
 
-/// A score of the table as a cell, shown as its [`ScoreDef`] says.
+/// A score of the table as a cell, shown as its [`ScoreDef`] says, with its interval if it has one.
 fn score_cell(scores: &ScoreTable, robot: &str, controller: &str, d: &ScoreDef) -> Cell {
-    Cell::number(scores.get(robot, controller, d.key).map(|v| d.scale * v), d.decimals, d.unit)
+    let mut cell = Cell::number(scores.get(robot, controller, d.key).map(|v| d.scale * v), d.decimals, d.unit);
+    if let (Cell::Number(n), Some((lo, hi))) = (&mut cell, scores.interval(robot, controller, d.key)) {
+        n.interval = Some((d.scale * lo, d.scale * hi));
+    }
+    cell
 }
 
 /// The robustness bar chart as an image and links to the criterion plots, for those that exist
@@ -243,9 +248,64 @@ fn combined_table(robot: &str, scores: &ScoreTable, infos: &ControllerInfos) -> 
     Some(Table { kind: TableKind::Combined, columns, rows, notes: vec![Note::CombinedRule] })
 }
 
+/// v3: the competition's table (Controller, Short Controller Description, #swingups, Uptime [s],
+/// RealAI Score, Username) with Rank first and the intervals, ranked by RealAI; a link to the time
+/// series of the first schedule when it exists.
+fn uptime_table(
+    robot: &str,
+    scores: &ScoreTable,
+    weights: &Weights,
+    infos: &ControllerInfos,
+    figures: &Figures,
+) -> Option<Table> {
+    let controllers: Vec<&str> =
+        scores.controllers(robot).into_iter().filter(|k| scores.get(robot, k, UPTIME_S.key).is_some()).collect();
+    if controllers.is_empty() {
+        return None;
+    }
+    let mut columns = vec![
+        rank_column(),
+        controller_column(),
+        description_column(),
+        score_column(&SWINGUPS),
+        score_column(&UPTIME_S),
+        score_column(&REALAI),
+        username_column(),
+    ];
+    let linked = controllers.iter().any(|k| figures.contains(&timeseries_file(robot, k)));
+    if linked {
+        columns.push(column("data", "Data", Align::Left));
+    }
+    let mut rows = Vec::new();
+    for (rank, k) in ranked(&controllers, |k| scores.get(robot, k, REALAI.key)) {
+        let (description, username) = info(infos, k);
+        let s = |d: &ScoreDef| score_cell(scores, robot, k, d);
+        let mut row = vec![
+            Cell::Rank(rank),
+            Cell::Text(k.to_string()),
+            description,
+            s(&SWINGUPS),
+            s(&UPTIME_S),
+            s(&REALAI),
+            username,
+        ];
+        if linked {
+            let series = timeseries_file(robot, k);
+            row.push(if figures.contains(&series) {
+                Cell::Link(Link { text: "time series".into(), target: series })
+            } else {
+                Cell::Text(String::new())
+            });
+        }
+        rows.push(row);
+    }
+    let notes = vec![Note::ScheduleMeans { resamples: weights.bootstrap.resamples }];
+    Some(Table { kind: TableKind::Uptime, columns, rows, notes })
+}
+
 impl Leaderboard {
     /// The leaderboard of a scores table and its nominal runs: a board per robot (sorted by name),
-    /// each with the robustness table, the figures among `figures` (file names next to the
+    /// each with the v3 uptime table, the robustness table, the figures among `figures` (file names next to the
     /// leaderboard), the performance table and the combined table, those that have data.
     pub fn build(
         scores: &ScoreTable,
@@ -263,6 +323,7 @@ impl Leaderboard {
             .map(|robot| {
                 let nominal: Vec<&NominalRun> = nominal.iter().filter(|n| n.robot == robot).collect();
                 let sections = [
+                    uptime_table(robot, scores, weights, infos, figures).map(Section::Table),
                     robustness_table(robot, scores, weights, infos).map(Section::Table),
                     gallery(robot, scores, figures).map(Section::Gallery),
                     performance_table(robot, &nominal, scores, weights, infos, figures).map(Section::Table),

@@ -24,7 +24,10 @@ fn cell(c: &Cell) -> String {
     match c {
         Cell::Rank(r) => r.to_string(),
         Cell::Text(t) => escape(t),
-        Cell::Number(n) => format!("{:.*}", n.decimals, n.value),
+        Cell::Number(n) => match n.interval {
+            None => format!("{:.*}", n.decimals, n.value),
+            Some((lo, hi)) => format!("{:.*} [{:.*}, {:.*}]", n.decimals, n.value, n.decimals, lo, n.decimals, hi),
+        },
         Cell::Count { successes, runs } => format!("{successes}/{runs}"),
         Cell::Link(l) => format!("[{}]({})", l.text, target(&l.target)),
         Cell::Missing => "—".into(),
@@ -49,6 +52,9 @@ fn note(n: &Note) -> String {
         Note::CombinedRule => {
             "Combined = ½ (RealAI + overall robustness), the rule inferred from the seed paper's numbers.".into()
         }
+        Note::ScheduleMeans { resamples } => format!(
+            "Means over the reset schedules (one run each), with 95 % percentile-bootstrap intervals over the schedules ({resamples} resamples) in brackets; RealAI = uptime / 60 s. Ranked by RealAI."
+        ),
     }
 }
 

@@ -6,7 +6,7 @@
 #[derive(Debug, Clone, PartialEq)]
 pub struct Leaderboard {
     pub scenario: String,
-    /// Score version name (`v1`, `v2`).
+    /// Score version name (`v1`, `v2`, `v3`).
     pub version: String,
     /// One board per robot, sorted by name.
     pub robots: Vec<RobotBoard>,
@@ -34,6 +34,8 @@ pub enum TableKind {
     Robustness,
     Performance,
     Combined,
+    /// v3: uptime and swing-ups over random resets.
+    Uptime,
 }
 
 impl TableKind {
@@ -43,6 +45,7 @@ impl TableKind {
             TableKind::Robustness => "Robustness",
             TableKind::Performance => "Performance",
             TableKind::Combined => "Combined",
+            TableKind::Uptime => "Uptime with random resets",
         }
     }
 }
@@ -140,4 +143,6 @@ pub enum Note {
     StartsUp { controller: String, swingup_time_s: f64 },
     /// How the combined score is computed.
     CombinedRule,
+    /// v3: the values are means over reset schedules with percentile-bootstrap intervals.
+    ScheduleMeans { resamples: usize },
 }
