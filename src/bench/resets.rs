@@ -54,26 +54,28 @@ impl ScenarioResets {
             reset_length: param("reset_length", d.reset_length, true)?,
             torque_limit: param("torque_limit", d.torque_limit, true)?,
         };
-        let check = |key: &str, e: ResetScheduleError| {
+        // unknown keys first; then the schedules, whose errors name the key at fault
+        let (file, names) = (r.file.clone(), ["count", "jitter", "source"].map(|k| r.key_name(k)));
+        r.finish()?;
+        let check = |key: usize, e: ResetScheduleError| {
             let key = match e {
-                ResetScheduleError::ZeroCount => "count",
-                ResetScheduleError::Jitter { .. } | ResetScheduleError::NumpyJitter { .. } => "jitter",
+                ResetScheduleError::ZeroCount => 0,
+                ResetScheduleError::Jitter { .. } | ResetScheduleError::NumpyJitter { .. } => 1,
                 _ => key,
             };
-            r.error(key, e.to_string())
+            KeyError { file: file.clone(), key: names[key].clone(), problem: e.to_string() }
         };
         let fixed = match source {
             None => {
                 // the draw's validity does not depend on the seed
-                ResetSchedule::seeded(0, &draw).map_err(|e| check("count", e))?;
+                ResetSchedule::seeded(0, &draw).map_err(|e| check(0, e))?;
                 None
             }
             Some(source) => {
-                let schedule = source.resolve(&draw).map_err(|e| check("source", e))?;
+                let schedule = source.resolve(&draw).map_err(|e| check(2, e))?;
                 Some((source, schedule))
             }
         };
-        r.finish()?;
         Ok(ScenarioResets { fixed, draw, params })
     }
 

@@ -255,6 +255,41 @@ mod tests {
     }
 
     #[test]
+    fn v3_scores_are_means_over_schedules_with_intervals() {
+        use crate::score::testing::v3_run;
+        let mut rows = Vec::new();
+        for (rep, (up, n)) in [(12.0, 3), (18.0, 5), (15.0, 4)].into_iter().enumerate() {
+            rows.push(v3_run("acrobot", "energy_lqr", rep as u32, up, n));
+            rows.push(v3_run("acrobot", "zero", rep as u32, 1.0, 1));
+        }
+        let df = score_runs(&runs(rows.clone()), &Weights::for_version(crate::schema::ScoreVersion::V3)).unwrap();
+        assert_eq!(
+            strings(&df, "score").unwrap(),
+            ["uptime_s", "swingups", "realai", "uptime_s", "swingups", "realai"]
+        );
+        let t = ScoreTable::from_frame(&df).unwrap();
+        assert_eq!(t.get("acrobot", "energy_lqr", "uptime_s"), Some(15.0));
+        assert_eq!(t.get("acrobot", "energy_lqr", "swingups"), Some(4.0));
+        assert_eq!(t.get("acrobot", "energy_lqr", "realai"), Some((12.0 / 60.0 + 18.0 / 60.0 + 15.0 / 60.0) / 3.0));
+        let (lo, hi) = t.interval("acrobot", "energy_lqr", "uptime_s").unwrap();
+        assert!((12.0..15.0).contains(&lo) && (15.0..=18.0).contains(&hi), "{lo} {hi}");
+        // identical schedules: a zero-width interval
+        assert_eq!(t.interval("acrobot", "zero", "uptime_s"), Some((1.0, 1.0)));
+        // the row order of the runs does not matter
+        rows.reverse();
+        let again = score_runs(&runs(rows), &Weights::for_version(crate::schema::ScoreVersion::V3)).unwrap();
+        assert!(again.equals_missing(&df));
+        // v3 scores need the uptime columns
+        let e = score_runs(
+            &runs(vec![v3_run("acrobot", "zero", 0, 1.0, 1)]).drop("uptime_s").unwrap(),
+            &Weights::for_version(crate::schema::ScoreVersion::V3),
+        )
+        .unwrap_err()
+        .to_string();
+        assert_eq!(e, "runs table: column `uptime_s` is missing (expected f64)");
+    }
+
+    #[test]
     fn a_performance_scenario_has_only_realai() {
         let df = score_runs(&runs(vec![run("lqr", "nominal", "nominal", 0, 0, true)]), &Weights::v1()).unwrap();
         assert_eq!(strings(&df, "score").unwrap(), ["realai"]);
