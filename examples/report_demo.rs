@@ -91,6 +91,8 @@ fn main() -> anyhow::Result<()> {
                 success: c.swingup_time_s.is_finite(),
                 metrics: metrics(c, robot),
                 failure_reason: None,
+                uptime: None,
+                realai_v3: None,
             };
             rows.push(base.clone());
             let mut push = |criterion: &str, parameter: &str, value: f64, index: usize, rep: u32, d: f64| {

@@ -24,7 +24,9 @@ pub struct ControllerInfo {
     pub description: String,
 }
 
-/// Controller name → its info. A controller without an entry gets empty cells.
+/// Controller name → its info; a key `robot/name` holds the info of that robot's controller of that
+/// name and takes precedence (one name can be two files with different descriptions, e.g.
+/// `energy_lqr`). A controller without an entry gets empty cells.
 pub type ControllerInfos = BTreeMap<String, ControllerInfo>;
 
 /// A swing-up time at or below this (s) means the pendulum was up from the first examined rows: the
@@ -86,8 +88,8 @@ fn ranked<'a>(controllers: &[&'a str], score: impl Fn(&str) -> Option<f64>) -> V
 }
 
 /// `(description, username)` of a controller, empty when unknown.
-fn info(infos: &ControllerInfos, controller: &str) -> (Cell, Cell) {
-    let i = infos.get(controller).cloned().unwrap_or_default();
+fn info(infos: &ControllerInfos, robot: &str, controller: &str) -> (Cell, Cell) {
+    let i = infos.get(&format!("{robot}/{controller}")).or_else(|| infos.get(controller)).cloned().unwrap_or_default();
     (Cell::Text(i.description), Cell::Text(i.username))
 }
 
@@ -135,7 +137,7 @@ fn robustness_table(robot: &str, scores: &ScoreTable, weights: &Weights, infos: 
     columns.extend([score_column(&ROBUSTNESS), username_column()]);
     let mut rows = Vec::new();
     for (rank, k) in ranked(&controllers, |k| scores.get(robot, k, ROBUSTNESS.key)) {
-        let (description, username) = info(infos, k);
+        let (description, username) = info(infos, robot, k);
         let mut row = vec![Cell::Rank(rank), Cell::Text(k.to_string()), description];
         row.extend(criteria.iter().map(|c| score_cell(scores, robot, k, c)));
         row.extend([score_cell(scores, robot, k, &ROBUSTNESS), username]);
@@ -184,7 +186,7 @@ fn performance_table(
     for (rank, k) in ranked(&names, |k| scores.get(robot, k, REALAI.key)) {
         let n = nominal.iter().find(|n| n.controller == k).expect("ranked names come from the nominal runs");
         let p = &n.performance;
-        let (description, username) = info(infos, k);
+        let (description, username) = info(infos, robot, k);
         let mut row = vec![
             Cell::Rank(rank),
             Cell::Text(k.to_string()),
@@ -242,7 +244,7 @@ fn combined_table(robot: &str, scores: &ScoreTable, infos: &ControllerInfos) -> 
             s(&REALAI),
             s(&ROBUSTNESS),
             s(&COMBINED),
-            info(infos, k).1,
+            info(infos, robot, k).1,
         ]);
     }
     Some(Table { kind: TableKind::Combined, columns, rows, notes: vec![Note::CombinedRule] })
@@ -278,7 +280,7 @@ fn uptime_table(
     }
     let mut rows = Vec::new();
     for (rank, k) in ranked(&controllers, |k| scores.get(robot, k, REALAI.key)) {
-        let (description, username) = info(infos, k);
+        let (description, username) = info(infos, robot, k);
         let s = |d: &ScoreDef| score_cell(scores, robot, k, d);
         let mut row = vec![
             Cell::Rank(rank),
