@@ -135,6 +135,9 @@ pub(crate) fn note_html(n: &Note) -> String {
         Note::CombinedRule => {
             "Combined = ½ (RealAI + overall robustness), the rule inferred from the seed paper's numbers.".into()
         }
+        Note::ScheduleMeans { resamples } => format!(
+            "Means over the reset schedules (one run each), with 95 % percentile-bootstrap intervals over the schedules ({resamples} resamples) in brackets; RealAI = uptime / 60 s. Ranked by RealAI."
+        ),
     }
 }
 
