@@ -1,5 +1,6 @@
 //! The benchmark: scenario schema, criteria → runs expansion, the parallel runner.
 
+mod batch;
 mod criterion;
 mod grid;
 mod plan;

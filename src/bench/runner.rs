@@ -4,11 +4,11 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
-use rayon::prelude::*;
 
-use super::{variation, Criterion, CriterionKind, RunSpec, Scenario};
+use super::{batch, variation, Criterion, CriterionKind, RunSpec, Scenario};
 use crate::score::{MetricsTracker, RunRow};
-use crate::sim::{simulate, step_count, Perturbation, SimConfig, System, Trace};
+use crate::sim::success::GoalTracker;
+use crate::sim::{simulate, step_count, Perturbation, SimConfig, SimOutcome, System, Trace};
 use crate::{seed, State};
 
 /// Everything a sweep produces.
@@ -27,8 +27,21 @@ pub struct SweepResult {
 /// Returns the row, the wall time (s) and, if asked for, the trace.
 pub fn run_one(s: &Scenario, spec: &RunSpec, keep_trace: bool) -> (RunRow, f64, Option<Trace>) {
     let start = Instant::now();
+    let controller = &s.robots[spec.robot].controllers[spec.controller];
+    let (cfg, system) = run_setup(s, spec);
+    let mut instance = controller.spec.build(seed::stream(spec.seed, "controller"));
+    let mut obs = run_observer(s, spec, &system, &cfg, keep_trace);
+    let outcome = simulate(&system, &cfg, instance.as_mut(), spec.seed, &mut obs);
+    let (row, trace) = run_row(s, spec, outcome, obs);
+    (row, start.elapsed().as_secs_f64(), trace)
+}
+
+/// The observers of one run: success test, metrics, and the trace if asked for.
+pub(super) type RunObserver = ((GoalTracker, MetricsTracker), Option<Trace>);
+
+/// A planned run's simulator settings and simulated system (the imperfection of its criterion applied).
+pub(super) fn run_setup(s: &Scenario, spec: &RunSpec) -> (SimConfig, System) {
     let entry = &s.robots[spec.robot];
-    let controller = &entry.controllers[spec.controller];
     let mut cfg = SimConfig { imperfections: Default::default(), ..s.sim.clone() };
     let mut params = entry.model;
     if let Some(ci) = spec.criterion_index {
@@ -54,14 +67,29 @@ pub fn run_one(s: &Scenario, spec: &RunSpec, keep_trace: bool) -> (RunRow, f64, 
             _ => {}
         }
     }
-    let system = System::for_robot(params, entry.robot);
-    let mut instance = controller.spec.build(seed::stream(spec.seed, "controller"));
+    (cfg, System::for_robot(params, entry.robot))
+}
+
+/// A run's observers, fresh.
+pub(super) fn run_observer(
+    s: &Scenario,
+    _spec: &RunSpec,
+    system: &System,
+    cfg: &SimConfig,
+    keep_trace: bool,
+) -> RunObserver {
+    let params = &system.plant.params;
     let goal = State::from(s.success.goal);
     let tracker = s.success.tracker();
     let metrics = MetricsTracker::new(params.l1, params.l2, cfg.t_final, goal);
     let trace = keep_trace.then(|| Trace::with_capacity(step_count(cfg.t0, cfg.t_final, cfg.dt)));
-    let mut obs = ((tracker, metrics), trace);
-    let outcome = simulate(&system, &cfg, instance.as_mut(), spec.seed, &mut obs);
+    ((tracker, metrics), trace)
+}
+
+/// A finished run's row of `runs.parquet`, and its trace if one was kept.
+pub(super) fn run_row(s: &Scenario, spec: &RunSpec, outcome: SimOutcome, obs: RunObserver) -> (RunRow, Option<Trace>) {
+    let entry = &s.robots[spec.robot];
+    let controller = &entry.controllers[spec.controller];
     let ((tracker, metrics), trace) = obs;
     let failure_reason = outcome.divergence.map(|d| d.describe());
     let row = RunRow {
@@ -79,7 +107,7 @@ pub fn run_one(s: &Scenario, spec: &RunSpec, keep_trace: bool) -> (RunRow, f64, 
         metrics: metrics.metrics(),
         failure_reason,
     };
-    (row, start.elapsed().as_secs_f64(), trace)
+    (row, trace)
 }
 
 /// Run the plan on `threads` threads (0: all cores) with a progress bar on stderr (hidden when
@@ -94,13 +122,10 @@ pub fn run_plan(s: &Scenario, plan: &[RunSpec], threads: usize) -> Result<SweepR
     );
     bar.set_message(s.name.clone());
     let results: Vec<(RunRow, f64, Option<Trace>)> = pool.install(|| {
-        plan.par_iter()
-            .map(|spec| {
-                let out = run_one(s, spec, spec.criterion == CriterionKind::Nominal);
-                bar.inc(1);
-                out
-            })
-            .collect()
+        // protocol-2 controllers' runs go in lockstep batches, every other run alone (`batch`)
+        batch::run_tasks(s, plan, &|spec| run_one(s, spec, spec.criterion == CriterionKind::Nominal), &|n| {
+            bar.inc(n as u64)
+        })
     });
     bar.finish_and_clear();
     let mut sweep = SweepResult {

@@ -13,13 +13,14 @@
 //! [`sac_lqr`].
 
 mod combined;
-pub mod energy;
 mod context;
+pub mod energy;
 mod error;
 pub mod external;
 mod filter;
 mod load;
 mod load_classical;
+mod lockstep;
 pub mod lqr;
 mod pcw_polynomial;
 pub mod policy;
@@ -31,12 +32,13 @@ mod trajectory;
 pub mod tvlqr;
 mod zero;
 
-pub use energy::{EnergyGains, EnergyLqrSpec, EnergySwingUp};
 pub use combined::{Combined, CombinedSpec, Condition, ErrorWrap, Region, UnknownWrap};
 pub use context::DesignContext;
+pub use energy::{EnergyGains, EnergyLqrSpec, EnergySwingUp};
 pub use error::ControllerError;
 use filter::Filter;
 pub use load::{load_controller, load_lqr, LoadedController};
+pub use lockstep::{Ask, Lockstep, LockstepBatch};
 pub use lqr::{LqrSpec, LqrWeights};
 pub use replay::{ReplaySpec, TorqueTable, TorqueTableError};
 pub use trajectory::{Trajectory, TrajectoryError};
@@ -51,6 +53,12 @@ use crate::{State, Torque};
 pub trait ControllerSpec: Send + Sync + std::fmt::Debug {
     /// A new instance, reset, whose random draws (if any) come from `seed`.
     fn build(&self, seed: u64) -> Box<dyn Controller>;
+
+    /// The lockstep form of the controller, if it serves batches of runs at once (a protocol-2
+    /// external controller); the runner then simulates its runs in batches.
+    fn lockstep(&self) -> Option<&dyn Lockstep> {
+        None
+    }
 }
 
 /// A control law behind its filter stage, as the reference's `AbstractController` does: the

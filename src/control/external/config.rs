@@ -21,7 +21,14 @@ pub struct ProcessConfig {
     pub timeouts: Timeouts,
     /// Run the process on its sweep worker's CPU (see `affinity`).
     pub pin_cpu: bool,
+    /// The protocol version the program speaks, 1 or 2.
+    pub protocol: u64,
+    /// Protocol 2: the most runs in one lockstep batch.
+    pub batch: usize,
 }
+
+/// Runs per lockstep batch when a protocol-2 file gives no `batch`.
+pub const DEFAULT_BATCH: usize = 64;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Timeouts {
@@ -76,7 +83,17 @@ pub fn read(r: &mut TableReader<'_>, dir: &Path) -> Result<ProcessConfig, KeyErr
         run: timeout("run_timeout", d.run)?,
     };
     let pin_cpu = r.opt_bool("pin_cpu")?.unwrap_or(true);
-    Ok(ProcessConfig { program, command, args, workdir, env, timeouts, pin_cpu })
+    let protocol = r.opt_u64("protocol")?.unwrap_or(1);
+    if !(1..=2).contains(&protocol) {
+        return Err(r.error("protocol", format!("expected 1 or 2, found {protocol}")));
+    }
+    let batch = match r.opt_u64("batch")? {
+        None => DEFAULT_BATCH,
+        Some(_) if protocol == 1 => return Err(r.error("batch", "only with `protocol = 2`")),
+        Some(n) if (1..=65536).contains(&n) => n as usize,
+        Some(n) => return Err(r.error("batch", format!("expected 1 to 65536 runs, found {n}"))),
+    };
+    Ok(ProcessConfig { program, command, args, workdir, env, timeouts, pin_cpu, protocol, batch })
 }
 
 /// Why a controller's `command` does not name a program to run (the text is the problem reported

@@ -6,11 +6,16 @@
 //! Whatever goes wrong — the program will not start, exits, answers garbage or late, sends a
 //! non-finite torque — the run's controller returns a NaN torque and reports the reason through
 //! [`Controller::failure`]; the simulator ends the run as failed, and the process is killed.
+//!
+//! With `protocol = 2` the spec is also a [`Lockstep`] controller: `batch` runs a [`batch::Session`]
+//! per batch of runs over `protocol2`'s messages, from the same pool.
 
 mod affinity;
+mod batch;
 mod config;
 mod process;
 mod protocol;
+mod protocol2;
 
 pub use config::{find_on_path, ProgramError};
 
@@ -25,7 +30,7 @@ use self::config::ProcessConfig;
 use self::process::{describe_exit, Fault, Process, EXIT_GRACE};
 use super::context::DesignContext;
 use super::error::ControllerError;
-use super::{Controller, ControllerSpec};
+use super::{Controller, ControllerSpec, Lockstep, LockstepBatch};
 use crate::model::Robot;
 use crate::sim::System;
 use crate::toml_reader::TableReader;
@@ -42,9 +47,14 @@ pub(crate) fn read_external(
     let process = config::read(r, dir)?;
     let torque_limit = System::for_robot(ctx.model, ctx.robot).torque_limit;
     let log = ctx.log_dir.as_ref().map(|d| d.join(format!("{name}.{}.stderr.log", ctx.robot.name())));
+    let reset_members = match process.protocol {
+        2 => protocol2::shared_members(ctx.robot, &ctx.model, &ctx.sim, &torque_limit),
+        _ => protocol::reset_members(ctx.robot, &ctx.model, &ctx.sim, &torque_limit),
+    };
     Ok(ExternalSpec {
         shared: Arc::new(Shared {
-            reset_members: protocol::reset_members(ctx.robot, &ctx.model, &ctx.sim, &torque_limit),
+            reset_members,
+            x0: ctx.sim.x0,
             process,
             robot: ctx.robot,
             log,
@@ -77,7 +87,10 @@ pub(crate) struct ExternalSpec {
 struct Shared {
     process: ProcessConfig,
     robot: Robot,
+    /// The run-independent members of a `reset` (protocol 1 or 2, as the file says).
     reset_members: String,
+    /// The start state of runs built one at a time.
+    x0: State,
     /// Where the processes' stderr goes (`None`: dpbench's own stderr).
     log: Option<PathBuf>,
     /// Opened (truncated) when the first process starts.
@@ -155,6 +168,9 @@ fn open_log(path: &Path) -> std::io::Result<File> {
 
 impl ControllerSpec for ExternalSpec {
     fn build(&self, seed: u64) -> Box<dyn Controller> {
+        if self.shared.process.protocol == 2 {
+            return Box::new(batch::External2::new(self.shared.clone(), seed, self.shared.x0));
+        }
         let mut c = External {
             shared: self.shared.clone(),
             process: None,
@@ -164,6 +180,20 @@ impl ControllerSpec for ExternalSpec {
         };
         c.reset(seed);
         Box::new(c)
+    }
+
+    fn lockstep(&self) -> Option<&dyn Lockstep> {
+        (self.shared.process.protocol == 2).then_some(self as &dyn Lockstep)
+    }
+}
+
+impl Lockstep for ExternalSpec {
+    fn batch(&self) -> usize {
+        self.shared.process.batch
+    }
+
+    fn start(&self, runs: &[(u64, State)]) -> Box<dyn LockstepBatch> {
+        Box::new(batch::Session::start(self.shared.clone(), runs))
     }
 }
 

@@ -37,6 +37,8 @@ pub struct Process {
     /// `buf[start..filled]` is read but not yet consumed.
     start: usize,
     filled: usize,
+    /// Lines longer than this are a fault ([`MAX_LINE`] unless [`Process::allow_line`] raised it).
+    max_line: usize,
 }
 
 impl Process {
@@ -59,7 +61,15 @@ impl Process {
             let _ = child.wait();
             return Err(e);
         }
-        Ok(Process { child, stdin: Some(stdin), stdout, buf: vec![0; MAX_LINE + 1], start: 0, filled: 0 })
+        Ok(Process {
+            child,
+            stdin: Some(stdin),
+            stdout,
+            buf: vec![0; MAX_LINE + 1],
+            start: 0,
+            filled: 0,
+            max_line: MAX_LINE,
+        })
     }
 
     pub fn id(&self) -> u32 {
@@ -97,7 +107,7 @@ impl Process {
                 return Ok(begin..end);
             }
             scanned = self.filled;
-            if self.filled - self.start >= MAX_LINE {
+            if self.filled - self.start >= self.max_line {
                 return Err(Fault::TooLong);
             }
             if self.filled == self.buf.len() {
@@ -114,6 +124,55 @@ impl Process {
                 Err(e) => return Err(Fault::Io(e.to_string())),
             }
         }
+    }
+
+    /// Allow lines of up to `max` bytes (protocol 2: replies grow with the batch).
+    pub fn allow_line(&mut self, max: usize) {
+        self.max_line = max.max(MAX_LINE);
+        if self.buf.len() < self.max_line + 1 {
+            self.buf.resize(self.max_line + 1, 0);
+        }
+    }
+
+    /// The next unread byte, without consuming it, read before `deadline`.
+    pub fn peek(&mut self, deadline: Instant) -> Result<u8, Fault> {
+        self.fill(1, deadline)?;
+        Ok(self.buf[self.start])
+    }
+
+    /// The next `len` bytes, read before `deadline`: their range for [`Process::bytes`].
+    pub fn receive_exact(&mut self, len: usize, deadline: Instant) -> Result<Range<usize>, Fault> {
+        self.fill(len, deadline)?;
+        let begin = self.start;
+        self.start += len;
+        if self.start == self.filled {
+            (self.start, self.filled) = (0, 0);
+            return Ok(begin..begin + len); // the bytes stay in place until the next read
+        }
+        Ok(begin..begin + len)
+    }
+
+    /// Read until at least `len` unconsumed bytes are buffered (the buffer grows if it must).
+    fn fill(&mut self, len: usize, deadline: Instant) -> Result<(), Fault> {
+        while self.filled - self.start < len {
+            if self.start + len > self.buf.len() {
+                self.buf.copy_within(self.start..self.filled, 0);
+                (self.filled, self.start) = (self.filled - self.start, 0);
+                if len > self.buf.len() {
+                    self.buf.resize(len, 0);
+                }
+            }
+            match self.stdout.read(&mut self.buf[self.filled..]) {
+                Ok(0) => return Err(Fault::Closed),
+                Ok(n) => self.filled += n,
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
+                    wait_for(self.stdout.as_raw_fd(), libc::POLLIN, deadline)?
+                }
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(Fault::Io(e.to_string())),
+            }
+        }
+        Ok(())
     }
 
     /// The bytes of a line [`Process::receive`] returned (valid until the next `receive`).

@@ -70,7 +70,7 @@ struct ReadyReply<'a> {
 }
 
 /// The first `n` bytes of a reply, for an error message.
-fn excerpt(line: &[u8]) -> String {
+pub(super) fn excerpt(line: &[u8]) -> String {
     const N: usize = 80;
     let text = String::from_utf8_lossy(&line[..line.len().min(N)]);
     if line.len() > N {
@@ -82,7 +82,7 @@ fn excerpt(line: &[u8]) -> String {
 
 /// JSON has no NaN or infinity; a reply spelling them (as Python's `json.dumps` does) is a
 /// non-finite torque rather than garbage.
-fn spells_non_finite(line: &[u8]) -> bool {
+pub(super) fn spells_non_finite(line: &[u8]) -> bool {
     let text = String::from_utf8_lossy(line);
     text.contains("NaN") || text.contains("Infinity")
 }
