@@ -68,3 +68,34 @@ fn the_python_lqr_submission_scores_like_the_built_in_lqr() {
     let log: PathBuf = logs.path().join("python_lqr.acrobot.stderr.log");
     assert!(Path::new(&log).is_file(), "the submission's stderr is logged beside the results");
 }
+
+/// The example served run by run (protocol 1) and in lockstep batches (protocol 2, batches of 8 in
+/// binary framing with numpy if installed, of 5 in JSON framing with the standard library only) gives the
+/// same rows of `runs.parquet`, bit for bit, on every criterion that draws from a run's seed.
+#[test]
+fn the_python_lqr_submission_gives_the_same_rows_under_protocols_1_and_2() {
+    if !python3_or_skip("the_python_lqr_submission_gives_the_same_rows_under_protocols_1_and_2") {
+        return;
+    }
+    let logs = tempdir();
+    let path = fixture("scenarios/python_lqr_protocols.toml");
+    let scenario = Scenario::load_with_logs(&path, Some(logs.path())).unwrap();
+    let sweep = run_plan(&scenario, &expand(&scenario), 2).unwrap();
+    let rows = |c: &str| -> Vec<RunRow> { sweep.rows.iter().filter(|r| r.controller == c).cloned().collect() };
+    let v1 = rows("python_lqr");
+    assert!(v1.len() > 20 && v1.iter().any(|r| r.success) && v1.iter().any(|r| !r.success), "{}", v1.len());
+    for name in ["python_lqr_v2", "python_lqr_v2json"] {
+        let v2 = rows(name);
+        assert_eq!(v2.len(), v1.len(), "{name}");
+        for (a, b) in v1.iter().zip(v2) {
+            let b = RunRow { controller: a.controller.clone(), ..b };
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "{name}");
+        }
+    }
+    for (name, how) in
+        [("python_lqr_v2", "protocol 2, binary framing"), ("python_lqr_v2json", "protocol 2, JSON framing, no numpy")]
+    {
+        let log = std::fs::read_to_string(logs.path().join(format!("{name}.acrobot.stderr.log"))).unwrap();
+        assert!(log.contains(how), "{name}: {log}");
+    }
+}

@@ -1,12 +1,10 @@
 #!/usr/bin/env python3
-"""LQR at the upright position, as a dpbench external controller (protocol version 1).
+"""LQR at the upright position, as a dpbench external controller on dpbench_client (python/).
 
-Python 3 standard library only. dpbench starts this program once per worker thread and talks to it
-over stdin/stdout, one JSON object per line (docs/controller-protocol.md):
-
-    {"type":"reset", ...}  ->  {"type":"ready","protocol":1}    design the LQR on the reset's model
-    {"type":"step", ...}   ->  {"u":[u1,u2]}                    apply it to the measured state
-    end of stdin           ->  exit 0
+Python 3 standard library only. dpbench starts this program once per worker thread; `dpbench_client.serve`
+speaks the protocol (docs/controller-protocol.md, version 1 or 2 as the controller file says) and asks
+`Designs.controller` for one controller object per run: it designs the LQR on the reset's nominal model,
+and the object's `get_control_output(x, t)` applies it to the measured state.
 
 The design and the control law are those of dpbench's built-in `type = "lqr"` controller
 (src/control/lqr.rs, riccati.rs, model/linearize.rs), operation for operation: the linear algebra
@@ -18,11 +16,8 @@ Usage: python3 lqr.py [weights.json]     (default: weights.json in the working d
 
 import json
 import math
-import os
-import re
 import sys
 
-PROTOCOL = 1
 PI = math.pi
 TAU = math.tau
 
@@ -373,19 +368,20 @@ def design_lqr(a, b, qdiag, r):
 
 
 # A step message exactly as dpbench writes it, matched whole; anything else goes through json.loads.
-_NUM = rb"(-?(?:0|[1-9][0-9]*)(?:\.[0-9]+)?(?:[eE][-+]?[0-9]+)?)"
-STEP_LINE = re.compile(rb'\{"type":"step","t":' + _NUM + rb',"x":\[' + b",".join([_NUM] * 4) + rb"\]\}\r?\n?")
-
-
 def clip(u, limit):
     return limit if u > limit else -limit if u < -limit else u
 
 
-class Controller:
+def is_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+class Designs:
+    """LQR designs per (robot, model), cached: a sweep resets the same model many times."""
+
     def __init__(self, weights):
         self.weights = weights
         self.cache = {}  # (robot, model values) -> (S, K)
-        self.step = None  # the control law of the current run: f(q1, q2, dq1, dq2) -> reply bytes
 
     def design(self, robot, model):
         key = (robot, tuple(model[k] for k in MODEL_KEYS))
@@ -399,54 +395,30 @@ class Controller:
             self.cache[key] = (s, k)
         return self.cache[key]
 
-    def reset(self, msg):
-        self.step = None  # no state survives a reset
-        protocol = msg.get("protocol")
-        if isinstance(protocol, bool) or protocol != PROTOCOL:
-            raise ValueError("reset speaks protocol %r, this controller speaks %d" % (protocol, PROTOCOL))
-        robot = msg.get("robot")
+    def controller(self, robot, model, torque_limit):
+        """A run's controller, designed on the reset's nominal model (the factory of `serve`)."""
         if robot not in self.weights:
             raise ValueError("no weights for robot %r" % (robot,))
-        model, limits = msg.get("model"), msg.get("torque_limit")
         if not isinstance(model, dict) or any(not is_number(model.get(k)) for k in MODEL_KEYS):
             raise ValueError("reset: `model` must hold the numbers %s" % ", ".join(MODEL_KEYS))
+        limits = torque_limit
         if not (isinstance(limits, list) and len(limits) == 2 and all(is_number(v) and v >= 0 for v in limits)):
             raise ValueError("reset: `torque_limit` must be two numbers >= 0")
         try:
             s, k = self.design(robot, {key: float(model[key]) for key in MODEL_KEYS})
         except (DesignError, ArithmeticError) as e:
             raise ValueError("LQR design failed: %s" % e) from None
-        self.step = make_law(s, k, self.weights[robot], [float(v) for v in limits], ACTUATED[robot])
-        return b'{"type":"ready","protocol":1}\n'
-
-    def handle(self, line):
-        """Reply to any line other than a well-formed step (the fast path in `serve`)."""
-        try:
-            msg = json.loads(line)
-        except ValueError as e:  # also UnicodeDecodeError
-            raise ValueError("not a JSON line (%s): %s" % (e, show(line))) from None
-        if not isinstance(msg, dict):
-            raise ValueError("not a JSON object: %s" % show(line))
-        kind = msg.get("type")
-        if kind == "reset":
-            return self.reset(msg)
-        if kind == "step":
-            x = msg.get("x")
-            if not (isinstance(x, list) and len(x) == 4 and all(is_number(v) for v in x)):
-                raise ValueError("step: `x` must be four numbers")
-            if self.step is None:
-                raise ValueError("step before a successful reset")
-            return self.step(*x)
-        raise ValueError("unknown message type %r" % (kind,))
+        return Lqr(make_law(s, k, self.weights[robot], [float(v) for v in limits], ACTUATED[robot]))
 
 
-def show(line):
-    """The start of a bad line, for an error message."""
-    return repr(line[:80].decode("utf-8", "replace").rstrip("\r\n"))
+class Lqr:
+    """One run's controller, with the reference's interface."""
 
+    def __init__(self, law):
+        self.law = law
 
-def is_number(v):
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
+    def get_control_output(self, x, t):
+        return self.law(float(x[0]), float(x[1]), float(x[2]), float(x[3]))
 
 
 def make_law(s, k, weights, limits, act):
@@ -458,8 +430,7 @@ def make_law(s, k, weights, limits, act):
     k0, k1, k2, k3 = k
     (s00, s01, s02, s03), (s10, s11, s12, s13), (s20, s21, s22, s23), (s30, s31, s32, s33) = s
     lim = limits[act]
-    reply = b'{"u":[%r,0.0]}\n' if act == 0 else b'{"u":[0.0,%r]}\n'
-    fail_reply = b'{"u":[%r,%r]}\n' % (clip(fail, limits[0]), clip(fail, limits[1]))
+    fail_u = (clip(fail, limits[0]), clip(fail, limits[1]))
 
     def law(q1, q2, dq1, dq2):
         e0 = (q1 - g0 + PI) % TAU - PI  # wrap_pm_pi; Python's % is the floored modulo
@@ -471,42 +442,15 @@ def make_law(s, k, weights, limits, act):
         p2 = s20 * e0 + s21 * e1 + s22 * e2 + s23 * e3
         p3 = s30 * e0 + s31 * e1 + s32 * e2 + s33 * e3
         if (e0 * p0 + e2 * p2) + (e1 * p1 + e3 * p3) > cut:
-            return fail_reply
+            return fail_u
         u = -(k0 * e0 + k1 * e1 + k2 * e2 + k3 * e3)
         if u > lim:
             u = lim
         elif u < -lim:
             u = -lim
-        return reply % u
+        return (u, 0.0) if act == 0 else (0.0, u)
 
     return law
-
-
-def serve(ctrl, stdin, stdout_fd):
-    """Answer every line of `stdin` (a binary file) on the file descriptor `stdout_fd`, with one
-    os.write per reply: nothing is buffered, so nothing needs flushing."""
-    readline = stdin.readline
-    match = STEP_LINE.fullmatch
-    write = os.write
-    while True:
-        line = readline()
-        if not line:
-            return 0  # dpbench closed stdin: the sweep is over
-        m = match(line)
-        if m is not None and ctrl.step is not None:
-            # group 1 is t, which the LQR does not use
-            out = ctrl.step(float(m[2]), float(m[3]), float(m[4]), float(m[5]))
-        else:
-            try:
-                out = ctrl.handle(line)
-            except Exception as e:  # a protocol problem, or a design that failed: give up on the run
-                why = str(e) if isinstance(e, ValueError) else "%s: %s" % (type(e).__name__, e)
-                log("error: %s" % why)
-                out = (json.dumps({"error": why}) + "\n").encode()
-        n = write(stdout_fd, out)
-        while n < len(out):  # a short write (rare on a pipe): write the rest
-            out = out[n:]
-            n = write(stdout_fd, out)
 
 
 def main(argv):
@@ -516,17 +460,12 @@ def main(argv):
     except (OSError, ValueError, KeyError, TypeError) as e:
         log("cannot read the weights: %s" % e)
         return 2
-    # Replies go to the real stdout by os.write; `print` goes to stderr, so a stray debug print
-    # cannot corrupt the protocol.
-    stdout_fd = sys.stdout.fileno()
-    sys.stdout = sys.stderr
     try:
-        return serve(Controller(weights), sys.stdin.buffer, stdout_fd)
-    except BrokenPipeError:
-        log("stdout closed by dpbench")
-        return 0
-    except KeyboardInterrupt:
-        return 130
+        from dpbench_client import serve
+    except ImportError:
+        log("dpbench_client not found: set PYTHONPATH to dpbench's python/ folder or pip install ./python")
+        return 2
+    return serve(Designs(weights).controller)
 
 
 if __name__ == "__main__":
