@@ -92,3 +92,36 @@ fn wrap_serves_a_batch_with_one_copy_per_run_under_protocol_2() {
     let log = std::fs::read_to_string(dir.path().join("wrapped.pendubot.stderr.log")).unwrap();
     assert_eq!(log.matches("--- dpbench: started pid").count(), 1, "one process serves both batches: {log}");
 }
+
+#[test]
+fn serve_batch_calls_the_policy_once_per_step_with_ids_and_after_reset_marks() {
+    if !python3_or_skip("serve_batch_calls_the_policy_once_per_step_with_ids_and_after_reset_marks") {
+        return;
+    }
+    for env in ["", ", DPBENCH_CLIENT_FRAMING = \"json\", DPBENCH_CLIENT_NUMPY = \"0\""] {
+        let dir = tempdir();
+        let file = dir.path().join("batched.toml");
+        let text = format!(
+            "type = \"external\"\ncommand = \"python3\"\nargs = [\"batch_policy.py\"]\nworkdir = {:?}\n\
+             env = {{ PYTHONPATH = {:?}{env} }}\nprotocol = 2\n",
+            fixture("python").display().to_string(),
+            root().join("python").display().to_string()
+        );
+        std::fs::write(&file, text).unwrap();
+        let ctx = DesignContext {
+            model: models::load(PENDUBOT_V1),
+            robot: Robot::Pendubot,
+            sim: sim(),
+            log_dir: Some(dir.path().into()),
+        };
+        let c = load_controller(&file, &ctx).unwrap();
+        let runs: Vec<(u64, State)> = (0..3).map(|i| (i, State::zeros())).collect();
+        let mut batch = c.spec.lockstep().unwrap().start(&runs);
+        let ask = |run: usize, x0: f64, after_reset: bool| Ask { run, x: State::new(x0, 0.0, 0.0, 0.0), after_reset };
+        let mut out = Vec::new();
+        batch.control(0.5, &[ask(2, 0.0, false), ask(0, 0.0, true)], &mut out);
+        assert_eq!(out, vec![Ok(Torque::new(2.0, 3.5)), Ok(Torque::new(100.0, 3.5))], "{env}");
+        batch.control(0.5, &[ask(1, 1000.0, false)], &mut out);
+        assert_eq!(out, vec![Err("controller reported: ValueError: too far".to_string())], "{env}");
+    }
+}
