@@ -1,5 +1,5 @@
-//! One submission process: started without a shell in its own process group, spoken to in lines
-//! over non-blocking pipes with a deadline on every read and write, killed as a group.
+//! One submission process: started without a shell in its own process group, spoken to in lines (and,
+//! protocol 2, binary frames) over non-blocking pipes with a deadline on every read and write, killed as a group.
 
 use std::fs::File;
 use std::io::{self, Read, Write};
@@ -146,8 +146,7 @@ impl Process {
         let begin = self.start;
         self.start += len;
         if self.start == self.filled {
-            (self.start, self.filled) = (0, 0);
-            return Ok(begin..begin + len); // the bytes stay in place until the next read
+            (self.start, self.filled) = (0, 0); // the bytes stay in place until the next read
         }
         Ok(begin..begin + len)
     }
