@@ -40,7 +40,8 @@ fn the_numpy_sac_lqr_submission_runs_like_the_built_in_sac_lqr() {
         if b.criterion == "nominal" {
             assert_eq!(p.success, b.success, "{run}");
             let (mb, mp) = (&b.metrics, &p.metrics);
-            for (name, x, y) in [("energy", mb.energy_j, mp.energy_j), ("torque cost", mb.torque_cost, mp.torque_cost)] {
+            for (name, x, y) in [("energy", mb.energy_j, mp.energy_j), ("torque cost", mb.torque_cost, mp.torque_cost)]
+            {
                 assert!((x - y).abs() <= 1e-6 * x.abs(), "{run} {name}: {x} vs {y}");
             }
         }
