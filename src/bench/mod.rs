@@ -1,6 +1,7 @@
 //! The benchmark: scenario schema (with v3's `[resets]`), criteria → runs expansion, the parallel
 //! runner.
 
+mod batch;
 mod criterion;
 mod grid;
 mod plan;
