@@ -1,14 +1,19 @@
-//! The benchmark: scenario schema, criteria → runs expansion, the parallel runner.
+//! The benchmark: scenario schema, criteria → runs expansion, the parallel runner, shards, plan
+//! fingerprints and resumable (journaled) sweeps.
 
 mod criterion;
+pub mod fingerprint;
 mod grid;
 mod plan;
+pub mod record;
+pub mod resume;
 mod runner;
 mod scenario;
+pub mod shard;
 pub use crate::model::variation;
 
 pub use criterion::{Criterion, CriterionKind, NoiseMode, PulseSettings};
 pub use grid::{linspace, Grid};
 pub use plan::{expand, filter, run_seed, Only, RunSpec};
-pub use runner::{run_one, run_plan, SweepResult};
+pub use runner::{run_one, run_plan, run_plan_with, RunDone, SweepResult};
 pub use scenario::{RobotEntry, Scenario, ScenarioError};

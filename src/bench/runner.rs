@@ -82,9 +82,23 @@ pub fn run_one(s: &Scenario, spec: &RunSpec, keep_trace: bool) -> (RunRow, f64, 
     (row, start.elapsed().as_secs_f64(), trace)
 }
 
+/// What [`run_plan_with`] tells as each run finishes (from any worker thread): the run's position
+/// in the plan given, its row, wall time (s) and trace.
+pub type RunDone<'a> = &'a (dyn Fn(usize, &RunRow, f64, Option<&Trace>) + Sync);
+
 /// Run the plan on `threads` threads (0: all cores) with a progress bar on stderr (hidden when
 /// stderr is not a terminal). Rows come out in plan order whatever the thread count.
 pub fn run_plan(s: &Scenario, plan: &[RunSpec], threads: usize) -> Result<SweepResult, rayon::ThreadPoolBuildError> {
+    run_plan_with(s, plan, threads, &|_, _, _, _| {})
+}
+
+/// [`run_plan`], calling `done` as each run finishes (the journal of resumable runs).
+pub fn run_plan_with(
+    s: &Scenario,
+    plan: &[RunSpec],
+    threads: usize,
+    done: RunDone<'_>,
+) -> Result<SweepResult, rayon::ThreadPoolBuildError> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let bar = ProgressBar::new(plan.len() as u64);
     bar.set_style(
@@ -95,8 +109,10 @@ pub fn run_plan(s: &Scenario, plan: &[RunSpec], threads: usize) -> Result<SweepR
     bar.set_message(s.name.clone());
     let results: Vec<(RunRow, f64, Option<Trace>)> = pool.install(|| {
         plan.par_iter()
-            .map(|spec| {
+            .enumerate()
+            .map(|(i, spec)| {
                 let out = run_one(s, spec, spec.criterion == CriterionKind::Nominal);
+                done(i, &out.0, out.1, out.2.as_ref());
                 bar.inc(1);
                 out
             })

@@ -1,6 +1,7 @@
 //! Argument parsing and wiring only; all logic lives in the library.
 
 mod check;
+mod merge;
 mod plot;
 mod report_outputs;
 mod roa;
@@ -26,6 +27,8 @@ pub struct Cli {
 enum Command {
     /// Run a scenario: every run in parallel, then Parquet results, scores, tables and plots.
     Run(run::Args),
+    /// Merge the shard folders of `run --shard K/N` into the outputs of one unsharded run.
+    Merge(merge::Args),
     /// Compare scores with a baseline: exit 1 if any score dropped or is missing.
     Check(check::Args),
     /// Recompute scores, tables and plots from a runs.parquet, without simulating.
@@ -45,6 +48,7 @@ enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Run(args) => run::run(args),
+        Command::Merge(args) => merge::run(args),
         Command::Check(args) => check::run(args),
         Command::Score(args) => score::run(args),
         Command::Simulate(args) => simulate::run(args),

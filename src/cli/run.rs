@@ -1,17 +1,31 @@
+//! `dpbench run`: a scenario's sweep (or one shard of it, `--shard K/N`), journaled so `--resume`
+//! continues a killed run, then the Parquet tables, scores and report (a shard writes its tables and
+//! `shard.toml` only; `dpbench merge` does the rest).
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use dpbench::bench::{expand, filter, run_plan, Only, Scenario};
+use polars::prelude::DataFrame;
+
+use dpbench::bench::fingerprint::Fingerprint;
+use dpbench::bench::resume::{run_journaled, JournalHeader, JournalOptions, JournalStart, JOURNAL};
+use dpbench::bench::shard::{Shard, ShardManifest, MANIFEST, RULE};
+use dpbench::bench::{expand, filter, Only, Scenario, SweepResult};
+use dpbench::io::write_atomic;
 use dpbench::report::{timings_dataframe, traces_dataframe, write_parquet};
 use dpbench::score::{runs_dataframe, score_runs, RunRow};
+
+/// Test-only hook: exit (code 86) right after this many runs were journaled by this process.
+const STOP_AFTER: &str = "DPBENCH_TEST_STOP_AFTER";
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Scenario file (TOML).
     scenario: PathBuf,
-    /// Write results and report into this folder instead of results/<scenario>/ and report/<scenario>/.
+    /// Write results and report into this folder instead of results/<scenario>/ and report/<scenario>/
+    /// (with --shard: the shard folder, default results/<scenario>/shard-K-of-N).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Worker threads (0: all cores).
@@ -20,6 +34,15 @@ pub struct Args {
     /// Only runs with robot=…, controller=… or criterion=… (repeatable; the same key twice means either).
     #[arg(long, value_parser = clap::value_parser!(Only))]
     only: Vec<Only>,
+    /// Run shard K of N (plan indices i with i mod N = K-1) into a shard folder; `dpbench merge` joins them.
+    #[arg(long, value_parser = clap::value_parser!(Shard))]
+    shard: Option<Shard>,
+    /// Continue an interrupted run from the journal in its output folder (same scenario and files).
+    #[arg(long)]
+    resume: bool,
+    /// Do not journal finished runs (the run cannot be resumed).
+    #[arg(long)]
+    no_journal: bool,
 }
 
 /// Output folders: `results/<scenario>/` and `report/<scenario>/`, or both `--out`.
@@ -30,16 +53,15 @@ pub fn output_dirs(name: &str, out: &Option<PathBuf>) -> (PathBuf, PathBuf) {
     }
 }
 
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
-    let start = Instant::now();
-    let stem = a.scenario.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-    let (results, report) = output_dirs(&stem, &a.out);
-    let scenario = Scenario::load_with_logs(&a.scenario, Some(&results.join("logs")))?;
-    let plan = filter(expand(&scenario), &scenario, &a.only);
-    anyhow::ensure!(!plan.is_empty(), "{}: no run matches the --only filters", a.scenario.display());
-    let sweep = run_plan(&scenario, &plan, a.threads)?;
-    let mut runs = runs_dataframe(&sweep.rows)?;
-    write_parquet(&mut runs, &results.join("runs.parquet"))?;
+/// The run tables of a sweep: runs, traces and timings.
+pub struct Tables {
+    pub runs: DataFrame,
+    pub traces: DataFrame,
+    pub timings: DataFrame,
+}
+
+fn sweep_tables(scenario: &Scenario, sweep: &SweepResult) -> anyhow::Result<Tables> {
+    let runs = runs_dataframe(&sweep.rows)?;
     let named: Vec<_> = sweep
         .traces
         .iter()
@@ -48,29 +70,143 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
             (entry.robot.name(), entry.controllers[*ci].name.as_str(), trace)
         })
         .collect();
-    let mut traces = traces_dataframe(&named)?;
-    write_parquet(&mut traces, &results.join("traces.parquet"))?;
-    let mut scores = score_runs(&runs, &scenario.weights)?;
+    let traces = traces_dataframe(&named)?;
+    let timings = timings_dataframe(&sweep.rows, &sweep.wall_times_s)?;
+    Ok(Tables { runs, traces, timings })
+}
+
+/// Write `runs.parquet`, `traces.parquet` and `timings.parquet` into `results`.
+pub fn write_tables(t: &mut Tables, results: &Path) -> anyhow::Result<()> {
+    write_parquet(&mut t.runs, &results.join("runs.parquet"))?;
+    write_parquet(&mut t.traces, &results.join("traces.parquet"))?;
+    write_parquet(&mut t.timings, &results.join("timings.parquet"))?;
+    Ok(())
+}
+
+/// Score the runs and write `scores.parquet` into `results` and the report into `report`.
+pub fn write_scores_and_report(scenario: &Scenario, t: &Tables, results: &Path, report: &Path) -> anyhow::Result<()> {
+    let mut scores = score_runs(&t.runs, &scenario.weights)?;
     write_parquet(&mut scores, &results.join("scores.parquet"))?;
-    write_parquet(&mut timings_dataframe(&sweep.rows, &sweep.wall_times_s)?, &results.join("timings.parquet"))?;
     dpbench::report::write_report(
-        &report,
+        report,
         &scores,
-        &runs,
-        Some(&traces),
+        &t.runs,
+        Some(&t.traces),
         &scenario.weights,
-        &super::report_outputs::controller_infos(&scenario),
+        &super::report_outputs::controller_infos(scenario),
     )?;
-    let failed = sweep.rows.iter().filter(|r| r.failure_reason.is_some()).count();
-    eprintln!(
-        "{}: {} runs in {:.2} s ({} failed); results in {}, report in {}",
-        scenario.name,
+    Ok(())
+}
+
+pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+    let start = Instant::now();
+    let stem = a.scenario.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+    let (results, report) = match (a.shard, &a.out) {
+        (Some(sh), None) => (sh.default_dir(&stem), sh.default_dir(&stem)),
+        _ => output_dirs(&stem, &a.out),
+    };
+    let scenario = Scenario::load_with_logs(&a.scenario, Some(&results.join("logs")))?;
+    let plan = filter(expand(&scenario), &scenario, &a.only);
+    anyhow::ensure!(!plan.is_empty(), "{}: no run matches the --only filters", a.scenario.display());
+    let shard = a.shard.unwrap_or(Shard::WHOLE);
+    let indices = shard.indices(plan.len());
+    anyhow::ensure!(
+        !indices.is_empty(),
+        "--shard {shard}: the plan of {} has only {} runs, so this shard is empty (use N <= {})",
+        a.scenario.display(),
         plan.len(),
-        start.elapsed().as_secs_f64(),
-        failed,
-        results.display(),
-        report.display()
+        plan.len()
     );
+    let fingerprint = Fingerprint::of(&scenario, &plan, &a.only)?;
+    let only: Vec<String> = a.only.iter().map(|o| format!("{}={}", o.key, o.value)).collect();
+    let manifest = ShardManifest {
+        k: shard.k,
+        n: shard.n,
+        rule: RULE.into(),
+        plan_len: plan.len(),
+        runs: indices.len(),
+        scenario: a.scenario.to_string_lossy().to_string(),
+        only,
+        fingerprint: fingerprint.clone(),
+    };
+    let journal = results.join(JOURNAL);
+    if a.shard.is_some() && a.resume && !journal.exists() {
+        if let Ok(done) = ShardManifest::read(&results) {
+            if done == manifest
+                && ["runs.parquet", "traces.parquet", "timings.parquet"].iter().all(|f| results.join(f).is_file())
+            {
+                eprintln!("{}: shard {shard} is already complete in {}", scenario.name, results.display());
+                return Ok(ExitCode::SUCCESS);
+            }
+        }
+    }
+    let header = JournalHeader { scenario: scenario.name.clone(), k: shard.k, n: shard.n, fingerprint };
+    let stop_after: Option<usize> = std::env::var(STOP_AFTER).ok().and_then(|v| v.parse().ok());
+    let hook = move |count: usize| {
+        if Some(count) == stop_after {
+            eprintln!("{STOP_AFTER}: stopping after {count} journaled runs");
+            std::process::exit(86);
+        }
+    };
+    let opts = JournalOptions {
+        path: (!a.no_journal).then(|| journal.clone()),
+        resume: a.resume,
+        after_record: stop_after.is_some().then_some(&hook as &(dyn Fn(usize) + Sync)),
+    };
+    if a.resume && a.no_journal {
+        anyhow::bail!("--resume needs the journal: drop --no-journal");
+    }
+    let had_journal = journal.exists();
+    let run = run_journaled(&scenario, &plan, &indices, a.threads, &header, &opts)?;
+    match run.start {
+        JournalStart::Discarded => eprintln!(
+            "warning: discarded the journal of an earlier, unfinished run in {} (pass --resume to continue one)",
+            results.display()
+        ),
+        JournalStart::Resumed { torn } => eprintln!(
+            "resume: {} runs recorded in the journal{}, running {}",
+            run.recorded,
+            if torn { " (a torn last record dropped)" } else { "" },
+            run.ran
+        ),
+        JournalStart::None if a.resume && !had_journal => {
+            eprintln!("resume: no journal in {}, running all {} runs", results.display(), run.ran)
+        }
+        JournalStart::None => {}
+    }
+    let sweep = run.sweep;
+    let mut tables = sweep_tables(&scenario, &sweep)?;
+    write_tables(&mut tables, &results)?;
+    if a.shard.is_some() {
+        write_atomic(&results.join(MANIFEST), manifest.to_toml().as_bytes())?;
+    } else {
+        write_scores_and_report(&scenario, &tables, &results, &report)?;
+    }
+    if journal.exists() {
+        std::fs::remove_file(&journal).map_err(|e| anyhow::anyhow!("could not remove {}: {e}", journal.display()))?;
+    }
+    let failed = sweep.rows.iter().filter(|r| r.failure_reason.is_some()).count();
+    if a.shard.is_some() {
+        eprintln!(
+            "{}: shard {shard}: {} of {} runs in {:.2} s ({} failed); shard folder {}",
+            scenario.name,
+            indices.len(),
+            plan.len(),
+            start.elapsed().as_secs_f64(),
+            failed,
+            results.display()
+        );
+    } else {
+        eprintln!(
+            "{}: {} runs in {:.2} s ({} failed); results in {}, report in {}",
+            scenario.name,
+            plan.len(),
+            start.elapsed().as_secs_f64(),
+            failed,
+            results.display(),
+            report.display()
+        );
+    }
     for line in failure_summary(&sweep.rows, &results.join("logs")) {
         eprintln!("  {line}");
     }
@@ -80,7 +216,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
 /// One line per robot, controller and reason of the failed runs, most frequent first, with the
 /// time of failure left out (`controller failed: …`, `diverged: …`); a submitted controller's line
 /// points to its stderr log.
-fn failure_summary(rows: &[RunRow], logs: &Path) -> Vec<String> {
+pub fn failure_summary(rows: &[RunRow], logs: &Path) -> Vec<String> {
     let mut counts: BTreeMap<(&str, &str, String), usize> = BTreeMap::new();
     for r in rows {
         if let Some(reason) = &r.failure_reason {

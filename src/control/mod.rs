@@ -13,8 +13,8 @@
 //! [`sac_lqr`].
 
 mod combined;
-pub mod energy;
 mod context;
+pub mod energy;
 mod error;
 pub mod external;
 mod filter;
@@ -31,9 +31,9 @@ mod trajectory;
 pub mod tvlqr;
 mod zero;
 
-pub use energy::{EnergyGains, EnergyLqrSpec, EnergySwingUp};
 pub use combined::{Combined, CombinedSpec, Condition, ErrorWrap, Region, UnknownWrap};
 pub use context::DesignContext;
+pub use energy::{EnergyGains, EnergyLqrSpec, EnergySwingUp};
 pub use error::ControllerError;
 use filter::Filter;
 pub use load::{load_controller, load_lqr, LoadedController};

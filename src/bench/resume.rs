@@ -1,0 +1,199 @@
+//! Resumable sweeps (docs/scale.md): [`run_journaled`] runs a slice of the plan around
+//! [`run_plan_with`], appending each finished run to a journal (`crate::io`) in the output folder; with
+//! `resume` it first reads the journal of an interrupted run of the same fingerprint and shard, keeps
+//! its records and runs only the rest. Rows come out in plan order, equal to an uninterrupted run's.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use super::fingerprint::Fingerprint;
+use super::record::{encode_record, RecordError, RunRecord};
+use super::runner::{run_plan_with, SweepResult};
+use super::shard::Shard;
+use super::{CriterionKind, RunSpec, Scenario};
+use crate::io::{read_journal, JournalError, JournalWriter};
+
+/// The journal's file name in the output folder.
+pub const JOURNAL: &str = "run.journal";
+
+/// The journal's first record: which sweep it belongs to.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct JournalHeader {
+    pub scenario: String,
+    pub k: usize,
+    pub n: usize,
+    pub fingerprint: Fingerprint,
+}
+
+/// How to journal.
+pub struct JournalOptions<'a> {
+    /// The journal file; `None` runs without one (not resumable).
+    pub path: Option<PathBuf>,
+    /// Continue the journal found at `path`.
+    pub resume: bool,
+    /// Called after each journaled record with the number journaled by this process (test hook).
+    pub after_record: Option<&'a (dyn Fn(usize) + Sync)>,
+}
+
+/// What became of a journal found before the sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JournalStart {
+    /// No journal there (or journaling off).
+    None,
+    /// A leftover journal, discarded because `resume` was not asked for.
+    Discarded,
+    /// Resumed; `torn` when a torn last record was dropped.
+    Resumed { torn: bool },
+}
+
+/// A journaled sweep's result.
+#[derive(Debug)]
+pub struct JournaledSweep {
+    /// The slice's rows, wall times and traces, in plan order.
+    pub sweep: SweepResult,
+    /// Runs taken from the journal.
+    pub recorded: usize,
+    /// Runs this process ran.
+    pub ran: usize,
+    pub start: JournalStart,
+}
+
+/// Why a journaled sweep could not run or resume.
+#[derive(Debug, thiserror::Error)]
+pub enum ResumeError {
+    #[error(transparent)]
+    Journal(#[from] JournalError),
+    #[error(transparent)]
+    Record(#[from] RecordError),
+    #[error("cannot resume from {}: {problem}", path.display())]
+    Mismatch { path: PathBuf, problem: String },
+    #[error(transparent)]
+    ThreadPool(#[from] rayon::ThreadPoolBuildError),
+}
+
+/// Run the runs of `plan` (the whole filtered plan) at `indices` (the shard's slice, ascending), journaled
+/// as `opts` says.
+pub fn run_journaled(
+    s: &Scenario,
+    plan: &[RunSpec],
+    indices: &[usize],
+    threads: usize,
+    header: &JournalHeader,
+    opts: &JournalOptions<'_>,
+) -> Result<JournaledSweep, ResumeError> {
+    let mut recorded: BTreeMap<usize, RunRecord> = BTreeMap::new();
+    let mut start = JournalStart::None;
+    let mut writer = None;
+    if let Some(path) = &opts.path {
+        if path.exists() && opts.resume {
+            let contents = read_journal(path)?;
+            check_header(path, &contents.header, header)?;
+            let wanted: std::collections::BTreeSet<usize> = indices.iter().copied().collect();
+            for (n, payload) in contents.records.iter().enumerate() {
+                let r = RunRecord::decode(payload, n + 1)?;
+                let needs_trace = plan.get(r.index).is_some_and(|spec| spec.criterion == CriterionKind::Nominal);
+                if !wanted.contains(&r.index) {
+                    return Err(ResumeError::Mismatch {
+                        path: path.clone(),
+                        problem: format!("record {} is plan index {}, not one of this shard's", n + 1, r.index),
+                    });
+                }
+                // a nominal run without its trace is simply run again
+                if needs_trace && r.trace.is_none() {
+                    continue;
+                }
+                recorded.entry(r.index).or_insert(r);
+            }
+            start = JournalStart::Resumed { torn: contents.torn };
+            writer = Some(JournalWriter::append_to(path, contents.valid_len)?);
+        } else {
+            if path.exists() {
+                start = JournalStart::Discarded;
+            }
+            let text = toml::to_string(header).unwrap_or_default();
+            writer = Some(JournalWriter::create(path, text.as_bytes())?);
+        }
+    }
+    let todo: Vec<usize> = indices.iter().copied().filter(|i| !recorded.contains_key(i)).collect();
+    let specs: Vec<RunSpec> = todo.iter().map(|&i| plan[i].clone()).collect();
+    let writer = Mutex::new(writer);
+    let failure: Mutex<Option<JournalError>> = Mutex::new(None);
+    let count = Mutex::new(0usize);
+    let done = |i: usize, row: &crate::score::RunRow, wall: f64, trace: Option<&crate::sim::Trace>| {
+        let payload = encode_record(todo[i], row, wall, trace);
+        let mut w = writer.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(journal) = w.as_mut() {
+            if let Err(e) = journal.append(&payload) {
+                failure.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(e);
+                *w = None;
+                return;
+            }
+            let mut c = count.lock().unwrap_or_else(|e| e.into_inner());
+            *c += 1;
+            if let Some(hook) = opts.after_record {
+                let _ = journal.sync();
+                hook(*c);
+            }
+        }
+    };
+    let fresh = run_plan_with(s, &specs, threads, &done)?;
+    if let Some(e) = failure.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        return Err(e.into());
+    }
+    if let Some(mut w) = writer.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        w.sync()?;
+    }
+    let ran = todo.len();
+    let n_recorded = recorded.len();
+    let mut fresh_rows = fresh.rows.into_iter().zip(fresh.wall_times_s);
+    let mut fresh_traces = fresh.traces.into_iter();
+    let mut sweep = SweepResult {
+        rows: Vec::with_capacity(indices.len()),
+        wall_times_s: Vec::with_capacity(indices.len()),
+        traces: Vec::new(),
+    };
+    for &i in indices {
+        let spec = &plan[i];
+        let (row, wall, trace) = match recorded.remove(&i) {
+            Some(r) => (r.row, r.wall_time_s, r.trace),
+            None => {
+                let (row, wall) = fresh_rows.next().expect("one fresh row per run not recorded");
+                let trace = (spec.criterion == CriterionKind::Nominal)
+                    .then(|| fresh_traces.next().map(|(_, _, t)| t))
+                    .flatten();
+                (row, wall, trace)
+            }
+        };
+        if spec.criterion == CriterionKind::Nominal {
+            if let Some(t) = trace {
+                sweep.traces.push((spec.robot, spec.controller, t));
+            }
+        }
+        sweep.rows.push(row);
+        sweep.wall_times_s.push(wall);
+    }
+    Ok(JournaledSweep { sweep, recorded: n_recorded, ran, start })
+}
+
+fn check_header(path: &Path, bytes: &[u8], want: &JournalHeader) -> Result<(), ResumeError> {
+    let mismatch = |problem: String| ResumeError::Mismatch { path: path.to_path_buf(), problem };
+    let text = std::str::from_utf8(bytes).map_err(|_| mismatch("unreadable header".into()))?;
+    let found: JournalHeader =
+        toml::from_str(text).map_err(|e| mismatch(format!("unreadable header: {}", e.message())))?;
+    if found.scenario != want.scenario {
+        return Err(mismatch(format!("the journal is of scenario {}, not {}", found.scenario, want.scenario)));
+    }
+    if (found.k, found.n) != (want.k, want.n) {
+        return Err(mismatch(format!(
+            "the journal is of shard {}, not {}",
+            Shard { k: found.k, n: found.n },
+            Shard { k: want.k, n: want.n }
+        )));
+    }
+    let changed = found.fingerprint.differences(&want.fingerprint);
+    if !changed.is_empty() {
+        return Err(mismatch(format!("the plan fingerprint changed: {}", changed.join("; "))));
+    }
+    Ok(())
+}
