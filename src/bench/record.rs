@@ -238,3 +238,55 @@ impl RunRecord {
         Some(RunRecord { index, row, wall_time_s, trace })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn records_round_trip_bit_for_bit_and_garbage_is_refused() {
+        let metrics = Metrics {
+            swingup_success: true,
+            swingup_time_s: f64::INFINITY,
+            energy_j: 1.5,
+            max_torque_nm: -0.0,
+            integrated_torque_nms: 2.0,
+            torque_cost: 3.0,
+            torque_smoothness_nm: 4.0,
+            velocity_cost: 5.0,
+            cost: 6.0,
+        };
+        let row = RunRow {
+            scenario: "s".into(),
+            version: "v1".into(),
+            robot: "acrobot".into(),
+            controller: "lqr".into(),
+            criterion: "nominal".into(),
+            parameter: "nominal".into(),
+            value: f64::NAN,
+            value_index: 3,
+            repetition: 1,
+            seed: u64::MAX,
+            success: false,
+            metrics,
+            failure_reason: Some("diverged at t = 1: ∞".into()),
+        };
+        let mut trace = Trace::with_capacity(2);
+        trace.t = vec![0.0, 0.1];
+        trace.x = vec![State::new(1.0, 2.0, 3.0, 4.0), State::zeros()];
+        trace.x_meas = vec![State::new(0.5, 0.0, f64::NAN, 1.0)];
+        trace.u_cmd = vec![Torque::new(1.0, -1.0)];
+        trace.u = vec![Torque::new(0.5, 0.0)];
+        trace.reset = vec![true];
+        let r = RunRecord { index: 12, row, wall_time_s: 0.25, trace: Some(trace) };
+        let bytes = r.encode();
+        let back = RunRecord::decode(&bytes, 1).unwrap();
+        assert_eq!(back.encode(), bytes);
+        assert!(back.row.value.is_nan() && back.row.failure_reason == r.row.failure_reason);
+        assert_eq!(back.trace.as_ref().map(|t| t.x.clone()), r.trace.as_ref().map(|t| t.x.clone()));
+        assert_eq!(RunRecord::decode(&bytes[..bytes.len() - 1], 4), Err(RecordError(4)));
+        let mut longer = bytes.clone();
+        longer.push(0);
+        assert!(RunRecord::decode(&longer, 1).is_err());
+    }
+}
