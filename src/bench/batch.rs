@@ -54,13 +54,13 @@ fn tasks<'a>(s: &'a Scenario, plan: &[RunSpec]) -> Vec<Task<'a>> {
     tasks
 }
 
-/// Run every run of `plan` on the current rayon pool: `one` runs a run alone; `done(n)` is told as
-/// runs finish. The results come in plan order.
+/// Run every run of `plan` on the current rayon pool: `one` runs a run alone; `done` is told the
+/// (plan index, result) of each task's runs as the task finishes. The results come in plan order.
 pub(super) fn run_tasks(
     s: &Scenario,
     plan: &[RunSpec],
     one: &(dyn Fn(&RunSpec) -> RunResult + Sync),
-    done: &(dyn Fn(usize) + Sync),
+    done: &(dyn Fn(&[(usize, RunResult)]) + Sync),
 ) -> Vec<RunResult> {
     let tasks = tasks(s, plan);
     let finished: Vec<Vec<(usize, RunResult)>> = tasks
@@ -73,7 +73,7 @@ pub(super) fn run_tasks(
                     runs.iter().copied().zip(run_batch(s, &specs, *lockstep)).collect()
                 }
             };
-            done(out.len());
+            done(&out);
             out
         })
         .collect();

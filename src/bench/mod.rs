@@ -1,18 +1,22 @@
 //! The benchmark: scenario schema (with v3's `[resets]`), criteria → runs expansion, the parallel
-//! runner.
+//! runner, shards, plan fingerprints and resumable (journaled) sweeps.
 
 mod batch;
 mod criterion;
+pub mod fingerprint;
 mod grid;
 mod plan;
+pub mod record;
 mod resets;
+pub mod resume;
 mod runner;
 mod scenario;
+pub mod shard;
 pub use crate::model::variation;
 
 pub use criterion::{Criterion, CriterionKind, NoiseMode, PulseSettings};
 pub use grid::{linspace, Grid};
 pub use plan::{expand, filter, run_seed, Only, RunSpec};
 pub use resets::ScenarioResets;
-pub use runner::{run_one, run_plan, SweepResult};
+pub use runner::{run_one, run_plan, run_plan_with, RunDone, SweepResult};
 pub use scenario::{RobotEntry, Scenario, ScenarioError};

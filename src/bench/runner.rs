@@ -123,9 +123,23 @@ pub(super) fn run_row(s: &Scenario, spec: &RunSpec, outcome: SimOutcome, obs: Ru
     (row, trace)
 }
 
+/// What [`run_plan_with`] tells as each run finishes (from any worker thread): the run's position
+/// in the plan given, its row, wall time (s) and trace.
+pub type RunDone<'a> = &'a (dyn Fn(usize, &RunRow, f64, Option<&Trace>) + Sync);
+
 /// Run the plan on `threads` threads (0: all cores) with a progress bar on stderr (hidden when
 /// stderr is not a terminal). Rows come out in plan order whatever the thread count.
 pub fn run_plan(s: &Scenario, plan: &[RunSpec], threads: usize) -> Result<SweepResult, rayon::ThreadPoolBuildError> {
+    run_plan_with(s, plan, threads, &|_, _, _, _| {})
+}
+
+/// [`run_plan`], calling `done` as each run finishes (the journal of resumable runs).
+pub fn run_plan_with(
+    s: &Scenario,
+    plan: &[RunSpec],
+    threads: usize,
+    done: RunDone<'_>,
+) -> Result<SweepResult, rayon::ThreadPoolBuildError> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let bar = ProgressBar::new(plan.len() as u64);
     bar.set_style(
@@ -136,8 +150,11 @@ pub fn run_plan(s: &Scenario, plan: &[RunSpec], threads: usize) -> Result<SweepR
     bar.set_message(s.name.clone());
     let results: Vec<(RunRow, f64, Option<Trace>)> = pool.install(|| {
         // protocol-2 controllers' runs go in lockstep batches, every other run alone (`batch`)
-        batch::run_tasks(s, plan, &|spec| run_one(s, spec, spec.keeps_trace()), &|n| {
-            bar.inc(n as u64)
+        batch::run_tasks(s, plan, &|spec| run_one(s, spec, spec.keeps_trace()), &|finished| {
+            for (i, (row, wall, trace)) in finished {
+                done(*i, row, *wall, trace.as_ref());
+            }
+            bar.inc(finished.len() as u64)
         })
     });
     bar.finish_and_clear();
