@@ -1,6 +1,6 @@
 # dpbench for the Kubernetes templates (deploy/kubernetes/README.md): build the release binary, then a
 # slim image with it, python3 and numpy (for Python submissions), the repository's controllers,
-# scenarios and deploy/ scripts. Build from the repository root:
+# examples, Python client, scenarios and deploy/ scripts. Build from the repository root:
 #   docker build -f deploy/kubernetes/Dockerfile --build-arg DPBENCH_GIT_COMMIT=$(git rev-parse HEAD) -t dpbench .
 FROM rust:1-bookworm AS build
 ARG DPBENCH_GIT_COMMIT=unknown
@@ -18,6 +18,7 @@ COPY controllers controllers
 COPY examples examples
 COPY scenarios scenarios
 COPY deploy deploy
-# the Python client package of the example submissions, when the repository has one
-RUN if [ -d /dpbench/python ]; then python3 -m pip install --break-system-packages /dpbench/python; fi
+# the Python client of the example submissions (their controller.toml puts it on PYTHONPATH by a
+# relative path, so it sits where it does in the repository)
+COPY python python
 ENTRYPOINT []

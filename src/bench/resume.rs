@@ -5,7 +5,7 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::mpsc;
 
 use super::fingerprint::Fingerprint;
 use super::record::{encode_record, RecordError, RunRecord};
@@ -117,33 +117,10 @@ pub fn run_journaled(
     }
     let todo: Vec<usize> = indices.iter().copied().filter(|i| !recorded.contains_key(i)).collect();
     let specs: Vec<RunSpec> = todo.iter().map(|&i| plan[i].clone()).collect();
-    let writer = Mutex::new(writer);
-    let failure: Mutex<Option<JournalError>> = Mutex::new(None);
-    let count = Mutex::new(0usize);
-    let done = |i: usize, row: &crate::score::RunRow, wall: f64, trace: Option<&crate::sim::Trace>| {
-        let payload = encode_record(todo[i], row, wall, trace);
-        let mut w = writer.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(journal) = w.as_mut() {
-            if let Err(e) = journal.append(&payload) {
-                failure.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(e);
-                *w = None;
-                return;
-            }
-            let mut c = count.lock().unwrap_or_else(|e| e.into_inner());
-            *c += 1;
-            if let Some(hook) = opts.after_record {
-                let _ = journal.sync();
-                hook(*c);
-            }
-        }
+    let fresh = match writer {
+        None => run_plan_with(s, &specs, threads, &|_, _, _, _| {})?,
+        Some(journal) => journaled_plan(s, &specs, threads, &todo, journal, opts.after_record)?,
     };
-    let fresh = run_plan_with(s, &specs, threads, &done)?;
-    if let Some(e) = failure.into_inner().unwrap_or_else(|e| e.into_inner()) {
-        return Err(e.into());
-    }
-    if let Some(mut w) = writer.into_inner().unwrap_or_else(|e| e.into_inner()) {
-        w.sync()?;
-    }
     let ran = todo.len();
     let n_recorded = recorded.len();
     let mut fresh_rows = fresh.rows.into_iter().zip(fresh.wall_times_s);
@@ -196,4 +173,45 @@ fn check_header(path: &Path, bytes: &[u8], want: &JournalHeader) -> Result<(), R
         return Err(mismatch(format!("the plan fingerprint changed: {}", changed.join("; "))));
     }
     Ok(())
+}
+
+/// Records waiting for the journal's writer thread at most (workers wait beyond that).
+const RECORD_QUEUE: usize = 256;
+
+/// Run `specs` (plan indices `todo`) with each finished run appended to `journal`. Workers only encode
+/// and queue their records; one writer thread appends and syncs them, so a slow sync (a busy disk)
+/// never stalls the simulation. A failed write stops journaling and is returned after the sweep.
+fn journaled_plan(
+    s: &Scenario,
+    specs: &[RunSpec],
+    threads: usize,
+    todo: &[usize],
+    mut journal: JournalWriter,
+    after_record: Option<&(dyn Fn(usize) + Sync)>,
+) -> Result<SweepResult, ResumeError> {
+    let (send, receive) = mpsc::sync_channel::<Vec<u8>>(RECORD_QUEUE);
+    std::thread::scope(|scope| {
+        let writer = scope.spawn(move || -> Result<(), JournalError> {
+            let mut count = 0usize;
+            for payload in receive {
+                journal.append(&payload)?;
+                count += 1;
+                if let Some(hook) = after_record {
+                    journal.sync()?;
+                    hook(count);
+                }
+            }
+            journal.sync()
+        });
+        let done = |i: usize, row: &crate::score::RunRow, wall: f64, trace: Option<&crate::sim::Trace>| {
+            // after a failed write the writer is gone and records are dropped; its error is returned below
+            let _ = send.send(encode_record(todo[i], row, wall, trace));
+        };
+        let sweep = run_plan_with(s, specs, threads, &done);
+        drop(send);
+        let written = writer.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        let sweep = sweep?;
+        written?;
+        Ok(sweep)
+    })
 }
