@@ -325,3 +325,33 @@ fn the_deploy_templates_run_the_tested_script() {
     ok(&dpbench(&["run", SCENARIO, "--out", p(&one)]));
     assert_same_outputs(&one, &merged);
 }
+
+#[test]
+fn a_v3_scenario_shards_and_resumes_with_its_uptime_columns_and_traces() {
+    // v3 keeps the trace of each controller's first reset schedule (there is no nominal run)
+    const V3: &str = "tests/fixtures/scenarios/shard_v3.toml";
+    let dir = tempdir();
+    let one = dir.path().join("one");
+    ok(&dpbench(&["run", V3, "--out", p(&one)]));
+    let traces = dpbench::report::read_parquet(&one.join("traces.parquet")).unwrap();
+    assert!(traces.column("reset").is_ok(), "the trace of a v3 run has its reset column");
+    let shards: Vec<PathBuf> = (1..=2).map(|k| dir.path().join(format!("shard-{k}-of-2"))).collect();
+    for (k, out) in shards.iter().enumerate() {
+        ok(&dpbench(&["run", V3, "--shard", &format!("{}/2", k + 1), "--out", p(out)]));
+    }
+    let merged = dir.path().join("merged");
+    ok(&dpbench(&["merge", p(&shards[0]), p(&shards[1]), "--out", p(&merged)]));
+    assert_same_outputs(&one, &merged);
+    // stopped after 2 of its 6 runs (the traced ones among them or not), resumed to the same bytes
+    let out = dir.path().join("stopped");
+    let o = dpbench_command()
+        .args(["run", V3, "--out", p(&out), "--threads", "1"])
+        .env("DPBENCH_TEST_STOP_AFTER", "2")
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(86), "{}", stderr_of(&o));
+    let o = dpbench(&["run", V3, "--out", p(&out), "--resume"]);
+    assert!(stderr_of(&o).contains("resume: 2 runs recorded in the journal, running 4"), "{}", stderr_of(&o));
+    assert_same_outputs(&one, &out);
+}

@@ -11,7 +11,7 @@ use polars::prelude::*;
 
 use dpbench::bench::fingerprint::Fingerprint;
 use dpbench::bench::shard::{check_coverage, ShardManifest};
-use dpbench::bench::{expand, filter, CriterionKind, Only, Scenario};
+use dpbench::bench::{expand, filter, Only, Scenario};
 use dpbench::report::read_parquet;
 
 use super::run::{output_dirs, write_scores_and_report, write_tables, Tables};
@@ -126,7 +126,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let timings = interleave(&tables.iter().map(|t| &t.timings).collect::<Vec<_>>(), plan.len())?;
     let n = shards.len();
     let mut traces: Option<DataFrame> = None;
-    for (i, spec) in plan.iter().enumerate().filter(|(_, r)| r.criterion == CriterionKind::Nominal) {
+    for (i, spec) in plan.iter().enumerate().filter(|(_, r)| r.keeps_trace()) {
         let entry = &scenario.robots[spec.robot];
         let (robot, controller) = (entry.robot.name(), entry.controllers[spec.controller].name.as_str());
         let block = trace_rows(&tables[i % n].traces, robot, controller)?.with_context(|| {

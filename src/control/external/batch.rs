@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use super::process::{self, describe_exit, Fault, Process};
 use super::protocol::ReplyError;
 use super::protocol2::{self, BatchError, Framing, Reply};
-use super::{affinity, secs, Shared, StartFailures, GIVE_UP_AFTER};
+use super::{affinity, secs, Shared};
 use crate::control::{Ask, Controller, LockstepBatch};
 use crate::{State, Torque};
 
@@ -64,11 +64,8 @@ impl Session {
         let idle = s.shared.idle.lock().expect("pool lock").pop();
         let fresh = idle.is_none();
         if fresh {
-            let given_up = s.shared.start_failures.lock().expect("start lock");
-            let reason = (given_up.count >= GIVE_UP_AFTER).then(|| given_up.reason.clone());
-            drop(given_up);
-            if reason.is_some() {
-                s.failure = reason;
+            if let Some(why) = s.shared.given_up() {
+                s.failure = Some(why);
                 return s;
             }
         }
@@ -76,7 +73,7 @@ impl Session {
             Ok(p) => p,
             Err(why) => {
                 s.failure = Some(why.to_string());
-                s.count_start();
+                s.shared.count_start(&s.failure);
                 return s;
             }
         };
@@ -93,29 +90,9 @@ impl Session {
             }
         }
         if fresh {
-            s.count_start();
+            s.shared.count_start(&s.failure);
         }
         s
-    }
-
-    /// As protocol 1: one more fresh process that failed before its first `ready`, or a success.
-    fn count_start(&self) {
-        let mut f = self.shared.start_failures.lock().expect("start lock");
-        match &self.failure {
-            Some(why) => {
-                if f.reason != *why {
-                    *f = StartFailures { count: 0, reason: why.clone() };
-                }
-                f.count += 1;
-                if f.count == GIVE_UP_AFTER {
-                    drop(f);
-                    self.shared.note(&format!(
-                        "{GIVE_UP_AFTER} fresh processes in a row failed before their first ready ({why}); no more are started"
-                    ));
-                }
-            }
-            None => *f = StartFailures::default(),
-        }
     }
 
     /// Send `msg` and read the reply with `read`, within `timeout` and what is left of the batch's

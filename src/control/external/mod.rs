@@ -102,6 +102,34 @@ struct Shared {
 }
 
 impl Shared {
+    /// The restart rule: the reason fresh processes keep failing with, once [`GIVE_UP_AFTER`] in a
+    /// row failed before their first `ready` (no more are started then).
+    fn given_up(&self) -> Option<String> {
+        let f = self.start_failures.lock().expect("start lock");
+        (f.count >= GIVE_UP_AFTER).then(|| f.reason.clone())
+    }
+
+    /// Count how a fresh process's first reset went: one more failure in a row with this reason,
+    /// or success (the count starts over).
+    fn count_start(&self, failure: &Option<String>) {
+        let mut f = self.start_failures.lock().expect("start lock");
+        match failure {
+            Some(why) => {
+                if f.reason != *why {
+                    *f = StartFailures { count: 0, reason: why.clone() };
+                }
+                f.count += 1;
+                if f.count == GIVE_UP_AFTER {
+                    drop(f);
+                    self.note(&format!(
+                        "{GIVE_UP_AFTER} fresh processes in a row failed before their first ready ({why}); no more are started"
+                    ));
+                }
+            }
+            None => *f = StartFailures::default(),
+        }
+    }
+
     /// A line of dpbench's own in the log (start and end of processes).
     fn note(&self, text: &str) {
         if let Some(f) = self.log_file.lock().expect("log lock").as_ref() {
@@ -219,9 +247,8 @@ impl External {
         let idle = self.shared.idle.lock().expect("pool lock").pop();
         let fresh = idle.is_none();
         if fresh {
-            let given_up = self.shared.start_failures.lock().expect("start lock");
-            if given_up.count >= GIVE_UP_AFTER {
-                self.failure = Some(given_up.reason.clone());
+            if let Some(why) = self.shared.given_up() {
+                self.failure = Some(why);
                 return;
             }
         }
@@ -229,7 +256,7 @@ impl External {
             Ok(p) => p,
             Err(why) => {
                 self.failure = Some(why.to_string());
-                self.count_start();
+                self.shared.count_start(&self.failure);
                 return;
             }
         };
@@ -243,28 +270,7 @@ impl External {
             }
         }
         if fresh {
-            self.count_start();
-        }
-    }
-
-    /// Count how a fresh process's first reset went: one more failure in a row with this reason,
-    /// or success (the count starts over).
-    fn count_start(&self) {
-        let mut f = self.shared.start_failures.lock().expect("start lock");
-        match &self.failure {
-            Some(why) => {
-                if f.reason != *why {
-                    *f = StartFailures { count: 0, reason: why.clone() };
-                }
-                f.count += 1;
-                if f.count == GIVE_UP_AFTER {
-                    drop(f);
-                    self.shared.note(&format!(
-                        "{GIVE_UP_AFTER} fresh processes in a row failed before their first ready ({why}); no more are started"
-                    ));
-                }
-            }
-            None => *f = StartFailures::default(),
+            self.shared.count_start(&self.failure);
         }
     }
 
