@@ -165,7 +165,7 @@ fn a_sigkilled_run_resumes_to_the_same_bytes_and_a_changed_fingerprint_is_refuse
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let recorded = journal_records(&journal);
-    assert!(recorded >= 4 && recorded < TOTAL, "killed part way: {recorded} records");
+    assert!((4..TOTAL).contains(&recorded), "killed part way: {recorded} records");
     let o = dpbench(&["run", p(&scenario), "--out", p(&out), "--threads", "2", "--resume"]);
     let err = stderr_of(&o);
     assert!(o.status.success(), "{err}");

@@ -256,13 +256,17 @@ fn sac_toml_errors_name_the_file_and_key() {
     assert!(e.contains("key `policy`") && e.contains("cannot read the policy"), "{e}");
 }
 
+/// A test vector: policy, observation, expected `mu` and its tolerance, expected `log_std` and its
+/// tolerance, expected `tanh(mu)`.
+type Vector = (&'static str, [f64; 4], f64, f64, f64, f64, f64);
+
 /// Test vectors of the reference's policies (the values below), computed in double precision from the stored
 /// float32 weights, as dpbench does. The tolerance is half a unit in the last printed digit (the
 /// table is rounded to 5–6 significant digits).
 #[test]
 fn spec_6_2_vectors_on_the_reference_policies() {
     let Some(dir) = reference_data("spec_6_2_vectors_on_the_reference_policies") else { return };
-    let rows: [(&str, [f64; 4], f64, f64, f64, f64, f64); 6] = [
+    let rows: [Vector; 6] = [
         ("pendubot_design_A.0_model_2.0", [-1.0, -1.0, 0.0, 0.0], 298.575, 5e-4, 82.314, 5e-4, 1.00000),
         ("pendubot_design_A.0_model_2.0", [0.0, -1.0, 0.0, 0.0], 0.12424, 5e-6, -1.93481, 5e-6, 0.12361),
         ("pendubot_design_A.0_model_2.0", [-0.5, 0.5, 0.1, 0.2], 3.76080, 5e-6, -0.60376, 5e-6, 0.99892),

@@ -212,6 +212,10 @@ fn reference_run(dir: &Path, robot: Robot, actions: &str, seed: u64) -> Run {
 
 /// Leaderboard v1 metrics (the `runs.parquet` columns of docs/formats.md) on rows 0..N−1 of the applied torque:
 /// energy, integrated torque, torque cost, torque smoothness, velocity cost.
+#[allow(
+    clippy::needless_range_loop,
+    reason = "index loops follow the metric formulas (several arrays share the index)"
+)]
 fn metrics(trace: &Trace) -> [f64; 5] {
     let n = trace.steps();
     let (x, u, t) = (&trace.x, &trace.u, &trace.t);

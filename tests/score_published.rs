@@ -90,7 +90,7 @@ fn acrobot_v2_tvlqr_scores_yml_gives_the_published_row() {
     assert_eq!(get("perturbation"), 0.78);
     assert_eq!(get("u_noise"), 1.0);
     assert_eq!(get("u_responsiveness"), 0.9523809523809523);
-    assert!((get("robustness") - 0.6069841269841270).abs() < 1e-15, "{}", get("robustness"));
+    assert!((get("robustness") - 0.606984126984127).abs() < 1e-15, "{}", get("robustness"));
     // RealAI v2 of the published TVLQR nominal metrics (0.50423 published; inputs rounded → 6e-5)
     assert!((get("realai") - 0.50423).abs() < 6e-5);
     assert!((get("combined") - 0.5 * (get("realai") + get("robustness"))).abs() < 1e-15);

@@ -108,6 +108,10 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
 /// With N = 1501 draws the standard error of a sample std is σ/√(2N) ≈ 1.8 % of σ, of the mean
 /// σ/√N ≈ 2.6 % of σ: 8 % and 12 % bounds are more than 4 standard errors.
 #[test]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "index loops follow the metric formulas (several arrays share the index)"
+)]
 fn noise_has_the_requested_sigma() {
     let sys = pendubot();
     let sigma = [0.1, 0.2, 0.3, 0.4];

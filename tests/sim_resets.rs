@@ -82,7 +82,7 @@ fn a_reset_starts_at_the_first_step_at_its_time_and_lasts_until_its_float_timer_
         // the reference's timer: Σ of (t_k − t_{k−1}) over the reset's steps, checked before adding
         let mut timer = 0.0;
         let mut k = start;
-        while !(timer > 0.2) {
+        while timer <= 0.2 {
             timer += tr.t[k] - tr.t[k - 1];
             k += 1;
         }

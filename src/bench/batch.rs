@@ -19,6 +19,11 @@ use crate::{seed, Torque};
 /// What a sweep produces per run: its row, wall time (s) and trace (nominal runs).
 pub(super) type RunResult = (RunRow, f64, Option<Trace>);
 
+/// Runs one run alone.
+pub(super) type RunAlone<'a> = &'a (dyn Fn(&RunSpec) -> RunResult + Sync);
+/// Told the (plan index, result) of a finished task's runs.
+pub(super) type TaskDone<'a> = &'a (dyn Fn(&[(usize, RunResult)]) + Sync);
+
 /// A unit of parallel work: one run, or a lockstep batch (plan indices).
 enum Task<'a> {
     One(usize),
@@ -56,12 +61,7 @@ fn tasks<'a>(s: &'a Scenario, plan: &[RunSpec]) -> Vec<Task<'a>> {
 
 /// Run every run of `plan` on the current rayon pool: `one` runs a run alone; `done` is told the
 /// (plan index, result) of each task's runs as the task finishes. The results come in plan order.
-pub(super) fn run_tasks(
-    s: &Scenario,
-    plan: &[RunSpec],
-    one: &(dyn Fn(&RunSpec) -> RunResult + Sync),
-    done: &(dyn Fn(&[(usize, RunResult)]) + Sync),
-) -> Vec<RunResult> {
+pub(super) fn run_tasks(s: &Scenario, plan: &[RunSpec], one: RunAlone<'_>, done: TaskDone<'_>) -> Vec<RunResult> {
     let tasks = tasks(s, plan);
     let finished: Vec<Vec<(usize, RunResult)>> = tasks
         .par_iter()

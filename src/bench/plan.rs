@@ -52,6 +52,10 @@ pub fn run_seed(
     )
 }
 
+/// A run of every controller of a robot: criterion, its index in the scenario, parameter, value,
+/// value index, repetition.
+type Case = (CriterionKind, Option<usize>, Arc<str>, f64, usize, usize);
+
 /// All runs of a scenario, in the reference's order: per robot and controller the nominal run,
 /// then model (parameters in the listed order) → measurement noise → torque noise →
 /// responsiveness → delay → perturbation, each value × repetitions. A v3 scenario has instead one
@@ -61,7 +65,7 @@ pub fn expand(s: &Scenario) -> Vec<RunSpec> {
     for (ri, entry) in s.robots.iter().enumerate() {
         let robot = entry.robot.name();
         // the per-robot cases, shared by every controller of the robot
-        let mut cases: Vec<(CriterionKind, Option<usize>, Arc<str>, f64, usize, usize)> = Vec::new();
+        let mut cases: Vec<Case> = Vec::new();
         if s.version == ScoreVersion::V3 {
             // v3: one run per reset schedule, no nominal run and no criteria
             let key: Arc<str> = CriterionKind::Resets.key().into();

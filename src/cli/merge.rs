@@ -139,7 +139,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
             }
         }
     }
-    let traces = traces.unwrap_or_else(|| DataFrame::empty());
+    let traces = traces.unwrap_or_else(DataFrame::empty);
     let mut tables = Tables { runs, traces, timings };
     let (results, report) = output_dirs(&scenario.name, &a.out);
     write_tables(&mut tables, &results)?;

@@ -237,6 +237,6 @@ pub fn failure_summary(rows: &[RunRow], logs: &Path) -> Vec<String> {
             (n, format!("{controller} on the {robot}: {n} × {why}{see}"))
         })
         .collect();
-    lines.sort_by(|a, b| b.0.cmp(&a.0));
+    lines.sort_by_key(|(n, _)| std::cmp::Reverse(*n));
     lines.into_iter().map(|(_, line)| line).collect()
 }

@@ -36,6 +36,7 @@ pub fn read_diagonal(r: &mut TableReader<'_>, key: &str) -> Result<Option<[f64; 
 }
 
 /// `key = r`: a number > 0 (the weight `R = r·I₂`).
+#[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
 pub fn read_r(r: &mut TableReader<'_>, key: &str) -> Result<f64, ControllerError> {
     let v = r.f64(key)?;
     if !(v > 0.0) {

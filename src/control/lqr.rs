@@ -163,6 +163,10 @@ mod tests {
     /// The S hard-coded in the reference's acrobot `con_sac_lqr.py` (16 digits), to 1e-8 relative
     /// per entry (`docs/controllers.md`, reference solutions under `type = "lqr"`).
     #[test]
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "index loops follow the matrix formulas (several arrays share the index)"
+    )]
     fn acrobot_v1_s_matrix() {
         let w = LqrWeights::diagonal([0.97, 0.93, 0.39, 0.26], 0.11, 15.0, 0.0);
         let lqr =
@@ -185,6 +189,10 @@ mod tests {
     /// Pendubot A.0/2.0 S of `con_sac_lqr.py`, and the S of `ilqr_tvlqr_lqr`'s LQR stage (printed
     /// to 9 digits: 5e-9 relative; `docs/controllers.md`, reference solutions).
     #[test]
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "index loops follow the matrix formulas (several arrays share the index)"
+    )]
     fn pendubot_v1_s_matrices() {
         let p = model("design_A.0_model_2.0_leaderboard.toml");
         let w = LqrWeights::diagonal([1.92, 1.92, 0.3, 0.3], 0.82, 100.0, 0.0);

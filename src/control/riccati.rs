@@ -49,6 +49,7 @@ const SIGN_TOL: f64 = 1e-13;
 const NEWTON_MAX_ITER: usize = 20;
 
 /// Solve the CARE for the stabilising `S` (see the module documentation).
+#[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
 pub fn solve_care(
     a: &Matrix4<f64>,
     b: &Matrix4x2<f64>,
@@ -97,6 +98,7 @@ pub fn solve_care(
     Ok(CareSolution { s, k, relative_residual, max_closed_loop_real_part: max_re })
 }
 
+#[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
 fn check_weights(a: &Matrix4<f64>, b: &Matrix4x2<f64>, q: &Matrix4<f64>, r: &Matrix2<f64>) -> Result<(), RiccatiError> {
     let bad = |m: &str| RiccatiError::BadWeights(format!("{m} has a non-finite entry"));
     if a.iter().any(|v| !v.is_finite()) {

@@ -28,9 +28,11 @@ use crate::toml_reader::TableReader;
 
 /// The reference's SOS region-of-attraction level of the pendubot (A.0/2.0, Q diag(1.92, 1.92,
 /// 0.3, 0.3), R 0.82), hard-coded in `leaderboard/pendubot/*_v1/con_sac_lqr.py`.
+#[allow(clippy::excessive_precision, reason = "the digits as the reference's source writes them")]
 pub const REFERENCE_RHO_PENDUBOT: f64 = 0.169_067_382_909_118_657_5;
 /// The acrobot's (C.0/3.0, Q diag(0.97, 0.93, 0.39, 0.26), R 0.11), hard-coded in
 /// `leaderboard/acrobot/*_v1/con_sac_lqr.py` (no stored RoA file has it; `docs/controllers.md`).
+#[allow(clippy::excessive_precision, reason = "the digits as the reference's source writes them")]
 pub const REFERENCE_RHO_ACROBOT: f64 = 0.234_985_351_657_800_323_2;
 
 /// The `S` those levels belong to (upper triangles, rows listed; `docs/controllers.md`, reference
@@ -129,6 +131,7 @@ impl ControllerSpec for SacLqrSpec {
 /// `velocity_scale`), `[lqr]` (the keys of `type = "lqr"` without `type`), and the level, one of:
 /// `rho` with `rho_source`; `rho_file` (a `dpbench roa` output, whose `S` must be the LQR stage's);
 /// or nothing (the reference's value, allowed only when the LQR stage's `S` is the reference's).
+#[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
 pub fn read_sac_lqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Result<SacLqrSpec, ControllerError> {
     let policy = SacPolicySpec::from_toml(r, dir, ctx.robot)?;
     let mut t = r

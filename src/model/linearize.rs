@@ -81,6 +81,10 @@ mod tests {
     }
 
     #[test]
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "index loops follow the matrix formulas (several arrays share the index)"
+    )]
     fn goal_linearization_matches_spec_7_5() {
         let lin = Plant::for_robot(p_c1(), Robot::Acrobot).linearize(&State::new(PI, 0.0, 0.0, 0.0), &Torque::zeros());
         let expect = [[34.453338630498166, -26.82090759365122], [-25.273895165408334, 74.53405851706304]];

@@ -1,6 +1,11 @@
 //! Output files: trace files (CSV, Parquet), the leaderboard (a typed model and its renderers), SVG
 //! plots, baselines.
 
+#![allow(
+    clippy::result_large_err,
+    reason = "errors name the table, column and types; they are built once per failed read, never on a hot path"
+)]
+
 mod bar_chart;
 mod baseline;
 mod criterion_plot;

@@ -299,9 +299,11 @@ mod tests {
 
     #[test]
     fn reset_intervals_come_from_the_reset_flags() {
-        let mut tr = Trace::default();
-        tr.t = (0..7).map(|k| k as f64 * 0.5).collect();
-        tr.reset = vec![false, true, true, false, false, true];
+        let mut tr = Trace {
+            t: (0..7).map(|k| k as f64 * 0.5).collect(),
+            reset: vec![false, true, true, false, false, true],
+            ..Default::default()
+        };
         assert_eq!(reset_intervals(&tr), vec![(0.5, 1.5), (2.5, 3.0)]);
         tr.reset.clear();
         assert!(reset_intervals(&tr).is_empty());

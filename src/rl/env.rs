@@ -171,7 +171,7 @@ mod tests {
         assert!(env.obs[0] >= -1.0 && env.obs[0] < -0.99 && env.obs[2] >= -0.05 && env.obs[2] < -0.04);
         env.reset_exact();
         let plant = Plant::for_robot(cfg.params, Robot::Pendubot);
-        let x1 = Integrator::Rk4.step(&plant, &State::new(PI * -1.0 + PI, 0.0, 0.0, 0.0), &Torque::new(2.5, 0.0), 0.01);
+        let x1 = Integrator::Rk4.step(&plant, &State::new(-PI + PI, 0.0, 0.0, 0.0), &Torque::new(2.5, 0.0), 0.01);
         assert!(!env.step(0.5));
         let want = normalise(&x1, 20.0);
         assert_eq!(env.obs, want);

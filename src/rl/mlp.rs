@@ -269,6 +269,10 @@ mod tests {
     }
 
     #[test]
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "index loops follow the matrix formulas (several arrays share the index)"
+    )]
     fn backprop_matches_finite_differences() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let sizes = [5, 7, 6, 2];

@@ -157,6 +157,10 @@ impl Sac {
     }
 
     /// One update with the given standard-normal draws (length `batch.size` each).
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "index loops follow the matrix formulas (several arrays share the index)"
+    )]
     pub fn update_with_noise(&mut self, batch: &Batch, xi: &[f32], xi_next: &[f32]) -> UpdateStats {
         let b = batch.size;
         assert_eq!(b, self.cfg.batch_size);
@@ -229,6 +233,10 @@ impl Sac {
 
     /// Actor loss `L_π = mean(α log π − min_j Q_j(o, a_π))` of the last [`Sac::sample_policy`]
     /// on `obs`, with its gradient in [`Sac::actor_grad`] (the critics get no gradient).
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "index loops follow the matrix formulas (several arrays share the index)"
+    )]
     pub fn actor_loss_grad(&mut self, obs: &[f32], alpha: f32) -> f32 {
         let b = self.cfg.batch_size;
         let inv_b = 1.0 / b as f32;
@@ -361,6 +369,10 @@ mod tests {
     }
 
     #[test]
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "index loops follow the matrix formulas (several arrays share the index)"
+    )]
     fn actor_gradient_matches_finite_differences() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let mut c = cfg(8);

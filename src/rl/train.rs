@@ -107,7 +107,7 @@ pub fn train(
         }
         tick(state.steps);
         let done = state.steps >= end;
-        if state.vector_steps % cfg.eval_interval == 0 || done {
+        if state.vector_steps.is_multiple_of(cfg.eval_interval) || done {
             if let Some(r) = state.envs.take_finished() {
                 train_return = Some(r);
             }

@@ -146,7 +146,7 @@ impl Observer for MetricsTracker {
             self.du[1].push(u[1] - up[1]);
             // the previous row is examined for "up" only if it is not row 0 and not the last row,
             // which is known once this row exists
-            if self.rows - 1 >= 1 {
+            if self.rows >= 2 {
                 if self.is_up(&xp) {
                     self.up_since.get_or_insert(tp);
                 } else {
@@ -174,6 +174,10 @@ mod tests {
     use std::f64::consts::PI;
 
     /// Direct (batch) evaluation of the formulas (`docs/scores.md`) for comparison.
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "index loops follow the matrix formulas (several arrays share the index)"
+    )]
     fn batch(t: &[f64], x: &[State], u: &[Torque]) -> [f64; 6] {
         let n = t.len();
         let mut e = [0.0; 6];

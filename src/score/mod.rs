@@ -2,6 +2,11 @@
 //! (`docs/scores.md`), bootstrap intervals, and the scores table computed from the run table. Keys, labels and weights
 //! come from [`crate::schema`].
 
+#![allow(
+    clippy::result_large_err,
+    reason = "errors name the table, column and types; they are built once per failed read, never on a hot path"
+)]
+
 pub mod bootstrap;
 mod error;
 mod metrics;

@@ -92,6 +92,7 @@ impl SimConfig {
     }
 
     /// Delay in whole steps, `trunc(delay/dt)`, or 0 when the mode is `None`.
+    #[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
     pub fn delay_steps(&self) -> usize {
         let imp = &self.imperfections;
         if imp.delay_mode == DelayMode::None || !(imp.delay_s > 0.0) {

@@ -81,6 +81,7 @@ impl<'a> Episode<'a> {
 
     /// True once the accumulated time has reached `t_final` or the run diverged.
     #[inline]
+    #[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
     pub fn is_done(&self) -> bool {
         self.divergence.is_some() || !(self.t < self.cfg.t_final)
     }

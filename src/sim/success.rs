@@ -117,7 +117,7 @@ pub fn swingup_time(t: &[f64], x: &[State], l1: f64, l2: f64, t_final: f64) -> f
 
 /// Swing-up success of the performance leaderboards: swing-up time strictly below `T_{N−1}`.
 pub fn swingup_success(t: &[f64], swingup_time: f64) -> bool {
-    t.len() >= 1 && swingup_time < t[t.len() - 1]
+    t.last().is_some_and(|&end| swingup_time < end)
 }
 
 #[cfg(test)]

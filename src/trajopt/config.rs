@@ -40,6 +40,7 @@ fn pair(r: &mut TableReader<'_>, key: &str) -> Result<[f64; 2], KeyError> {
     Ok([v[0], v[1]])
 }
 
+#[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
 fn positive(r: &mut TableReader<'_>, key: &str, default: Option<f64>) -> Result<f64, KeyError> {
     let v = match r.opt_f64(key)? {
         Some(v) => v,

@@ -215,6 +215,7 @@ struct Backward {
     dv2: f64,
 }
 
+#[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
 fn backward(
     p: &IlqrProblem,
     x: &[State],

@@ -62,6 +62,7 @@ impl SacPolicySpec {
     /// The policy keys of a controller table: `policy` (safetensors path, relative to `dir`),
     /// `actions` (`"deterministic"` or `"sampled"`, default deterministic), `torque_scale`
     /// (N·m, default 5) and `velocity_scale` (rad/s, default 20).
+    #[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
     pub fn from_toml(r: &mut TableReader<'_>, dir: &Path, robot: Robot) -> Result<Self, KeyError> {
         let path = dir.join(r.str("policy")?);
         let mode = match r.opt_str("actions")? {

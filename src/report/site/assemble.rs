@@ -222,11 +222,11 @@ mod tests {
     fn bad_input_is_one_clear_error() {
         let tmp = tempfile::tempdir().unwrap();
         let missing = tmp.path().join("nope");
-        let e = build_site(&[missing.clone()], &tmp.path().join("out"), false).unwrap_err();
+        let e = build_site(std::slice::from_ref(&missing), &tmp.path().join("out"), false).unwrap_err();
         assert!(e.to_string().ends_with("nope: not a report directory (no such directory)"), "{e}");
         let empty = tmp.path().join("empty");
         std::fs::create_dir(&empty).unwrap();
-        let e = build_site(&[empty.clone()], &tmp.path().join("out"), false).unwrap_err();
+        let e = build_site(std::slice::from_ref(&empty), &tmp.path().join("out"), false).unwrap_err();
         assert!(e.to_string().contains("no report.toml"), "{e}");
         let a = tmp.path().join("a");
         std::fs::create_dir(&a).unwrap();
@@ -237,7 +237,7 @@ mod tests {
             ..Default::default()
         };
         std::fs::write(a.join(REPORT_TOML), meta.to_toml()).unwrap();
-        let e = build_site(&[a.clone()], &tmp.path().join("out"), false).unwrap_err();
+        let e = build_site(std::slice::from_ref(&a), &tmp.path().join("out"), false).unwrap_err();
         assert!(e.to_string().contains("report.toml lists `index.html`, which is missing"), "{e}");
         std::fs::write(a.join("index.html"), format!("<p>{SITE_NAV}</p>")).unwrap();
         let b = tmp.path().join("b");
@@ -250,9 +250,9 @@ mod tests {
         let out = tmp.path().join("out");
         std::fs::create_dir(&out).unwrap();
         std::fs::write(out.join("mine.txt"), "x").unwrap();
-        let e = build_site(&[a.clone()], &out, false).unwrap_err();
+        let e = build_site(std::slice::from_ref(&a), &out, false).unwrap_err();
         assert!(e.to_string().contains("holds files dpbench did not write (e.g. `mine.txt`)"), "{e}");
-        let s = build_site(&[a.clone()], &out, true).unwrap();
+        let s = build_site(std::slice::from_ref(&a), &out, true).unwrap();
         assert_eq!(s.files, ["index.html", "s/index.html"]);
         assert!(out.join("mine.txt").exists());
         assert!(std::fs::read_to_string(out.join("s/index.html")).unwrap().contains("../index.html"));
