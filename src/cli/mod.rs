@@ -1,6 +1,7 @@
 //! Argument parsing and wiring only; all logic lives in the library.
 
 mod check;
+mod compare;
 mod merge;
 mod plot;
 mod report_outputs;
@@ -34,6 +35,8 @@ enum Command {
     Check(check::Args),
     /// Recompute scores, tables and plots from a runs.parquet, without simulating.
     Score(score::Args),
+    /// Compare two controllers on a runs.parquet: paired differences, intervals, McNemar tests.
+    Compare(compare::Args),
     /// Run one simulation, write its trace, print the v1/v2 success and the swing-up time.
     Simulate(simulate::Args),
     /// Train a SAC swing-up policy (writes an SB3-format policy, checkpoints and provenance).
@@ -54,6 +57,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Merge(args) => merge::run(args),
         Command::Check(args) => check::run(args),
         Command::Score(args) => score::run(args),
+        Command::Compare(args) => compare::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::TrainSac(args) => train_sac::run(args),
         Command::Trajopt(args) => trajopt::run(args),

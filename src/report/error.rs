@@ -32,6 +32,8 @@ pub enum ReportError {
     Baseline { path: String, problem: String },
     #[error("tolerance is {0}; expected a finite number ≥ 0")]
     Tolerance(f64),
+    #[error("{path}: unknown comparison format; expected a .csv or .parquet extension")]
+    ComparisonFormat { path: String },
     #[error("{path}: unknown trace format; expected a .csv or .parquet extension")]
     TraceFormat { path: String },
     /// A trace CSV's problem (the message names the file and row).

@@ -1,8 +1,9 @@
 //! Output files: trace files (CSV, Parquet), the leaderboard (a typed model and its renderers), SVG
-//! plots, baselines.
+//! plots, baselines, the comparison table of `dpbench compare`.
 
 mod bar_chart;
 mod baseline;
+mod comparison;
 mod criterion_plot;
 mod error;
 mod labels;
@@ -23,6 +24,7 @@ pub use baseline::{
     baseline_rows, compare_with_baseline, has_regression, read_baseline, render_differences, write_baseline,
     BaselineRow, Difference, Status, BASELINE_HEADER,
 };
+pub use comparison::{comparison_csv, comparison_dataframe, render_comparison, write_comparison, COMPARISON_COLUMNS};
 pub use criterion_plot::{criterion_curves, criterion_plot_svg, write_criterion_plots, Curve};
 pub(crate) use error::write_file;
 pub use error::ReportError;

@@ -3,6 +3,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rand_distr::{Binomial, Distribution};
 
 /// Default number of bootstrap resamples (a scenario's `[statistics] resamples`).
 pub const DEFAULT_RESAMPLES: usize = 2000;
@@ -48,10 +49,48 @@ impl Bootstrap {
             }
             values.push(v);
         }
-        values.sort_by(f64::total_cmp);
-        let tail = 0.5 * (1.0 - LEVEL);
-        Some((quantile(&values, tail), quantile(&values, 1.0 - tail)))
+        Some(percentile_interval(&mut values))
     }
+
+    /// The random stream of one named draw: `ChaCha8Rng::seed_from_u64(seed::stream(seed, stream))`.
+    pub fn rng(&self, stream: &str) -> ChaCha8Rng {
+        ChaCha8Rng::seed_from_u64(crate::seed::stream(self.seed, stream))
+    }
+}
+
+/// The two-sided [`LEVEL`] percentile interval of resampled values (sorted in place): their
+/// 2.5 % and 97.5 % quantiles.
+pub fn percentile_interval(values: &mut [f64]) -> (f64, f64) {
+    values.sort_by(f64::total_cmp);
+    let tail = 0.5 * (1.0 - LEVEL);
+    (quantile(values, tail), quantile(values, 1.0 - tail))
+}
+
+/// A resample of `n = Σ cells` items drawn with replacement from items that fall into `K` cells
+/// with the given counts: the new counts, `Multinomial(n, cells / n)`, drawn as conditional
+/// binomials (cell `i` gets `Binomial(n_left, c_i / c_left)`). For 0/1 outcomes (`K = 2`) this is
+/// the number of successes of a with-replacement resample of the runs, in one draw instead of `n`.
+pub fn resample_counts<const K: usize>(rng: &mut ChaCha8Rng, cells: &[u32; K]) -> [u32; K] {
+    let mut out = [0u32; K];
+    let (mut n_left, mut c_left) = (cells.iter().sum::<u32>(), cells.iter().sum::<u32>());
+    for i in 0..K {
+        if n_left == 0 {
+            break;
+        }
+        let c = cells[i];
+        if i == K - 1 || c == c_left {
+            out[i] = n_left;
+            break;
+        }
+        if c > 0 {
+            let p = c as f64 / c_left as f64;
+            let k = Binomial::new(n_left as u64, p).expect("0 < p < 1").sample(rng) as u32;
+            out[i] = k;
+            n_left -= k;
+        }
+        c_left -= c;
+    }
+    out
 }
 
 /// The mean of a resample of values (the statistic of the v3 scores).
@@ -100,6 +139,27 @@ mod tests {
         let pooled = |s: &[&(f64, f64)]| s.iter().map(|g| g.0).sum::<f64>() / s.iter().map(|g| g.1).sum::<f64>();
         let (lo, hi) = Bootstrap { resamples: 300, seed: 1 }.interval(&groups, "g", pooled).unwrap();
         assert!(0.0 <= lo && lo <= hi && hi <= 1.0);
+    }
+
+    #[test]
+    fn resampled_counts_keep_the_total_and_the_mean() {
+        let mut rng = Bootstrap::default().rng("counts");
+        let cells = [3u32, 0, 5, 2];
+        let mut sum = [0.0; 4];
+        for _ in 0..4000 {
+            let r = resample_counts(&mut rng, &cells);
+            assert_eq!(r.iter().sum::<u32>(), 10);
+            assert_eq!(r[1], 0, "an empty cell stays empty");
+            for i in 0..4 {
+                sum[i] += r[i] as f64 / 4000.0;
+            }
+        }
+        for i in 0..4 {
+            assert!((sum[i] - cells[i] as f64).abs() < 0.1, "{sum:?}");
+        }
+        // all in one cell, or nothing: nothing random
+        assert_eq!(resample_counts(&mut rng, &[0u32, 7]), [0, 7]);
+        assert_eq!(resample_counts(&mut rng, &[0u32, 0]), [0, 0]);
     }
 
     #[test]

@@ -1,10 +1,14 @@
 //! Scores: performance metrics of a run, RealAI scores, robustness scores, combined score, v3 uptime
-//! (`docs/scores.md`), bootstrap intervals, and the scores table computed from the run table. Keys, labels and weights
+//! (`docs/scores.md`), bootstrap intervals, paired comparisons, and the scores table computed from the run table. Keys, labels and weights
 //! come from [`crate::schema`].
 
 pub mod bootstrap;
+mod compare;
 mod error;
+mod intervals;
+mod mcnemar;
 mod metrics;
+mod outcomes;
 mod realai;
 mod robustness;
 mod run_row;
@@ -17,8 +21,12 @@ mod weights;
 
 pub use crate::schema::{PerformanceMetric, ScoreVersion};
 pub use bootstrap::Bootstrap;
+pub use compare::{compare, compare_on, CompareError, Comparison, CriterionComparison, OverallComparison};
 pub use error::{ScoreError, WeightError};
+pub use intervals::{controller_intervals, ControllerIntervals, Sampling};
+pub use mcnemar::mcnemar_exact;
 pub use metrics::{Metrics, MetricsTracker};
+pub use outcomes::{Level, RunOutcome, RunOutcomes};
 pub use realai::{realai_v3, Performance, RealAiWeights};
 pub use robustness::{combined_score, criterion_robustness, overall_robustness, CRITERIA, NOMINAL};
 pub use run_row::{runs_dataframe, RunRow};

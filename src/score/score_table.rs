@@ -3,7 +3,8 @@
 //!
 //! Long format, one row per (scenario, robot, controller, score): the per-criterion robustness
 //! scores of the criteria that ran, `robustness` (overall, when a weighted criterion ran), `realai`
-//! (from the `nominal` run), `combined` (when both exist). v3 instead: `uptime_s`, `swingups` and
+//! (from the `nominal` run), `combined` (when both exist), each with its 95 % interval in
+//! `ci_low`/`ci_high` ([`super::intervals`]). v3 instead: `uptime_s`, `swingups` and
 //! `realai` as means over the reset schedules with bootstrap intervals (`ci_low`, `ci_high`). See
 //! [`super::robustness`], [`super::realai`] and [`super::bootstrap`] for the formulas.
 
@@ -12,6 +13,8 @@ use std::collections::BTreeMap;
 use polars::prelude::*;
 
 use super::bootstrap::mean_of;
+use super::intervals::controller_intervals;
+use super::outcomes::RunOutcomes;
 use super::robustness::{combined_score, criterion_robustness, overall_robustness, CRITERIA};
 use super::runs_table::{check_runs, floats, nominal_runs, require_columns, strings};
 use super::{ScoreError, Weights};
@@ -59,11 +62,13 @@ pub fn score_runs(runs: &DataFrame, weights: &Weights) -> Result<DataFrame> {
 /// One score row: key, value, interval.
 type ScoreRow = (&'static str, f64, Option<(f64, f64)>);
 
-/// v1/v2: the per-criterion robustness scores, overall robustness, RealAI of the nominal run and
-/// the combined score (no intervals).
+/// v1/v2: the per-criterion robustness scores and the overall robustness with their intervals
+/// ([`super::intervals`]), RealAI of the nominal run (one run: a zero-width interval) and the
+/// combined score (`½ (realai + bound)` of the robustness interval).
 fn robustness_scores(runs: &DataFrame, weights: &Weights) -> Result<BTreeMap<Key, Vec<ScoreRow>>> {
     let mut table: BTreeMap<Key, Vec<ScoreRow>> = BTreeMap::new();
     let per_criterion = criterion_robustness(runs)?;
+    let outcomes = RunOutcomes::from_runs(runs)?;
     let (scenario, robot) = (strings(&per_criterion, run::SCENARIO)?, strings(&per_criterion, run::ROBOT)?);
     let (controller, criterion) = (strings(&per_criterion, run::CONTROLLER)?, strings(&per_criterion, run::CRITERION)?);
     let value = floats(&per_criterion, run::VALUE)?;
@@ -72,20 +77,27 @@ fn robustness_scores(runs: &DataFrame, weights: &Weights) -> Result<BTreeMap<Key
         let c = CRITERIA.iter().find(|k| *k == c).expect("criterion_robustness checks the criteria");
         table.entry(key).or_default().push((c, value[i], None));
     }
-    for scores in table.values_mut() {
+    for (key, scores) in table.iter_mut() {
+        let empty = BTreeMap::new();
+        let criteria = outcomes.criteria(&key.0, &key.1, &key.2).unwrap_or(&empty);
+        let intervals = controller_intervals(criteria, &key.1, &key.2, weights);
+        for (c, _, ci) in scores.iter_mut() {
+            *ci = intervals.criteria.iter().find(|(k, _, _)| k.key() == *c).map(|(_, _, ci)| *ci);
+        }
         scores.sort_by_key(|(c, _, _)| SCORE_KEYS.iter().position(|k| k == c));
         let pairs: Vec<(&'static str, f64)> = scores.iter().map(|(c, v, _)| (*c, *v)).collect();
         if let Some(r) = overall_robustness(&pairs, weights) {
-            scores.push((ROBUSTNESS.key, r, None));
+            scores.push((ROBUSTNESS.key, r, intervals.overall.map(|o| o.1)));
         }
     }
     for n in nominal_runs(runs)? {
         let scores = table.entry((n.scenario, n.robot, n.controller)).or_default();
         let realai = weights.realai.score(&n.performance);
-        scores.push((REALAI.key, realai, None));
-        if let Some((_, r, _)) = scores.iter().find(|(k, _, _)| *k == ROBUSTNESS.key) {
+        scores.push((REALAI.key, realai, Some((realai, realai))));
+        if let Some((_, r, ci)) = scores.iter().find(|(k, _, _)| *k == ROBUSTNESS.key) {
             let c = combined_score(realai, *r);
-            scores.push((COMBINED.key, c, None));
+            let ci = ci.map(|(lo, hi)| (combined_score(realai, lo), combined_score(realai, hi)));
+            scores.push((COMBINED.key, c, ci));
         }
     }
     Ok(table)
@@ -234,10 +246,14 @@ mod tests {
         let df = score_runs(&runs(rows), &Weights::v1()).unwrap();
         let names: Vec<&str> = SCORE_COLUMNS.iter().map(|c| c.name).collect();
         assert_eq!(df.get_column_names().iter().map(|c| c.as_str()).collect::<Vec<_>>(), names);
-        // the interval bounds are written, all null
-        assert_eq!(df.column("ci_low").unwrap().null_count(), df.height());
+        // the interval bounds are written: here only grid criteria and the nominal run, zero width
+        assert_eq!(df.column("ci_low").unwrap().null_count(), 0);
         assert_eq!(df.column("ci_high").unwrap().dtype(), &DataType::Float64);
         let t = ScoreTable::from_frame(&df).unwrap();
+        for score in ["model", "delay", "robustness", "realai", "combined"] {
+            let v = t.get("acrobot", "tvlqr", score).unwrap();
+            assert_eq!(t.interval("acrobot", "tvlqr", score), Some((v, v)), "{score}");
+        }
         assert_eq!((t.scenario.as_str(), t.version.as_str()), ("test", "v1"));
         assert_eq!(strings(&df, "score").unwrap()[..5], ["model", "delay", "robustness", "realai", "combined"]);
         assert_eq!(t.controllers("acrobot"), ["lqr", "tvlqr"]);
@@ -327,6 +343,8 @@ mod tests {
         let mut bytes = Vec::new();
         ParquetWriter::new(&mut bytes).finish(&mut old.clone()).unwrap();
         let back = ParquetReader::new(std::io::Cursor::new(bytes)).finish().unwrap();
-        assert_eq!(ScoreTable::from_frame(&back).unwrap(), ScoreTable::from_frame(&good).unwrap());
+        let (old, new) = (ScoreTable::from_frame(&back).unwrap(), ScoreTable::from_frame(&good).unwrap());
+        assert_eq!(old.scores, new.scores);
+        assert!(old.intervals.is_empty() && !new.intervals.is_empty());
     }
 }

@@ -14,7 +14,7 @@ use super::model::{Align, Cell, Column, Gallery, Leaderboard, Link, Note, RobotB
 use super::Figures;
 use crate::report::labels::robot_title;
 use crate::schema::{CriterionKind, PerformanceMetric, ScoreDef, COMBINED, REALAI, ROBUSTNESS, SWINGUPS, UPTIME_S};
-use crate::score::{NominalRun, ScoreTable, Weights, CRITERIA};
+use crate::score::{compare_on, NominalRun, RunOutcomes, ScoreTable, Weights, CRITERIA};
 
 /// Who submitted a controller and what it is (the leaderboards' Username and Short Controller
 /// Description columns).
@@ -93,13 +93,31 @@ fn info(infos: &ControllerInfos, robot: &str, controller: &str) -> (Cell, Cell) 
     (Cell::Text(i.description), Cell::Text(i.username))
 }
 
-/// A score of the table as a cell, shown as its [`ScoreDef`] says, with its interval if it has one.
+/// A score of the table as a cell, shown as its [`ScoreDef`] says, with its interval if it has one
+/// of non-zero width (a zero-width interval is said once, in [`Note::Intervals`]).
 fn score_cell(scores: &ScoreTable, robot: &str, controller: &str, d: &ScoreDef) -> Cell {
     let mut cell = Cell::number(scores.get(robot, controller, d.key).map(|v| d.scale * v), d.decimals, d.unit);
     if let (Cell::Number(n), Some((lo, hi))) = (&mut cell, scores.interval(robot, controller, d.key)) {
-        n.interval = Some((d.scale * lo, d.scale * hi));
+        if hi > lo {
+            n.interval = Some((d.scale * lo, d.scale * hi));
+        }
     }
     cell
+}
+
+/// Whether the overall-robustness lead of `a` over `b` (the next rank) is significant: the 95 %
+/// paired-bootstrap interval of the difference excludes 0 ([`compare_on`]). `None` when it cannot
+/// be tested (no run table, runs not paired, no weighted criterion in common).
+fn lead_significant(
+    outcomes: Option<&RunOutcomes>,
+    scores: &ScoreTable,
+    robot: &str,
+    a: &str,
+    b: &str,
+    weights: &Weights,
+) -> Option<bool> {
+    let c = compare_on(outcomes?, &scores.scenario, robot, a, b, weights).ok()?;
+    c.overall.map(|o| o.significant())
 }
 
 /// The robustness bar chart as an image and links to the criterion plots, for those that exist
@@ -121,7 +139,13 @@ fn gallery(robot: &str, scores: &ScoreTable, figures: &Figures) -> Option<Galler
     (image.is_some() || !links.is_empty()).then_some(Gallery { image, links })
 }
 
-fn robustness_table(robot: &str, scores: &ScoreTable, weights: &Weights, infos: &ControllerInfos) -> Option<Table> {
+fn robustness_table(
+    robot: &str,
+    scores: &ScoreTable,
+    weights: &Weights,
+    infos: &ControllerInfos,
+    outcomes: Option<&RunOutcomes>,
+) -> Option<Table> {
     let controllers = scores.controllers(robot);
     let criteria: Vec<ScoreDef> = CRITERIA
         .iter()
@@ -136,9 +160,17 @@ fn robustness_table(robot: &str, scores: &ScoreTable, weights: &Weights, infos: 
     columns.extend(criteria.iter().map(score_column));
     columns.extend([score_column(&ROBUSTNESS), username_column()]);
     let mut rows = Vec::new();
-    for (rank, k) in ranked(&controllers, |k| scores.get(robot, k, ROBUSTNESS.key)) {
+    let order = ranked(&controllers, |k| scores.get(robot, k, ROBUSTNESS.key));
+    let mut tested = false;
+    for (i, (rank, k)) in order.iter().enumerate() {
         let (description, username) = info(infos, robot, k);
-        let mut row = vec![Cell::Rank(rank), Cell::Text(k.to_string()), description];
+        let next = order.get(i + 1).filter(|(_, n)| {
+            scores.get(robot, k, ROBUSTNESS.key).is_some() && scores.get(robot, n, ROBUSTNESS.key).is_some()
+        });
+        let significant = next.and_then(|(_, n)| lead_significant(outcomes, scores, robot, k, n, weights));
+        tested |= significant.is_some();
+        let rank = if significant == Some(false) { Cell::RankNotSignificant(*rank) } else { Cell::Rank(*rank) };
+        let mut row = vec![rank, Cell::Text(k.to_string()), description];
         row.extend(criteria.iter().map(|c| score_cell(scores, robot, k, c)));
         row.extend([score_cell(scores, robot, k, &ROBUSTNESS), username]);
         rows.push(row);
@@ -148,7 +180,14 @@ fn robustness_table(robot: &str, scores: &ScoreTable, weights: &Weights, infos: 
         .filter(|c| controllers.iter().all(|k| scores.get(robot, k, c.key).is_none()))
         .map(|c| c.key.to_string())
         .collect();
-    let notes = if missing.is_empty() { vec![] } else { vec![Note::CriteriaNotRun(missing)] };
+    let mut notes = if missing.is_empty() { vec![] } else { vec![Note::CriteriaNotRun(missing)] };
+    let mut keys = criteria.iter().map(|c| c.key).chain([ROBUSTNESS.key]);
+    if keys.any(|key| controllers.iter().any(|k| scores.interval(robot, k, key).is_some())) {
+        notes.push(Note::Intervals { resamples: weights.bootstrap.resamples });
+    }
+    if tested {
+        notes.push(Note::NotSignificant { resamples: weights.bootstrap.resamples });
+    }
     Some(Table { kind: TableKind::Robustness, columns, rows, notes })
 }
 
@@ -308,13 +347,28 @@ fn uptime_table(
 impl Leaderboard {
     /// The leaderboard of a scores table and its nominal runs: a board per robot (sorted by name),
     /// each with the v3 uptime table, the robustness table, the figures among `figures` (file names next to the
-    /// leaderboard), the performance table and the combined table, those that have data.
+    /// leaderboard), the performance table and the combined table, those that have data. No rank
+    /// is tested for significance ([`Leaderboard::build_tested`] does).
     pub fn build(
         scores: &ScoreTable,
         nominal: &[NominalRun],
         weights: &Weights,
         infos: &ControllerInfos,
         figures: &Figures,
+    ) -> Leaderboard {
+        Self::build_tested(scores, nominal, weights, infos, figures, None)
+    }
+
+    /// [`Leaderboard::build`], and with the run outcomes the robustness ranks are tested: a rank
+    /// whose lead in overall robustness over the next rank is not significant is marked
+    /// ([`Cell::RankNotSignificant`], `docs/scores.md`).
+    pub fn build_tested(
+        scores: &ScoreTable,
+        nominal: &[NominalRun],
+        weights: &Weights,
+        infos: &ControllerInfos,
+        figures: &Figures,
+        outcomes: Option<&RunOutcomes>,
     ) -> Leaderboard {
         let mut robots: Vec<&str> = scores.scores.keys().map(String::as_str).collect();
         robots.extend(nominal.iter().map(|n| n.robot.as_str()));
@@ -326,7 +380,7 @@ impl Leaderboard {
                 let nominal: Vec<&NominalRun> = nominal.iter().filter(|n| n.robot == robot).collect();
                 let sections = [
                     uptime_table(robot, scores, weights, infos, figures).map(Section::Table),
-                    robustness_table(robot, scores, weights, infos).map(Section::Table),
+                    robustness_table(robot, scores, weights, infos, outcomes).map(Section::Table),
                     gallery(robot, scores, figures).map(Section::Gallery),
                     performance_table(robot, &nominal, scores, weights, infos, figures).map(Section::Table),
                     combined_table(robot, scores, infos).map(Section::Table),

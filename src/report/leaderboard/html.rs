@@ -85,7 +85,7 @@ pub(crate) fn page_end() -> String {
 /// The sort value of a cell: `None` for a missing value (sorts last both ways).
 fn sort_value(c: &Cell) -> Option<String> {
     match c {
-        Cell::Rank(r) => Some(r.to_string()),
+        Cell::Rank(r) | Cell::RankNotSignificant(r) => Some(r.to_string()),
         Cell::Number(n) => Some(format!("{}", n.value)),
         Cell::Count { successes, runs } => {
             Some(format!("{}", if *runs == 0 { 0.0 } else { *successes as f64 / *runs as f64 }))
@@ -100,6 +100,9 @@ fn sort_value(c: &Cell) -> Option<String> {
 pub(crate) fn cell_html(c: &Cell) -> String {
     match c {
         Cell::Rank(r) => r.to_string(),
+        Cell::RankNotSignificant(r) => {
+            format!("{r} <span class=\"ns\" title=\"not significantly ahead of the next rank\">≈</span>")
+        }
         Cell::Text(t) => esc(t),
         Cell::Number(n) => match n.interval {
             Some((lo, hi)) => format!(
@@ -138,6 +141,10 @@ pub(crate) fn note_html(n: &Note) -> String {
         Note::ScheduleMeans { resamples } => format!(
             "Means over the reset schedules (one run each), with 95 % percentile-bootstrap intervals over the schedules ({resamples} resamples) in brackets; RealAI = uptime / 60 s. Ranked by RealAI."
         ),
+        Note::Intervals { resamples } => esc(&super::markdown::intervals_note(*resamples)),
+        Note::NotSignificant { resamples } => {
+            esc(&super::markdown::not_significant_note(*resamples)).replace("`dpbench compare`", "<code>dpbench compare</code>")
+        }
     }
 }
 

@@ -23,6 +23,7 @@ fn target(file: &str) -> String {
 fn cell(c: &Cell) -> String {
     match c {
         Cell::Rank(r) => r.to_string(),
+        Cell::RankNotSignificant(r) => format!("{r} ≈"),
         Cell::Text(t) => escape(t),
         Cell::Number(n) => match n.interval {
             None => format!("{:.*}", n.decimals, n.value),
@@ -55,7 +56,23 @@ fn note(n: &Note) -> String {
         Note::ScheduleMeans { resamples } => format!(
             "Means over the reset schedules (one run each), with 95 % percentile-bootstrap intervals over the schedules ({resamples} resamples) in brackets; RealAI = uptime / 60 s. Ranked by RealAI."
         ),
+        Note::Intervals { resamples } => intervals_note(*resamples),
+        Note::NotSignificant { resamples } => not_significant_note(*resamples),
     }
+}
+
+/// The text of [`Note::Intervals`] (the HTML renderer uses the same words).
+pub(crate) fn intervals_note(resamples: usize) -> String {
+    format!(
+        "Brackets: 95 % percentile-bootstrap intervals ({resamples} resamples) that resample what is random — the repetitions within each noise level, the perturbation draws. A score without brackets has a zero-width interval: the grid criteria (model, torque step response, time delay) have one run per grid value and nothing sampled, and a noise criterion whose levels all pass or all fail unanimously has nothing to resample."
+    )
+}
+
+/// The text of [`Note::NotSignificant`].
+pub(crate) fn not_significant_note(resamples: usize) -> String {
+    format!(
+        "≈ after a rank: the lead of that controller's overall robustness over the next-ranked one is not significant at the 5 % level — the 95 % paired-bootstrap interval of the difference ({resamples} resamples over the runs the two share a seed with; `dpbench compare`) contains 0."
+    )
 }
 
 fn table(out: &mut String, t: &Table) {

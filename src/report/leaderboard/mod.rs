@@ -22,7 +22,7 @@ pub use model::{Align, Cell, Column, Gallery, Leaderboard, Link, Note, Number, R
 pub use reference_csv::{reference_csv_file, ReferenceCsv};
 
 use super::{write_file, ReportError};
-use crate::score::{nominal_runs, NominalRun, ScoreTable, Weights};
+use crate::score::{nominal_runs, NominalRun, RunOutcomes, ScoreTable, Weights};
 
 /// A leaderboard output format.
 pub trait Renderer {
@@ -77,8 +77,10 @@ pub fn write_leaderboard_md(
         }
         Err(_) => Figures::new(),
     };
+    let outcomes = RunOutcomes::from_runs(runs)?;
+    let board = Leaderboard::build_tested(&table, &nominal, weights, infos, &figures, Some(&outcomes));
     let path = dir.join("leaderboard.md");
-    write_file(&path, leaderboard_markdown_linked(&table, &nominal, weights, infos, &figures).as_bytes())?;
+    write_file(&path, Markdown.render(&board).as_bytes())?;
     Ok(path)
 }
 

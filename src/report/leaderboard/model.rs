@@ -81,6 +81,8 @@ pub enum Align {
 pub enum Cell {
     /// Competition rank (ties share the better rank).
     Rank(usize),
+    /// A rank whose lead over the next-ranked row is not significant ([`Note::NotSignificant`]).
+    RankNotSignificant(usize),
     /// Plain text (names, descriptions); may be empty.
     Text(String),
     Number(Number),
@@ -145,4 +147,9 @@ pub enum Note {
     CombinedRule,
     /// v3: the values are means over reset schedules with percentile-bootstrap intervals.
     ScheduleMeans { resamples: usize },
+    /// What the brackets of the robustness scores are, and why some scores have none.
+    Intervals { resamples: usize },
+    /// The rule of [`Cell::RankNotSignificant`]: the paired-bootstrap interval of the difference
+    /// in overall robustness to the next rank contains 0.
+    NotSignificant { resamples: usize },
 }

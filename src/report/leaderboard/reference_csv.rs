@@ -44,7 +44,7 @@ fn field(s: &str) -> String {
 
 fn value(c: &Cell) -> String {
     match c {
-        Cell::Rank(r) => r.to_string(),
+        Cell::Rank(r) | Cell::RankNotSignificant(r) => r.to_string(),
         Cell::Text(t) => t.clone(),
         Cell::Number(n) => format!("{:.*}", n.decimals, n.value),
         Cell::Count { successes, runs } => format!("{successes}/{runs}"),

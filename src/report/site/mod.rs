@@ -27,7 +27,7 @@ use super::leaderboard::{
 };
 use super::{criterion_curves, robot_title, write_file, ReportError};
 use crate::schema::CriterionKind;
-use crate::score::{nominal_runs, ScoreTable, Weights};
+use crate::score::{nominal_runs, RunOutcomes, ScoreTable, Weights};
 
 /// Write the site files of a report into `dir` (after the plots, which they show): `index.html`,
 /// `controller_<robot>_<controller>.html`, `data/…` downloads, `leaderboard_<robot>.csv` and
@@ -51,7 +51,8 @@ pub fn write_report_site(
         }
         Err(_) => Figures::new(),
     };
-    let board = Leaderboard::build(&table, &nominal, weights, infos, &figures);
+    let outcomes = RunOutcomes::from_runs(runs)?;
+    let board = Leaderboard::build_tested(&table, &nominal, weights, infos, &figures, Some(&outcomes));
     let traces = match traces {
         Some(t) => nominal_traces(t)?,
         None => Vec::new(),
