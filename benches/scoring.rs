@@ -4,8 +4,11 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-use dpbench::report::{leaderboard_markdown, robustness_bar_chart_svg, write_criterion_plots, ControllerInfos};
-use dpbench::score::{nominal_runs, runs_dataframe, score_runs, Metrics, RunRow, ScoreTable, Weights};
+use dpbench::report::{
+    leaderboard_markdown, read_parquet, robustness_bar_chart_svg, write_criterion_plots, ControllerInfos, Figures,
+    Leaderboard,
+};
+use dpbench::score::{nominal_runs, runs_dataframe, score_runs, Metrics, RunOutcomes, RunRow, ScoreTable, Weights};
 
 fn table() -> polars::prelude::DataFrame {
     let metrics = Metrics {
@@ -68,6 +71,29 @@ fn bench(c: &mut Criterion) {
     c.bench_function("bar_chart_svg_4_controllers", |b| {
         b.iter(|| robustness_bar_chart_svg(&table, "acrobot").unwrap())
     });
+    let outcomes = RunOutcomes::from_runs(&runs).unwrap();
+    c.bench_function("leaderboard_rank_tests_v1_2x4", |b| {
+        b.iter(|| {
+            let infos = ControllerInfos::new();
+            Leaderboard::build_tested(&table, &nominal, &weights, &infos, &Figures::new(), Some(&outcomes))
+        })
+    });
+    // a real run table, e.g. `DPBENCH_RUNS=results/robustness/runs.parquet` of the full robustness
+    // scenario: the scores with their intervals (default resamples) and the tested board
+    if let Ok(path) = std::env::var("DPBENCH_RUNS") {
+        let runs = read_parquet(std::path::Path::new(&path)).unwrap();
+        let weights = Weights::v1();
+        c.bench_function("score_runs_with_intervals_DPBENCH_RUNS", |b| b.iter(|| score_runs(&runs, &weights).unwrap()));
+        let table = ScoreTable::from_frame(&score_runs(&runs, &weights).unwrap()).unwrap();
+        let nominal = nominal_runs(&runs).unwrap();
+        let outcomes = RunOutcomes::from_runs(&runs).unwrap();
+        c.bench_function("leaderboard_rank_tests_DPBENCH_RUNS", |b| {
+            b.iter(|| {
+                let infos = ControllerInfos::new();
+                Leaderboard::build_tested(&table, &nominal, &weights, &infos, &Figures::new(), Some(&outcomes))
+            })
+        });
+    }
     let dir = tempfile::tempdir().unwrap();
     c.bench_function("criterion_plots_2x5_svg_files", |b| b.iter(|| write_criterion_plots(dir.path(), &runs).unwrap()));
 }

@@ -66,6 +66,22 @@ impl Table {
     }
 }
 
+/// The tvlqr row of the robustness table.
+fn robustness_row(md: &str) -> &str {
+    md.lines().find(|l| l.starts_with("| 1 | tvlqr |  | ")).unwrap_or_else(|| panic!("{md}"))
+}
+
+/// A table row with every ` [lo, hi]` interval removed.
+fn without_intervals(row: &str) -> String {
+    let mut out = String::new();
+    let mut rest = row;
+    while let Some(at) = rest.find(" [") {
+        out.push_str(&rest[..at]);
+        rest = &rest[at + rest[at..].find(']').expect("closing bracket") + 1..];
+    }
+    out + rest
+}
+
 #[test]
 fn acrobot_v2_tvlqr_scores_yml_gives_the_published_row() {
     // scores.yml: delay 5/21, measurement_noise 4/21, model 101/210, perturbation 39/50,
@@ -96,7 +112,11 @@ fn acrobot_v2_tvlqr_scores_yml_gives_the_published_row() {
     assert!((get("combined") - 0.5 * (get("realai") + get("robustness"))).abs() < 1e-15);
 
     let md = leaderboard_markdown(&table, &nominal_runs(&runs).unwrap(), &Weights::v2(), &ControllerInfos::new());
-    assert!(md.contains("| 1 | tvlqr |  | 48.1 | 19.0 | 100.0 | 95.2 | 23.8 | 78.0 | 0.607 |  |"), "{md}");
+    // the published numbers, each sampled score followed by its interval: the noise levels sit on the
+    // majority rule's boundary (6/10 and 5/10), so velocity noise has a wide one
+    let row = robustness_row(&md);
+    assert_eq!(without_intervals(row), "| 1 | tvlqr |  | 48.1 | 19.0 | 100.0 | 95.2 | 23.8 | 78.0 | 0.607 |  |", "{md}");
+    assert!(row.contains("| 48.1 | 19.0 [") && row.contains("| 23.8 | 78.0 [") && row.contains("| 0.607 ["), "{row}");
     assert!(md.contains("| 1 | tvlqr |  | 1/1 | 4.05 | 10.43 | 1.87 | 0.016 | 105.83 | 0.504 |  |"), "{md}");
 }
 
@@ -114,6 +134,8 @@ fn acrobot_v1_tvlqr_published_row() {
     let runs = runs_dataframe(&t.rows).unwrap();
     let table = ScoreTable::from_frame(&score_runs(&runs, &Weights::v1()).unwrap()).unwrap();
     let md = leaderboard_markdown(&table, &nominal_runs(&runs).unwrap(), &Weights::v1(), &ControllerInfos::new());
-    assert!(md.contains("| 1 | tvlqr |  | 59.0 | 95.2 | 100.0 | 100.0 | 76.2 | 0.861 |  |"), "{md}");
+    let row = robustness_row(&md);
+    assert_eq!(without_intervals(row), "| 1 | tvlqr |  | 59.0 | 95.2 | 100.0 | 100.0 | 76.2 | 0.861 |  |", "{md}");
+    assert!(row.contains("| 59.0 | 95.2 [") && row.contains("| 76.2 | 0.861 ["), "{row}");
     assert!(!md.contains("Perturbations"));
 }

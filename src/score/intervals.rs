@@ -121,8 +121,9 @@ pub fn controller_intervals(
         let counts: Vec<[u32; 2]> = levels.iter().map(Level::counts).collect();
         let value = criterion_score(kind.def().pooling, &groups(Sampling::of(*kind), &counts));
         let stream = format!("ci/{robot}/{controller}/{}", kind.key());
-        let mut values = criterion_resamples(*kind, levels, b, &stream);
-        let interval = values.as_mut().map_or((value, value), |v| percentile_interval(&mut v.clone()));
+        let values = criterion_resamples(*kind, levels, b, &stream);
+        // sorted on a copy: resample r of every criterion must stay aligned for the overall score
+        let interval = values.as_ref().map_or((value, value), |v| percentile_interval(&mut v.clone()));
         out.criteria.push((*kind, value, interval));
         resampled.push((kind.key(), value, values));
     }
