@@ -115,7 +115,11 @@ fn acrobot_v2_tvlqr_scores_yml_gives_the_published_row() {
     // the published numbers, each sampled score followed by its interval: the noise levels sit on the
     // majority rule's boundary (6/10 and 5/10), so velocity noise has a wide one
     let row = robustness_row(&md);
-    assert_eq!(without_intervals(row), "| 1 | tvlqr |  | 48.1 | 19.0 | 100.0 | 95.2 | 23.8 | 78.0 | 0.607 |  |", "{md}");
+    assert_eq!(
+        without_intervals(row),
+        "| 1 | tvlqr |  | 48.1 | 19.0 | 100.0 | 95.2 | 23.8 | 78.0 | 0.607 |  |",
+        "{md}"
+    );
     assert!(row.contains("| 48.1 | 19.0 [") && row.contains("| 23.8 | 78.0 [") && row.contains("| 0.607 ["), "{row}");
     assert!(md.contains("| 1 | tvlqr |  | 1/1 | 4.05 | 10.43 | 1.87 | 0.016 | 105.83 | 0.504 |  |"), "{md}");
 }

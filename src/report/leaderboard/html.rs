@@ -279,13 +279,13 @@ mod tests {
                     ],
                     rows: vec![
                         vec![
-                            Cell::Rank(1),
+                            Cell::RankNotSignificant(1),
                             Cell::Text("a&b".into()),
                             Cell::Number(Number { value: 0.5, decimals: 3, unit: "", interval: Some((0.4, 0.6)) }),
                         ],
                         vec![Cell::Rank(2), Cell::Text("c".into()), Cell::Missing],
                     ],
-                    notes: vec![Note::NoSwingUp { controller: "c".into() }],
+                    notes: vec![Note::NoSwingUp { controller: "c".into() }, Note::NotSignificant { resamples: 500 }],
                 })],
             }],
         };
@@ -296,6 +296,9 @@ mod tests {
         assert!(page.contains("<title>Leaderboard: demo&lt;1&gt; (score version v3)</title>"));
         assert!(page.contains("<td class=\"r\" data-v=\"0.5\">0.500 <span class=\"ci\">[0.400, 0.600]</span></td>"));
         assert!(page.contains("<td class=\"r\" data-missing=\"1\">—</td>"));
+        // a lead that is not significant: marked, sorted by the rank, the rule in a note
+        assert!(page.contains("<td class=\"r\" data-v=\"1\">1 <span class=\"ns\""), "{page}");
+        assert!(page.contains("(500 resamples over the runs the two share a seed with; <code>dpbench compare</code>)"));
         assert!(page.contains("<a href=\"controller_acrobot_a_b.html\">a&amp;b</a>"), "{page}");
         assert!(page.contains("<td data-v=\"c\">c</td>"));
         assert!(!page.contains("http://") && !page.contains("https://"));

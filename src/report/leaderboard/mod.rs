@@ -207,6 +207,44 @@ mod tests {
     }
 
     #[test]
+    fn a_lead_that_is_not_significant_is_marked_and_intervals_are_explained() {
+        // a and b: identical runs (a tie, not significant); b ahead of c on every delay value
+        let mut rows = Vec::new();
+        for (k, delay_wins) in [("a", 21u32), ("b", 21), ("c", 0)] {
+            for i in 0..21u32 {
+                rows.push(run(k, "delay", "delay", i, 0, i < delay_wins));
+            }
+            for level in 0..3u32 {
+                for rep in 0..10u32 {
+                    rows.push(run(k, "u_noise", "u_noise", level, rep, rep < 6 + level));
+                }
+            }
+        }
+        let runs = runs(rows);
+        let scores = score_runs(&runs, &Weights::v1()).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = write_leaderboard_md(dir.path(), &scores, &runs, &Weights::v1(), &ControllerInfos::new()).unwrap();
+        let md = std::fs::read_to_string(path).unwrap();
+        let rank_of = |k: &str| {
+            let row = md.lines().find(|l| l.contains(&format!(" | {k} |"))).unwrap_or_else(|| panic!("{md}"));
+            row.split(" | ").next().unwrap().trim_start_matches("| ").to_string()
+        };
+        assert_eq!((rank_of("a"), rank_of("b"), rank_of("c")), ("1 ≈".into(), "1".into(), "3".into()), "{md}");
+        assert!(md.contains("≈ after a rank") && md.contains("5 % level"), "{md}");
+        // u_noise levels at 6/10 are undecided: its score has brackets; delay (a grid) has none
+        assert!(md.contains("| 100.0 [") && md.contains("Brackets: 95 % percentile-bootstrap"), "{md}");
+        assert!(md.contains("| 100.0 | 1.000 ["), "delay without brackets, overall with: {md}");
+        // without the run table nothing is tested
+        let plain = leaderboard_markdown(
+            &ScoreTable::from_frame(&scores).unwrap(),
+            &nominal_runs(&runs).unwrap(),
+            &Weights::v1(),
+            &ControllerInfos::new(),
+        );
+        assert!(!plain.contains('≈'), "{plain}");
+    }
+
+    #[test]
     fn written_atomically_into_the_directory() {
         let (scores, runs) = fixture();
         let dir = tempfile::tempdir().unwrap();
