@@ -3,7 +3,6 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Binomial, Distribution};
 
 /// Default number of bootstrap resamples (a scenario's `[statistics] resamples`).
 pub const DEFAULT_RESAMPLES: usize = 2000;
@@ -66,29 +65,84 @@ pub fn percentile_interval(values: &mut [f64]) -> (f64, f64) {
     (quantile(values, tail), quantile(values, 1.0 - tail))
 }
 
-/// A resample of `n = Σ cells` items drawn with replacement from items that fall into `K` cells
-/// with the given counts: the new counts, `Multinomial(n, cells / n)`, drawn as conditional
-/// binomials (cell `i` gets `Binomial(n_left, c_i / c_left)`). For 0/1 outcomes (`K = 2`) this is
-/// the number of successes of a with-replacement resample of the runs, in one draw instead of `n`.
-pub fn resample_counts<const K: usize>(rng: &mut ChaCha8Rng, cells: &[u32; K]) -> [u32; K] {
-    let mut out = [0u32; K];
-    let (mut n_left, mut c_left) = (cells.iter().sum::<u32>(), cells.iter().sum::<u32>());
-    for i in 0..K {
-        if n_left == 0 {
-            break;
+/// Resamples of `n = Σ cells` items drawn with replacement from items that fall into `K` cells
+/// with fixed counts: the new counts, `Multinomial(n, cells / n)`, drawn as conditional binomials
+/// (cell `i` gets `Binomial(n_left, c_i / c_left)` of the `n_left` items not yet placed, `c_left`
+/// the count of cells `i…K−1`). For 0/1 outcomes (`K = 2`) a draw is the number of successes of a
+/// with-replacement resample of the runs, in one draw instead of `n`.
+///
+/// Each binomial is drawn by inverting its CDF with one uniform `u ∈ [0, 1)`: the smallest `k` with
+/// `F(k) > u`. The CDFs (every `n_left` of each cell) are tabulated once, since the cells stay fixed
+/// over the resamples; the pmf is built in log space, `ln C(m, k) + k ln p + (m − k) ln(1 − p)`, so no
+/// term underflows to a wrong zero.
+#[derive(Debug, Clone)]
+pub struct CountResampler<const K: usize> {
+    cells: [u32; K],
+    /// Per cell `i < K − 1` with `0 < c_i < c_left`: `cdf[i][m]` = CDF of `Binomial(m, c_i / c_left)`
+    /// for `m = 0…n` (cell 0 only needs `m = n`); empty where the cell is decided without a draw.
+    cdf: Vec<Vec<Vec<f64>>>,
+}
+
+impl<const K: usize> CountResampler<K> {
+    pub fn new(cells: [u32; K]) -> Self {
+        let n = cells.iter().sum::<u32>() as usize;
+        let mut c_left = n as u32;
+        let mut cdf = Vec::with_capacity(K);
+        for (i, &c) in cells.iter().enumerate() {
+            let random = i + 1 < K && c > 0 && c < c_left;
+            let tables = if random {
+                let p = c as f64 / c_left as f64;
+                (0..=n).map(|m| if i == 0 && m != n { Vec::new() } else { binomial_cdf(m, p) }).collect()
+            } else {
+                Vec::new()
+            };
+            cdf.push(tables);
+            c_left -= c;
         }
-        let c = cells[i];
-        if i == K - 1 || c == c_left {
-            out[i] = n_left;
-            break;
+        CountResampler { cells, cdf }
+    }
+
+    /// One resample of the counts.
+    pub fn draw(&self, rng: &mut ChaCha8Rng) -> [u32; K] {
+        let mut out = [0u32; K];
+        let (mut n_left, mut c_left) = (self.cells.iter().sum::<u32>(), self.cells.iter().sum::<u32>());
+        for i in 0..K {
+            let c = self.cells[i];
+            if n_left == 0 {
+                break;
+            }
+            if i == K - 1 || c == c_left {
+                out[i] = n_left;
+                break;
+            }
+            if c > 0 {
+                let cdf = &self.cdf[i][n_left as usize];
+                let u: f64 = rng.random();
+                let k = cdf.partition_point(|f| *f <= u).min(n_left as usize) as u32;
+                out[i] = k;
+                n_left -= k;
+            }
+            c_left -= c;
         }
-        if c > 0 {
-            let p = c as f64 / c_left as f64;
-            let k = Binomial::new(n_left as u64, p).expect("0 < p < 1").sample(rng) as u32;
-            out[i] = k;
-            n_left -= k;
+        out
+    }
+}
+
+/// CDF of `Binomial(m, p)` at `k = 0…m`, `0 < p < 1`, the last entry exactly 1.
+fn binomial_cdf(m: usize, p: f64) -> Vec<f64> {
+    let (lp, lq) = (p.ln(), (1.0 - p).ln());
+    let mut ln_choose = 0.0; // ln C(m, k)
+    let mut total = 0.0;
+    let mut out = Vec::with_capacity(m + 1);
+    for k in 0..=m {
+        if k > 0 {
+            ln_choose += ((m - k + 1) as f64).ln() - (k as f64).ln();
         }
-        c_left -= c;
+        total += (ln_choose + k as f64 * lp + (m - k) as f64 * lq).exp();
+        out.push(total.min(1.0));
+    }
+    if let Some(last) = out.last_mut() {
+        *last = 1.0;
     }
     out
 }
@@ -145,9 +199,10 @@ mod tests {
     fn resampled_counts_keep_the_total_and_the_mean() {
         let mut rng = Bootstrap::default().rng("counts");
         let cells = [3u32, 0, 5, 2];
+        let resampler = CountResampler::new(cells);
         let mut sum = [0.0; 4];
         for _ in 0..4000 {
-            let r = resample_counts(&mut rng, &cells);
+            let r = resampler.draw(&mut rng);
             assert_eq!(r.iter().sum::<u32>(), 10);
             assert_eq!(r[1], 0, "an empty cell stays empty");
             for i in 0..4 {
@@ -158,8 +213,28 @@ mod tests {
             assert!((sum[i] - cells[i] as f64).abs() < 0.1, "{sum:?}");
         }
         // all in one cell, or nothing: nothing random
-        assert_eq!(resample_counts(&mut rng, &[0u32, 7]), [0, 7]);
-        assert_eq!(resample_counts(&mut rng, &[0u32, 0]), [0, 0]);
+        assert_eq!(CountResampler::new([0u32, 7]).draw(&mut rng), [0, 7]);
+        assert_eq!(CountResampler::new([7u32, 0]).draw(&mut rng), [7, 0]);
+        assert_eq!(CountResampler::new([0u32, 0]).draw(&mut rng), [0, 0]);
+    }
+
+    #[test]
+    fn binomial_draws_have_the_binomial_moments() {
+        // 8 of 10: mean 8, variance 10 · 0.8 · 0.2 = 1.6
+        let mut rng = Bootstrap::default().rng("binomial");
+        let r = CountResampler::new([8u32, 2]);
+        let draws: Vec<f64> = (0..20000).map(|_| r.draw(&mut rng)[0] as f64).collect();
+        let mean = draws.iter().sum::<f64>() / draws.len() as f64;
+        let var = draws.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / draws.len() as f64;
+        assert!((mean - 8.0).abs() < 0.03 && (var - 1.6).abs() < 0.06, "{mean} {var}");
+        // a CDF in log space: no underflow for long tails, ends at 1
+        let cdf = binomial_cdf(1000, 0.999);
+        assert_eq!(cdf.len(), 1001);
+        assert_eq!(cdf[1000], 1.0);
+        assert!(cdf[990] > 0.0 && cdf[990] < 0.01 && cdf.windows(2).all(|w| w[0] <= w[1]));
+        // exact small case: Binomial(2, ½) = ¼, ¾, 1
+        let small = binomial_cdf(2, 0.5);
+        assert!((small[0] - 0.25).abs() < 1e-15 && (small[1] - 0.75).abs() < 1e-15 && small[2] == 1.0, "{small:?}");
     }
 
     #[test]

@@ -12,7 +12,7 @@
 
 use std::collections::BTreeMap;
 
-use super::bootstrap::{percentile_interval, resample_counts, Bootstrap};
+use super::bootstrap::{percentile_interval, Bootstrap, CountResampler};
 use super::intervals::{groups, Sampling};
 use super::mcnemar::mcnemar_exact;
 use super::outcomes::{Level, RunOutcomes};
@@ -231,11 +231,12 @@ pub fn compare_on(
         let (score_a, score_b) = scores(pooling, &groups);
         let draws = (sampling.sampled() && boot.resamples > 0).then(|| {
             let mut rng = boot.rng(&format!("compare/{robot}/{a}/{b}/{}", kind.key()));
+            let resamplers: Vec<CountResampler<4>> = groups.iter().map(|g| CountResampler::new(*g)).collect();
             let mut resample = groups.clone();
             (0..boot.resamples)
                 .map(|_| {
-                    for (r, g) in resample.iter_mut().zip(&groups) {
-                        *r = resample_counts(&mut rng, g);
+                    for (r, g) in resample.iter_mut().zip(&resamplers) {
+                        *r = g.draw(&mut rng);
                     }
                     scores(pooling, &resample)
                 })

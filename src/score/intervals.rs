@@ -14,7 +14,7 @@
 //! `ci/<robot>/<controller>/<criterion>` of the scenario seed, so an interval never depends on
 //! which other intervals are computed.
 
-use super::bootstrap::{percentile_interval, resample_counts, Bootstrap};
+use super::bootstrap::{percentile_interval, Bootstrap, CountResampler};
 use super::outcomes::Level;
 use super::{overall_robustness, Weights};
 use crate::schema::{CriterionKind, Pooling};
@@ -83,12 +83,13 @@ fn criterion_resamples(kind: CriterionKind, levels: &[Level], b: &Bootstrap, str
     let groups = groups(sampling, &counts);
     let pooling = kind.def().pooling;
     let mut rng = b.rng(stream);
+    let resamplers: Vec<CountResampler<2>> = groups.iter().map(|g| CountResampler::new(*g)).collect();
     let mut resample = groups.clone();
     Some(
         (0..b.resamples)
             .map(|_| {
-                for (r, g) in resample.iter_mut().zip(&groups) {
-                    *r = resample_counts(&mut rng, g);
+                for (r, g) in resample.iter_mut().zip(&resamplers) {
+                    *r = g.draw(&mut rng);
                 }
                 criterion_score(pooling, &resample)
             })
