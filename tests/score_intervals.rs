@@ -50,7 +50,7 @@ fn coverage(kind: CriterionKind, p: &[f64], reps: u32, truth: f64, name: &str) -
         criteria.insert(kind, draw_levels(&mut rng, p, reps));
         let mut weights = Weights::v2();
         weights.bootstrap = Bootstrap { seed, ..Bootstrap::default() };
-        let got = controller_intervals(&criteria, "acrobot", "synthetic", &weights);
+        let got = controller_intervals(&criteria, "acrobot", &weights);
         let (_, value, (lo, hi)) = got.criteria[0];
         assert!(lo <= hi && (0.0..=1.0).contains(&lo) && hi <= 1.0, "{lo} {hi}");
         covered += u32::from(lo <= truth && truth <= hi);
@@ -117,7 +117,7 @@ fn grid_criteria_have_zero_width_intervals() {
     for kind in [CriterionKind::Model, CriterionKind::UResponsiveness, CriterionKind::Delay] {
         let mut criteria = BTreeMap::new();
         criteria.insert(kind, draw_levels(&mut rng, &[0.5; 21], 1));
-        let got = controller_intervals(&criteria, "acrobot", "c", &Weights::v1());
+        let got = controller_intervals(&criteria, "acrobot", &Weights::v1());
         let (_, value, ci) = got.criteria[0];
         assert_eq!(ci, (value, value), "{kind:?}");
         assert_eq!(got.overall.unwrap().1, (value, value));

@@ -11,8 +11,9 @@
 //!
 //! Resample `r` of the overall robustness combines resample `r` of every criterion,
 //! `R*_r = Σ_c w_c R*_{c,r} / Σ_c w_c`. Each criterion draws from its own stream,
-//! `ci/<robot>/<controller>/<criterion>` of the scenario seed, so an interval never depends on
-//! which other intervals are computed.
+//! `ci/<robot>/<criterion>` of the scenario seed — the same for every controller of the robot, so
+//! identical runs get identical intervals, and an interval never depends on which other intervals
+//! are computed.
 
 use super::bootstrap::{percentile_interval, Bootstrap, CountResampler};
 use super::outcomes::Level;
@@ -107,12 +108,10 @@ pub struct ControllerIntervals {
 }
 
 /// The intervals of one controller's robustness scores from its levels (`criteria`, as
-/// [`super::RunOutcomes::criteria`] gives them), with the streams named after `robot` and
-/// `controller`.
+/// [`super::RunOutcomes::criteria`] gives them), with the streams named after `robot`.
 pub fn controller_intervals(
     criteria: &std::collections::BTreeMap<CriterionKind, Vec<Level>>,
     robot: &str,
-    controller: &str,
     weights: &Weights,
 ) -> ControllerIntervals {
     let b = &weights.bootstrap;
@@ -121,7 +120,7 @@ pub fn controller_intervals(
     for (kind, levels) in criteria {
         let counts: Vec<[u32; 2]> = levels.iter().map(Level::counts).collect();
         let value = criterion_score(kind.def().pooling, &groups(Sampling::of(*kind), &counts));
-        let stream = format!("ci/{robot}/{controller}/{}", kind.key());
+        let stream = format!("ci/{robot}/{}", kind.key());
         let values = criterion_resamples(*kind, levels, b, &stream);
         // sorted on a copy: resample r of every criterion must stay aligned for the overall score
         let interval = values.as_ref().map_or((value, value), |v| percentile_interval(&mut v.clone()));
@@ -165,7 +164,7 @@ mod tests {
         let noise: Vec<Level> = wins.iter().enumerate().map(|(i, w)| level(i as u32, *w, 10)).collect();
         criteria.insert(CriterionKind::MeasurementNoise, noise);
         let w = Weights::v1();
-        let got = controller_intervals(&criteria, "acrobot", "tvlqr", &w);
+        let got = controller_intervals(&criteria, "acrobot", &w);
         let (kind, value, ci) = got.criteria[0];
         assert_eq!((kind, value), (CriterionKind::MeasurementNoise, 13.0 / 21.0));
         assert!(ci.0 < value && value < ci.1, "{ci:?} {value}");
@@ -177,16 +176,16 @@ mod tests {
         assert!((overall - 0.5 * (value + delay)).abs() < 1e-15);
         assert!((oci.0 - 0.5 * (ci.0 + delay)).abs() < 1e-12 && (oci.1 - 0.5 * (ci.1 + delay)).abs() < 1e-12);
         // reproducible, and independent of which other criteria are computed
-        assert_eq!(controller_intervals(&criteria, "acrobot", "tvlqr", &w), got);
+        assert_eq!(controller_intervals(&criteria, "acrobot", &w), got);
         criteria.remove(&CriterionKind::Delay);
-        assert_eq!(controller_intervals(&criteria, "acrobot", "tvlqr", &w).criteria[0], got.criteria[0]);
+        assert_eq!(controller_intervals(&criteria, "acrobot", &w).criteria[0], got.criteria[0]);
     }
 
     #[test]
     fn perturbation_draws_are_pooled() {
         let mut criteria = std::collections::BTreeMap::new();
         criteria.insert(CriterionKind::Perturbation, (0..50).map(|d| level(d, (d < 39) as u32, 1)).collect());
-        let got = controller_intervals(&criteria, "acrobot", "tvlqr", &Weights::v2());
+        let got = controller_intervals(&criteria, "acrobot", &Weights::v2());
         let (_, value, (lo, hi)) = got.criteria[0];
         assert_eq!(value, 0.78);
         // binomial standard error √(0.78 · 0.22 / 50) ≈ 0.059: a ±1.96 σ interval ≈ [0.66, 0.90]

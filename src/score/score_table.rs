@@ -80,7 +80,7 @@ fn robustness_scores(runs: &DataFrame, weights: &Weights) -> Result<BTreeMap<Key
     for (key, scores) in table.iter_mut() {
         let empty = BTreeMap::new();
         let criteria = outcomes.criteria(&key.0, &key.1, &key.2).unwrap_or(&empty);
-        let intervals = controller_intervals(criteria, &key.1, &key.2, weights);
+        let intervals = controller_intervals(criteria, &key.1, weights);
         for (c, _, ci) in scores.iter_mut() {
             *ci = intervals.criteria.iter().find(|(k, _, _)| k.key() == *c).map(|(_, _, ci)| *ci);
         }
