@@ -85,7 +85,7 @@ pub(crate) fn page_end() -> String {
 /// The sort value of a cell: `None` for a missing value (sorts last both ways).
 fn sort_value(c: &Cell) -> Option<String> {
     match c {
-        Cell::Rank(r) => Some(r.to_string()),
+        Cell::Rank(r) | Cell::RankNotSignificant(r) => Some(r.to_string()),
         Cell::Number(n) => Some(format!("{}", n.value)),
         Cell::Count { successes, runs } => {
             Some(format!("{}", if *runs == 0 { 0.0 } else { *successes as f64 / *runs as f64 }))
@@ -100,6 +100,9 @@ fn sort_value(c: &Cell) -> Option<String> {
 pub(crate) fn cell_html(c: &Cell) -> String {
     match c {
         Cell::Rank(r) => r.to_string(),
+        Cell::RankNotSignificant(r) => {
+            format!("{r} <span class=\"ns\" title=\"not significantly ahead of the next rank\">≈</span>")
+        }
         Cell::Text(t) => esc(t),
         Cell::Number(n) => match n.interval {
             Some((lo, hi)) => format!(
@@ -138,6 +141,10 @@ pub(crate) fn note_html(n: &Note) -> String {
         Note::ScheduleMeans { resamples } => format!(
             "Means over the reset schedules (one run each), with 95 % percentile-bootstrap intervals over the schedules ({resamples} resamples) in brackets; RealAI = uptime / 60 s. Ranked by RealAI."
         ),
+        Note::Intervals { resamples } => esc(&super::markdown::intervals_note(*resamples)),
+        Note::NotSignificant { resamples } => {
+            esc(&super::markdown::not_significant_note(*resamples)).replace("`dpbench compare`", "<code>dpbench compare</code>")
+        }
     }
 }
 
@@ -272,13 +279,13 @@ mod tests {
                     ],
                     rows: vec![
                         vec![
-                            Cell::Rank(1),
+                            Cell::RankNotSignificant(1),
                             Cell::Text("a&b".into()),
                             Cell::Number(Number { value: 0.5, decimals: 3, unit: "", interval: Some((0.4, 0.6)) }),
                         ],
                         vec![Cell::Rank(2), Cell::Text("c".into()), Cell::Missing],
                     ],
-                    notes: vec![Note::NoSwingUp { controller: "c".into() }],
+                    notes: vec![Note::NoSwingUp { controller: "c".into() }, Note::NotSignificant { resamples: 500 }],
                 })],
             }],
         };
@@ -289,6 +296,9 @@ mod tests {
         assert!(page.contains("<title>Leaderboard: demo&lt;1&gt; (score version v3)</title>"));
         assert!(page.contains("<td class=\"r\" data-v=\"0.5\">0.500 <span class=\"ci\">[0.400, 0.600]</span></td>"));
         assert!(page.contains("<td class=\"r\" data-missing=\"1\">—</td>"));
+        // a lead that is not significant: marked, sorted by the rank, the rule in a note
+        assert!(page.contains("<td class=\"r\" data-v=\"1\">1 <span class=\"ns\""), "{page}");
+        assert!(page.contains("(500 resamples over the runs the two share a seed with; <code>dpbench compare</code>)"));
         assert!(page.contains("<a href=\"controller_acrobot_a_b.html\">a&amp;b</a>"), "{page}");
         assert!(page.contains("<td data-v=\"c\">c</td>"));
         assert!(!page.contains("http://") && !page.contains("https://"));

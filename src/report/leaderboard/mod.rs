@@ -22,7 +22,7 @@ pub use model::{Align, Cell, Column, Gallery, Leaderboard, Link, Note, Number, R
 pub use reference_csv::{reference_csv_file, ReferenceCsv};
 
 use super::{write_file, ReportError};
-use crate::score::{nominal_runs, NominalRun, ScoreTable, Weights};
+use crate::score::{nominal_runs, NominalRun, RunOutcomes, ScoreTable, Weights};
 
 /// A leaderboard output format.
 pub trait Renderer {
@@ -77,8 +77,10 @@ pub fn write_leaderboard_md(
         }
         Err(_) => Figures::new(),
     };
+    let outcomes = RunOutcomes::from_runs(runs)?;
+    let board = Leaderboard::build_tested(&table, &nominal, weights, infos, &figures, Some(&outcomes));
     let path = dir.join("leaderboard.md");
-    write_file(&path, leaderboard_markdown_linked(&table, &nominal, weights, infos, &figures).as_bytes())?;
+    write_file(&path, Markdown.render(&board).as_bytes())?;
     Ok(path)
 }
 
@@ -202,6 +204,44 @@ mod tests {
         assert!(!md.contains("Max. Torque"));
         assert!(md.contains("| 1 | lqr |  | 0/1 | — | — | 2.00 | 0.020 | 100.00 | 0.000 |  |"), "{md}");
         assert!(md.contains("`lqr` failed (non-finite state at t = 1.2 s); its RealAI score is 0."));
+    }
+
+    #[test]
+    fn a_lead_that_is_not_significant_is_marked_and_intervals_are_explained() {
+        // a and b: identical runs (a tie, not significant); b ahead of c on every delay value
+        let mut rows = Vec::new();
+        for (k, delay_wins) in [("a", 21u32), ("b", 21), ("c", 0)] {
+            for i in 0..21u32 {
+                rows.push(run(k, "delay", "delay", i, 0, i < delay_wins));
+            }
+            for level in 0..3u32 {
+                for rep in 0..10u32 {
+                    rows.push(run(k, "u_noise", "u_noise", level, rep, rep < 6 + level));
+                }
+            }
+        }
+        let runs = runs(rows);
+        let scores = score_runs(&runs, &Weights::v1()).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = write_leaderboard_md(dir.path(), &scores, &runs, &Weights::v1(), &ControllerInfos::new()).unwrap();
+        let md = std::fs::read_to_string(path).unwrap();
+        let rank_of = |k: &str| {
+            let row = md.lines().find(|l| l.contains(&format!(" | {k} |"))).unwrap_or_else(|| panic!("{md}"));
+            row.split(" | ").next().unwrap().trim_start_matches("| ").to_string()
+        };
+        assert_eq!((rank_of("a"), rank_of("b"), rank_of("c")), ("1 ≈".into(), "1".into(), "3".into()), "{md}");
+        assert!(md.contains("≈ after a rank") && md.contains("5 % level"), "{md}");
+        // u_noise levels at 6/10 are undecided: its score has brackets; delay (a grid) has none
+        assert!(md.contains("| 100.0 [") && md.contains("Brackets: 95 % percentile-bootstrap"), "{md}");
+        assert!(md.contains("| 100.0 | 1.000 ["), "delay without brackets, overall with: {md}");
+        // without the run table nothing is tested
+        let plain = leaderboard_markdown(
+            &ScoreTable::from_frame(&scores).unwrap(),
+            &nominal_runs(&runs).unwrap(),
+            &Weights::v1(),
+            &ControllerInfos::new(),
+        );
+        assert!(!plain.contains('≈'), "{plain}");
     }
 
     #[test]
