@@ -11,6 +11,7 @@ mod resets;
 pub mod resume;
 mod runner;
 mod scenario;
+pub mod seeds;
 pub mod shard;
 pub use crate::model::variation;
 

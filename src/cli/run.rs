@@ -1,6 +1,8 @@
 //! `dpbench run`: a scenario's sweep (or one shard of it, `--shard K/N`), journaled so `--resume`
 //! continues a killed run, then the Parquet tables, scores and report (a shard writes its tables and
-//! `shard.toml` only; `dpbench merge` does the rest).
+//! `shard.toml` only; `dpbench merge` does the rest). `--seeds N` reruns the seed-dependent runs
+//! under N scenario seeds and adds `seeds.parquet` and the seed spread (not journaled; not with
+//! `--shard` or `--resume`).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -11,11 +13,13 @@ use polars::prelude::DataFrame;
 
 use dpbench::bench::fingerprint::Fingerprint;
 use dpbench::bench::resume::{run_journaled, JournalHeader, JournalOptions, JournalStart, JOURNAL};
+use dpbench::bench::seeds::{run_seeds as run_seeds_sweep, seed_list};
 use dpbench::bench::shard::{Shard, ShardManifest, MANIFEST, RULE};
 use dpbench::bench::{expand, filter, Only, Scenario, SweepResult};
 use dpbench::io::write_atomic;
+use dpbench::report::leaderboard::SEED_SPREAD;
 use dpbench::report::{timings_dataframe, traces_dataframe, write_parquet};
-use dpbench::score::{runs_dataframe, score_runs, RunRow};
+use dpbench::score::{runs_dataframe, score_runs, seed_spread, seeds_dataframe, RunRow};
 
 /// Test-only hook: exit (code 86) right after this many runs were journaled by this process.
 const STOP_AFTER: &str = "DPBENCH_TEST_STOP_AFTER";
@@ -43,6 +47,18 @@ pub struct Args {
     /// Do not journal finished runs (the run cannot be resumed).
     #[arg(long)]
     no_journal: bool,
+    /// Rerun the runs a seed can change under N scenario seeds (the scenario's and N − 1 derived
+    /// from it); writes seeds.parquet and the seed spread of every score into the report.
+    #[arg(long, value_name = "N")]
+    seeds: Option<String>,
+}
+
+/// `--seeds N`: an integer N ≥ 1.
+fn parse_seeds(v: &str) -> anyhow::Result<usize> {
+    match v.trim().parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => anyhow::bail!("--seeds `{v}`: expected an integer N >= 1 (the number of scenario seeds)"),
+    }
 }
 
 /// Output folders: `results/<scenario>/` and `report/<scenario>/`, or both `--out`.
@@ -101,6 +117,12 @@ pub fn write_scores_and_report(scenario: &Scenario, t: &Tables, results: &Path, 
 
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let start = Instant::now();
+    if let Some(v) = &a.seeds {
+        let n = parse_seeds(v)?;
+        anyhow::ensure!(a.shard.is_none(), "--seeds cannot be combined with --shard (run the seed spread unsharded)");
+        anyhow::ensure!(!a.resume, "--seeds cannot be combined with --resume (a seed-spread run is not journaled)");
+        return run_seeds(a, n, start);
+    }
     let stem = a.scenario.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
     let (results, report) = match (a.shard, &a.out) {
         (Some(sh), None) => (sh.default_dir(&stem), sh.default_dir(&stem)),
@@ -181,6 +203,11 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     if a.shard.is_some() {
         write_atomic(&results.join(MANIFEST), manifest.to_toml().as_bytes())?;
     } else {
+        // a seed spread of an earlier `--seeds` run would describe other results
+        let stale = report.join(SEED_SPREAD);
+        if stale.is_file() {
+            std::fs::remove_file(&stale).map_err(|e| anyhow::anyhow!("could not remove {}: {e}", stale.display()))?;
+        }
         write_scores_and_report(&scenario, &tables, &results, &report)?;
     }
     if journal.exists() {
@@ -209,6 +236,47 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         );
     }
     for line in failure_summary(&sweep.rows, &results.join("logs")) {
+        eprintln!("  {line}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `dpbench run --seeds N`: the whole plan under the scenario seed (the ordinary outputs) and its
+/// seed-dependent runs under the other seeds, in one parallel sweep; then `seeds.parquet`,
+/// `seed_spread.parquet` (report folder) and the report, which shows the spread.
+fn run_seeds(a: Args, n: usize, start: Instant) -> anyhow::Result<ExitCode> {
+    let stem = a.scenario.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+    let (results, report) = output_dirs(&stem, &a.out);
+    let scenario = Scenario::load_with_logs(&a.scenario, Some(&results.join("logs")))?;
+    let plan = filter(expand(&scenario), &scenario, &a.only);
+    anyhow::ensure!(!plan.is_empty(), "{}: no run matches the --only filters", a.scenario.display());
+    let seeds = seed_list(scenario.seed, n);
+    let sweep = run_seeds_sweep(&scenario, &plan, &seeds, a.threads)?;
+    let mut tables = sweep_tables(&scenario, &sweep.base)?;
+    write_tables(&mut tables, &results)?;
+    let mut per_seed = Vec::with_capacity(seeds.len());
+    for (seed, rows) in sweep.seeds.iter().zip(&sweep.rows) {
+        per_seed.push((*seed, score_runs(&runs_dataframe(rows)?, &scenario.weights)?));
+    }
+    let mut seeds_table = seeds_dataframe(&per_seed)?;
+    write_parquet(&mut seeds_table, &results.join("seeds.parquet"))?;
+    let mut spread = seed_spread(&seeds_table)?;
+    write_parquet(&mut spread, &report.join(SEED_SPREAD))?;
+    write_scores_and_report(&scenario, &tables, &results, &report)?;
+    let failed = sweep.base.rows.iter().filter(|r| r.failure_reason.is_some()).count();
+    eprintln!(
+        "{}: {n} seeds: {} runs in {:.2} s (the plan's {} once, its {} seed-dependent runs for each of {} more seeds; {} of the plan failed); results in {}, report in {}",
+        scenario.name,
+        sweep.runs,
+        start.elapsed().as_secs_f64(),
+        plan.len(),
+        sweep.dependent,
+        n - 1,
+        failed,
+        results.display(),
+        report.display()
+    );
+    for line in failure_summary(&sweep.base.rows, &results.join("logs")) {
         eprintln!("  {line}");
     }
     Ok(ExitCode::SUCCESS)

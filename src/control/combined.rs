@@ -205,6 +205,9 @@ impl ControllerSpec for CombinedSpec {
     fn build(&self, seed: u64) -> Box<dyn Controller> {
         Box::new(self.instance(seed))
     }
+    fn draws_from_seed(&self) -> bool {
+        self.first.draws_from_seed() || self.second.draws_from_seed()
+    }
 }
 
 /// A running combined controller.

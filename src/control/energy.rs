@@ -127,6 +127,9 @@ impl ControllerSpec for EnergySwingUp {
     fn build(&self, _: u64) -> Box<dyn Controller> {
         Box::new(self.clone())
     }
+    fn draws_from_seed(&self) -> bool {
+        false
+    }
 }
 
 /// A designed `energy_lqr` controller: the swing-up, the LQR and the two-way switch between them.
@@ -158,6 +161,9 @@ impl EnergyLqrSpec {
 impl ControllerSpec for EnergyLqrSpec {
     fn build(&self, seed: u64) -> Box<dyn Controller> {
         self.combined.build(seed)
+    }
+    fn draws_from_seed(&self) -> bool {
+        self.combined.draws_from_seed()
     }
 }
 

@@ -251,4 +251,7 @@ impl ControllerSpec for WithFilter {
     fn build(&self, seed: u64) -> Box<dyn Controller> {
         Box::new(Filtered::new(Filter::new(self.filter.clone(), self.velocity_cut), self.inner.build(seed)))
     }
+    fn draws_from_seed(&self) -> bool {
+        self.inner.draws_from_seed()
+    }
 }

@@ -139,6 +139,10 @@ impl ControllerSpec for LqrSpec {
     fn build(&self, _: u64) -> Box<dyn Controller> {
         Box::new(*self)
     }
+
+    fn draws_from_seed(&self) -> bool {
+        false
+    }
 }
 
 #[cfg(test)]

@@ -54,6 +54,13 @@ pub trait ControllerSpec: Send + Sync + std::fmt::Debug {
     /// A new instance, reset, whose random draws (if any) come from `seed`.
     fn build(&self, seed: u64) -> Box<dyn Controller>;
 
+    /// Whether instances draw from their seed (sampled actions, a submission given the seed). The
+    /// default is `true`, the safe answer for a controller that does not say: `dpbench run --seeds`
+    /// then reruns all its runs per seed, not only those of the random criteria.
+    fn draws_from_seed(&self) -> bool {
+        true
+    }
+
     /// The lockstep form of the controller, if it serves batches of runs at once (a protocol-2
     /// external controller); the runner then simulates its runs in batches.
     fn lockstep(&self) -> Option<&dyn Lockstep> {

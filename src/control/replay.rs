@@ -128,6 +128,10 @@ impl ControllerSpec for ReplaySpec {
     fn build(&self, _: u64) -> Box<dyn Controller> {
         Box::new(Replay { table: self.table.clone(), cursor: 0 })
     }
+
+    fn draws_from_seed(&self) -> bool {
+        false
+    }
 }
 
 #[cfg(test)]

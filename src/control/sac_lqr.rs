@@ -123,6 +123,9 @@ impl ControllerSpec for SacLqrSpec {
     fn build(&self, seed: u64) -> Box<dyn Controller> {
         Box::new(self.instance(seed))
     }
+    fn draws_from_seed(&self) -> bool {
+        self.policy.draws_from_seed()
+    }
 }
 
 /// Keys: the policy keys of `type = "sac"` (`policy`, `actions`, `torque_scale`,

@@ -148,4 +148,8 @@ impl ControllerSpec for TvlqrSpec {
     fn build(&self, _: u64) -> Box<dyn Controller> {
         Box::new(self.clone())
     }
+
+    fn draws_from_seed(&self) -> bool {
+        false
+    }
 }

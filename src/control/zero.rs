@@ -19,4 +19,8 @@ impl ControllerSpec for ZeroSpec {
     fn build(&self, _: u64) -> Box<dyn Controller> {
         Box::new(Zero)
     }
+
+    fn draws_from_seed(&self) -> bool {
+        false
+    }
 }

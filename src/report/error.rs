@@ -37,6 +37,8 @@ pub enum ReportError {
     /// A trace CSV's problem (the message names the file and row).
     #[error("{0}")]
     TraceRead(String),
+    #[error("{path}: {problem}")]
+    SeedSpread { path: String, problem: String },
     #[error(transparent)]
     Fmt(#[from] std::fmt::Error),
 }

@@ -61,6 +61,20 @@ pub mod score {
     pub const CI_HIGH: &str = "ci_high";
 }
 
+/// Columns of `seeds.parquet` (before the score columns) and of `seed_spread.parquet` (after the
+/// key and `score` columns), `dpbench run --seeds N`.
+pub mod spread {
+    /// Position of the seed in the seed list (0: the scenario seed).
+    pub const SEED_INDEX: &str = "seed_index";
+    /// The scenario seed the row was scored under.
+    pub const SEED: &str = "seed";
+    pub const SEEDS: &str = "seeds";
+    pub const MEAN: &str = "mean";
+    pub const SD: &str = "sd";
+    pub const MIN: &str = "min";
+    pub const MAX: &str = "max";
+}
+
 /// Key columns identifying a (scenario, robot, controller), in both tables.
 pub const KEY_COLUMNS: [&str; 4] = [run::SCENARIO, run::VERSION, run::ROBOT, run::CONTROLLER];
 

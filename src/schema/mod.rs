@@ -11,8 +11,8 @@ mod scores;
 mod versions;
 
 pub use columns::{
-    run, score, ColumnDef, ColumnType, KEY_COLUMNS, RUN_COLUMNS, SCORE_COLUMNS, TRACE_COLUMNS, TRACE_COLUMN_COUNT,
-    TRACE_RESET,
+    run, score, spread, ColumnDef, ColumnType, KEY_COLUMNS, RUN_COLUMNS, SCORE_COLUMNS, TRACE_COLUMNS,
+    TRACE_COLUMN_COUNT, TRACE_RESET,
 };
 pub use criteria::{CriterionDef, CriterionKind, Pooling};
 pub use metrics::{MetricDef, PerformanceMetric};

@@ -10,6 +10,7 @@ mod robustness;
 mod run_row;
 mod runs_table;
 mod score_table;
+mod seed_spread;
 #[cfg(test)]
 pub(crate) mod testing;
 mod uptime;
@@ -24,5 +25,6 @@ pub use robustness::{combined_score, criterion_robustness, overall_robustness, C
 pub use run_row::{runs_dataframe, RunRow};
 pub use runs_table::{check_runs, nominal_runs, NominalRun};
 pub use score_table::{score_runs, ScoreTable};
+pub use seed_spread::{seed_spread, seeds_dataframe, SeedSpread, Spread, SPREAD_COLUMNS};
 pub use uptime::{Uptime, UptimeTracker, SWINGUP_DEADTIME_S, UP_HEIGHT};
 pub use weights::Weights;

@@ -99,6 +99,10 @@ impl ControllerSpec for SacPolicySpec {
     fn build(&self, seed: u64) -> Box<dyn Controller> {
         Box::new(self.instance(seed))
     }
+    /// Only sampled actions draw (deterministic: `tanh(μ)`).
+    fn draws_from_seed(&self) -> bool {
+        self.mode == ActionMode::Sampled
+    }
 }
 
 /// A per-run policy instance.

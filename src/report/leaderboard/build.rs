@@ -14,7 +14,7 @@ use super::model::{Align, Cell, Column, Gallery, Leaderboard, Link, Note, RobotB
 use super::Figures;
 use crate::report::labels::robot_title;
 use crate::schema::{CriterionKind, PerformanceMetric, ScoreDef, COMBINED, REALAI, ROBUSTNESS, SWINGUPS, UPTIME_S};
-use crate::score::{NominalRun, ScoreTable, Weights, CRITERIA};
+use crate::score::{NominalRun, ScoreTable, SeedSpread, Weights, CRITERIA};
 
 /// Who submitted a controller and what it is (the leaderboards' Username and Short Controller
 /// Description columns).
@@ -44,6 +44,11 @@ pub(crate) fn criterion_plot_file(robot: &str, criterion: &str) -> String {
 
 pub(crate) fn timeseries_file(robot: &str, controller: &str) -> String {
     format!("timeseries_{robot}_{controller}.svg")
+}
+
+/// The safety-margin chart of `dpbench margins` (`docs/formats.md`).
+pub fn margins_file(robot: &str) -> String {
+    format!("margins_{robot}.svg")
 }
 
 fn column(key: &str, label: &str, align: Align) -> Column {
@@ -118,7 +123,58 @@ fn gallery(robot: &str, scores: &ScoreTable, figures: &Figures) -> Option<Galler
             figures.contains(&f).then(|| Link { text: c.def().short.to_string(), target: f })
         })
         .collect();
-    (image.is_some() || !links.is_empty()).then_some(Gallery { image, links })
+    let margins = margins_file(robot);
+    let margins = figures
+        .contains(&margins)
+        .then(|| Link { text: format!("{} safety margins", robot_title(robot)), target: margins });
+    (image.is_some() || !links.is_empty() || margins.is_some()).then_some(Gallery { image, links, margins })
+}
+
+/// The seed-spread table of a robot: per controller (ranked by mean overall robustness, else by
+/// the first score) and score (in [`crate::schema::SCORE_KEYS`] order), the mean, standard
+/// deviation, minimum and maximum across seeds, shown as the score is (the standard deviation with
+/// one more decimal).
+fn seed_spread_table(robot: &str, spread: &SeedSpread) -> Option<Table> {
+    let mut controllers: Vec<&str> =
+        spread.spreads.keys().filter(|(r, _, _)| r == robot).map(|(_, c, _)| c.as_str()).collect();
+    controllers.dedup();
+    if controllers.is_empty() {
+        return None;
+    }
+    let keys: Vec<ScoreDef> = crate::schema::SCORE_KEYS
+        .iter()
+        .filter(|k| controllers.iter().any(|c| spread.get(robot, c, k).is_some()))
+        .filter_map(|k| ScoreDef::of(k))
+        .collect();
+    let rank_by = if keys.iter().any(|d| d.key == ROBUSTNESS.key) { ROBUSTNESS.key } else { keys.first()?.key };
+    let columns = vec![
+        rank_column(),
+        controller_column(),
+        column("score", "Score", Align::Left),
+        column("mean", "Mean", Align::Right),
+        column("sd", "SD", Align::Right),
+        column("min", "Min", Align::Right),
+        column("max", "Max", Align::Right),
+        column("seeds", "Seeds", Align::Right),
+    ];
+    let mut rows = Vec::new();
+    for (rank, k) in ranked(&controllers, |k| spread.get(robot, k, rank_by).map(|s| s.mean)) {
+        for d in &keys {
+            let Some(s) = spread.get(robot, k, d.key) else { continue };
+            let n = |v: f64, extra: usize| Cell::number(Some(d.scale * v), d.decimals + extra, d.unit);
+            rows.push(vec![
+                Cell::Rank(rank),
+                Cell::Text(k.to_string()),
+                Cell::Text(d.header()),
+                n(s.mean, 0),
+                n(s.sd, 1),
+                n(s.min, 0),
+                n(s.max, 0),
+                Cell::number(Some(s.seeds as f64), 0, ""),
+            ]);
+        }
+    }
+    Some(Table { kind: TableKind::SeedSpread, columns, rows, notes: vec![Note::SeedSpread { seeds: spread.seeds() }] })
 }
 
 fn robustness_table(robot: &str, scores: &ScoreTable, weights: &Weights, infos: &ControllerInfos) -> Option<Table> {
@@ -339,6 +395,24 @@ impl Leaderboard {
             })
             .collect();
         Leaderboard { scenario: scores.scenario.clone(), version: weights.version.name().to_string(), robots: boards }
+    }
+
+    /// The board with a seed-spread table per robot that has spreads, after its robustness (or
+    /// else uptime) table and figures.
+    pub fn with_seed_spread(mut self, spread: &SeedSpread) -> Leaderboard {
+        for board in &mut self.robots {
+            let Some(table) = seed_spread_table(&board.robot, spread) else { continue };
+            let after = board
+                .sections
+                .iter()
+                .rposition(|s| match s {
+                    Section::Table(t) => matches!(t.kind, TableKind::Robustness | TableKind::Uptime),
+                    Section::Gallery(_) => true,
+                })
+                .map_or(0, |i| i + 1);
+            board.sections.insert(after, Section::Table(table));
+        }
+        self
     }
 }
 

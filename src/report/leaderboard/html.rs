@@ -138,6 +138,7 @@ pub(crate) fn note_html(n: &Note) -> String {
         Note::ScheduleMeans { resamples } => format!(
             "Means over the reset schedules (one run each), with 95 % percentile-bootstrap intervals over the schedules ({resamples} resamples) in brackets; RealAI = uptime / 60 s. Ranked by RealAI."
         ),
+        Note::SeedSpread { seeds } => esc(&super::seed_spread_note(*seeds)),
     }
 }
 
@@ -204,6 +205,15 @@ impl Html {
                 );
             }
             out.push_str("</details>\n");
+        }
+        if let Some(m) = &g.margins {
+            let _ = writeln!(
+                out,
+                "<figure><img src=\"{}\" alt=\"{}\" loading=\"lazy\"><figcaption>{} (<code>dpbench margins</code>)</figcaption></figure>",
+                esc(&href(&m.target)),
+                esc(&m.text),
+                esc(&m.text)
+            );
         }
     }
 }

@@ -55,6 +55,7 @@ fn note(n: &Note) -> String {
         Note::ScheduleMeans { resamples } => format!(
             "Means over the reset schedules (one run each), with 95 % percentile-bootstrap intervals over the schedules ({resamples} resamples) in brackets; RealAI = uptime / 60 s. Ranked by RealAI."
         ),
+        Note::SeedSpread { seeds } => super::seed_spread_note(*seeds),
     }
 }
 
@@ -83,6 +84,9 @@ fn gallery(out: &mut String, g: &Gallery) {
     if !g.links.is_empty() {
         let links: Vec<String> = g.links.iter().map(|l| format!("[{}]({})", l.text, target(&l.target))).collect();
         out.push_str(&format!("Success against the varied value: {}.\n\n", links.join(" · ")));
+    }
+    if let Some(m) = &g.margins {
+        out.push_str(&format!("Safety margins (`dpbench margins`): [{}]({}).\n\n", m.text, target(&m.target)));
     }
 }
 
@@ -151,6 +155,7 @@ mod tests {
                             target: "robustness_acrobot.svg".into(),
                         }),
                         links: vec![Link { text: "time delay".into(), target: "criterion acrobot.svg".into() }],
+                        margins: None,
                     }),
                     Section::Table(Table {
                         kind: TableKind::Performance,

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 
 use polars::prelude::DataFrame;
 
+pub use build::margins_file;
 pub(crate) use build::{bar_chart_file, criterion_plot_file, timeseries_file};
 pub use build::{ControllerInfo, ControllerInfos};
 pub(crate) use html::{cell_html, page_end, page_start};
@@ -22,7 +23,35 @@ pub use model::{Align, Cell, Column, Gallery, Leaderboard, Link, Note, Number, R
 pub use reference_csv::{reference_csv_file, ReferenceCsv};
 
 use super::{write_file, ReportError};
-use crate::score::{nominal_runs, NominalRun, ScoreTable, Weights};
+use crate::score::{nominal_runs, NominalRun, ScoreTable, SeedSpread, Weights};
+
+/// The seed-spread table of `dpbench run --seeds N` in a report directory; the leaderboard shows
+/// it when present.
+pub const SEED_SPREAD: &str = "seed_spread.parquet";
+
+/// The seed-spread table of the report in `dir`, if it has one.
+pub fn read_seed_spread(dir: &Path) -> Result<Option<SeedSpread>, ReportError> {
+    let path = dir.join(SEED_SPREAD);
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let problem = |e: &dyn std::fmt::Display| ReportError::SeedSpread {
+        path: path.display().to_string(),
+        problem: e.to_string(),
+    };
+    let file = std::fs::File::open(&path).map_err(|e| problem(&e))?;
+    use polars::prelude::SerReader;
+    let df = polars::prelude::ParquetReader::new(file).finish().map_err(|e| problem(&e))?;
+    SeedSpread::from_frame(&df).map(Some).map_err(|e| problem(&e))
+}
+
+/// What the seed-spread table's note says (both renderers).
+pub(crate) fn seed_spread_note(seeds: u32) -> String {
+    format!(
+        "Across {seeds} scenario seeds (the scenario's seed and {} derived from it, `dpbench run --seeds {seeds}`). The runs a seed can change — the noise and perturbation criteria, and every run of a controller that draws from its seed or of a scenario with resets — are rerun per seed; the model, torque-response and delay grids and the nominal run of a deterministic controller, which no seed changes, run once, so their spread is 0. SD: sample standard deviation across seeds.",
+        seeds.saturating_sub(1)
+    )
+}
 
 /// A leaderboard output format.
 pub trait Renderer {
@@ -78,7 +107,11 @@ pub fn write_leaderboard_md(
         Err(_) => Figures::new(),
     };
     let path = dir.join("leaderboard.md");
-    write_file(&path, leaderboard_markdown_linked(&table, &nominal, weights, infos, &figures).as_bytes())?;
+    let mut board = Leaderboard::build(&table, &nominal, weights, infos, &figures);
+    if let Some(spread) = read_seed_spread(dir)? {
+        board = board.with_seed_spread(&spread);
+    }
+    write_file(&path, Markdown.render(&board).as_bytes())?;
     Ok(path)
 }
 

@@ -36,6 +36,9 @@ pub enum TableKind {
     Combined,
     /// v3: uptime and swing-ups over random resets.
     Uptime,
+    /// Mean, standard deviation, minimum and maximum of every score across scenario seeds
+    /// (`dpbench run --seeds N`).
+    SeedSpread,
 }
 
 impl TableKind {
@@ -46,6 +49,7 @@ impl TableKind {
             TableKind::Performance => "Performance",
             TableKind::Combined => "Combined",
             TableKind::Uptime => "Uptime with random resets",
+            TableKind::SeedSpread => "Seed spread",
         }
     }
 }
@@ -122,12 +126,13 @@ pub struct Link {
     pub target: String,
 }
 
-/// The figures of a robot: the robustness bar chart shown as an image, and links to the
-/// per-criterion plots.
+/// The figures of a robot: the robustness bar chart shown as an image, links to the
+/// per-criterion plots, and the safety-margin chart of `dpbench margins` when it is there.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gallery {
     pub image: Option<Link>,
     pub links: Vec<Link>,
+    pub margins: Option<Link>,
 }
 
 /// A note under a table.
@@ -145,4 +150,6 @@ pub enum Note {
     CombinedRule,
     /// v3: the values are means over reset schedules with percentile-bootstrap intervals.
     ScheduleMeans { resamples: usize },
+    /// The seed-spread table: how many scenario seeds, and which criteria were rerun per seed.
+    SeedSpread { seeds: u32 },
 }

@@ -51,7 +51,10 @@ pub fn write_report_site(
         }
         Err(_) => Figures::new(),
     };
-    let board = Leaderboard::build(&table, &nominal, weights, infos, &figures);
+    let mut board = Leaderboard::build(&table, &nominal, weights, infos, &figures);
+    if let Some(spread) = crate::report::leaderboard::read_seed_spread(dir)? {
+        board = board.with_seed_spread(&spread);
+    }
     let traces = match traces {
         Some(t) => nominal_traces(t)?,
         None => Vec::new(),
