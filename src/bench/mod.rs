@@ -5,6 +5,7 @@ mod batch;
 mod criterion;
 pub mod fingerprint;
 mod grid;
+pub mod margins;
 mod plan;
 pub mod record;
 mod resets;

@@ -1,6 +1,7 @@
 //! Argument parsing and wiring only; all logic lives in the library.
 
 mod check;
+mod margins;
 mod merge;
 mod plot;
 mod report_outputs;
@@ -28,6 +29,8 @@ pub struct Cli {
 enum Command {
     /// Run a scenario: every run in parallel, then Parquet results, scores, tables and plots.
     Run(run::Args),
+    /// Safety margins: per controller and varied quantity, how far from nominal every level still succeeds.
+    Margins(margins::Args),
     /// Merge the shard folders of `run --shard K/N` into the outputs of one unsharded run.
     Merge(merge::Args),
     /// Compare scores with a baseline: exit 1 if any score dropped or is missing.
@@ -51,6 +54,7 @@ enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Run(args) => run::run(args),
+        Command::Margins(args) => margins::run(args),
         Command::Merge(args) => merge::run(args),
         Command::Check(args) => check::run(args),
         Command::Score(args) => score::run(args),

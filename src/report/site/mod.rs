@@ -165,6 +165,7 @@ pub fn write_report_site(
                 **f == bar_chart_file(&r.robot)
                     || f.starts_with(&format!("criterion_{}_", r.robot))
                     || f.starts_with(&format!("timeseries_{}_", r.robot))
+                    || **f == crate::report::leaderboard::margins_file(&r.robot)
             })
         })
         .cloned()

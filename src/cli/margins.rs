@@ -1,0 +1,75 @@
+//! `dpbench margins SCENARIO --out DIR`: the safety margins of a scenario's controllers
+//! (`margins.parquet`, `margins_<robot>.svg`; docs/scores.md "Safety margins").
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use dpbench::bench::margins::{margins, quantities};
+use dpbench::bench::{Only, Scenario};
+use dpbench::report::{margins_dataframe, write_margins_charts, write_parquet, MarginRow};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scenario file (TOML): its criteria's ranges, repetitions and seed.
+    scenario: PathBuf,
+    /// Output folder (e.g. the scenario's report folder, whose leaderboard then links the charts).
+    #[arg(long)]
+    out: PathBuf,
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Only robot=…, controller=… or criterion=… (repeatable; the same key twice means either).
+    #[arg(long, value_parser = clap::value_parser!(Only))]
+    only: Vec<Only>,
+}
+
+pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+    let start = Instant::now();
+    let scenario = Scenario::load_with_logs(&a.scenario, Some(&a.out.join("logs")))?;
+    anyhow::ensure!(
+        (0..scenario.robots.len()).any(|r| !quantities(&scenario, r).is_empty()),
+        "{}: key `criteria`: no quantity to search (expected a model, measurement_noise, u_noise, u_responsiveness or delay criterion)",
+        a.scenario.display()
+    );
+    let found = margins(&scenario, &a.only, a.threads)?;
+    anyhow::ensure!(!found.margins.is_empty(), "{}: no margin matches the --only filters", a.scenario.display());
+    let rows: Vec<MarginRow> = found
+        .margins
+        .iter()
+        .map(|m| {
+            let entry = &scenario.robots[m.robot];
+            MarginRow {
+                scenario: scenario.name.clone(),
+                robot: entry.robot.name().to_string(),
+                controller: entry.controllers[m.controller].name.clone(),
+                criterion: m.quantity.criterion.key().to_string(),
+                parameter: m.quantity.parameter.clone(),
+                direction: m.quantity.direction.name().to_string(),
+                nominal: m.quantity.nominal,
+                range_end: m.quantity.end,
+                margin: m.deviation(),
+                at_least: m.at_least(),
+                first_failure: m.first_failure().unwrap_or(f64::NAN),
+                nominal_success: m.nominal_success,
+                runs: m.runs as u32,
+                run_time_s: m.run_time_s,
+            }
+        })
+        .collect();
+    let mut df = margins_dataframe(&rows)?;
+    write_parquet(&mut df, &a.out.join("margins.parquet"))?;
+    let charts = write_margins_charts(&a.out, &rows)?;
+    let runs: usize = rows.iter().map(|r| r.runs as usize).sum::<usize>() + found.nominal_runs;
+    eprintln!(
+        "{}: {} margins, {runs} runs in {} rounds, {:.2} s; {} and {} chart(s) in {}",
+        scenario.name,
+        rows.len(),
+        found.rounds,
+        start.elapsed().as_secs_f64(),
+        "margins.parquet",
+        charts.len(),
+        a.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
