@@ -9,7 +9,7 @@ use std::path::Path;
 
 use common::{dpbench, fixture, ok, tempdir};
 use dpbench::bench::seeds::{run_seeds, seed_dependent, seed_list};
-use dpbench::bench::{expand, run_plan, CriterionKind, Scenario};
+use dpbench::bench::{expand, run_plan, CriterionKind, RunSpec, Scenario};
 use dpbench::score::RunRow;
 
 const SCENARIO: &str = "tests/fixtures/scenarios/seeds_small.toml";
@@ -27,8 +27,13 @@ fn key(rows: &[RunRow]) -> Vec<String> {
     rows.iter().map(|r| format!("{r:?}")).collect()
 }
 
-fn random(kind: CriterionKind) -> bool {
-    matches!(kind, CriterionKind::MeasurementNoise | CriterionKind::UNoise | CriterionKind::Perturbation)
+/// The runs a seed can change in the fixture: noise with σ ≠ 0, perturbations.
+fn random(r: &RunSpec) -> bool {
+    match r.criterion {
+        CriterionKind::MeasurementNoise | CriterionKind::UNoise => r.value != 0.0,
+        CriterionKind::Perturbation => true,
+        _ => false,
+    }
 }
 
 #[test]
@@ -43,9 +48,10 @@ fn seed_rows_are_an_ordinary_run_with_that_seed_on_any_thread_count_and_order() 
         let j = reversed.iter().position(|x| x == k).unwrap();
         assert!(key(&a.rows[i]) == key(&b.rows[j]), "seed {k}: rows differ with threads and order");
     }
-    // only the random criteria are rerun (the controllers are deterministic, no [resets])
-    assert!(plan.iter().all(|r| seed_dependent(&s, r) == random(r.criterion)));
-    let dependent = plan.iter().filter(|r| random(r.criterion)).count();
+    // only the random criteria are rerun, not their σ = 0 runs (deterministic controllers, no [resets])
+    assert!(plan.iter().any(|r| r.criterion == CriterionKind::MeasurementNoise && !random(r)));
+    assert!(plan.iter().all(|r| seed_dependent(&s, r) == random(r)));
+    let dependent = plan.iter().filter(|r| random(r)).count();
     assert!(dependent > 0 && dependent < plan.len());
     assert_eq!((a.dependent, a.runs), (dependent, plan.len() + 2 * dependent));
     // the claim that no seed changes the grid criteria and the nominal run: an ordinary run of the
@@ -55,7 +61,7 @@ fn seed_rows_are_an_ordinary_run_with_that_seed_on_any_thread_count_and_order() 
     let full = run_plan(&other, &expand(&other), 2).unwrap();
     for (i, (x, y)) in full.rows.iter().zip(&a.rows[2]).enumerate() {
         // a grid run kept from the scenario seed records that run seed; the outcome is the same
-        let y = if random(plan[i].criterion) { y.clone() } else { RunRow { seed: x.seed, ..y.clone() } };
+        let y = if random(&plan[i]) { y.clone() } else { RunRow { seed: x.seed, ..y.clone() } };
         assert_eq!(format!("{x:?}"), format!("{y:?}"), "run {i}");
     }
     // the first seed's rows are the ordinary run's
@@ -63,7 +69,7 @@ fn seed_rows_are_an_ordinary_run_with_that_seed_on_any_thread_count_and_order() 
     // and the seed matters: some random run changes its outcome between the seeds, no grid run does
     let changed: Vec<usize> = (0..plan.len()).filter(|&i| a.rows[0][i].success != a.rows[1][i].success).collect();
     assert!(!changed.is_empty(), "no run changed its outcome with the seed");
-    assert!(changed.iter().all(|&i| random(plan[i].criterion)));
+    assert!(changed.iter().all(|&i| random(&plan[i])));
 }
 
 #[test]

@@ -1,8 +1,8 @@
 //! Seed spread (`dpbench run --seeds N`): the scenario's random runs rerun with other scenario
 //! seeds, the runs no seed changes run once and shared (docs/scores.md, "Seed spread").
 //!
-//! A run depends on the scenario seed when its criterion draws (measurement noise, torque noise,
-//! perturbation, v3 resets), when the scenario has `[resets]` (every run's reset schedule is drawn
+//! A run depends on the scenario seed when its criterion draws (measurement noise and torque noise
+//! with σ ≠ 0, perturbation, v3 resets), when the scenario has `[resets]` (every run's reset schedule is drawn
 //! from its seed), or when its controller draws from its seed ([`ControllerSpec::draws_from_seed`]:
 //! sampled SAC actions, every external submission). Otherwise — the grid criteria `model`,
 //! `u_responsiveness`, `delay` and the nominal run of a deterministic controller — the seed reaches
@@ -25,10 +25,12 @@ pub fn seed_list(scenario_seed: u64, n: usize) -> Vec<u64> {
 
 /// Whether a run's outcome can change with the scenario seed (see the module doc).
 pub fn seed_dependent(s: &Scenario, r: &RunSpec) -> bool {
-    let random = matches!(
-        r.criterion,
-        CriterionKind::MeasurementNoise | CriterionKind::UNoise | CriterionKind::Perturbation | CriterionKind::Resets
-    );
+    let random = match r.criterion {
+        // σ = 0 draws nothing (the episode skips the noise stream)
+        CriterionKind::MeasurementNoise | CriterionKind::UNoise => r.value != 0.0,
+        CriterionKind::Perturbation | CriterionKind::Resets => true,
+        _ => false,
+    };
     random || s.resets.is_some() || s.robots[r.robot].controllers[r.controller].spec.draws_from_seed()
 }
 

@@ -1,5 +1,6 @@
 //! `dpbench margins SCENARIO --out DIR`: the safety margins of a scenario's controllers
-//! (`margins.parquet`, `margins_<robot>.svg`; docs/scores.md "Safety margins").
+//! (`margins.parquet`, `margins_<robot>.svg`; docs/scores.md "Safety margins"), and their table on
+//! stdout.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -7,7 +8,7 @@ use std::time::Instant;
 
 use dpbench::bench::margins::{margins, quantities};
 use dpbench::bench::{Only, Scenario};
-use dpbench::report::{margins_dataframe, write_margins_charts, write_parquet, MarginRow};
+use dpbench::report::{margins_dataframe, margins_markdown, write_margins_charts, write_parquet, MarginRow};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -60,6 +61,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let mut df = margins_dataframe(&rows)?;
     write_parquet(&mut df, &a.out.join("margins.parquet"))?;
     let charts = write_margins_charts(&a.out, &rows)?;
+    print!("{}", margins_markdown(&rows));
     let runs: usize = rows.iter().map(|r| r.runs as usize).sum::<usize>() + found.nominal_runs;
     eprintln!(
         "{}: {} margins, {runs} runs in {} rounds, {:.2} s; {} and {} chart(s) in {}",

@@ -78,7 +78,7 @@ impl MarginRow {
             return "nominal fails".into();
         }
         let v = self.limit();
-        let value = if self.criterion == "delay" { format!("{:.1} ms", 1e3 * v) } else { sig3(v) };
+        let value = if self.criterion == "delay" { format!("{:.2} ms", 1e3 * v) } else { sig3(v) };
         let bound = match (self.at_least, self.direction.as_str()) {
             (true, "down") => "≤ ",
             (true, _) => "≥ ",
@@ -86,7 +86,12 @@ impl MarginRow {
         };
         let rel = self.relative();
         if rel.is_finite() && self.criterion == "model" {
-            format!("{bound}{value} ({}{:.1} %)", if self.direction == "down" { "−" } else { "+" }, 100.0 * rel)
+            let sign = match (self.margin > 0.0, self.direction.as_str()) {
+                (false, _) => "",
+                (true, "down") => "−",
+                (true, _) => "+",
+            };
+            format!("{bound}{value} ({sign}{:.1} %)", 100.0 * rel)
         } else {
             format!("{bound}{value}")
         }
@@ -132,6 +137,39 @@ pub fn margins_dataframe(rows: &[MarginRow]) -> Result<DataFrame> {
         Column::new("run_time_s".into(), x(|r| r.run_time_s)),
     ];
     Ok(DataFrame::new(rows.len(), columns)?)
+}
+
+/// The margins as a Markdown table (what `dpbench margins` prints): one row per robot, controller
+/// and quantity, the limit value down and up ("≤"/"≥": nothing failed out to the range end;
+/// "—": the range does not extend that way), the runs of both searches and their summed run time.
+pub fn margins_markdown(rows: &[MarginRow]) -> String {
+    let mut out = String::from("| Robot | Controller | Quantity | Nominal | Down to | Up to | Runs | Run time [s] |\n");
+    out.push_str("| --- | --- | --- | ---: | ---: | ---: | ---: | ---: |\n");
+    let mut seen: Vec<(&str, &str, &str, &str)> = Vec::new();
+    for r in rows {
+        let key = (r.robot.as_str(), r.controller.as_str(), r.criterion.as_str(), r.parameter.as_str());
+        if seen.contains(&key) {
+            continue;
+        }
+        seen.push(key);
+        let both: Vec<&MarginRow> = rows
+            .iter()
+            .filter(|x| (x.robot.as_str(), x.controller.as_str(), x.criterion.as_str(), x.parameter.as_str()) == key)
+            .collect();
+        let side = |d: &str| both.iter().find(|x| x.direction == d).map_or("—".to_string(), |x| x.label());
+        let nominal = if r.criterion == "delay" { format!("{:.2} ms", 1e3 * r.nominal) } else { sig3(r.nominal) };
+        out.push_str(&format!(
+            "| {} | {} | {} | {nominal} | {} | {} | {} | {:.2} |\n",
+            r.robot,
+            r.controller,
+            quantity_label(&r.criterion, &r.parameter),
+            side("down"),
+            side("up"),
+            both.iter().map(|x| x.runs).sum::<u32>(),
+            both.iter().map(|x| x.run_time_s).sum::<f64>()
+        ));
+    }
+    out
 }
 
 /// Row label of a quantity.
@@ -287,8 +325,8 @@ mod tests {
             "lqr",
             "0.190 (−5.0 %)",
             "≥ 0.250 (+25.0 %)",
-            "31.0 ms",
-            "0.0 ms",
+            "31.00 ms",
+            "0.00 ms",
         ] {
             assert!(t.iter().any(|x| x == want), "missing {want} in {t:?}");
         }
@@ -302,5 +340,10 @@ mod tests {
         // the delay's nominal is 0: no relative margin
         assert_eq!(df.column("relative").unwrap().null_count(), 2);
         assert_eq!(df.column("first_failure").unwrap().null_count(), 1);
+        let md = margins_markdown(&rows);
+        let lines: Vec<&str> = md.lines().collect();
+        assert_eq!(lines.len(), 2 + 4);
+        assert_eq!(lines[2], "| acrobot | tvlqr | m2r2 | 0.200 | 0.190 (−5.0 %) | ≥ 0.250 (+25.0 %) | 60 | 1.00 |");
+        assert_eq!(lines[3], "| acrobot | tvlqr | time delay | 0.00 ms | — | 31.00 ms | 30 | 0.50 |");
     }
 }

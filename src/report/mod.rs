@@ -32,7 +32,7 @@ pub use leaderboard::{
     leaderboard_markdown, leaderboard_markdown_linked, write_leaderboard_md, ControllerInfo, ControllerInfos, Figures,
     Leaderboard, Markdown, Renderer,
 };
-pub use margins::{margins_chart_svg, margins_dataframe, write_margins_charts, MarginRow};
+pub use margins::{margins_chart_svg, margins_dataframe, margins_markdown, write_margins_charts, MarginRow};
 pub use report_set::{write_report, write_report_with_site};
 pub use runs_table::{read_parquet, timings_dataframe, traces_dataframe, write_parquet};
 pub use timeseries_outputs::{traces_from_dataframe, write_timeseries_plots};
