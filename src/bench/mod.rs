@@ -1,5 +1,6 @@
 //! The benchmark: scenario schema (with v3's `[resets]`), criteria → runs expansion, the parallel
-//! runner, shards, plan fingerprints and resumable (journaled) sweeps.
+//! runner, shards, plan fingerprints and resumable (journaled) sweeps, seed spreads over several
+//! scenario seeds ([`seeds`]) and safety-margin searches ([`margins`]).
 
 mod batch;
 mod criterion;
