@@ -11,7 +11,7 @@ use super::fingerprint::Fingerprint;
 use super::record::{encode_record, RecordError, RunRecord};
 use super::runner::{run_plan_with, SweepResult};
 use super::shard::Shard;
-use super::{CriterionKind, RunSpec, Scenario};
+use super::{RunSpec, Scenario};
 use crate::io::{read_journal, JournalError, JournalWriter};
 
 /// The journal's file name in the output folder.
@@ -92,14 +92,14 @@ pub fn run_journaled(
             let wanted: std::collections::BTreeSet<usize> = indices.iter().copied().collect();
             for (n, payload) in contents.records.iter().enumerate() {
                 let r = RunRecord::decode(payload, n + 1)?;
-                let needs_trace = plan.get(r.index).is_some_and(|spec| spec.criterion == CriterionKind::Nominal);
+                let needs_trace = plan.get(r.index).is_some_and(RunSpec::keeps_trace);
                 if !wanted.contains(&r.index) {
                     return Err(ResumeError::Mismatch {
                         path: path.clone(),
                         problem: format!("record {} is plan index {}, not one of this shard's", n + 1, r.index),
                     });
                 }
-                // a nominal run without its trace is simply run again
+                // a run that keeps its trace (nominal; v3: schedule 0) but has none is simply run again
                 if needs_trace && r.trace.is_none() {
                     continue;
                 }
@@ -159,13 +159,11 @@ pub fn run_journaled(
             Some(r) => (r.row, r.wall_time_s, r.trace),
             None => {
                 let (row, wall) = fresh_rows.next().expect("one fresh row per run not recorded");
-                let trace = (spec.criterion == CriterionKind::Nominal)
-                    .then(|| fresh_traces.next().map(|(_, _, t)| t))
-                    .flatten();
+                let trace = spec.keeps_trace().then(|| fresh_traces.next().map(|(_, _, t)| t)).flatten();
                 (row, wall, trace)
             }
         };
-        if spec.criterion == CriterionKind::Nominal {
+        if spec.keeps_trace() {
             if let Some(t) = trace {
                 sweep.traces.push((spec.robot, spec.controller, t));
             }

@@ -64,12 +64,11 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     print!("{}", margins_markdown(&rows));
     let runs: usize = rows.iter().map(|r| r.runs as usize).sum::<usize>() + found.nominal_runs;
     eprintln!(
-        "{}: {} margins, {runs} runs in {} rounds, {:.2} s; {} and {} chart(s) in {}",
+        "{}: {} margins, {runs} runs in {} rounds, {:.2} s; margins.parquet and {} chart(s) in {}",
         scenario.name,
         rows.len(),
         found.rounds,
         start.elapsed().as_secs_f64(),
-        "margins.parquet",
         charts.len(),
         a.out.display()
     );

@@ -144,7 +144,8 @@ pub(crate) fn note_html(n: &Note) -> String {
 
 impl Html {
     fn table(&self, out: &mut String, robot: &str, t: &Table) {
-        let id = format!("{robot}-{}", t.kind.title().to_ascii_lowercase());
+        // an id has no whitespace ("Seed spread" → `acrobot-seed-spread`)
+        let id = format!("{robot}-{}", t.kind.title().to_ascii_lowercase().replace(' ', "-"));
         let _ = writeln!(out, "<h3 id=\"{id}\">{}</h3>", t.kind.title());
         let _ = writeln!(out, "<div class=\"scroll\"><table class=\"sortable\" id=\"t-{id}\">\n<thead><tr>");
         for c in &t.columns {
