@@ -1,16 +1,19 @@
 //! The benchmark: scenario schema (with v3's `[resets]`), criteria → runs expansion, the parallel
-//! runner, shards, plan fingerprints and resumable (journaled) sweeps.
+//! runner, shards, plan fingerprints and resumable (journaled) sweeps, seed spreads over several
+//! scenario seeds ([`seeds`]) and safety-margin searches ([`margins`]).
 
 mod batch;
 mod criterion;
 pub mod fingerprint;
 mod grid;
+pub mod margins;
 mod plan;
 pub mod record;
 mod resets;
 pub mod resume;
 mod runner;
 mod scenario;
+pub mod seeds;
 pub mod shard;
 pub use crate::model::variation;
 

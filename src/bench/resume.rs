@@ -99,7 +99,7 @@ pub fn run_journaled(
                         problem: format!("record {} is plan index {}, not one of this shard's", n + 1, r.index),
                     });
                 }
-                // a nominal run without its trace is simply run again
+                // a run that keeps its trace (nominal; v3: schedule 0) but has none is simply run again
                 if needs_trace && r.trace.is_none() {
                     continue;
                 }

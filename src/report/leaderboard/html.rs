@@ -145,12 +145,14 @@ pub(crate) fn note_html(n: &Note) -> String {
         Note::NotSignificant { resamples } => {
             esc(&super::markdown::not_significant_note(*resamples)).replace("`dpbench compare`", "<code>dpbench compare</code>")
         }
+        Note::SeedSpread { seeds } => esc(&super::seed_spread_note(*seeds)),
     }
 }
 
 impl Html {
     fn table(&self, out: &mut String, robot: &str, t: &Table) {
-        let id = format!("{robot}-{}", t.kind.title().to_ascii_lowercase());
+        // an id has no whitespace ("Seed spread" → `acrobot-seed-spread`)
+        let id = format!("{robot}-{}", t.kind.title().to_ascii_lowercase().replace(' ', "-"));
         let _ = writeln!(out, "<h3 id=\"{id}\">{}</h3>", t.kind.title());
         let _ = writeln!(out, "<div class=\"scroll\"><table class=\"sortable\" id=\"t-{id}\">\n<thead><tr>");
         for c in &t.columns {
@@ -211,6 +213,15 @@ impl Html {
                 );
             }
             out.push_str("</details>\n");
+        }
+        if let Some(m) = &g.margins {
+            let _ = writeln!(
+                out,
+                "<figure><img src=\"{}\" alt=\"{}\" loading=\"lazy\"><figcaption>{} (<code>dpbench margins</code>)</figcaption></figure>",
+                esc(&href(&m.target)),
+                esc(&m.text),
+                esc(&m.text)
+            );
         }
     }
 }

@@ -58,6 +58,7 @@ fn note(n: &Note) -> String {
         ),
         Note::Intervals { resamples } => intervals_note(*resamples),
         Note::NotSignificant { resamples } => not_significant_note(*resamples),
+        Note::SeedSpread { seeds } => super::seed_spread_note(*seeds),
     }
 }
 
@@ -100,6 +101,9 @@ fn gallery(out: &mut String, g: &Gallery) {
     if !g.links.is_empty() {
         let links: Vec<String> = g.links.iter().map(|l| format!("[{}]({})", l.text, target(&l.target))).collect();
         out.push_str(&format!("Success against the varied value: {}.\n\n", links.join(" · ")));
+    }
+    if let Some(m) = &g.margins {
+        out.push_str(&format!("Safety margins (`dpbench margins`): [{}]({}).\n\n", m.text, target(&m.target)));
     }
 }
 
@@ -168,6 +172,7 @@ mod tests {
                             target: "robustness_acrobot.svg".into(),
                         }),
                         links: vec![Link { text: "time delay".into(), target: "criterion acrobot.svg".into() }],
+                        margins: None,
                     }),
                     Section::Table(Table {
                         kind: TableKind::Performance,

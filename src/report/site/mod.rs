@@ -52,7 +52,10 @@ pub fn write_report_site(
         Err(_) => Figures::new(),
     };
     let outcomes = RunOutcomes::from_runs(runs)?;
-    let board = Leaderboard::build_tested(&table, &nominal, weights, infos, &figures, Some(&outcomes));
+    let mut board = Leaderboard::build_tested(&table, &nominal, weights, infos, &figures, Some(&outcomes));
+    if let Some(spread) = crate::report::leaderboard::read_seed_spread(dir)? {
+        board = board.with_seed_spread(&spread);
+    }
     let traces = match traces {
         Some(t) => nominal_traces(t)?,
         None => Vec::new(),
@@ -163,6 +166,7 @@ pub fn write_report_site(
                 **f == bar_chart_file(&r.robot)
                     || f.starts_with(&format!("criterion_{}_", r.robot))
                     || f.starts_with(&format!("timeseries_{}_", r.robot))
+                    || **f == crate::report::leaderboard::margins_file(&r.robot)
             })
         })
         .cloned()
