@@ -103,6 +103,7 @@ impl<const K: usize> CountResampler<K> {
     }
 
     /// One resample of the counts.
+    #[allow(clippy::needless_range_loop, reason = "the cells, their CDF and the output share the index")]
     pub fn draw(&self, rng: &mut ChaCha8Rng) -> [u32; K] {
         let mut out = [0u32; K];
         let (mut n_left, mut c_left) = (self.cells.iter().sum::<u32>(), self.cells.iter().sum::<u32>());

@@ -196,6 +196,10 @@ pub fn compare(
     both.into_iter().map(|r| compare_on(outcomes, scenario, r, a, b, weights)).collect()
 }
 
+/// One criterion in a comparison: key, score of A, score of B, and the resampled (A, B) scores (`None`
+/// when nothing is sampled).
+type CriterionDraws = (&'static str, f64, f64, Option<Vec<(f64, f64)>>);
+
 /// [`compare`] on one robot that both controllers ran.
 pub fn compare_on(
     outcomes: &RunOutcomes,
@@ -220,8 +224,7 @@ pub fn compare_on(
     };
     out.skipped.sort();
     out.skipped.dedup();
-    // per criterion: (key, score a, score b, resampled (a, b) or None when fixed)
-    let mut resampled: Vec<(&'static str, f64, f64, Option<Vec<(f64, f64)>>)> = Vec::new();
+    let mut resampled: Vec<CriterionDraws> = Vec::new();
     for (kind, la) in ca {
         let Some(lb) = cb.get(kind) else { continue };
         let cells = pair_cells(robot, *kind, (a, la), (b, lb))?;
@@ -268,7 +271,7 @@ pub fn compare_on(
     if out.criteria.is_empty() {
         return Err(CompareError::NothingInCommon { robot: robot.to_string(), a: a.to_string(), b: b.to_string() });
     }
-    let overall_of = |pick: &dyn Fn(&(&'static str, f64, f64, Option<Vec<(f64, f64)>>)) -> f64| {
+    let overall_of = |pick: &dyn Fn(&CriterionDraws) -> f64| {
         let pairs: Vec<(&str, f64)> = resampled.iter().map(|c| (c.0, pick(c))).collect();
         overall_robustness(&pairs, weights)
     };
@@ -278,7 +281,7 @@ pub fn compare_on(
         let interval = if sampled {
             let mut d: Vec<f64> = (0..boot.resamples)
                 .map(|r| {
-                    let at = |c: &(&'static str, f64, f64, Option<Vec<(f64, f64)>>), first: bool| {
+                    let at = |c: &CriterionDraws, first: bool| {
                         c.3.as_ref().map_or(if first { c.1 } else { c.2 }, |d| if first { d[r].0 } else { d[r].1 })
                     };
                     let a = overall_of(&|c| at(c, true)).expect("same criteria");

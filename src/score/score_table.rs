@@ -42,7 +42,7 @@ pub fn score_runs(runs: &DataFrame, weights: &Weights) -> Result<DataFrame> {
     } else {
         robustness_scores(runs, weights)?
     };
-    let rows: Vec<(&Key, &str, f64, Option<(f64, f64)>)> =
+    let rows: Vec<TableRow> =
         table.iter().flat_map(|(k, s)| s.iter().map(move |(c, v, ci)| (k, *c, *v, *ci))).collect();
     let version = weights.version.name();
     let columns = vec![
@@ -58,6 +58,9 @@ pub fn score_runs(runs: &DataFrame, weights: &Weights) -> Result<DataFrame> {
     ];
     Ok(DataFrame::new(rows.len(), columns)?)
 }
+
+/// One row of the scores table: (scenario, robot, controller), score key, value, interval.
+type TableRow<'a> = (&'a Key, &'a str, f64, Option<(f64, f64)>);
 
 /// One score row: key, value, interval.
 type ScoreRow = (&'static str, f64, Option<(f64, f64)>);

@@ -29,6 +29,9 @@ use super::{criterion_curves, robot_title, write_file, ReportError};
 use crate::schema::CriterionKind;
 use crate::score::{nominal_runs, RunOutcomes, ScoreTable, Weights};
 
+/// A criterion's short label and its success curves, one per controller (name, curve).
+type CriterionCurves = (String, Vec<(String, Vec<super::Curve>)>);
+
 /// Write the site files of a report into `dir` (after the plots, which they show): `index.html`,
 /// `controller_<robot>_<controller>.html`, `data/…` downloads, `leaderboard_<robot>.csv` and
 /// `report.toml`. `meta` brings what the scenario knows (source, rules, robot geometry); the
@@ -86,7 +89,7 @@ pub fn write_report_site(
         }
         let geometry = meta.robots.iter().find(|m| m.robot == r).cloned().unwrap_or_default();
         let mut csv = ReferenceCsv { robot: r.to_string(), ..Default::default() };
-        let criteria: Vec<(String, Vec<(String, Vec<super::Curve>)>)> = CriterionKind::ROBUSTNESS
+        let criteria: Vec<CriterionCurves> = CriterionKind::ROBUSTNESS
             .iter()
             .filter(|c| c.def().plotted)
             .map(|c| Ok((c.def().short.to_string(), criterion_curves(runs, r, c.key())?)))
