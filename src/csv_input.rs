@@ -22,6 +22,8 @@ impl From<CsvOpenError> for String {
 /// Open `path` as a CSV with a header row, fields trimmed. Errors name the file.
 pub fn open_csv(path: &Path) -> Result<(csv::Reader<File>, csv::StringRecord), CsvOpenError> {
     let file = || path.display().to_string();
+    crate::io::ensure_regular_file(path)
+        .map_err(|e| CsvOpenError::Open { file: file(), error: csv::Error::from(e) })?;
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_path(path)

@@ -25,7 +25,7 @@ pub struct TableReader<'a> {
 /// Parse a TOML file into a table.
 pub fn read_table(path: &Path) -> Result<toml::Table, KeyError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| KeyError {
+    let text = crate::io::read_input_to_string(path).map_err(|e| KeyError {
         file: file.clone(),
         key: String::new(),
         problem: format!("cannot read: {e}"),

@@ -130,7 +130,7 @@ fn files_hash(base: &Path, files: &[PathBuf]) -> Result<String, FingerprintError
     named.sort();
     let mut h = Fnv128::new();
     for (rel, path) in named {
-        let bytes = std::fs::read(path).map_err(|source| FingerprintError { path: path.clone(), source })?;
+        let bytes = crate::io::read_input(path).map_err(|source| FingerprintError { path: path.clone(), source })?;
         h.update((rel.len() as u64).to_le_bytes());
         h.update(rel.as_bytes());
         h.update((bytes.len() as u64).to_le_bytes());
@@ -151,7 +151,8 @@ pub fn controller_files(path: &Path) -> Result<BTreeSet<PathBuf>, FingerprintErr
             continue;
         }
         let dir = file.parent().unwrap_or(Path::new(".")).to_path_buf();
-        let text = std::fs::read_to_string(&file).map_err(|source| FingerprintError { path: file.clone(), source })?;
+        let text =
+            crate::io::read_input_to_string(&file).map_err(|source| FingerprintError { path: file.clone(), source })?;
         let Ok(table) = text.parse::<toml::Table>() else { continue };
         let external = table.get("type").and_then(|v| v.as_str()) == Some("external");
         let stem = file.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();

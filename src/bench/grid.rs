@@ -3,6 +3,9 @@
 
 use crate::toml_reader::{KeyError, TableReader};
 
+/// The most values one grid may have (the reference's grids have 21).
+pub const MAX_GRID_VALUES: usize = 100_000;
+
 /// A grid as written in a scenario; `Relative` is resolved against a nominal value per robot.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Grid {
@@ -56,6 +59,11 @@ impl Grid {
             let n = spec[2];
             if n < 1.0 || n.fract() != 0.0 {
                 return Err(r.error(key, format!("{form}: the number of values must be an integer >= 1, found {n}")));
+            }
+            if n > MAX_GRID_VALUES as f64 {
+                return Err(
+                    r.error(key, format!("{form}: {n} values is more than the {MAX_GRID_VALUES} a grid may hold"))
+                );
             }
             let n = n as usize;
             match form {

@@ -1,7 +1,8 @@
 //! The benchmark: scenario schema (with v3's `[resets]`), criteria → runs expansion, the parallel
-//! runner, shards, plan fingerprints and resumable (journaled) sweeps.
+//! runner, plan costs and limits, shards, plan fingerprints and resumable (journaled) sweeps.
 
 mod batch;
+pub mod cost;
 mod criterion;
 pub mod fingerprint;
 mod grid;

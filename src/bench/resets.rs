@@ -59,7 +59,7 @@ impl ScenarioResets {
         r.finish()?;
         let check = |key: usize, e: ResetScheduleError| {
             let key = match e {
-                ResetScheduleError::ZeroCount => 0,
+                ResetScheduleError::ZeroCount | ResetScheduleError::TooMany { .. } => 0,
                 ResetScheduleError::Jitter { .. } | ResetScheduleError::NumpyJitter { .. } => 1,
                 _ => key,
             };

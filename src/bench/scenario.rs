@@ -181,6 +181,19 @@ fn read_simulation(r: &mut TableReader<'_>) -> Result<SimConfig, KeyError> {
             }
             sim.t_final = tf;
         }
+        let steps = super::cost::steps_estimate(&sim);
+        if steps > super::cost::MAX_STEPS_PER_RUN {
+            let key = if s.has("t_final") { "t_final" } else { "dt" };
+            return Err(s.error(
+                key,
+                format!(
+                    "t_final {} s at dt {} s is {steps:.3e} steps per run, more than the {:.0e} a run may take",
+                    sim.t_final,
+                    sim.dt,
+                    super::cost::MAX_STEPS_PER_RUN
+                ),
+            ));
+        }
         if let Some(x0) = s.opt_f64_array("x0", Some(4))? {
             sim.x0 = State::from_column_slice(&x0);
         }

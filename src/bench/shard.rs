@@ -54,6 +54,15 @@ impl Shard {
         (self.k - 1..len).step_by(self.n).collect()
     }
 
+    /// How many runs [`Shard::indices`] gives, without building them (a manifest may claim any plan size).
+    pub fn count(&self, len: usize) -> usize {
+        if len < self.k {
+            0
+        } else {
+            (len - self.k) / self.n + 1
+        }
+    }
+
     /// Whether plan index `i` belongs to this shard.
     pub fn holds(&self, i: usize) -> bool {
         i % self.n == self.k - 1
@@ -114,12 +123,12 @@ impl ShardManifest {
     pub fn read(dir: &Path) -> Result<ShardManifest, ShardError> {
         let err = |problem: String| ShardError::Manifest { dir: dir.to_path_buf(), problem };
         let path = dir.join(MANIFEST);
-        let text = std::fs::read_to_string(&path).map_err(|e| err(format!("cannot read {MANIFEST}: {e}")))?;
+        let text = crate::io::read_input_to_string(&path).map_err(|e| err(format!("cannot read {MANIFEST}: {e}")))?;
         let m: ShardManifest = toml::from_str(&text).map_err(|e| err(format!("{MANIFEST}: {}", e.message())))?;
         if m.n == 0 || m.k == 0 || m.k > m.n {
             return Err(err(format!("{MANIFEST}: shard {}/{} is not a valid K/N", m.k, m.n)));
         }
-        if m.runs != m.shard().indices(m.plan_len).len() {
+        if m.runs != m.shard().count(m.plan_len) {
             return Err(err(format!(
                 "{MANIFEST}: {} runs do not fit shard {} of a {}-run plan",
                 m.runs,
@@ -171,12 +180,17 @@ pub fn check_coverage(shards: Vec<(PathBuf, ShardManifest)>) -> Result<Vec<(Path
         }
         by_k.insert(m.k, (dir, m));
     }
-    let missing: Vec<String> =
-        (1..=first.n).filter(|k| !by_k.contains_key(k)).map(|k| format!("{k}/{}", first.n)).collect();
-    if !missing.is_empty() {
+    // every K is in 1..=N (checked on reading), so N − |given| are missing; name the first ten
+    let absent = first.n - by_k.len();
+    if absent > 0 {
+        let mut missing: Vec<String> =
+            (1..=first.n).filter(|k| !by_k.contains_key(k)).take(10).map(|k| format!("{k}/{}", first.n)).collect();
+        if absent > missing.len() {
+            missing.push(format!("and {} more", absent - missing.len()));
+        }
         return Err(ShardError::Coverage(format!(
             "shard{} {} of {} missing",
-            if missing.len() > 1 { "s" } else { "" },
+            if absent > 1 { "s" } else { "" },
             missing.join(", "),
             first.scenario
         )));

@@ -9,6 +9,7 @@ use std::time::Instant;
 
 use polars::prelude::DataFrame;
 
+use dpbench::bench::cost::Limits;
 use dpbench::bench::fingerprint::Fingerprint;
 use dpbench::bench::resume::{run_journaled, JournalHeader, JournalOptions, JournalStart, JOURNAL};
 use dpbench::bench::shard::{Shard, ShardManifest, MANIFEST, RULE};
@@ -19,6 +20,12 @@ use dpbench::score::{runs_dataframe, score_runs, RunRow};
 
 /// Test-only hook: exit (code 86) right after this many runs were journaled by this process.
 const STOP_AFTER: &str = "DPBENCH_TEST_STOP_AFTER";
+/// Test-only: run at most this many runs of the plan (the first ones of the shard), so the fuzzer's
+/// valid cases take milliseconds (`docs/robustness-of-inputs.md`).
+const TEST_MAX_RUNS: &str = "DPBENCH_TEST_MAX_RUNS";
+/// Test-only: load the scenario and check its plan, then exit 0 without starting any run (the
+/// fuzzer loads mutated external-controller files this way, never starting their programs).
+const TEST_LOAD_ONLY: &str = "DPBENCH_TEST_LOAD_ONLY";
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -43,6 +50,15 @@ pub struct Args {
     /// Do not journal finished runs (the run cannot be resumed).
     #[arg(long)]
     no_journal: bool,
+    /// Refuse a scenario whose plan has more runs than this (before --only and --shard).
+    #[arg(long, default_value_t = Limits::default().max_runs)]
+    max_runs: u64,
+    /// Refuse a plan whose runs simulate more steps than this in all.
+    #[arg(long, default_value_t = Limits::default().max_steps)]
+    max_steps: u64,
+    /// Refuse a plan whose kept traces (nominal runs, v3's first schedule) need more memory than this (MiB).
+    #[arg(long, default_value_t = Limits::default().max_trace_mb)]
+    max_trace_mb: u64,
 }
 
 /// Output folders: `results/<scenario>/` and `report/<scenario>/`, or both `--out`.
@@ -107,10 +123,12 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         _ => output_dirs(&stem, &a.out),
     };
     let scenario = Scenario::load_with_logs(&a.scenario, Some(&results.join("logs")))?;
+    let limits = Limits { max_runs: a.max_runs, max_steps: a.max_steps, max_trace_mb: a.max_trace_mb };
+    limits.check_plan_len(&scenario)?;
     let plan = filter(expand(&scenario), &scenario, &a.only);
     anyhow::ensure!(!plan.is_empty(), "{}: no run matches the --only filters", a.scenario.display());
     let shard = a.shard.unwrap_or(Shard::WHOLE);
-    let indices = shard.indices(plan.len());
+    let mut indices = shard.indices(plan.len());
     anyhow::ensure!(
         !indices.is_empty(),
         "--shard {shard}: the plan of {} has only {} runs, so this shard is empty (use N <= {})",
@@ -118,6 +136,19 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         plan.len(),
         plan.len()
     );
+    if let Some(max) = std::env::var(TEST_MAX_RUNS).ok().and_then(|v| v.parse::<usize>().ok()) {
+        indices.truncate(max.max(1));
+    }
+    limits.check_runs(&scenario, &plan, &indices)?;
+    if std::env::var_os(TEST_LOAD_ONLY).is_some() {
+        eprintln!(
+            "{TEST_LOAD_ONLY}: {} loaded, {} of {} runs planned",
+            a.scenario.display(),
+            indices.len(),
+            plan.len()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
     let fingerprint = Fingerprint::of(&scenario, &plan, &a.only)?;
     let only: Vec<String> = a.only.iter().map(|o| format!("{}={}", o.key, o.value)).collect();
     let manifest = ShardManifest {

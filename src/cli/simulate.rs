@@ -94,6 +94,9 @@ pub struct Args {
     /// Trace file (.csv or .parquet).
     #[arg(long)]
     out: PathBuf,
+    /// Refuse a run of more steps than this (its trace is kept whole: about 210 bytes a step).
+    #[arg(long, default_value_t = 10_000_000)]
+    max_steps: u64,
 }
 
 /// The resets `--resets` and the `--reset-*` options ask for, the gravity compensation on `model`
@@ -157,6 +160,15 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     if let Some(s) = a.meas_noise {
         anyhow::ensure!(s.iter().all(|v| *v >= 0.0), "--meas-noise: standard deviations must be >= 0");
     }
+    let steps = ((t_final - 0.0) / a.dt).ceil().max(0.0);
+    anyhow::ensure!(
+        steps <= a.max_steps as f64,
+        "--t-final {t_final} s at --dt {} s is {steps:.3e} steps, more than the limit of {} (a trace of {:.0} MiB; \
+         raise it with --max-steps)",
+        a.dt,
+        a.max_steps,
+        steps * dpbench::bench::cost::TRACE_BYTES_PER_STEP as f64 / (1024.0 * 1024.0)
+    );
     let params = ModelParams::load(&a.model)?;
     let resets = a.resets.as_deref().map(|text| resets_from_args(&a, text, t_final, params)).transpose()?;
     let mut cfg =

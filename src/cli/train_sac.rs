@@ -29,10 +29,25 @@ pub struct Args {
     /// continued later with `--resume`.
     #[arg(long)]
     stop_at: Option<u64>,
+    /// Refuse a configuration whose replay buffer, networks and batches need more memory than this (MiB).
+    #[arg(long, default_value_t = 8192)]
+    max_memory_mb: u64,
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let cfg = TrainConfig::load(&args.config)?;
+    let mb = cfg.memory_estimate_bytes() / (1024.0 * 1024.0);
+    anyhow::ensure!(
+        mb <= args.max_memory_mb as f64,
+        "{}: buffer_size {}, [sac] hidden {:?}, batch_size {} and n_envs {} need about {mb:.0} MiB, more than the limit \
+         of {} MiB (raise it with --max-memory-mb)",
+        args.config.display(),
+        cfg.buffer_size,
+        cfg.sac.hidden,
+        cfg.sac.batch_size,
+        cfg.n_envs,
+        args.max_memory_mb
+    );
     let seed = args.seed.unwrap_or(cfg.seed);
     let out = OutPaths { dir: args.out.clone() };
     std::fs::create_dir_all(&out.dir).with_context(|| format!("could not create {}", out.dir.display()))?;

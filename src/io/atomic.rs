@@ -26,9 +26,50 @@ pub enum AtomicWriteError {
     },
 }
 
+/// Test-only crash hook (`docs/robustness-of-inputs.md`): with `DPBENCH_TEST_CRASH_AT=n` the process
+/// aborts at the n-th step (counted from 1 over all atomic writes of the process) of the write
+/// sequence — [`Stage`] — as a crash there would, so tests can prove no output is ever torn.
+pub const CRASH_AT: &str = "DPBENCH_TEST_CRASH_AT";
+
+/// The steps of an atomic write at which [`CRASH_AT`] can abort.
+#[derive(Debug, Clone, Copy)]
+enum Stage {
+    /// The temporary file exists with part of its content (a byte buffer: its first half).
+    TempIncomplete,
+    /// The content is written, not yet synced.
+    TempWritten,
+    /// The temporary file is complete and synced; the rename is next.
+    BeforeRename,
+    /// The rename is done.
+    AfterRename,
+}
+
+fn crash_point(stage: Stage, path: &Path) {
+    static AT: std::sync::OnceLock<Option<usize>> = std::sync::OnceLock::new();
+    static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let Some(at) = *AT.get_or_init(|| std::env::var(CRASH_AT).ok().and_then(|v| v.parse().ok())) else {
+        return;
+    };
+    let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+    if n == at {
+        eprintln!("{CRASH_AT}: aborting at write step {n} ({stage:?}) of {}", path.display());
+        std::process::abort();
+    }
+}
+
 /// Write a file atomically: `fill` writes the content into a temporary file in the same
 /// directory, which is then renamed over `path`. On failure the temporary file is removed.
 pub fn write_atomic_with<F>(path: &Path, fill: F) -> Result<(), AtomicWriteError>
+where
+    F: FnOnce(&mut std::fs::File) -> Result<(), FillError>,
+{
+    write_staged(path, |file| {
+        crash_point(Stage::TempIncomplete, path);
+        fill(file)
+    })
+}
+
+fn write_staged<F>(path: &Path, fill: F) -> Result<(), AtomicWriteError>
 where
     F: FnOnce(&mut std::fs::File) -> Result<(), FillError>,
 {
@@ -39,6 +80,7 @@ where
     let result = (|| -> Result<(), FillError> {
         let mut file = std::fs::File::create(&tmp)?;
         fill(&mut file)?;
+        crash_point(Stage::TempWritten, path);
         file.flush()?;
         file.sync_all()?;
         Ok(())
@@ -47,12 +89,21 @@ where
         let _ = std::fs::remove_file(&tmp);
         return Err(AtomicWriteError::Write { path: path.to_path_buf(), source });
     }
-    std::fs::rename(&tmp, path).map_err(|e| AtomicWriteError::Write { path: path.to_path_buf(), source: Box::new(e) })
+    crash_point(Stage::BeforeRename, path);
+    std::fs::rename(&tmp, path)
+        .map_err(|e| AtomicWriteError::Write { path: path.to_path_buf(), source: Box::new(e) })?;
+    crash_point(Stage::AfterRename, path);
+    Ok(())
 }
 
 /// [`write_atomic_with`] for a byte buffer.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), AtomicWriteError> {
-    write_atomic_with(path, |f| Ok(f.write_all(bytes)?))
+    write_staged(path, |f| {
+        let half = bytes.len() / 2;
+        f.write_all(&bytes[..half])?;
+        crash_point(Stage::TempIncomplete, path);
+        Ok(f.write_all(&bytes[half..])?)
+    })
 }
 
 #[cfg(test)]

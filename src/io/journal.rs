@@ -145,6 +145,7 @@ impl Drop for JournalWriter {
 pub fn read_journal(path: &Path) -> Result<JournalContents, JournalError> {
     let io = |source| JournalError::Io { path: path.to_path_buf(), source };
     let mut bytes = Vec::new();
+    super::ensure_regular_file(path).map_err(io)?;
     File::open(path).map_err(io)?.read_to_end(&mut bytes).map_err(io)?;
     if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
         return Err(JournalError::NotAJournal { path: path.to_path_buf() });

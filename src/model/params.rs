@@ -64,7 +64,8 @@ impl ModelParams {
     /// Load and validate a parameter file (flat TOML with all keys of [`PARAM_KEYS`]).
     pub fn load(path: &Path) -> Result<Self, ModelError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { file: file.clone(), source })?;
+        let text =
+            crate::io::read_input_to_string(path).map_err(|source| ModelError::Io { file: file.clone(), source })?;
         Self::from_toml_str(&text, &file)
     }
 

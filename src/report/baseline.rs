@@ -32,6 +32,7 @@ pub struct BaselineRow {
 /// score key, a value that is not a finite number, a duplicate row, or no rows at all.
 pub fn read_baseline(path: &Path) -> Result<Vec<BaselineRow>> {
     let p = path.display().to_string();
+    crate::io::ensure_regular_file(path).map_err(|source| ReportError::OpenBaseline { path: p.clone(), source })?;
     let file = std::fs::File::open(path).map_err(|source| ReportError::OpenBaseline { path: p.clone(), source })?;
     let mut reader = csv::ReaderBuilder::new().has_headers(true).from_reader(file);
     let bad = |problem: String| ReportError::Baseline { path: p.clone(), problem };

@@ -58,11 +58,32 @@ pub fn write_parquet(df: &mut DataFrame, path: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Read a Parquet file.
+/// Read a Parquet file. A corrupt file is an error naming it, also where the Parquet decoder
+/// panics on it (Polars 0.55 asserts on some corrupt pages instead of returning an error).
 pub fn read_parquet(path: &Path) -> anyhow::Result<DataFrame> {
     use anyhow::Context;
+    crate::io::ensure_regular_file(path).with_context(|| format!("{}: cannot open", path.display()))?;
     let file = std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
-    ParquetReader::new(file)
-        .finish()
-        .map_err(|e| anyhow::anyhow!("{}: not a readable Parquet file: {e}", path.display()))
+    match quiet_catch_unwind(|| ParquetReader::new(file).finish()) {
+        Ok(Ok(df)) => Ok(df),
+        Ok(Err(e)) => Err(anyhow::anyhow!("{}: not a readable Parquet file: {e}", path.display())),
+        Err(why) => Err(anyhow::anyhow!("{}: not a readable Parquet file (corrupt data: {why})", path.display())),
+    }
+}
+
+/// Run `f`, turning a panic into `Err(its message)` without printing it: the panic hook is
+/// silenced while `f` runs (one reader at a time; a panic elsewhere meanwhile goes unprinted).
+fn quiet_catch_unwind<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    std::panic::set_hook(hook);
+    result.map_err(|p| {
+        p.downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_default()
+    })
 }

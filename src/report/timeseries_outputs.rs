@@ -49,7 +49,7 @@ pub fn traces_from_dataframe(df: &DataFrame) -> Result<Vec<(String, String, Trac
     Ok(out)
 }
 
-/// Write one time-series SVG per nominal trace into `dir`, marking the swing-up time of the run
+/// Write one time-series SVG per nominal trace of at least two rows into `dir`, marking the swing-up time of the run
 /// table's nominal row when it swung up. Returns the paths.
 pub fn write_timeseries_plots(dir: &Path, runs: &DataFrame, traces: &DataFrame) -> Result<Vec<PathBuf>> {
     let nominal = nominal_runs(runs)?;
@@ -63,6 +63,12 @@ pub fn write_timeseries_plots(dir: &Path, runs: &DataFrame, traces: &DataFrame) 
         let opts =
             TimeseriesOptions { title: format!("{robot} — {controller}, {run}"), swingup, ..Default::default() };
         let path = dir.join(timeseries_file(&robot, &controller));
+        if trace.t.len() < 2 {
+            // a run that failed on its first step (a submission's bad first reply) has nothing to
+            // draw: no figure, and none left from an earlier run (the pages link what exists)
+            let _ = std::fs::remove_file(&path);
+            continue;
+        }
         plot_timeseries(&trace, &opts, &path)?;
         written.push(path);
     }

@@ -452,7 +452,8 @@ pub fn save(path: &Path, state: &TrainState, config_text: &str) -> Result<(), Ch
 /// Load a checkpoint into `state` (freshly built from the same configuration). Fails if the
 /// checkpoint was written for a different configuration text.
 pub fn load(path: &Path, state: &mut TrainState, config_text: &str) -> Result<(), CheckpointError> {
-    let bytes = std::fs::read(path).map_err(|source| CheckpointError::Read { path: path.to_path_buf(), source })?;
+    let bytes =
+        crate::io::read_input(path).map_err(|source| CheckpointError::Read { path: path.to_path_buf(), source })?;
     from_bytes(&bytes, state, config_text)
         .map_err(|source| CheckpointError::Resume { path: path.to_path_buf(), source })
 }

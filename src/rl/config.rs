@@ -80,10 +80,29 @@ fn count(r: &mut TableReader<'_>, key: &str) -> Result<u64, KeyError> {
 }
 
 impl TrainConfig {
+    /// What training allocates, roughly (bytes): the replay buffer (observation, action, reward,
+    /// next observation, done per transition, f32), the actor and the two critics with their target
+    /// copies and Adam moments, a batch's activations and the environments. `train-sac` refuses a
+    /// configuration beyond `--max-memory-mb` before allocating any of it.
+    pub fn memory_estimate_bytes(&self) -> f64 {
+        let (obs, act) = (4.0, 1.0);
+        let buffer = self.buffer_size as f64 * (2.0 * obs + act + 2.0) * 4.0;
+        let layers = |input: f64, output: f64| {
+            let mut widths = vec![input];
+            widths.extend(self.sac.hidden.iter().map(|&h| h as f64));
+            widths.push(output);
+            widths.windows(2).map(|w| (w[0] + 1.0) * w[1]).sum::<f64>()
+        };
+        let params = layers(obs, 2.0 * act) + 2.0 * layers(obs + act, 1.0);
+        let widest = self.sac.hidden.iter().copied().max().unwrap_or(0) as f64;
+        let activations = self.sac.batch_size as f64 * widest * (self.sac.hidden.len() as f64 + 2.0) * 3.0 * 4.0 * 4.0;
+        buffer + params * 4.0 * 4.0 + activations + self.n_envs as f64 * 1024.0
+    }
+
     pub fn load(path: &Path) -> Result<Self, KeyError> {
         let table = read_table(path)?;
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).unwrap_or_default();
+        let text = crate::io::read_input_to_string(path).unwrap_or_default();
         let mut r = TableReader::new(file.clone(), &table);
         let robot: Robot = r.str("robot")?.parse().map_err(|e: crate::model::UnknownRobot| r.error("robot", e))?;
         let dir = path.parent().unwrap_or(Path::new("."));

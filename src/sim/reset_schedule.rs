@@ -59,12 +59,18 @@ impl DrawParams {
         if self.count == 0 {
             return Err(ResetScheduleError::ZeroCount);
         }
+        if self.count > MAX_RESETS {
+            return Err(ResetScheduleError::TooMany { count: self.count });
+        }
         if !(self.t_final.is_finite() && self.t_final > 0.0) {
             return Err(ResetScheduleError::Duration { t_final: self.t_final });
         }
         Ok(())
     }
 }
+
+/// The most resets a drawn schedule may hold (the draw allocates per reset; v3 draws 15).
+pub const MAX_RESETS: usize = 100_000;
 
 /// Where a run's reset schedule comes from.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,6 +108,8 @@ pub enum ResetScheduleError {
     Csv(#[from] ResetCsvError),
     #[error("reset draw: the number of resets must be at least 1")]
     ZeroCount,
+    #[error("reset draw: {count} resets is more than the {MAX_RESETS} a schedule may hold")]
+    TooMany { count: usize },
     #[error("reset draw: t_final {t_final} s must be finite and positive")]
     Duration { t_final: f64 },
     #[error(

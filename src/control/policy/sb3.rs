@@ -53,7 +53,7 @@ impl From<PolicyFileError> for String {
 /// Load the actor from `path`. Errors are one line naming the file and the tensor.
 pub fn load_sb3_actor(path: &Path) -> Result<SacActor, PolicyFileError> {
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|error| PolicyFileError::Read { file: file.clone(), error })?;
+    let bytes = crate::io::read_input(path).map_err(|error| PolicyFileError::Read { file: file.clone(), error })?;
     sb3_actor_from_bytes(&bytes, &file)
 }
 

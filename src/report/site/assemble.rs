@@ -187,7 +187,7 @@ pub fn build_site(reports: &[PathBuf], out: &Path, force: bool) -> Result<SiteSu
     for (dir, meta) in &metas {
         for f in &meta.files {
             let src = dir.join(f);
-            let content = std::fs::read(&src).map_err(io(&src))?;
+            let content = crate::io::read_input(&src).map_err(io(&src))?;
             let content = if f.ends_with(".html") {
                 String::from_utf8_lossy(&content).replacen(SITE_NAV, nav, 1).into_bytes()
             } else {

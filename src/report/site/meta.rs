@@ -78,7 +78,8 @@ impl ReportMeta {
     /// Parse `dir/report.toml`.
     pub fn read(path: &Path) -> Result<ReportMeta, MetaError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| MetaError::Read { path: p.clone(), source })?;
+        let text =
+            crate::io::read_input_to_string(path).map_err(|source| MetaError::Read { path: p.clone(), source })?;
         toml::from_str(&text).map_err(|e| MetaError::Parse { path: p, message: e.message().to_string() })
     }
 

@@ -1,0 +1,131 @@
+//! The cost of a plan before it is simulated — runs, steps and the memory of the traces it keeps —
+//! and the limits `dpbench run` refuses a plan beyond (`docs/robustness-of-inputs.md`).
+
+use super::{variation, Criterion, RunSpec, Scenario};
+use crate::schema::ScoreVersion;
+use crate::sim::SimConfig;
+
+/// Bytes one kept step of a trace costs: its columns in memory (t, measured and true state, commanded
+/// and applied torque, reset flag: 105 bytes), once more for the trace table written from it.
+pub const TRACE_BYTES_PER_STEP: u64 = 2 * (8 + 32 + 32 + 16 + 16 + 1);
+
+/// The most steps one run may take, whatever the limits (a run of more would need a trace and
+/// trackers larger than any machine's memory): checked when a scenario is loaded.
+pub const MAX_STEPS_PER_RUN: f64 = 1e9;
+
+/// Limits on a plan; each has a `dpbench run` flag that raises it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// `--max-runs`: runs in the scenario's whole plan (before `--only` and `--shard`).
+    pub max_runs: u64,
+    /// `--max-steps`: simulated steps of the runs to do, summed.
+    pub max_steps: u64,
+    /// `--max-trace-mb`: memory of the kept traces (MiB).
+    pub max_trace_mb: u64,
+}
+
+impl Default for Limits {
+    /// About 100× the largest shipped scenario (robustness.toml: 10 440 runs, 5.2·10⁷ steps).
+    fn default() -> Self {
+        Limits { max_runs: 2_000_000, max_steps: 10_000_000_000, max_trace_mb: 4096 }
+    }
+}
+
+/// A plan beyond a limit; the message gives the numbers and the flag that raises the limit.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanLimitError {
+    #[error("{file}: the plan has {runs} runs, more than the limit of {max} (raise it with --max-runs)")]
+    Runs { file: String, runs: u128, max: u64 },
+    #[error(
+        "{file}: the plan simulates {runs} runs × {steps_per_run} steps = {total:.3e} steps, more than the limit of \
+         {max:.3e} (raise it with --max-steps, or lower [simulation] t_final or raise dt)"
+    )]
+    Steps { file: String, runs: usize, steps_per_run: u64, total: f64, max: f64 },
+    #[error(
+        "{file}: the plan keeps {traces} traces of {steps_per_run} steps, {mb:.0} MiB, more than the limit of {max} MiB \
+         (raise it with --max-trace-mb, or lower [simulation] t_final)"
+    )]
+    TraceMemory { file: String, traces: usize, steps_per_run: u64, mb: f64, max: u64 },
+}
+
+/// Steps of one run, from the closed form `ceil((t_final − t0)/dt)` (the loop of
+/// [`crate::sim::step_count`] may take one step more or less, and would itself take as long as the run).
+pub fn steps_estimate(sim: &SimConfig) -> f64 {
+    ((sim.t_final - sim.t0) / sim.dt).ceil().max(0.0)
+}
+
+/// The number of runs [`super::expand`] gives, counted without building the plan.
+pub fn plan_len(s: &Scenario) -> u128 {
+    let mut total: u128 = 0;
+    for entry in &s.robots {
+        let mut cases: u128 = if s.version == ScoreVersion::V3 { s.repetitions as u128 } else { 1 };
+        for c in &s.criteria {
+            let len = |values: Result<Vec<f64>, String>| values.map(|v| v.len()).unwrap_or_default() as u128;
+            cases += match c {
+                Criterion::Model { parameters } => parameters
+                    .iter()
+                    .map(|(name, g)| len(g.values(variation::nominal(&entry.model, name))))
+                    .sum::<u128>(),
+                Criterion::MeasurementNoise { values, repetitions, .. } | Criterion::UNoise { values, repetitions } => {
+                    len(values.values(None)) * *repetitions as u128
+                }
+                Criterion::UResponsiveness { values } | Criterion::Delay { values, .. } => len(values.values(None)),
+                Criterion::Perturbation { repetitions, .. } => *repetitions as u128,
+            };
+        }
+        total += cases * entry.controllers.len() as u128;
+    }
+    total
+}
+
+impl Limits {
+    /// Refuse a scenario whose plan has more runs than `max_runs` (before it is expanded).
+    pub fn check_plan_len(&self, s: &Scenario) -> Result<(), PlanLimitError> {
+        let runs = plan_len(s);
+        if runs > self.max_runs as u128 {
+            return Err(PlanLimitError::Runs { file: s.path.display().to_string(), runs, max: self.max_runs });
+        }
+        Ok(())
+    }
+
+    /// Refuse the runs `indices` of `plan` if their steps or kept traces are beyond the limits.
+    pub fn check_runs(&self, s: &Scenario, plan: &[RunSpec], indices: &[usize]) -> Result<(), PlanLimitError> {
+        let file = s.path.display().to_string();
+        let steps = steps_estimate(&s.sim);
+        let total = steps * indices.len() as f64;
+        if total > self.max_steps as f64 {
+            return Err(PlanLimitError::Steps {
+                file,
+                runs: indices.len(),
+                steps_per_run: steps as u64,
+                total,
+                max: self.max_steps as f64,
+            });
+        }
+        let traces = indices.iter().filter(|&&i| plan[i].keeps_trace()).count();
+        let mb = traces as f64 * steps * TRACE_BYTES_PER_STEP as f64 / (1024.0 * 1024.0);
+        if mb > self.max_trace_mb as f64 {
+            return Err(PlanLimitError::TraceMemory {
+                file,
+                traces,
+                steps_per_run: steps as u64,
+                mb,
+                max: self.max_trace_mb,
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn estimates_steps_in_closed_form() {
+        let sim = SimConfig::leaderboard();
+        assert_eq!(steps_estimate(&sim), 5000.0);
+        let long = SimConfig { t_final: 1e12, ..SimConfig::leaderboard() };
+        assert_eq!(steps_estimate(&long), 5e14);
+    }
+}
