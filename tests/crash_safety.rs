@@ -17,12 +17,12 @@ mod common;
 use common::{dpbench_command, root, tempdir};
 
 /// A small scenario (one robot, two controllers, three criteria: every kind of output file) with
-/// the given seed, as `dir/crash.toml`.
-fn scenario(dir: &Path, seed: u64) -> PathBuf {
+/// the given seed and duration, as `dir/crash.toml`.
+fn scenario(dir: &Path, seed: u64, t_final: f64) -> PathBuf {
     std::fs::create_dir_all(dir).unwrap();
     let r = root().display().to_string();
     let text = format!(
-        "version = \"v1\"\nseed = {seed}\nrepetitions = 2\n[simulation]\nt_final = 2.0\n[[robots]]\nrobot = \
+        "version = \"v1\"\nseed = {seed}\nrepetitions = 2\n[simulation]\nt_final = {t_final}\n[[robots]]\nrobot = \
          \"pendubot\"\nmodel = \"{r}/scenarios/models/design_A.0_model_2.0_leaderboard.toml\"\ncontrollers = \
          [\"{r}/controllers/pendubot/lqr.toml\", \"{r}/controllers/common/zero.toml\"]\n[criteria.model]\nparameters \
          = [\"m1r1\"]\n[criteria.model.grids]\nm1r1 = {{ relative = [0.9, 1.1, 3] }}\n[criteria.u_noise]\nvalues = \
@@ -116,8 +116,8 @@ struct Setup {
 
 fn setup() -> Setup {
     let tmp = tempdir();
-    let old_scenario = scenario(&tmp.path().join("a"), 7);
-    let new_scenario = scenario(&tmp.path().join("b"), 8);
+    let old_scenario = scenario(&tmp.path().join("a"), 7, 2.0);
+    let new_scenario = scenario(&tmp.path().join("b"), 8, 2.5);
     let old_out = tmp.path().join("old");
     common::ok(&run(&old_scenario, &old_out, &[]));
     let new_out = tmp.path().join("new");
@@ -186,8 +186,8 @@ fn sigkills_at_random_times_leave_old_or_new_files() {
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::null());
         let mut child = c.spawn().unwrap();
-        // kill times spread over the whole run, weighted to its second half, where the outputs are written
-        let at = full.mul_f64(rng.random_range(0.2..1.1));
+        // kill times spread over the run (the outputs are written in its second half)
+        let at = full.mul_f64(rng.random_range(0.05..0.95));
         std::thread::sleep(at);
         let killed = child.try_wait().unwrap().is_none();
         let _ = child.kill();

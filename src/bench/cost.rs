@@ -25,9 +25,10 @@ pub struct Limits {
 }
 
 impl Default for Limits {
-    /// About 100× the largest shipped scenario (robustness.toml: 10 440 runs, 5.2·10⁷ steps).
+    /// Above 100× every shipped scenario: robustness.toml has 8076 runs and 4.0·10⁷ steps,
+    /// simulation_v3.toml keeps 12 traces of 30 000 steps (72 MiB).
     fn default() -> Self {
-        Limits { max_runs: 2_000_000, max_steps: 10_000_000_000, max_trace_mb: 4096 }
+        Limits { max_runs: 2_000_000, max_steps: 10_000_000_000, max_trace_mb: 8192 }
     }
 }
 
