@@ -246,3 +246,18 @@ fn a_safetensors_header_claiming_terabytes_is_refused_before_allocating() {
     let e = error_line(&dpbench_in(dir.path(), &["run", &s.display().to_string(), "--out", "o"], &[]));
     assert!(e.contains("sac.toml") && e.contains("policy.safetensors"), "{e}");
 }
+
+/// Fuzz seed 100887 of `controller` (`run_timeout = 1e308` in examples/python_lqr/controller.toml):
+/// converting the timeout to a `Duration` panicked while the file was loaded.
+#[test]
+fn a_timeout_beyond_any_duration_is_refused_naming_the_key() {
+    let dir = tempdir();
+    write(dir.path(), "c.toml", "type = \"external\"\ncommand = \"sh\"\nrun_timeout = 1e308\n");
+    let s = scenario(dir.path(), "1", &["c.toml"], "");
+    let e = error_line(&dpbench_in(
+        dir.path(),
+        &["run", &s.display().to_string(), "--out", "o"],
+        &[("DPBENCH_TEST_LOAD_ONLY", "1")],
+    ));
+    assert!(e.contains("c.toml") && e.contains("run_timeout") && e.contains("<= 1e6"), "{e}");
+}

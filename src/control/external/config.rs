@@ -45,6 +45,9 @@ impl Timeouts {
         Timeouts { reset: Duration::from_secs(30), step: Duration::from_secs(1), run: Duration::from_secs(120) };
 }
 
+/// The longest timeout a controller file may give (s).
+pub const MAX_TIMEOUT_S: f64 = 1e6;
+
 /// Read the type-specific keys; `dir` is the controller file's folder.
 pub fn read(r: &mut TableReader<'_>, dir: &Path) -> Result<ProcessConfig, KeyError> {
     let command = r.str("command")?.to_string();
@@ -72,8 +75,11 @@ pub fn read(r: &mut TableReader<'_>, dir: &Path) -> Result<ProcessConfig, KeyErr
     let mut timeout = |key: &str, default: Duration| -> Result<Duration, KeyError> {
         match r.opt_f64(key)? {
             None => Ok(default),
-            Some(s) if s > 0.0 && s.is_finite() => Ok(Duration::from_secs_f64(s)),
-            Some(s) => Err(r.error(key, format!("expected a number of seconds > 0, found {s}"))),
+            // at most 10⁶ s (11.6 days): a deadline must stay representable
+            Some(s) if s > 0.0 && s <= MAX_TIMEOUT_S => Ok(Duration::from_secs_f64(s)),
+            Some(s) => {
+                Err(r.error(key, format!("expected a number of seconds > 0 and <= {MAX_TIMEOUT_S:e}, found {s}")))
+            }
         }
     };
     let d = Timeouts::DEFAULT;
