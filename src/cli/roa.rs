@@ -39,6 +39,9 @@ pub struct Args {
     /// Output file (TOML: ρ, volume and provenance).
     #[arg(long)]
     out: PathBuf,
+    /// Refuse more simulated steps than this in all (samples × t-final / 2 ms).
+    #[arg(long, default_value_t = 10_000_000_000)]
+    max_steps: u64,
 }
 
 const V1_ACROBOT: &str = include_str!("../../scenarios/models/design_C.0_model_3.0_leaderboard.toml");
@@ -57,6 +60,14 @@ fn listed_robot(path: &std::path::Path) -> Option<Robot> {
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(a.samples >= 1, "--samples: expected at least 1");
     anyhow::ensure!(a.t_final.is_finite() && a.t_final > 0.0, "--t-final: expected a number > 0");
+    let steps = a.samples as f64 * (a.t_final / dpbench::sim::SimConfig::leaderboard().dt).ceil();
+    anyhow::ensure!(
+        steps <= a.max_steps as f64,
+        "--samples {} × --t-final {} s is {steps:.3e} steps, more than the limit of {:.3e} (raise it with --max-steps)",
+        a.samples,
+        a.t_final,
+        a.max_steps as f64
+    );
     let robot = match a.robot.or_else(|| listed_robot(&a.controller)) {
         Some(r) => r,
         None => anyhow::bail!("{}: give --robot (the file does not list exactly one robot)", a.controller.display()),

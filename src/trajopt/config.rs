@@ -73,8 +73,10 @@ impl TrajoptConfig {
         let dt = positive(&mut r, "dt", None)?;
         let n =
             r.opt_u64("N")?.ok_or_else(|| r.error("N", "missing (expected the number of states, an integer >= 2)"))?;
-        if n < 2 {
-            return Err(r.error("N", format!("expected an integer >= 2, found {n}")));
+        // at most 10⁶ knots (the reference's trajectories have 1000 to 6000): every knot holds a
+        // state, a torque and gains, allocated before the first iteration
+        if !(2..=1_000_000).contains(&n) {
+            return Err(r.error("N", format!("expected an integer in [2, 1000000], found {n}")));
         }
         let x0 = State::from(four(&mut r, "x0", Some([0.0; 4]))?);
         let goal = State::from(four(&mut r, "goal", Some([std::f64::consts::PI, 0.0, 0.0, 0.0]))?);
