@@ -216,8 +216,11 @@ impl RunRecord {
             cost: d.f64()?,
         };
         let failure_reason = if d.bool()? { Some(d.str()?) } else { None };
-        let uptime =
-            if d.bool()? { Some(Uptime { uptime_s: d.f64()?, swingups: u32::try_from(d.u64()?).ok()? }) } else { None };
+        let uptime = if d.bool()? {
+            Some(Uptime { uptime_s: d.f64()?, swingups: u32::try_from(d.u64()?).ok()? })
+        } else {
+            None
+        };
         let realai_v3 = if d.bool()? { Some(d.f64()?) } else { None };
         let trace = if d.bool()? {
             let t = d.f64s::<1>()?.into_iter().map(|[v]| v).collect();
