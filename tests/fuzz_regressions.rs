@@ -261,3 +261,21 @@ fn a_timeout_beyond_any_duration_is_refused_naming_the_key() {
     ));
     assert!(e.contains("c.toml") && e.contains("run_timeout") && e.contains("<= 1e6"), "{e}");
 }
+
+/// `[eval] episodes` sized the list of evaluation starts, `[eval] t_final` each episode's steps.
+#[test]
+fn train_sac_refuses_absurd_evaluations_naming_the_key() {
+    let dir = tempdir();
+    let base = std::fs::read_to_string(root().join("controllers/pendubot/sac_lqr/train.toml"))
+        .unwrap()
+        .replace("\"../../../scenarios/", &format!("\"{}/scenarios/", root().display()))
+        .replace("\"../sac_lqr.toml\"", &format!("{:?}", root().join("controllers/pendubot/sac_lqr.toml")));
+    for (from, to, key) in [
+        ("episodes = 4", "episodes = 1000000000000000000", "eval.episodes"),
+        ("t_final = 10.0", "t_final = 1e12", "eval.t_final"),
+    ] {
+        write(dir.path(), "train.toml", &base.replace(from, to));
+        let e = error_line(&dpbench_in(dir.path(), &["train-sac", "--config", "train.toml", "--out", "o"], &[]));
+        assert!(e.contains("train.toml") && e.contains(key), "{e}");
+    }
+}

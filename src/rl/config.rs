@@ -241,6 +241,13 @@ impl TrainConfig {
             },
             controller: dir.join(v.str("controller")?),
         };
+        // the evaluation allocates its starts and runs each for t_final at the simulator's 2 ms
+        if eval.episodes > 10_000 {
+            return Err(v.error("episodes", format!("expected at most 10000 episodes, found {}", eval.episodes)));
+        }
+        if eval.t_final / crate::sim::SimConfig::leaderboard().dt > 1e9 {
+            return Err(v.error("t_final", format!("{} s is more than 10⁹ steps of 2 ms per episode", eval.t_final)));
+        }
         v.finish()?;
         r.finish()?;
         if sac.batch_size > buffer_size {
