@@ -103,16 +103,10 @@ const READER_WORDS: &[&str] = &[
     "regular file",
     "is a directory",
     "No such file",
-    "CSV",
-    "csv",
-    "parquet",
+    "CSV error",
     "Parquet",
-    "not a safetensors",
     "safetensors",
     "JSON",
-    "json",
-    "header",
-    "line ",
 ];
 
 /// Run `dpbench ARGS` in `dir` with `env` and judge it. `exit_ok`: the accepted exit codes besides 2.
