@@ -117,9 +117,22 @@ pub fn run_case(
     env: &[(&str, String)],
     exit_ok: &[i32],
 ) -> (Verdict, String) {
+    run_program(&binary(), dir, target, args, env, exit_ok, TIMEOUT)
+}
+
+/// [`run_case`] for any program and timeout (the harness's own tests use `sh`).
+pub fn run_program(
+    program: &Path,
+    dir: &Path,
+    target: &str,
+    args: &[OsString],
+    env: &[(&str, String)],
+    exit_ok: &[i32],
+    timeout: Duration,
+) -> (Verdict, String) {
     let out = dir.join(".stdout");
     let err = dir.join(".stderr");
-    let mut cmd = Command::new(binary());
+    let mut cmd = Command::new(program);
     cmd.args(args)
         .current_dir(dir)
         .stdin(Stdio::null())
@@ -145,7 +158,7 @@ pub fn run_case(
         if let Some(s) = child.try_wait().unwrap() {
             break Some(s);
         }
-        if start.elapsed() > TIMEOUT {
+        if start.elapsed() > timeout {
             // the whole process group: dpbench and any controller it started
             unsafe { libc::kill(-(child.id() as i32), libc::SIGKILL) };
             let _ = child.wait();
@@ -159,7 +172,7 @@ pub fn run_case(
         stderr.lines().rev().take(6).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join("\n");
     let tail = tail.chars().take(1500).collect::<String>();
     let Some(status) = status else {
-        return (Verdict::Failure(format!("hang: no exit after {TIMEOUT:?}")), tail);
+        return (Verdict::Failure(format!("hang: no exit after {timeout:?}")), tail);
     };
     let verdict = match status.code() {
         _ if stderr.contains("panicked") => Verdict::Failure("panic".into()),
@@ -260,5 +273,49 @@ impl Tally {
             "{line}\n{}",
             self.failures.iter().take(10).cloned().collect::<Vec<_>>().join("\n")
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn judge(script: &str, target: &str, timeout_s: f64) -> Verdict {
+        let dir = tempfile::tempdir().unwrap();
+        let args = [OsString::from("-c"), OsString::from(script)];
+        run_program(Path::new("/bin/sh"), dir.path(), target, &args, &[], &[0], Duration::from_secs_f64(timeout_s)).0
+    }
+
+    #[test]
+    fn the_verdicts_catch_panics_crashes_hangs_memory_and_errors_naming_no_file() {
+        assert_eq!(judge("exit 0", "a.toml", 10.0), Verdict::Accepted);
+        assert_eq!(
+            judge("echo 'error: a.toml: key `x`: bad' >&2; exit 2", "a.toml", 10.0),
+            Verdict::RejectedByValidation
+        );
+        assert_eq!(
+            judge("echo 'error: a.toml: not valid TOML' >&2; exit 2", "a.toml", 10.0),
+            Verdict::RejectedByReader
+        );
+        assert_eq!(
+            judge("echo 'thread main panicked at x' >&2; exit 101", "a.toml", 10.0),
+            Verdict::Failure("panic".into())
+        );
+        assert_eq!(judge("exit 3", "a.toml", 10.0), Verdict::Failure("exit code 3".into()));
+        assert_eq!(
+            judge("echo 'error: bad' >&2; exit 2", "a.toml", 10.0),
+            Verdict::Failure("the error line names no file".into())
+        );
+        assert_eq!(
+            judge("echo 'error: a.toml' >&2; echo 'error: a.toml' >&2; exit 2", "a.toml", 10.0),
+            Verdict::Failure("exit 2 with 2 error lines".into())
+        );
+        assert_eq!(judge("kill -ABRT $$", "a.toml", 10.0), Verdict::Failure("killed by signal 6".into()));
+        let start = Instant::now();
+        assert_eq!(judge("sleep 20", "a.toml", 0.3), Verdict::Failure("hang: no exit after 300ms".into()));
+        assert!(start.elapsed() < Duration::from_secs(5), "the hang is killed at its timeout");
+        // the address-space limit: 4 GiB cannot be had (dd's buffer is one allocation)
+        let v = judge("dd if=/dev/zero of=/dev/null bs=4G count=1 2>/dev/null", "a.toml", 10.0);
+        assert!(matches!(v, Verdict::Failure(ref why) if why.starts_with("exit code")), "{v:?}");
     }
 }
