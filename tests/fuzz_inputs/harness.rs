@@ -15,8 +15,13 @@ use super::mutate::{mutate, FileFate, Mutation};
 
 /// Address-space limit of every case (the binary maps ~100 MB; a case needing more is a failure).
 pub const MEMORY_LIMIT_BYTES: u64 = 3 << 30;
-/// Wall-clock limit of every case (valid cases take well under a second).
-pub const TIMEOUT: Duration = Duration::from_secs(30);
+/// Wall-clock limit of every case (valid cases take well under a second): `DPBENCH_FUZZ_TIMEOUT_S`,
+/// default 30 s. A case reported as a hang on a starved machine (a long run at `nice -n 19` beside
+/// builds) is confirmed by rerunning its seed.
+pub fn timeout() -> Duration {
+    let s = std::env::var("DPBENCH_FUZZ_TIMEOUT_S").ok().and_then(|v| v.parse().ok()).unwrap_or(30.0);
+    Duration::from_secs_f64(s)
+}
 
 /// Cases per kind: `DPBENCH_FUZZ_CASES` (default 200, the CI run).
 pub fn cases() -> u64 {
@@ -117,7 +122,7 @@ pub fn run_case(
     env: &[(&str, String)],
     exit_ok: &[i32],
 ) -> (Verdict, String) {
-    run_program(&binary(), dir, target, args, env, exit_ok, TIMEOUT)
+    run_program(&binary(), dir, target, args, env, exit_ok, timeout())
 }
 
 /// [`run_case`] for any program and timeout (the harness's own tests use `sh`).
