@@ -29,6 +29,11 @@ pub const NUMBERS: &[&str] = &[
     "99999999999999999999999",
 ];
 
+/// The most bytes one operation adds by repetition, and the most a mutated file may have: the
+/// harness holds every case's file in memory, several cases at once.
+const MAX_GROWTH: usize = 8 << 20;
+const MAX_SIZE: usize = 32 << 20;
+
 /// Values a type swap writes: strings, booleans, arrays, tables, numbers.
 const VALUES: &[&str] =
     &["\"text\"", "\"\"", "true", "[]", "[1, 2, 3]", "[[1]]", "{ a = 1 }", "{}", "1", "0.5", "-3", "\"1.0\"", "null"];
@@ -72,7 +77,11 @@ pub fn mutate(base: &[u8], seed: u64) -> Mutation {
         7..=8 => 2,
         _ => 3,
     };
-    let ops = (0..n).map(|_| apply_one(&mut bytes, &mut rng)).collect();
+    let mut ops: Vec<String> = (0..n).map(|_| apply_one(&mut bytes, &mut rng)).collect();
+    if bytes.len() > MAX_SIZE {
+        bytes.truncate(MAX_SIZE);
+        ops.push(format!("cut at {MAX_SIZE} bytes"));
+    }
     Mutation { bytes, fate, ops }
 }
 
@@ -296,9 +305,10 @@ fn huge_array(b: &mut Vec<u8>, rng: &mut ChaCha8Rng) -> String {
         if line.last() != Some(&b'\n') {
             line.insert(0, b'\n');
         }
-        let extra = line.repeat(n.min(100_000));
-        b.extend_from_slice(&extra);
-        return format!("repeat the last line {} times", n.min(100_000));
+        // at most 10⁵ copies and MAX_GROWTH bytes (the line may itself be huge from an earlier operation)
+        let copies = n.min(100_000).min(MAX_GROWTH / line.len().max(1)).max(1);
+        b.extend_from_slice(&line.repeat(copies));
+        return format!("repeat the last line {copies} times");
     }
     let (s, e) = a[pick(rng, a.len())];
     let elem = if b[s..e].contains(&b'"') { "\"x\", " } else { "0.5, " };
@@ -370,4 +380,8 @@ fn mutations_are_reproducible_by_seed() {
     }
     let distinct: std::collections::BTreeSet<Vec<u8>> = (0..50).map(|s| mutate(base, s).bytes).collect();
     assert!(distinct.len() > 30, "{} distinct of 50", distinct.len());
+    // compounding operations stay bounded (a CSV made huge line by line, then repeated)
+    let csv = b"t,u1,u2\n0.0,1.5,0\n0.002,1.25,0\n".repeat(100);
+    let largest = (0..3000).map(|s| mutate(&csv, s).bytes.len()).max().unwrap();
+    assert!(largest <= MAX_SIZE, "{largest} bytes");
 }
