@@ -110,3 +110,20 @@ fn cli_writes_seeds_table_and_spread_and_refuses_bad_input() {
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(stderr_of(&o).trim_end().lines().count(), 1);
 }
+
+#[test]
+fn the_plan_limits_count_every_seeds_reruns() {
+    let s = Scenario::load(&fixture("scenarios/seeds_small.toml")).unwrap();
+    let plan = expand(&s);
+    let dependent = plan.iter().filter(|r| seed_dependent(&s, r)).count();
+    assert!(dependent > 0);
+    let dir = tempdir();
+    let out = dir.path().join("out");
+    // a steps limit of 1 refuses every plan; the message counts the plan once plus the reruns of 4 more seeds
+    let o = dpbench(&["run", SCENARIO, "--seeds", "5", "--max-steps", "1", "--out", p(&out)]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr_of(&o);
+    let runs = plan.len() + 4 * dependent;
+    assert!(err.contains(&format!("the plan simulates {runs} runs")), "{err}");
+    assert!(err.contains("--max-steps") && !out.join("seeds.parquet").exists(), "{err}");
+}

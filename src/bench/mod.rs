@@ -1,8 +1,9 @@
 //! The benchmark: scenario schema (with v3's `[resets]`), criteria → runs expansion, the parallel
-//! runner, shards, plan fingerprints and resumable (journaled) sweeps, seed spreads over several
-//! scenario seeds ([`seeds`]) and safety-margin searches ([`margins`]).
+//! runner, plan costs and limits, shards, plan fingerprints and resumable (journaled) sweeps, seed
+//! spreads over several scenario seeds ([`seeds`]) and safety-margin searches ([`margins`]).
 
 mod batch;
+pub mod cost;
 mod criterion;
 pub mod fingerprint;
 mod grid;

@@ -58,8 +58,23 @@ pub struct SeedSweep {
     pub dependent: usize,
 }
 
+/// What [`run_seeds`] simulates: `plan`, then for each seed of `seeds` other than the scenario's
+/// (ascending, once each) the seed-dependent runs of `plan` reseeded with it. Also the plan indices of
+/// the seed-dependent runs and the other seeds.
+pub fn seed_plan(s: &Scenario, plan: &[RunSpec], seeds: &[u64]) -> (Vec<RunSpec>, Vec<usize>, Vec<u64>) {
+    let dependent: Vec<usize> = (0..plan.len()).filter(|&i| seed_dependent(s, &plan[i])).collect();
+    let mut others: Vec<u64> = seeds.iter().copied().filter(|&k| k != s.seed).collect();
+    others.sort_unstable();
+    others.dedup();
+    let mut all: Vec<RunSpec> = plan.to_vec();
+    for &k in &others {
+        all.extend(dependent.iter().map(|&i| reseed(s, &plan[i], k)));
+    }
+    (all, dependent, others)
+}
+
 /// Run `plan` under the scenario seed and its seed-dependent runs under every seed of `seeds` that
-/// differs from it, all in one parallel sweep on `threads` threads (0: all cores). A seed's rows
+/// differs from it ([`seed_plan`]), all in one parallel sweep on `threads` threads (0: all cores). A seed's rows
 /// depend only on the seed, not on its place in `seeds` or the thread count.
 pub fn run_seeds(
     s: &Scenario,
@@ -67,17 +82,7 @@ pub fn run_seeds(
     seeds: &[u64],
     threads: usize,
 ) -> Result<SeedSweep, rayon::ThreadPoolBuildError> {
-    let dependent: Vec<usize> = (0..plan.len()).filter(|&i| seed_dependent(s, &plan[i])).collect();
-    let others: Vec<u64> = {
-        let mut v: Vec<u64> = seeds.iter().copied().filter(|&k| k != s.seed).collect();
-        v.sort_unstable();
-        v.dedup();
-        v
-    };
-    let mut all: Vec<RunSpec> = plan.to_vec();
-    for &k in &others {
-        all.extend(dependent.iter().map(|&i| reseed(s, &plan[i], k)));
-    }
+    let (all, dependent, others) = seed_plan(s, plan, seeds);
     let mut sweep = run_plan(s, &all, threads)?;
     let runs = all.len();
     let extra = sweep.rows.split_off(plan.len());
