@@ -276,7 +276,7 @@ fn arrays(b: &[u8]) -> Vec<(usize, usize)> {
     for (s, e) in lines(b) {
         let line = &b[s..e];
         if let (Some(o), Some(c)) = (line.iter().position(|c| *c == b'['), line.iter().rposition(|c| *c == b']')) {
-            if o + 1 < c && line[..o].contains(&b'=') || o + 1 < c && line[..o].contains(&b':') {
+            if o + 1 < c && (line[..o].contains(&b'=') || line[..o].contains(&b':')) {
                 out.push((s + o + 1, s + c));
             }
         }
