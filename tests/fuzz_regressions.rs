@@ -279,3 +279,20 @@ fn train_sac_refuses_absurd_evaluations_naming_the_key() {
         assert!(e.contains("train.toml") && e.contains(key), "{e}");
     }
 }
+
+/// Fuzz seed 300255 of `scores_parquet` (one byte flipped at offset 655: the score key `combined`
+/// became `comrined`): `dpbench check` said "scores table: unknown score …" without naming the file.
+#[test]
+fn a_scores_file_with_an_unknown_score_is_an_error_naming_the_file() {
+    let dir = tempdir();
+    std::fs::copy(fixture("fuzz/unknown_score.parquet"), dir.path().join("scores.parquet")).unwrap();
+    std::fs::write(dir.path().join("baseline.csv"), "robot,controller,score,value\n").unwrap();
+    for args in [
+        &["check", "--baseline", "baseline.csv", "scores.parquet"][..],
+        &["check", "--baseline", "new.csv", "scores.parquet", "--update"][..],
+    ] {
+        let e = error_line(&dpbench_in(dir.path(), args, &[]));
+        assert!(e.contains("scores.parquet: scores table: unknown score `comrined`"), "{e}");
+    }
+    assert!(!dir.path().join("new.csv").exists(), "nothing written");
+}

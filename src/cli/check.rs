@@ -3,9 +3,12 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use anyhow::Context;
+
 use dpbench::report::{
     compare_with_baseline, has_regression, read_baseline, read_parquet, render_differences, write_baseline,
 };
+use dpbench::score::ScoreTable;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -26,6 +29,8 @@ pub struct Args {
 /// missing from the scores; print the differences as a table.
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let scores = read_parquet(&a.scores)?;
+    // the scores file's own problems name it; what remains below is about the baseline
+    ScoreTable::from_frame(&scores).with_context(|| a.scores.display().to_string())?;
     if a.update {
         write_baseline(&a.baseline, &scores)?;
         println!("wrote {}", a.baseline.display());

@@ -7,7 +7,7 @@ use anyhow::Context;
 
 use dpbench::bench::Scenario;
 use dpbench::report::{read_parquet, render_comparison, write_comparison};
-use dpbench::score::{compare, RunOutcomes, ScoreVersion, Weights};
+use dpbench::score::{compare, RunOutcomes};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -42,16 +42,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let runs = read_parquet(&a.runs)?;
     let weights = match a.scenario.as_deref().map(Scenario::load).transpose()? {
         Some(s) => s.weights,
-        None => {
-            let version = runs
-                .column("version")
-                .ok()
-                .and_then(|c| c.str().ok().and_then(|s| s.get(0).map(str::to_string)))
-                .with_context(|| format!("{}: no `version` column", a.runs.display()))?;
-            Weights::for_version(
-                ScoreVersion::parse(&version).map_err(|e| anyhow::anyhow!("{}: {e}", a.runs.display()))?,
-            )
-        }
+        None => super::report_outputs::weights_of_runs(&runs, &a.runs)?,
     };
     let outcomes = RunOutcomes::from_runs(&runs).with_context(|| a.runs.display().to_string())?;
     let comparisons =

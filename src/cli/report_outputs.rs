@@ -1,9 +1,16 @@
 //! Controller metadata and the site's report description (rules, robot geometry) for the report,
-//! shared by `dpbench run` and `dpbench score`.
+//! shared by `dpbench run` and `dpbench score`, and the default weights of a run table (`score`,
+//! `compare`).
+
+use std::path::Path;
+
+use anyhow::Context;
+use polars::prelude::DataFrame;
 
 use dpbench::bench::Scenario;
 use dpbench::report::site::{ReportMeta, RobotMeta};
 use dpbench::report::{ControllerInfo, ControllerInfos};
+use dpbench::score::{ScoreVersion, Weights};
 
 /// Username and description of every controller of a scenario, by name and by `robot/name` (the
 /// files of one name may differ per robot).
@@ -81,4 +88,15 @@ pub fn report_meta(s: Option<&Scenario>) -> ReportMeta {
         })
         .collect();
     ReportMeta { source: s.path.display().to_string(), rules, robots, ..Default::default() }
+}
+
+/// The weights of the version a run table's first row names (without a scenario to take them from);
+/// `path` names the table in errors.
+pub fn weights_of_runs(runs: &DataFrame, path: &Path) -> anyhow::Result<Weights> {
+    let version = runs
+        .column("version")
+        .ok()
+        .and_then(|c| c.str().ok().and_then(|s| s.get(0).map(str::to_string)))
+        .with_context(|| format!("{}: no `version` column", path.display()))?;
+    Ok(Weights::for_version(ScoreVersion::parse(&version).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?))
 }

@@ -7,7 +7,7 @@ use anyhow::Context;
 
 use dpbench::bench::Scenario;
 use dpbench::report::{read_parquet, write_parquet};
-use dpbench::score::{score_runs, ScoreVersion, Weights};
+use dpbench::score::score_runs;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -29,16 +29,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let meta = super::report_outputs::report_meta(scenario.as_ref());
     let weights = match scenario {
         Some(s) => s.weights,
-        None => {
-            let version = runs
-                .column("version")
-                .ok()
-                .and_then(|c| c.str().ok().and_then(|s| s.get(0).map(str::to_string)))
-                .with_context(|| format!("{}: no `version` column", a.runs.display()))?;
-            Weights::for_version(
-                ScoreVersion::parse(&version).map_err(|e| anyhow::anyhow!("{}: {e}", a.runs.display()))?,
-            )
-        }
+        None => super::report_outputs::weights_of_runs(&runs, &a.runs)?,
     };
     let mut scores = score_runs(&runs, &weights).with_context(|| format!("scoring {}", a.runs.display()))?;
     let dir = a.out.clone().unwrap_or_else(|| a.runs.parent().map(PathBuf::from).unwrap_or_default());
