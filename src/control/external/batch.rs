@@ -7,10 +7,10 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use super::process::{self, describe_exit, Fault, Process};
+use super::process::{self, Fault, Process};
 use super::protocol::ReplyError;
 use super::protocol2::{self, BatchError, Framing, Reply};
-use super::{affinity, secs, Shared};
+use super::{affinity, Limits, Shared};
 use crate::control::{Ask, Controller, LockstepBatch};
 use crate::{State, Torque};
 
@@ -114,20 +114,8 @@ impl Session {
             Ok(r) => return Some(r),
             Err(f) => f,
         };
-        let why = match fault {
-            Fault::TimedOut if budget <= timeout => format!("run_timeout of {} s exceeded", secs(self.budget)),
-            Fault::TimedOut => format!("no reply to {what} within {} s", secs(timeout)),
-            Fault::TooLong => format!("reply to {what} longer than {} bytes", process::MAX_LINE + 256 * self.n),
-            Fault::Io(e) => format!("talking to the process during {what}: {e}"),
-            Fault::Closed => {
-                let p = self.process.take().expect("healthy");
-                let id = p.id();
-                let (status, _) = p.terminate(Instant::now() + Duration::from_millis(200));
-                let exit = describe_exit(&status);
-                self.shared.note(&format!("pid {id} ended ({exit}) during {what}"));
-                format!("the process exited ({exit}) before answering {what}")
-            }
-        };
+        let limits = Limits { timeout, budget, run_timeout: self.budget, max_line: process::MAX_LINE + 256 * self.n };
+        let why = self.shared.fault_reason(fault, what, limits, &mut self.process);
         self.fail(why);
         None
     }

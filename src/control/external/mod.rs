@@ -85,6 +85,16 @@ pub(crate) struct ExternalSpec {
     shared: Arc<Shared>,
 }
 
+/// The bounds an exchange was held to, for its failure reason: its timeout, what was left of the
+/// run's (or batch's) budget, the whole budget, and the longest reply accepted.
+#[derive(Clone, Copy)]
+struct Limits {
+    timeout: Duration,
+    budget: Duration,
+    run_timeout: Duration,
+    max_line: usize,
+}
+
 #[derive(Debug)]
 struct Shared {
     process: ProcessConfig,
@@ -127,6 +137,25 @@ impl Shared {
                 }
             }
             None => *f = StartFailures::default(),
+        }
+    }
+
+    /// The failure reason of an exchange that ended in `fault` (both protocols). A closed process is
+    /// taken from `process`, ended and noted in the log.
+    fn fault_reason(&self, fault: Fault, what: &str, l: Limits, process: &mut Option<Process>) -> String {
+        match fault {
+            Fault::TimedOut if l.budget <= l.timeout => format!("run_timeout of {} s exceeded", secs(l.run_timeout)),
+            Fault::TimedOut => format!("no reply to {what} within {} s", secs(l.timeout)),
+            Fault::TooLong => format!("reply to {what} longer than {} bytes", l.max_line),
+            Fault::Io(e) => format!("talking to the process during {what}: {e}"),
+            Fault::Closed => {
+                let p = process.take().expect("a process while the run is healthy");
+                let id = p.id();
+                let (status, _) = p.terminate(Instant::now() + Duration::from_millis(200));
+                let exit = describe_exit(&status);
+                self.note(&format!("pid {id} ended ({exit}) during {what}"));
+                format!("the process exited ({exit}) before answering {what}")
+            }
         }
     }
 
@@ -288,20 +317,12 @@ impl External {
             Ok(line) => return Some(line),
             Err(f) => f,
         };
-        let why = match fault {
-            Fault::TimedOut if budget <= timeout => format!("run_timeout of {} s exceeded", secs(run_timeout)),
-            Fault::TimedOut => format!("no reply to {what} within {} s", secs(timeout)),
-            Fault::TooLong => format!("reply to {what} longer than {} bytes", process::MAX_LINE),
-            Fault::Io(e) => format!("talking to the process during {what}: {e}"),
-            Fault::Closed => {
-                let p = self.process.take().expect("healthy");
-                let id = p.id();
-                let (status, _) = p.terminate(Instant::now() + Duration::from_millis(200));
-                let exit = describe_exit(&status);
-                self.shared.note(&format!("pid {id} ended ({exit}) during {what}"));
-                format!("the process exited ({exit}) before answering {what}")
-            }
-        };
+        let why = self.shared.fault_reason(
+            fault,
+            what,
+            Limits { timeout, budget, run_timeout, max_line: process::MAX_LINE },
+            &mut self.process,
+        );
         self.fail(why);
         None
     }
