@@ -94,6 +94,22 @@ impl Process {
         Ok(())
     }
 
+    /// Read what stdout has into the buffer after `filled`, waiting for it until `deadline`.
+    fn read_more(&mut self, deadline: Instant) -> Result<(), Fault> {
+        match self.stdout.read(&mut self.buf[self.filled..]) {
+            Ok(0) => Err(Fault::Closed),
+            Ok(n) => {
+                self.filled += n;
+                Ok(())
+            }
+            Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
+                wait_for(self.stdout.as_raw_fd(), libc::POLLIN, deadline)
+            }
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => Ok(()),
+            Err(e) => Err(Fault::Io(e.to_string())),
+        }
+    }
+
     /// The next line (without its `\n`), read before `deadline`: its range for [`Process::bytes`].
     pub fn receive(&mut self, deadline: Instant) -> Result<Range<usize>, Fault> {
         let mut scanned = self.start;
@@ -114,15 +130,7 @@ impl Process {
                 self.buf.copy_within(self.start..self.filled, 0);
                 (scanned, self.filled, self.start) = (scanned - self.start, self.filled - self.start, 0);
             }
-            match self.stdout.read(&mut self.buf[self.filled..]) {
-                Ok(0) => return Err(Fault::Closed),
-                Ok(n) => self.filled += n,
-                Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
-                    wait_for(self.stdout.as_raw_fd(), libc::POLLIN, deadline)?
-                }
-                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-                Err(e) => return Err(Fault::Io(e.to_string())),
-            }
+            self.read_more(deadline)?;
         }
     }
 
@@ -161,15 +169,7 @@ impl Process {
                     self.buf.resize(len, 0);
                 }
             }
-            match self.stdout.read(&mut self.buf[self.filled..]) {
-                Ok(0) => return Err(Fault::Closed),
-                Ok(n) => self.filled += n,
-                Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
-                    wait_for(self.stdout.as_raw_fd(), libc::POLLIN, deadline)?
-                }
-                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-                Err(e) => return Err(Fault::Io(e.to_string())),
-            }
+            self.read_more(deadline)?;
         }
         Ok(())
     }
