@@ -132,6 +132,10 @@ impl Stored<'_> {
         Ok(t.data().chunks_exact(N).map(|c| conv(c.try_into().expect("chunks of N bytes"))).collect())
     }
 
+    fn has(&self, name: &str) -> bool {
+        self.st.tensor(name).is_ok()
+    }
+
     pub fn f32s(&self, name: &str) -> Result<Vec<f32>, TensorError> {
         self.read(name, Dtype::F32, f32::from_le_bytes)
     }
@@ -312,14 +316,16 @@ impl Checkpointed for ReplayBuffer {
     }
 }
 
-/// `{name}.obs` (4 per environment), `{name}.t`, `{name}.episode_return`, `{name}.finished`
-/// (the episode count is one of the state's `counters`).
+/// `{name}.obs` (4 per environment), `{name}.t`, `{name}.episode_return`, `{name}.finished`,
+/// `{name}.prev_action` (the episode count is one of the state's `counters`). A randomised run is
+/// checkpointed between rounds only, where no simulator episode is running.
 impl Checkpointed for VecEnv {
     fn save(&self, out: &mut TensorMap, name: &str) {
         out.f64s(&join(name, "obs"), &self.envs.iter().flat_map(|e| e.obs).collect::<Vec<_>>());
         out.u64s(&join(name, "t"), &self.envs.iter().map(|e| e.t as u64).collect::<Vec<_>>());
         out.f64s(&join(name, "episode_return"), &self.episode_return);
         out.f64s(&join(name, "finished"), &self.finished);
+        out.f64s(&join(name, "prev_action"), &self.envs.iter().map(|e| e.prev_action).collect::<Vec<_>>());
     }
     fn load(&mut self, map: &Stored<'_>, name: &str) -> Result<(), TensorError> {
         let obs = map.f64s(&join(name, "obs"))?;
@@ -330,9 +336,13 @@ impl Checkpointed for VecEnv {
         let key = join(name, "episode_return");
         let episode_return = exactly(&key, map.f64s(&key)?, self.envs.len())?;
         let finished = map.f64s(&join(name, "finished"))?;
+        // absent in checkpoints from before the action-rate term, whose runs did not use it
+        let key = join(name, "prev_action");
+        let prev = if map.has(&key) { exactly(&key, map.f64s(&key)?, self.envs.len())? } else { vec![0.0; ts.len()] };
         for (i, e) in self.envs.iter_mut().enumerate() {
             e.obs.copy_from_slice(&obs[4 * i..4 * i + 4]);
             e.t = ts[i] as usize;
+            e.prev_action = prev[i];
         }
         self.episode_return = episode_return;
         self.finished = finished;
@@ -353,12 +363,25 @@ composite!(Sac {
     "adam.alpha" => (opt_alpha),
 });
 
-composite!(Rngs {
-    "reset" => (reset),
-    "explore" => (explore),
-    "sample" => (sample),
-    "update" => (update),
-});
+/// The five streams, `{name}.reset`, `.explore`, `.sample`, `.update`, `.randomise`. Checkpoints
+/// written before randomisation existed have no `.randomise`; such a run never drew from it, so the
+/// freshly seeded stream is its state.
+impl Checkpointed for Rngs {
+    fn save(&self, out: &mut TensorMap, prefix: &str) {
+        for (name, rng) in self.named() {
+            rng.save(out, &join(prefix, name));
+        }
+    }
+    fn load(&mut self, map: &Stored<'_>, prefix: &str) -> Result<(), TensorError> {
+        for (name, rng) in self.named_mut() {
+            let key = join(prefix, name);
+            if name != "randomise" || map.has(&key) {
+                rng.load(map, &key)?;
+            }
+        }
+        Ok(())
+    }
+}
 
 /// The whole state: the agent (no prefix), `buffer.*`, `env.*`, `counters` (`[steps,
 /// vector_steps, updates, episodes]`), `wall_s`, `history` (5 numbers per evaluation),

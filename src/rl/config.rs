@@ -17,13 +17,23 @@
 //! [reward]  q, r, r_line, r_vel, r_lqr, v_thresh, height_links, h_line,
 //!           roa_s (16 numbers, row-major), roa_rho, roa_error, velocity_penalty
 //! [eval]    episodes, t_final, controller (the SAC+LQR file, relative to this file)
+//! [randomise]  (optional: domain randomisation, `docs/training.md`)
+//!   measurement_noise = { probability = 0.3, range = [0.0, 0.5], components = "vel" }   # σ
+//!   torque_noise = { probability = 0.3, range = [0.0, 1.1] }                          # σ, N·m
+//!   response = { probability = 0.3, range = [0.1, 2.0] }                              # k at 2 ms
+//!   delay = { probability = 0.3, range = [0.0, 0.04], mode = "posvel" }               # s
+//!   [randomise.model]
+//!   m2r2 = { probability = 0.3, relative = [0.75, 1.25] }
+//!   b1 = { probability = 0.3, absolute = [-0.1, 0.1] }
 //! ```
+//! `reward.action_rate` (optional, default 0) weighs the action-rate term.
 
 use std::path::{Path, PathBuf};
 
 use nalgebra::Matrix4;
 
 use super::env::EnvConfig;
+use super::randomise::{NoiseComponents, ParamRange, Randomisation, Range, BENCHMARK_DT};
 use super::reward::{RewardConfig, RoaError, VelocityPenalty};
 use super::sac::SacConfig;
 use crate::model::{ModelParams, Robot};
@@ -61,6 +71,8 @@ pub struct TrainConfig {
     pub sac: SacConfig,
     pub reward: RewardConfig,
     pub eval: EvalConfig,
+    /// Domain randomisation; `None` without a `[randomise]` table (the reference's environment).
+    pub randomise: Option<Randomisation>,
 }
 
 fn positive(r: &TableReader<'_>, key: &str, v: f64) -> Result<f64, KeyError> {
@@ -227,6 +239,10 @@ impl TrainConfig {
             },
             roa_error,
             velocity_penalty,
+            action_rate: match w.opt_f64("action_rate")? {
+                Some(v) if v < 0.0 => return Err(w.error("action_rate", format!("expected a number >= 0, found {v}"))),
+                v => v.unwrap_or(0.0),
+            },
             torque_max: env.torque_max,
             v_max: env.v_max,
         };
@@ -249,6 +265,10 @@ impl TrainConfig {
             return Err(v.error("t_final", format!("{} s is more than 10⁹ steps of 2 ms per episode", eval.t_final)));
         }
         v.finish()?;
+        let randomise = match r.opt_table("randomise")? {
+            None => None,
+            Some(t) => Some(read_randomisation(t, &env, eval_interval)?),
+        };
         r.finish()?;
         if sac.batch_size > buffer_size {
             return Err(KeyError {
@@ -274,8 +294,102 @@ impl TrainConfig {
             sac,
             reward,
             eval,
+            randomise,
         })
     }
+}
+
+/// An entry `{ probability = p, <range_key> = [low, high] }` (its own table `t`), with
+/// `min <= low <= high`.
+fn read_range(t: &mut TableReader<'_>, range_key: &str, min: f64) -> Result<Range, KeyError> {
+    let probability = t.f64("probability")?;
+    if !(0.0..=1.0).contains(&probability) {
+        return Err(t.error("probability", format!("expected a number in [0, 1], found {probability}")));
+    }
+    let lh =
+        t.opt_f64_array(range_key, Some(2))?.ok_or_else(|| t.error(range_key, "missing (expected [low, high])"))?;
+    if !(lh[0] <= lh[1] && lh[0] >= min) {
+        return Err(t.error(range_key, format!("expected [low, high] with {min} <= low <= high, found {lh:?}")));
+    }
+    Ok(Range { probability, low: lh[0], high: lh[1] })
+}
+
+/// The `[randomise]` table. Episodes are drawn in rounds, and checkpoints fall between rounds, so
+/// `eval_interval` must be a whole number of episodes.
+fn read_randomisation(mut t: TableReader<'_>, env: &EnvConfig, eval_interval: u64) -> Result<Randomisation, KeyError> {
+    let mut rnd = Randomisation::default();
+    if let Some(mut m) = t.opt_table("model")? {
+        let names: Vec<String> = m.table().keys().cloned().collect();
+        for name in names {
+            if !crate::model::variation::is_variable(&name) {
+                return Err(m.error(&name, "not a model parameter that can be varied"));
+            }
+            let mut p = m.opt_table(&name)?.expect("a key of the table");
+            let relative = match (p.has("relative"), p.has("absolute")) {
+                (true, false) => true,
+                (false, true) => false,
+                _ => {
+                    return Err(
+                        p.error("", "expected exactly one of `relative = [low, high]` or `absolute = [low, high]`")
+                    )
+                }
+            };
+            let range =
+                if relative { read_range(&mut p, "relative", 0.0)? } else { read_range(&mut p, "absolute", f64::MIN)? };
+            if relative && range.low <= 0.0 {
+                return Err(p.error("relative", "expected factors > 0"));
+            }
+            p.finish()?;
+            rnd.model.push(ParamRange { name, relative, range });
+        }
+        m.finish()?;
+    }
+    if let Some(mut m) = t.opt_table("measurement_noise")? {
+        let range = read_range(&mut m, "range", 0.0)?;
+        let components = match m.opt_str("components")? {
+            None | Some("vel") => NoiseComponents::Vel,
+            Some("posvel") => NoiseComponents::Posvel,
+            Some(other) => return Err(m.error("components", format!("expected `vel` or `posvel`, found `{other}`"))),
+        };
+        m.finish()?;
+        rnd.measurement_noise = Some((range, components));
+    }
+    if let Some(mut m) = t.opt_table("torque_noise")? {
+        rnd.torque_noise = Some(read_range(&mut m, "range", 0.0)?);
+        m.finish()?;
+    }
+    if let Some(mut m) = t.opt_table("response")? {
+        let steps = env.dt / BENCHMARK_DT;
+        if (steps - steps.round()).abs() > 1e-9 || steps < 0.5 {
+            return Err(m.error(
+                "",
+                format!("needs env.dt a whole multiple of the benchmark's {BENCHMARK_DT} s, found {}", env.dt),
+            ));
+        }
+        rnd.response = Some(read_range(&mut m, "range", 0.0)?);
+        m.finish()?;
+    }
+    if let Some(mut m) = t.opt_table("delay")? {
+        let range = read_range(&mut m, "range", 0.0)?;
+        let mode = match m.opt_str("mode")? {
+            None | Some("posvel") => crate::sim::DelayMode::Posvel,
+            Some("vel") => crate::sim::DelayMode::Vel,
+            Some(other) => return Err(m.error("mode", format!("expected `posvel` or `vel`, found `{other}`"))),
+        };
+        m.finish()?;
+        rnd.delay = Some((range, mode));
+    }
+    if !eval_interval.is_multiple_of(env.episode_steps as u64) {
+        return Err(t.error(
+            "",
+            format!(
+                "randomised episodes run in rounds, so eval_interval ({eval_interval}) must be a multiple of env.episode_steps ({})",
+                env.episode_steps
+            ),
+        ));
+    }
+    t.finish()?;
+    Ok(rnd)
 }
 
 #[cfg(test)]

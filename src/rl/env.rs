@@ -67,18 +67,21 @@ pub struct TrainEnv {
     pub obs: [f64; 4],
     /// Steps taken in the current episode.
     pub t: usize,
+    /// The previous action of this episode (0 at a reset), for the action-rate term of the reward.
+    pub prev_action: f64,
 }
 
 impl TrainEnv {
     pub fn new(cfg: EnvConfig) -> Self {
         let plant = Plant::for_robot(cfg.params.frictionless(), cfg.robot);
-        TrainEnv { cfg, plant, obs: [-1.0, -1.0, 0.0, 0.0], t: 0 }
+        TrainEnv { cfg, plant, obs: [-1.0, -1.0, 0.0, 0.0], t: 0, prev_action: 0.0 }
     }
 
     /// The evaluation start, exactly `[−1, −1, 0, 0]` (hanging down at rest).
     pub fn reset_exact(&mut self) {
         self.obs = [-1.0, -1.0, 0.0, 0.0];
         self.t = 0;
+        self.prev_action = 0.0;
     }
 
     /// The randomised training reset: the reference's near-rest start, or with probability
@@ -86,6 +89,7 @@ impl TrainEnv {
     /// start.
     pub fn reset<R: Rng>(&mut self, rng: &mut R) {
         self.t = 0;
+        self.prev_action = 0.0;
         let p = self.cfg.reset_uniform_fraction;
         if p > 0.0 && rng.random::<f64>() < p {
             let v = self.cfg.reset_uniform_velocity / self.cfg.v_max;

@@ -11,6 +11,7 @@ pub mod evaluate;
 mod export;
 pub mod mlp;
 mod policy;
+pub mod randomise;
 pub mod replay;
 mod reward;
 pub mod sac;

@@ -57,6 +57,9 @@ pub struct RewardConfig {
     pub roa_rho: f64,
     pub roa_error: RoaError,
     pub velocity_penalty: VelocityPenalty,
+    /// Weight of the action-rate term `−action_rate·(u − u_prev)²` (u in N·m, `u_prev` the episode's
+    /// previous torque, 0 at its start); 0 in the reference.
+    pub action_rate: f64,
     /// Torque per unit action (N·m), to express `u`.
     pub torque_max: f64,
     pub v_max: f64,
@@ -102,6 +105,13 @@ impl RewardConfig {
         RewardTerms { reward: r, above_line, in_roa }
     }
 
+    /// The action-rate term for action `a` after `prev` (both in `[−1, 1]`): `−action_rate·(τ_max (a − prev))²`.
+    #[inline]
+    pub fn action_rate_term(&self, a: f64, prev: f64) -> f64 {
+        let du = self.torque_max * (a - prev);
+        -self.action_rate * du * du
+    }
+
     /// `eᵀ S e < ρ` for the state `s` of [`RewardConfig::evaluate`].
     pub fn in_roa(&self, s: &State) -> bool {
         let e = match self.roa_error {
@@ -130,6 +140,7 @@ mod tests {
             roa_rho: 0.1,
             roa_error: RoaError::Reference,
             velocity_penalty: VelocityPenalty::Once,
+            action_rate: 0.0,
             torque_max: 5.0,
             v_max: 20.0,
         }
@@ -168,5 +179,14 @@ mod tests {
         assert!(!c.in_roa(&above) && c.in_roa(&below));
         let two = RewardConfig { roa_error: RoaError::TwoSided, ..c };
         assert!(two.in_roa(&above) && two.in_roa(&below));
+    }
+
+    #[test]
+    fn action_rate_term_is_quadratic_in_the_torque_change() {
+        let c = RewardConfig { action_rate: 0.5, ..cfg() };
+        assert_eq!(c.action_rate_term(0.3, 0.3), 0.0);
+        // Δu = 5·(0.5 − (−0.1)) = 3 N·m → −0.5·9
+        assert!((c.action_rate_term(0.5, -0.1) + 4.5).abs() < 1e-12);
+        assert_eq!(cfg().action_rate_term(1.0, -1.0), 0.0);
     }
 }

@@ -17,6 +17,31 @@ pub struct Rngs {
     pub explore: ChaCha8Rng,
     pub sample: ChaCha8Rng,
     pub update: ChaCha8Rng,
+    /// Domain randomisation's draws (unused without `[randomise]`).
+    pub randomise: ChaCha8Rng,
+}
+
+impl Rngs {
+    /// The streams by their checkpoint names.
+    pub fn named(&self) -> [(&'static str, &ChaCha8Rng); 5] {
+        [
+            ("reset", &self.reset),
+            ("explore", &self.explore),
+            ("sample", &self.sample),
+            ("update", &self.update),
+            ("randomise", &self.randomise),
+        ]
+    }
+
+    pub fn named_mut(&mut self) -> [(&'static str, &mut ChaCha8Rng); 5] {
+        [
+            ("reset", &mut self.reset),
+            ("explore", &mut self.explore),
+            ("sample", &mut self.sample),
+            ("update", &mut self.update),
+            ("randomise", &mut self.randomise),
+        ]
+    }
 }
 
 /// One periodic evaluation.
@@ -61,6 +86,7 @@ impl TrainState {
                 explore: ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "explore")),
                 sample: ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "sample")),
                 update: ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "update")),
+                randomise: ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "randomise")),
             },
             steps: 0,
             vector_steps: 0,

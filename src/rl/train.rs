@@ -5,7 +5,9 @@
 //! actions until `learning_starts` steps); then, once more than `learning_starts` steps have
 //! been collected, `gradient_steps` SAC updates on uniform minibatches. Every random draw comes
 //! from one of four ChaCha8 streams derived from the seed, and everything runs on one thread,
-//! so a seed reproduces a run bit for bit (also across a checkpoint/resume).
+//! so a seed reproduces a run bit for bit (also across a checkpoint/resume). With `[randomise]`
+//! the environments run in rounds of whole episodes (`vec_env`); a round's draws come from a fifth
+//! stream, and evaluations and checkpoints fall between rounds.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -86,26 +88,54 @@ pub fn train(
     let mut session_start = Instant::now();
     let mut train_return = None;
     let end = stop_at.unwrap_or(u64::MAX).min(cfg.total_steps);
-    while state.steps < end {
-        let random = state.steps < cfg.learning_starts;
-        state.envs.step(
-            &state.sac.actor,
-            random,
-            &cfg.reward,
-            &mut state.buffer,
-            cfg.time_limit_terminal,
-            &mut state.rngs.explore,
-            &mut state.rngs.reset,
-        );
+    // one vector step's learning: the SAC updates once enough transitions are stored, then `tick`
+    let mut learn = |state: &mut TrainState, last: &mut UpdateStats| {
         state.steps += cfg.n_envs as u64;
         state.vector_steps += 1;
         if state.steps > cfg.learning_starts {
             for _ in 0..cfg.gradient_steps {
                 state.buffer.sample(&mut state.rngs.sample, &mut batch);
-                last = state.sac.update(&batch, &mut state.rngs.update);
+                *last = state.sac.update(&batch, &mut state.rngs.update);
             }
         }
         tick(state.steps);
+    };
+    while state.steps < end {
+        match &cfg.randomise {
+            None => {
+                let random = state.steps < cfg.learning_starts;
+                state.envs.step(
+                    &state.sac.actor,
+                    random,
+                    &cfg.reward,
+                    &mut state.buffer,
+                    cfg.time_limit_terminal,
+                    &mut state.rngs.explore,
+                    &mut state.rngs.reset,
+                );
+                learn(state, &mut last);
+            }
+            // a round: every environment's episode, start to time limit (also past `end`, so that a
+            // checkpoint always falls between rounds)
+            Some(rnd) => {
+                let setups = state.envs.draw_round(rnd, &cfg.env, &mut state.rngs.randomise);
+                let mut episodes = state.envs.start_round(&setups);
+                for _ in 0..cfg.env.episode_steps {
+                    let random = state.steps < cfg.learning_starts;
+                    state.envs.step_round(
+                        &mut episodes,
+                        &state.sac.actor,
+                        random,
+                        &cfg.reward,
+                        &mut state.buffer,
+                        cfg.time_limit_terminal,
+                        &mut state.rngs.explore,
+                        &mut state.rngs.reset,
+                    );
+                    learn(state, &mut last);
+                }
+            }
+        }
         let done = state.steps >= end;
         if state.vector_steps.is_multiple_of(cfg.eval_interval) || done {
             if let Some(r) = state.envs.take_finished() {
