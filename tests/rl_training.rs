@@ -80,9 +80,66 @@ fn tiny_config(dir: &Path, total_steps: u64) -> std::path::PathBuf {
             "controller = \"../sac_lqr.toml\"",
             &format!("controller = {:?}", root().join("controllers/pendubot/sac_lqr.toml")),
         );
+    // the shipped file randomises in rounds of 500 steps; here episodes of 25 (2 rounds per evaluation)
+    let text = text.replace("episode_steps = 500", "episode_steps = 25");
     let path = dir.join("train.toml");
     std::fs::write(&path, text).unwrap();
     path
+}
+
+/// The tiny config without its `[randomise]` tables (the reference's environment).
+fn without_randomisation(cfg: &Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(cfg).unwrap();
+    let cut = text.find("[randomise]").expect("the shipped config randomises");
+    let path = cfg.with_file_name("plain.toml");
+    std::fs::write(&path, &text[..cut]).unwrap();
+    path
+}
+
+#[test]
+fn randomised_training_completes_and_resumes_bit_identically() {
+    let tmp = tempdir();
+    let cfg = tiny_config(tmp.path(), 3200);
+    let text = std::fs::read_to_string(&cfg).unwrap();
+    // every randomisation on in every episode, the model over all ten benchmark parameters
+    let always =
+        text.replace("probability = 0.25", "probability = 1.0").replace("probability = 0.2,", "probability = 1.0,");
+    assert!(!always.contains("probability = 0."), "every entry switched on");
+    std::fs::write(&cfg, always).unwrap();
+    let run = |out: &Path, extra: &[&str]| {
+        let st = dpbench()
+            .args(["train-sac", "--config"])
+            .arg(&cfg)
+            .args(["--seed", "5"])
+            .args(extra)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    };
+    let (full, part) = (tmp.path().join("full"), tmp.path().join("part"));
+    run(&full, &[]);
+    let prov: toml::Table = std::fs::read_to_string(full.join("provenance.toml")).unwrap().parse().unwrap();
+    assert_eq!(prov["steps"].as_integer(), Some(3200));
+    assert_eq!(prov["episodes"].as_integer(), Some(16 * 8), "8 rounds of 16 episodes");
+    run(&part, &["--stop-at", "1600"]);
+    run(&part, &["--resume"]);
+    let bytes = |dir: &Path, name: &str| std::fs::read(dir.join(name)).unwrap();
+    assert!(bytes(&full, "last_policy.safetensors") == bytes(&part, "last_policy.safetensors"), "resume differs");
+    assert!(bytes(&full, "policy.safetensors") == bytes(&part, "policy.safetensors"), "best policy differs");
+
+    // the same seed without randomisation trains on other transitions, so another policy
+    let plain = tmp.path().join("plain");
+    let st = dpbench()
+        .args(["train-sac", "--config"])
+        .arg(without_randomisation(&cfg))
+        .args(["--seed", "5", "--out"])
+        .arg(&plain)
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(bytes(&plain, "last_policy.safetensors") != bytes(&full, "last_policy.safetensors"));
 }
 
 #[test]
@@ -174,6 +231,13 @@ fn bad_config_is_one_line_naming_file_and_key() {
         ("gamma = 0.99", "gamma = 1.5", "sac.gamma"),
         ("n_envs = 16", "n_envs = 0", "n_envs"),
         ("[eval]", "[eval]\nepisodez = 3", "eval.episodez"),
+        ("m2 = { probability = 0.2,", "m3 = { probability = 0.2,", "randomise.model.m3"),
+        ("Ir = { probability = 0.2,", "Ir = { probability = 1.2,", "randomise.model.Ir.probability"),
+        ("relative = [0.75, 1.25] }\nI1", "relative = [1.25, 0.75] }\nI1", "randomise.model.m1r1.relative"),
+        ("range = [0.0, 0.04], mode = \"posvel\"", "range = [0.0, 0.04], mode = \"pos\"", "randomise.delay.mode"),
+        ("torque_noise = { probability", "torque_noise = { sigma = 1, probability", "randomise.torque_noise.sigma"),
+        ("action_rate = 0.3", "action_rate = -1", "reward.action_rate"),
+        ("episode_steps = 25", "episode_steps = 30", "randomise"),
     ] {
         std::fs::write(&cfg, text.replace(from, to)).unwrap();
         let out = dpbench()

@@ -530,13 +530,20 @@ mod tests {
 
     /// `bytes` with tensor `name` replaced by `data` (same dtype, 1-D).
     fn with_tensor(bytes: &[u8], name: &str, data: Vec<u8>) -> Vec<u8> {
+        rewrite(bytes, name, Some(data))
+    }
+
+    /// `bytes` with tensor `name` replaced by `data`, or removed.
+    fn rewrite(bytes: &[u8], name: &str, data: Option<Vec<u8>>) -> Vec<u8> {
         let st = SafeTensors::deserialize(bytes).unwrap();
         let (_, header) = SafeTensors::read_metadata(bytes).unwrap();
         let owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = st
             .tensors()
             .into_iter()
+            .filter(|(n, _)| n != name || data.is_some())
             .map(|(n, t)| {
-                if n == name {
+                let data = data.as_ref().filter(|_| n == name);
+                if let Some(data) = data {
                     let elem = t.data().len() / t.shape().iter().product::<usize>().max(1);
                     let len = data.len() / elem.max(1);
                     (n, t.dtype(), vec![len], data.clone())
@@ -548,6 +555,28 @@ mod tests {
         let views: Vec<_> =
             owned.iter().map(|(n, d, s, b)| (n.clone(), TensorView::new(*d, s.clone(), b).unwrap())).collect();
         safetensors::serialize(views, header.metadata().clone()).unwrap()
+    }
+
+    #[test]
+    fn a_checkpoint_from_before_randomisation_loads() {
+        let (cfg, mut s) = state();
+        s.envs.envs[0].prev_action = 0.5;
+        let mut bytes = to_bytes(&s, "key").unwrap();
+        for name in ["rng.randomise", "env.prev_action"] {
+            bytes = rewrite(&bytes, name, None);
+        }
+        let mut fresh = TrainState::new(&cfg, 7);
+        fresh.rngs.randomise = ChaCha8Rng::seed_from_u64(99);
+        fresh.envs.envs[0].prev_action = 0.9;
+        from_bytes(&bytes, &mut fresh, "key").unwrap();
+        // absent: the stream keeps its state, the previous actions are those of a fresh episode
+        assert_eq!(fresh.rngs.randomise, ChaCha8Rng::seed_from_u64(99));
+        assert_eq!(fresh.envs.envs[0].prev_action, 0.0);
+        assert_eq!(fresh.rngs.reset, s.rngs.reset);
+        // present, both are restored
+        let mut again = TrainState::new(&cfg, 7);
+        from_bytes(&to_bytes(&s, "key").unwrap(), &mut again, "key").unwrap();
+        assert_eq!(again.envs.envs[0].prev_action, 0.5);
     }
 
     #[test]

@@ -412,5 +412,11 @@ mod tests {
         );
         assert_eq!((a.env.episode_steps, a.env.reset_uniform_fraction), (1000, 0.5));
         assert_eq!(a.reward.roa_s[(0, 0)], 977.0536750948697);
+        for c in [&p, &a] {
+            let rnd = c.randomise.as_ref().expect("the shipped configurations randomise");
+            assert_eq!(rnd.model.len(), 10, "every parameter the robustness benchmark varies");
+            assert_eq!(rnd.delay.map(|d| (d.0.high, d.1)), Some((0.04, crate::sim::DelayMode::Posvel)));
+            assert_eq!(c.reward.action_rate, 0.3);
+        }
     }
 }

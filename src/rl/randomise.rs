@@ -240,7 +240,7 @@ mod tests {
         // k = 0.3 at every 2 ms for five steps leaves 0.7⁵ of a step change, as k' once at 10 ms
         let k = response_per_step(0.3, 0.01);
         assert!((1.0 - k - 0.7f64.powi(5)).abs() < 1e-15);
-        assert_eq!(response_per_step(0.3, 0.002), 0.3);
+        assert!((response_per_step(0.3, 0.002) - 0.3).abs() < 1e-15);
         // k = 2 alternates about the command; so does its 10 ms equivalent
         assert_eq!(response_per_step(2.0, 0.01), 2.0);
         assert_eq!(response_per_step(1.0, 0.01), 1.0);

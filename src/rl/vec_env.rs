@@ -215,3 +215,129 @@ impl VecEnv {
         Some(m)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+
+    use super::*;
+    use crate::model::{ModelParams, Robot};
+    use crate::rl::randomise::Range;
+    use crate::sim::DelayMode;
+
+    const STEPS: usize = 25;
+
+    fn cfg() -> EnvConfig {
+        let params =
+            ModelParams::load(std::path::Path::new("scenarios/models/design_A.0_model_2.0_leaderboard.toml")).unwrap();
+        EnvConfig {
+            robot: Robot::Pendubot,
+            params: params.frictionless(),
+            dt: 0.01,
+            torque_max: 5.0,
+            v_max: 20.0,
+            episode_steps: STEPS,
+            reset_noise: 0.01,
+            reset_velocity_offset: 0.05,
+            reset_uniform_fraction: 0.0,
+            reset_uniform_velocity: 0.0,
+        }
+    }
+
+    fn reward(cfg: &EnvConfig) -> RewardConfig {
+        RewardConfig {
+            q: [8.0, 5.0, 0.1, 0.1],
+            r: 1e-4,
+            r_line: 500.0,
+            r_vel: 0.0,
+            r_lqr: 1e4,
+            v_thresh: 8.0,
+            height_links: [0.3, 0.2],
+            h_line: 0.4,
+            roa_s: nalgebra::Matrix4::identity(),
+            roa_rho: 0.1,
+            roa_error: crate::rl::reward::RoaError::TwoSided,
+            velocity_penalty: crate::rl::reward::VelocityPenalty::Once,
+            action_rate: 0.3,
+            torque_max: cfg.torque_max,
+            v_max: cfg.v_max,
+        }
+    }
+
+    /// One episode of 3 environments with random actions (seeded), stepped the reference's way
+    /// (`rnd = None`) or in a round of the simulator's episodes; the replay buffer it filled.
+    fn episode(rnd: Option<&Randomisation>) -> ReplayBuffer {
+        let cfg = cfg();
+        let actor = Mlp::new(&[4, 8, 2], &mut ChaCha8Rng::seed_from_u64(1));
+        let (mut reset, mut explore, mut draws) =
+            (ChaCha8Rng::seed_from_u64(2), ChaCha8Rng::seed_from_u64(3), ChaCha8Rng::seed_from_u64(4));
+        let mut envs = VecEnv::new(&cfg, 3, &actor, &mut reset);
+        let mut buffer = ReplayBuffer::new(1000, OBS_DIM, 1);
+        let rw = reward(&cfg);
+        match rnd {
+            None => {
+                for _ in 0..STEPS {
+                    envs.step(&actor, true, &rw, &mut buffer, false, &mut explore, &mut reset);
+                }
+            }
+            Some(rnd) => {
+                let setups = envs.draw_round(rnd, &cfg, &mut draws);
+                let mut episodes = envs.start_round(&setups);
+                for _ in 0..STEPS {
+                    envs.step_round(&mut episodes, &actor, true, &rw, &mut buffer, false, &mut explore, &mut reset);
+                }
+            }
+        }
+        assert_eq!((envs.episodes, buffer.len), (3, 3 * STEPS));
+        buffer
+    }
+
+    fn max_diff(a: &[f32], b: &[f32]) -> f32 {
+        a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
+    }
+
+    #[test]
+    fn a_round_without_imperfections_is_the_reference_environment() {
+        let nothing = Randomisation::default();
+        let (a, b) = (episode(None), episode(Some(&nothing)));
+        // the same RK4 steps; the reference re-wraps the state every step, the simulator does not, so the
+        // last bits may differ (f32 storage); velocities stay below the clip over 0.25 s
+        assert!(max_diff(&a.obs, &b.obs) < 1e-6 && max_diff(&a.next_obs, &b.next_obs) < 1e-6);
+        assert!(max_diff(&a.rew, &b.rew) < 1e-3 * a.rew.iter().map(|r| r.abs()).fold(0.0, f32::max));
+        assert_eq!(a.act, b.act);
+    }
+
+    #[test]
+    fn a_drawn_delay_shows_the_state_of_whole_steps_before() {
+        let delay = Randomisation {
+            delay: Some((Range { probability: 1.0, low: 0.025, high: 0.025 }, DelayMode::Posvel)),
+            ..Randomisation::default()
+        };
+        let (now, late) = (episode(Some(&Randomisation::default())), episode(Some(&delay)));
+        let o = |b: &ReplayBuffer, step: usize, env: usize| b.next_obs[(step * 3 + env) * 4..][..4].to_vec();
+        for env in 0..3 {
+            for k in 2..STEPS {
+                // trunc(0.025 / 0.01) = 2 steps: the observation after step k is the state after step k − 2
+                assert_eq!(o(&late, k, env), o(&now, k - 2, env), "env {env}, step {k}");
+            }
+        }
+        // the reward is of the true state, which the delay does not change (same actions)
+        assert_eq!(now.rew, late.rew);
+    }
+
+    #[test]
+    fn drawn_noise_and_model_errors_change_the_episode() {
+        let r = |low, high| Range { probability: 1.0, low, high };
+        let noisy = Randomisation { torque_noise: Some(r(0.5, 0.5)), ..Randomisation::default() };
+        let heavy = Randomisation {
+            model: vec![crate::rl::randomise::ParamRange { name: "m2".into(), relative: true, range: r(1.25, 1.25) }],
+            ..Randomisation::default()
+        };
+        let base = episode(Some(&Randomisation::default()));
+        for rnd in [noisy, heavy] {
+            let b = episode(Some(&rnd));
+            assert_eq!(b.act, base.act);
+            assert!(max_diff(&b.next_obs, &base.next_obs) > 1e-4, "{rnd:?}");
+        }
+    }
+}
