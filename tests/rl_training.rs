@@ -172,6 +172,8 @@ fn train_sac_writes_an_sb3_policy_and_resumes_bit_identically() {
     let prov: toml::Table = prov.parse().unwrap();
     assert_eq!(prov["seed"].as_integer(), Some(3));
     assert_eq!(prov["steps"].as_integer(), Some(3200));
+    let (cpu, wall) = (prov["cpu_time_s"].as_float().unwrap(), prov["wall_time_s"].as_float().unwrap());
+    assert!(cpu > 0.0 && cpu < 60.0 && wall > 0.0, "cpu {cpu} s, wall {wall} s");
     assert!(prov["config"]["text"].as_str().unwrap().contains("robot = \"pendubot\""));
     let progress = std::fs::read_to_string(full.join("progress.csv")).unwrap();
     assert_eq!(progress.lines().count(), 1 + 4, "an evaluation every 50 vector steps of 16 envs");

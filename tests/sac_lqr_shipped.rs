@@ -1,7 +1,7 @@
 //! The policies dpbench trained itself (`controllers/<robot>/sac_lqr/`): SAC+LQR with them swings
 //! the robot up in the nominal v1 simulation (RK4, 500 Hz, 10 s, from hanging down) — the v1
 //! success test holds and the final state is still in the v1 goal box — and their provenance
-//! records a training of at most 60 minutes.
+//! records a training of at most 60 CPU-minutes.
 
 mod common;
 
@@ -33,8 +33,9 @@ fn check(robot: Robot, model: &str) {
         .unwrap()
         .parse()
         .unwrap();
-    let wall = prov["wall_time_s"].as_float().unwrap();
-    assert!(wall <= 3600.0, "{robot}: trained for {wall} s, more than the 60-minute budget");
+    // the budget is CPU time of one thread (user time); policies trained before it was recorded give wall time
+    let spent = prov.get("cpu_time_s").unwrap_or(&prov["wall_time_s"]).as_float().unwrap();
+    assert!(spent <= 3600.0, "{robot}: trained for {spent} s, more than the 60-minute budget");
     assert_eq!(prov["robot"].as_str(), Some(robot.name()));
 }
 

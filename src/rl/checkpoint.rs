@@ -384,7 +384,7 @@ impl Checkpointed for Rngs {
 }
 
 /// The whole state: the agent (no prefix), `buffer.*`, `env.*`, `counters` (`[steps,
-/// vector_steps, updates, episodes]`), `wall_s`, `history` (5 numbers per evaluation),
+/// vector_steps, updates, episodes]`), `wall_s`, `cpu_s`, `history` (5 numbers per evaluation),
 /// `best_index` (index + 1, 0: none) and `rng.*`.
 impl Checkpointed for TrainState {
     fn save(&self, out: &mut TensorMap, prefix: &str) {
@@ -393,6 +393,7 @@ impl Checkpointed for TrainState {
         self.envs.save(out, &join(prefix, "env"));
         out.u64s(&join(prefix, "counters"), &[self.steps, self.vector_steps, self.sac.updates, self.envs.episodes]);
         out.f64s(&join(prefix, "wall_s"), &[self.wall_s]);
+        out.f64s(&join(prefix, "cpu_s"), &[self.cpu_s]);
         let h: Vec<f64> = self
             .history
             .iter()
@@ -415,6 +416,9 @@ impl Checkpointed for TrainState {
         self.envs.episodes = c[3];
         let key = join(prefix, "wall_s");
         self.wall_s = exactly(&key, map.f64s(&key)?, 1)?[0];
+        // absent in checkpoints from before it was recorded: unknown, counted from here
+        let key = join(prefix, "cpu_s");
+        self.cpu_s = if map.has(&key) { exactly(&key, map.f64s(&key)?, 1)?[0] } else { 0.0 };
         let key = join(prefix, "history");
         let h = map.f64s(&key)?;
         if h.len() % 5 != 0 {
@@ -562,7 +566,7 @@ mod tests {
         let (cfg, mut s) = state();
         s.envs.envs[0].prev_action = 0.5;
         let mut bytes = to_bytes(&s, "key").unwrap();
-        for name in ["rng.randomise", "env.prev_action"] {
+        for name in ["rng.randomise", "env.prev_action", "cpu_s"] {
             bytes = rewrite(&bytes, name, None);
         }
         let mut fresh = TrainState::new(&cfg, 7);

@@ -26,7 +26,7 @@ impl Range {
     fn draw<R: Rng>(&self, rng: &mut R) -> Option<f64> {
         let on = rng.random::<f64>() < self.probability;
         let u = rng.random::<f64>();
-        on.then(|| self.low + (self.high - self.low) * u)
+        on.then_some(self.low + (self.high - self.low) * u)
     }
 }
 

@@ -65,6 +65,8 @@ pub struct TrainState {
     pub vector_steps: u64,
     /// Training wall time so far (s), summed over resumed runs.
     pub wall_s: f64,
+    /// User CPU time of the training process so far (s, evaluations included), summed over resumed runs.
+    pub cpu_s: f64,
     pub history: Vec<EvalRecord>,
     /// Index into `history` of the best evaluation (highest success rate, then return).
     pub best: Option<usize>,
@@ -91,6 +93,7 @@ impl TrainState {
             steps: 0,
             vector_steps: 0,
             wall_s: 0.0,
+            cpu_s: 0.0,
             history: Vec::new(),
             best: None,
         }

@@ -86,6 +86,7 @@ pub fn train(
     let mut last = UpdateStats::default();
     let mut window_start = (Instant::now(), state.steps, state.sac.updates);
     let mut session_start = Instant::now();
+    let mut cpu_mark = user_cpu_s();
     let mut train_return = None;
     let end = stop_at.unwrap_or(u64::MAX).min(cfg.total_steps);
     // one vector step's learning: the SAC updates once enough transitions are stored, then `tick`
@@ -143,6 +144,9 @@ pub fn train(
             }
             let now = Instant::now();
             state.wall_s += now.duration_since(session_start).as_secs_f64();
+            let cpu = user_cpu_s();
+            state.cpu_s += cpu - cpu_mark;
+            cpu_mark = cpu;
             let eval = evaluator.evaluate(&state.sac.actor)?;
             let rec = EvalRecord {
                 steps: state.steps,
@@ -179,6 +183,16 @@ pub fn train(
         }
     }
     Ok(())
+}
+
+/// User CPU time of this process (s), 0 where `getrusage` fails.
+fn user_cpu_s() -> f64 {
+    // SAFETY: getrusage only writes the struct it is given
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return 0.0;
+    }
+    u.ru_utime.tv_sec as f64 + u.ru_utime.tv_usec as f64 * 1e-6
 }
 
 /// What a checkpoint must match to be resumed: the configuration text and the seed.
@@ -234,8 +248,8 @@ fn write_provenance(
     ));
     s.push_str(&format!("robot = {}\nseed = {seed_value}\nthreads = 1\n", toml_str(cfg.robot.name())));
     s.push_str(&format!(
-        "steps = {}\nupdates = {}\nepisodes = {}\nwall_time_s = {:.1}\n",
-        state.steps, state.sac.updates, state.envs.episodes, state.wall_s
+        "steps = {}\nupdates = {}\nepisodes = {}\nwall_time_s = {:.3}\ncpu_time_s = {:.3}\n",
+        state.steps, state.sac.updates, state.envs.episodes, state.wall_s, state.cpu_s
     ));
     s.push_str(&format!("alpha = {}\n", state.sac.alpha()));
     s.push_str(&format!("evaluation = {}\n", toml_str(&evaluator.description())));
