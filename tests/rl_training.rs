@@ -105,6 +105,11 @@ fn randomised_training_completes_and_resumes_bit_identically() {
     let always =
         text.replace("probability = 0.25", "probability = 1.0").replace("probability = 0.2,", "probability = 1.0,");
     assert!(!always.contains("probability = 0."), "every entry switched on");
+    // and a two-stage reset: exploring starts until the very step the run is interrupted at
+    let always = always.replace(
+        "reset_velocity_offset = 0.05",
+        "reset_velocity_offset = 0.05\nreset_uniform_fraction = 0.5\nreset_uniform_velocity = 2.0\nreset_uniform_until = 1600",
+    );
     std::fs::write(&cfg, always).unwrap();
     let run = |out: &Path, extra: &[&str]| {
         let st = dpbench()

@@ -12,7 +12,8 @@
 //! time_limit_terminal = false
 //! eval_interval = 2000       # vector steps between evaluations (also checkpoints)
 //! [env]     dt, torque_max, v_max, episode_steps, reset_noise, reset_velocity_offset,
-//!           reset_uniform_fraction, reset_uniform_velocity (optional, default 0: the reference)
+//!           reset_uniform_fraction, reset_uniform_velocity (optional, default 0: the reference),
+//!           reset_uniform_until (optional: environment steps after which resets are near-rest only)
 //! [sac]     hidden, learning_rate, gamma, tau, batch_size, target_entropy
 //! [reward]  q, r, r_line, r_vel, r_lqr, v_thresh, height_links, h_line,
 //!           roa_s (16 numbers, row-major), roa_rho, roa_error, velocity_penalty
@@ -152,6 +153,7 @@ impl TrainConfig {
             reset_velocity_offset: e.f64("reset_velocity_offset")?,
             reset_uniform_fraction: e.opt_f64("reset_uniform_fraction")?.unwrap_or(0.0),
             reset_uniform_velocity: e.opt_f64("reset_uniform_velocity")?.unwrap_or(0.0),
+            reset_uniform_until: e.opt_u64("reset_uniform_until")?,
         };
         if !(0.0..=1.0).contains(&env.reset_uniform_fraction) {
             return Err(e.error(

@@ -39,6 +39,9 @@ pub struct EnvConfig {
     /// `±reset_uniform_velocity` rad/s.
     pub reset_uniform_fraction: f64,
     pub reset_uniform_velocity: f64,
+    /// Two-stage training: the exploring starts stop once training has taken this many environment
+    /// steps, and every later reset is the near-rest start (`None`: they never stop).
+    pub reset_uniform_until: Option<u64>,
 }
 
 /// Normalised observation of a physical state.
@@ -69,12 +72,14 @@ pub struct TrainEnv {
     pub t: usize,
     /// The previous action of this episode (0 at a reset), for the action-rate term of the reward.
     pub prev_action: f64,
+    /// Whether resets may be exploring starts (false in the second stage, `reset_uniform_until`).
+    pub exploring: bool,
 }
 
 impl TrainEnv {
     pub fn new(cfg: EnvConfig) -> Self {
         let plant = Plant::for_robot(cfg.params.frictionless(), cfg.robot);
-        TrainEnv { cfg, plant, obs: [-1.0, -1.0, 0.0, 0.0], t: 0, prev_action: 0.0 }
+        TrainEnv { cfg, plant, obs: [-1.0, -1.0, 0.0, 0.0], t: 0, prev_action: 0.0, exploring: true }
     }
 
     /// The evaluation start, exactly `[−1, −1, 0, 0]` (hanging down at rest).
@@ -90,7 +95,7 @@ impl TrainEnv {
     pub fn reset<R: Rng>(&mut self, rng: &mut R) {
         self.t = 0;
         self.prev_action = 0.0;
-        let p = self.cfg.reset_uniform_fraction;
+        let p = if self.exploring { self.cfg.reset_uniform_fraction } else { 0.0 };
         if p > 0.0 && rng.random::<f64>() < p {
             let v = self.cfg.reset_uniform_velocity / self.cfg.v_max;
             self.obs = [
@@ -151,6 +156,7 @@ mod tests {
             reset_velocity_offset: 0.05,
             reset_uniform_fraction: 0.0,
             reset_uniform_velocity: 0.0,
+            reset_uniform_until: None,
         }
     }
 
@@ -182,5 +188,25 @@ mod tests {
         assert!(x1[2] > 0.0, "positive shoulder torque accelerates q1");
         assert!(!env.step(0.0));
         assert!(env.step(0.0));
+    }
+
+    #[test]
+    fn the_second_stage_resets_near_rest_only() {
+        let cfg = EnvConfig { reset_uniform_fraction: 1.0, reset_uniform_velocity: 2.0, ..pendubot_cfg() };
+        let mut env = TrainEnv::new(cfg);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let near_rest = |o: &[f64; 4]| o[0] < -0.99 && o[1] < -0.99 && o[2] < -0.04;
+        let starts: Vec<[f64; 4]> = (0..50)
+            .map(|_| {
+                env.reset(&mut rng);
+                env.obs
+            })
+            .collect();
+        assert!(starts.iter().all(|o| !near_rest(o)), "stage one: every start anywhere");
+        env.exploring = false;
+        for _ in 0..50 {
+            env.reset(&mut rng);
+            assert!(near_rest(&env.obs), "{:?}", env.obs);
+        }
     }
 }

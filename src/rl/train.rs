@@ -102,6 +102,11 @@ pub fn train(
         tick(state.steps);
     };
     while state.steps < end {
+        // the second stage of a two-stage training: from here on, no exploring starts (applied before
+        // any reset past the switch, also right after a resume, so the run stays bit-identical)
+        if cfg.env.reset_uniform_until.is_some_and(|n| state.steps >= n) {
+            state.envs.envs.iter_mut().for_each(|e| e.exploring = false);
+        }
         match &cfg.randomise {
             None => {
                 let random = state.steps < cfg.learning_starts;

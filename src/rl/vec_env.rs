@@ -241,6 +241,7 @@ mod tests {
             reset_velocity_offset: 0.05,
             reset_uniform_fraction: 0.0,
             reset_uniform_velocity: 0.0,
+            reset_uniform_until: None,
         }
     }
 
