@@ -8,14 +8,18 @@ dpbench_client.serve_batch under protocol 2: one vectorised call per control ste
   width loads as well. The observation convention and scales come from config.json:
   o = [((q1 mod 2pi) - pi)/pi, ((q2 mod 2pi) - pi)/pi, clip(dq1, +-v)/v, clip(dq2, +-v)/v], u = tau*tanh(mu(o))
   on the actuated joint. The arithmetic is float64 on the float32 weights, as the built-in's.
-- The LQR stage is examples/python_lqr's design (the built-in's bits) and control law.
+- The LQR stage is examples/python_lqr's design (the built-in's bits) and control law, evaluated for all the
+  runs in LQR at once, element by element in the scalar law's order (the same bits).
 - The switching rule is the built-in's: the LQR's cost-to-go V = e'Se with the configured angle wrap; the
   acrobot goes one way into LQR when V < enter*rho, the pendubot into LQR when V < enter*rho and back to SAC
-  when V > leave*rho.
+  when V > leave*rho. V too is summed in the built-in's order.
+- Every step works on whole arrays: no Python loop over runs (but one, for libm's tanh, under --exact).
 
-Usage: python3 sac_lqr.py [config.json] [--blas]
-  --blas: hidden layers by numpy's matrix product (BLAS summation order: fastest, but a torque may differ
-  from the built-in's in the last bits); default: the built-in's summation order, term by term.
+Usage: python3 sac_lqr.py [config.json] [--exact]
+  default: each actor layer is one matrix product (BLAS, its own summation order) and tanh is numpy's: a
+  torque may differ from the built-in's in the last bits, which can flip a run on the edge of success.
+  --exact: the built-in's summation order, term by term (one numpy operation per layer input), and libm's
+  tanh: every torque has the built-in's bits, about 4 times slower.
 """
 
 import json
@@ -61,54 +65,123 @@ def read_safetensors(path):
 class Actor:
     """The SB3 actor's deterministic path: ReLU hidden layers, then the mu head."""
 
-    def __init__(self, path, blas):
+    def __init__(self, path, exact):
         t = read_safetensors(path)
-        self.layers = []
+        layers = []
         k = 0
         while "actor.latent_pi.%d.weight" % k in t:
-            self.layers.append((t["actor.latent_pi.%d.weight" % k], t["actor.latent_pi.%d.bias" % k]))
+            layers.append((t["actor.latent_pi.%d.weight" % k], t["actor.latent_pi.%d.bias" % k]))
             k += 2
-        self.mu = (t["actor.mu.weight"], t["actor.mu.bias"])
+        layers.append((t["actor.mu.weight"], t["actor.mu.bias"]))
         width = 4
-        for w, b in self.layers + [self.mu]:
+        for w, b in layers:
             if w.shape[1] != width or b.shape != (w.shape[0],):
                 raise ValueError("%s: layer shapes %s do not chain from 4 inputs" % (path, w.shape))
             width = w.shape[0]
         if width != 1:
             raise ValueError("%s: the actor has %d actions, expected 1" % (path, width))
-        self.blas = blas
-        self.shape = [4] + [w.shape[0] for w, _ in self.layers] + [1]
+        self.exact = exact
+        self.wt = [np.ascontiguousarray(w.T) for w, _ in layers]  # (inputs, outputs): H @ wt
+        self.b = [b for _, b in layers]
+        self.out = []  # per layer: an output buffer, rows for the largest batch so far
+        self.shape = [4] + [w.shape[0] for w, _ in layers]
 
-    @staticmethod
-    def dense_sequential(X, w, b):
-        """y_i = (((b_i + w_i0 x_0) + w_i1 x_1) + ...): the built-in's order of operations, term by term."""
-        Y = np.repeat(b[None, :], len(X), axis=0)
-        wt = w.T.copy()
-        for j in range(w.shape[1]):
-            Y += X[:, j : j + 1] * wt[j]
-        return Y
+    def buffers(self, n):
+        if not self.out or len(self.out[0]) < n:
+            self.out = [np.empty((n, wt.shape[1])) for wt in self.wt]
+        return [y[:n] for y in self.out]
 
     def mu_of(self, O):
-        dense = (lambda X, w, b: X @ w.T + b) if self.blas else self.dense_sequential
+        """mu (n,) of observations O (n, 4); a view into a buffer the next call overwrites.
+
+        Each row's bits depend on that row alone, not on the other runs in the batch (which change with
+        shards and resumes): the default mode never hands the BLAS a one-row product (gemv, whose sums
+        run in another order than gemm's), and sums the one-output head row by row (einsum)."""
+        if len(O) == 1 and not self.exact:
+            return self.mu_of(np.concatenate([O, O]))[:1]
         H = O
-        for w, b in self.layers:
-            H = np.maximum(dense(H, w, b), 0.0)
-        return dense(H, *self.mu)[:, 0]
+        last = len(self.wt) - 1
+        for k, (wt, b, Y) in enumerate(zip(self.wt, self.b, self.buffers(len(O)))):
+            if self.exact:
+                dense_sequential(H, wt, b, Y)
+            elif wt.shape[1] == 1:
+                np.einsum("ij,j->i", H, wt[:, 0], out=Y[:, 0])
+                Y += b
+            else:  # one matrix product per layer (BLAS: its own summation order)
+                np.matmul(H, wt, out=Y)
+                Y += b
+            if k < last:
+                np.maximum(Y, 0.0, out=Y)
+            H = Y
+        return H[:, 0]
+
+    def rows_independent(self):
+        """Whether the actor gives every row the same bits in batches of any size and place (checked on
+        random observations): true of the BLAS dpbench was measured with (OpenBLAS)."""
+        O = np.random.default_rng(0).uniform(-1.0, 1.0, (300, 4))
+        alone = np.array([self.mu_of(O[i : i + 1])[0] for i in range(len(O))])
+        return all(
+            np.array_equal(self.mu_of(O[i : i + m]), alone[i : i + m])
+            for m in (2, 3, 7, 16, 64, 100, 257)
+            for i in (0, 1, 5, 300 - m)
+        )
+
+
+def dense_sequential(X, wt, b, Y):
+    """Y_i = (((b_i + w_i0 x_0) + w_i1 x_1) + ...): the built-in's order of operations, one numpy
+    operation per input over the whole batch (wt: the weights transposed)."""
+    Y[...] = b
+    for j in range(len(wt)):
+        Y += X[:, j : j + 1] * wt[j]
+
+
+def quadratic(E, S):
+    """e'(S e) for the columns e of E (4, n), summed as nalgebra does (and lqr.py): p_i = ((s_i0 e_0 +
+    s_i1 e_1) + s_i2 e_2) + s_i3 e_3, then (e_0 p_0 + e_2 p_2) + (e_1 p_1 + e_3 p_3). Every element sees
+    the operations of the scalar code, so the bits are the same."""
+    M = S[:, :, None] * E  # M[i, j, r] = s_ij e_jr
+    P = ((M[:, 0] + M[:, 1]) + M[:, 2]) + M[:, 3]
+    Q = E * P
+    return (Q[0] + Q[2]) + (Q[1] + Q[3])
 
 
 def wrap_diff_angle(q):
+    """The built-in's wrap of an angle difference: q mod 2pi, minus 2pi where that is above pi (once is
+    enough: the remainder is in [0, 2pi])."""
     w = np.mod(q, TAU)
-    big = np.abs(w) > PI
-    while big.any():
-        w = np.where(big, w - TAU, w)
-        big = np.abs(w) > PI
+    np.subtract(w, TAU, out=w, where=w > PI)
     return w
 
 
+class LqrBatch:
+    """examples/python_lqr's control law (lqr.make_law, the built-in's) on many states at once, element
+    by element in the scalar law's order of operations, so every torque has the scalar law's bits:
+    e = [wrap(q - q*), dq], u = -K e clipped to the limit, failure_value where e'Se > cut."""
+
+    def __init__(self, s, k, weights, limits, act):
+        _, _, cut, fail = weights
+        self.S, self.K = np.array(s, dtype=float), np.array(k, dtype=float)[:, None]
+        self.goal = np.array(lqr.GOAL[:2])[:, None]
+        self.cut, self.act, self.lim = cut, act, limits[act]
+        self.fail_u = (lqr.clip(fail, limits[0]), lqr.clip(fail, limits[1]))
+
+    def __call__(self, XT, U, rows):
+        """Write the torques of the states XT (4, k) into the rows `rows` of U (n, 2)."""
+        E = XT.copy()
+        E[:2] = np.mod(E[:2] - self.goal + PI, TAU) - PI  # wrap_pm_pi, as the law's floored %
+        KE = E * self.K
+        u = -(((KE[0] + KE[1]) + KE[2]) + KE[3])
+        lim = self.lim
+        U[rows, self.act] = np.where(u > lim, lim, np.where(u < -lim, -lim, u))
+        fail = quadratic(E, self.S) > self.cut
+        if fail.any():
+            U[rows[fail]] = self.fail_u
+
+
 class SacLqr:
-    def __init__(self, config, blas):
+    def __init__(self, config, exact):
         self.config = config
-        self.blas = blas
+        self.exact = exact
         self.actors = {}
         self.designs = lqr.Designs(lqr.load_weights(os.path.join(HERE, "weights.json")))
         self.batch = None
@@ -119,18 +192,22 @@ class SacLqr:
             raise ValueError("no configuration for robot %r" % (robot,))
         c = self.config[robot]
         if robot not in self.actors:
-            self.actors[robot] = Actor(os.path.join(HERE, c["policy"]), self.blas)
-            log("%s actor %s, %s summation" % (robot, self.actors[robot].shape, "BLAS" if self.blas else "sequential"))
-        law = self.designs.controller(robot, msg["model"], msg["torque_limit"]).law
-        s, _ = self.designs.design(robot, {k: float(msg["model"][k]) for k in lqr.MODEL_KEYS})
+            self.actors[robot] = Actor(os.path.join(HERE, c["policy"]), self.exact)
+            how = "built-in summation order, libm tanh" if self.exact else "matrix products (BLAS), numpy tanh"
+            log("%s actor %s, %s" % (robot, self.actors[robot].shape, how))
+            if not self.exact and not self.actors[robot].rows_independent():
+                log("warning: this BLAS gives a row of a matrix product bits that depend on the other rows: a run's "
+                    "torques may depend on the runs that share its batch (shards, resumes); --exact does not")
+        self.designs.controller(robot, msg["model"], msg["torque_limit"])  # checks the reset's fields
+        s, k = self.designs.design(robot, {key: float(msg["model"][key]) for key in lqr.MODEL_KEYS})
+        limits = [float(v) for v in msg["torque_limit"]]
         sw = c["switching"]
         rho = float(c["rho"])
         self.batch = {
-            "robot": robot,
             "act": lqr.ACTUATED[robot],
             "actor": self.actors[robot],
-            "law": law,
-            "S": s,
+            "law": LqrBatch(s, k, self.designs.weights[robot], limits, lqr.ACTUATED[robot]),
+            "S": np.array(s, dtype=float),
             "enter": sw["enter"] * rho,
             "leave": sw["leave"] * rho if sw["rule"] == "hysteresis" else None,
             "wrap": sw["wrap"],
@@ -139,55 +216,59 @@ class SacLqr:
             "lqr": np.zeros(len(msg["runs"]), dtype=bool),  # per run id: the LQR stage is active
         }
 
-    def cost_to_go(self, X):
+    def cost_to_go(self, XT):
+        """The switching rule's V = e'Se with the configured angle wrap, for the states XT (4, n)."""
         b = self.batch
-        g0, g1 = lqr.GOAL[0], lqr.GOAL[1]
+        E = XT.copy()  # the velocities' goal is 0: x - 0 changes no bit
         if b["wrap"] == "top":  # wrap_top(x) - goal
-            e0 = np.mod(X[:, 0], TAU) - g0
-            e1 = (np.mod(X[:, 1] + PI, TAU) - PI) - g1
+            E[0] = np.mod(XT[0], TAU) - lqr.GOAL[0]
+            E[1] = (np.mod(XT[1] + PI, TAU) - PI) - lqr.GOAL[1]
         else:  # wrap_diff(x - goal)
-            e0 = wrap_diff_angle(X[:, 0] - g0)
-            e1 = wrap_diff_angle(X[:, 1] - g1)
-        e2, e3 = X[:, 2] - 0.0, X[:, 3] - 0.0
-        S = b["S"]
-        p = [S[i][0] * e0 + S[i][1] * e1 + S[i][2] * e2 + S[i][3] * e3 for i in range(4)]
-        return (e0 * p[0] + e2 * p[2]) + (e1 * p[1] + e3 * p[3])
+            E[:2] = wrap_diff_angle(XT[:2] - np.array(lqr.GOAL[:2])[:, None])
+        return quadratic(E, b["S"])
 
     def policy(self, t, X, ids):
+        """The torques U (n, 2) of the runs `ids` at the measured states X (n, 4)."""
         b = self.batch
+        XT = np.ascontiguousarray(X.T)  # one row per state component: the elementwise work runs along rows
         on = b["lqr"][ids]
-        V = self.cost_to_go(X)
+        V = self.cost_to_go(XT)
         if b["leave"] is None:
-            on = on | (V < b["enter"])
+            on |= V < b["enter"]
         else:
             on = np.where(on, ~(V > b["leave"]), V < b["enter"])
         b["lqr"][ids] = on
         U = np.zeros((len(ids), 2))
-        sac = ~on
-        if sac.any():
-            Xs = X[sac]
+        sac = np.flatnonzero(~on)
+        if len(sac):
+            Xs = XT[:, sac] if len(sac) < len(ids) else XT
             v = b["v"]
-            O = np.empty((len(Xs), 4))
-            O[:, 0] = (np.mod(Xs[:, 0], TAU) - PI) / PI
-            O[:, 1] = (np.mod(Xs[:, 1], TAU) - PI) / PI
-            O[:, 2] = np.clip(Xs[:, 2], -v, v) / v
-            O[:, 3] = np.clip(Xs[:, 3], -v, v) / v
-            mu = b["actor"].mu_of(O)
-            U[sac, b["act"]] = [b["tau"] * math.tanh(m) for m in mu.tolist()]  # libm's tanh, as the built-in
-        for j in np.flatnonzero(on):
-            x = X[j]
-            U[j] = b["law"](float(x[0]), float(x[1]), float(x[2]), float(x[3]))
+            OT = np.empty_like(Xs)
+            OT[:2] = (np.mod(Xs[:2], TAU) - PI) / PI
+            OT[2:] = np.clip(Xs[2:], -v, v) / v
+            mu = b["actor"].mu_of(OT.T)
+            if self.exact:  # libm's tanh, as the built-in
+                U[sac, b["act"]] = [b["tau"] * math.tanh(m) for m in mu.tolist()]
+            else:
+                U[sac, b["act"]] = b["tau"] * np.tanh(mu)
+        if len(sac) < len(ids):
+            rows = np.flatnonzero(on)
+            b["law"](XT[:, rows] if len(sac) else XT, U, rows)
         return U
 
 
 def main(argv):
+    flags = [a for a in argv[1:] if a.startswith("--")]
     args = [a for a in argv[1:] if not a.startswith("--")]
+    if any(f != "--exact" for f in flags) or len(args) > 1:
+        log("usage: sac_lqr.py [config.json] [--exact]")
+        return 2
     path = args[0] if args else os.path.join(HERE, "config.json")
     with open(path, encoding="utf-8") as f:
         config = json.load(f)
     from dpbench_client import serve_batch
 
-    ctrl = SacLqr(config, "--blas" in argv)
+    ctrl = SacLqr(config, "--exact" in flags)
     return serve_batch(ctrl.policy, on_reset=ctrl.on_reset)
 
 
