@@ -7,7 +7,7 @@
 //! Protocol 2: a sweep of 256 runs of 10 s on one worker, in one lockstep batch, of a trivial batched
 //! policy (`tests/fixtures/python/zero_batch.py`, zero torque; binary framing with numpy if installed, and
 //! JSON framing) against the built-in zero controller: per-step overhead of a 256-run batch ≈
-//! (external − built-in) / 5000. And the numpy SAC+LQR example (`examples/python_sac_lqr`, batches of 64)
+//! (external − built-in) / 5000. And the numpy SAC+LQR example (`examples/python_sac_lqr`, in one batch)
 //! against the built-in `sac_lqr` on 64 runs.
 //! Skipped with a message where `python3` is missing.
 

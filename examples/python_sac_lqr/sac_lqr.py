@@ -19,7 +19,7 @@ Usage: python3 sac_lqr.py [config.json] [--exact]
   default: each actor layer is one matrix product (BLAS, its own summation order) and tanh is numpy's: a
   torque may differ from the built-in's in the last bits, which can flip a run on the edge of success.
   --exact: the built-in's summation order, term by term (one numpy operation per layer input), and libm's
-  tanh: every torque has the built-in's bits, about 4 times slower.
+  tanh: every torque has the built-in's bits, at about 3.5 times the CPU time.
 """
 
 import json
@@ -196,8 +196,9 @@ class SacLqr:
             how = "built-in summation order, libm tanh" if self.exact else "matrix products (BLAS), numpy tanh"
             log("%s actor %s, %s" % (robot, self.actors[robot].shape, how))
             if not self.exact and not self.actors[robot].rows_independent():
-                log("warning: this BLAS gives a row of a matrix product bits that depend on the other rows: a run's "
-                    "torques may depend on the runs that share its batch (shards, resumes); --exact does not")
+                log("warning: this BLAS gives a row of a matrix product bits that depend on the other rows: "
+                    "a run's torques may depend on the runs that share its batch (shards, resumes); "
+                    "--exact does not")
         self.designs.controller(robot, msg["model"], msg["torque_limit"])  # checks the reset's fields
         s, k = self.designs.design(robot, {key: float(msg["model"][key]) for key in lqr.MODEL_KEYS})
         limits = [float(v) for v in msg["torque_limit"]]
