@@ -5,6 +5,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::svg_groups::group_shapes;
 use super::ReportError;
 use crate::schema::ScoreDef;
 
@@ -21,7 +22,8 @@ pub fn font(px: f64) -> FontDesc<'static> {
     (FONT, px * 1.24).into_font()
 }
 
-/// Render a `width × height` px SVG with `draw` and return its text.
+/// Render a `width × height` px SVG with `draw` and return its text (same-styled shapes grouped,
+/// [`group_shapes`]).
 pub fn render(width: u32, height: u32, draw: impl FnOnce(&Area) -> Result<()>) -> Result<String> {
     let mut text = String::new();
     {
@@ -30,7 +32,7 @@ pub fn render(width: u32, height: u32, draw: impl FnOnce(&Area) -> Result<()>) -
         draw(&root)?;
         root.present()?;
     }
-    Ok(text)
+    Ok(group_shapes(&text))
 }
 
 /// Colour of a score's bar ([`ScoreDef::color`]: the criteria's, the overall score dark grey);

@@ -8,6 +8,8 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
+use super::polyline::chart_runs;
+use super::svg_groups::group_shapes;
 use super::{write_file, ReportError};
 use crate::sim::Trace;
 use crate::{State, Torque};
@@ -42,37 +44,6 @@ impl Default for TimeseriesOptions {
 /// A drawing error as a report error.
 fn plot(e: impl std::fmt::Display) -> ReportError {
     ReportError::Plot(format!("plot: {e}"))
-}
-
-/// At most this many points per drawn series (min–max decimation keeps spikes).
-const MAX_POINTS: usize = 2000;
-
-/// Min–max decimation: per bucket of samples, its smallest and largest value in time order.
-fn decimate(t: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
-    let n = t.len().min(y.len());
-    let bucket = n.div_ceil(MAX_POINTS / 2).max(1);
-    if bucket <= 1 {
-        return (0..n).map(|i| (t[i], y[i])).collect();
-    }
-    let mut out = Vec::with_capacity(2 * n / bucket + 2);
-    for start in (0..n).step_by(bucket) {
-        let end = (start + bucket).min(n);
-        let (mut lo, mut hi) = (start, start);
-        for i in start..end {
-            if y[i] < y[lo] {
-                lo = i;
-            }
-            if y[i] > y[hi] {
-                hi = i;
-            }
-        }
-        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
-        out.push((t[a], y[a]));
-        if b != a {
-            out.push((t[b], y[b]));
-        }
-    }
-    out
 }
 
 fn range_of(series: &[&[f64]], extra: &[f64]) -> (f64, f64) {
@@ -165,7 +136,9 @@ where
     }
     for (i, (&y, label)) in ys.iter().zip(labels).enumerate() {
         let color = if i == 0 { C1 } else { C2 };
-        chart.draw_series(LineSeries::new(decimate(t, y), color.stroke_width(2))).map_err(plot)?;
+        for run in chart_runs(&chart, t.iter().zip(y.iter()).map(|(a, b)| (*a, *b))) {
+            chart.draw_series(LineSeries::new(run, color.stroke_width(2))).map_err(plot)?;
+        }
         legend.push((label.to_string(), color, false));
     }
     for (level, label) in levels {
@@ -290,7 +263,7 @@ pub fn plot_timeseries(trace: &Trace, opts: &TimeseriesOptions, path: &Path) -> 
         )?;
         root.present().map_err(plot)?;
     }
-    write_file(path, svg.as_bytes())
+    write_file(path, group_shapes(&svg).as_bytes())
 }
 
 #[cfg(test)]
@@ -315,16 +288,61 @@ mod tests {
         assert_eq!(wrap_label("q1", 18), vec!["q1"]);
     }
 
+    /// The points of the `<polyline>`s drawn in `color` with width 2 left of the legend (the
+    /// data series), also those in a group with that style.
+    fn series(svg: &str, color: &str) -> Vec<Vec<(i32, i32)>> {
+        let style = format!("stroke=\"{color}\" stroke-width=\"2\"");
+        let mut in_group = false;
+        let mut out = Vec::new();
+        for l in svg.lines() {
+            if l.starts_with("<g ") {
+                in_group = l.contains(&style);
+            } else if l == "</g>" {
+                in_group = false;
+            } else if l.starts_with("<polyline") && (in_group || l.contains(&style)) {
+                let pts = l.split("points=\"").nth(1).unwrap().split('"').next().unwrap();
+                let pts: Vec<(i32, i32)> = pts
+                    .split_whitespace()
+                    .map(|p| {
+                        let (x, y) = p.split_once(',').unwrap();
+                        (x.parse().unwrap(), y.parse().unwrap())
+                    })
+                    .collect();
+                if pts[0].0 < 1000 - LEGEND_WIDTH as i32 {
+                    out.push(pts);
+                }
+            }
+        }
+        out
+    }
+
     #[test]
-    fn decimation_keeps_extremes_and_bounds_size() {
-        let t: Vec<f64> = (0..10_000).map(|i| i as f64).collect();
-        let mut y = vec![0.0; 10_000];
-        y[4321] = 5.0;
-        y[777] = -3.0;
-        let d = decimate(&t, &y);
-        assert!(d.len() <= MAX_POINTS + 2);
-        assert!(d.contains(&(4321.0, 5.0)) && d.contains(&(777.0, -3.0)));
-        assert!(d.windows(2).all(|w| w[0].0 < w[1].0), "time order");
-        assert_eq!(decimate(&t[..10], &y[..10]).len(), 10);
+    fn long_traces_are_drawn_at_pixel_resolution_with_their_spikes() {
+        let n = 20_000;
+        let mut tr = Trace {
+            t: (0..n).map(|k| k as f64 * 0.001).collect(),
+            x: (0..n).map(|k| State::new((k as f64 * 0.003).sin(), 0.0, 0.0, 0.0)).collect(),
+            u: (0..n - 1).map(|_| Torque::new(0.0, 0.0)).collect(),
+            ..Default::default()
+        };
+        tr.u[12_345][0] = 3.0; // one sample
+        tr.x[777][1] = f64::NAN; // a gap in q2
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ts.svg");
+        plot_timeseries(&tr, &TimeseriesOptions::default(), &path).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        assert!(svg.len() < 60_000, "{} bytes", svg.len());
+        let blue = series(&svg, "#1F77B4"); // q1, dq1, u1
+        assert_eq!(blue.len(), 3);
+        let width = 1000 - LEGEND_WIDTH as usize; // the plot's columns at most
+        for line in &blue {
+            assert!(line.len() <= 4 * width, "{} points", line.len());
+        }
+        assert!(blue[0].len() > 100, "the sine keeps its shape: {} points", blue[0].len());
+        let ys: Vec<i32> = blue[2].iter().map(|p| p.1).collect();
+        assert!(ys.iter().min() < ys.iter().max(), "the torque spike is drawn: {:?}", blue[2]);
+        assert!(blue[1].len() <= 5, "a flat line is a few long segments: {:?}", blue[1]);
+        let red = series(&svg, "#D62728"); // q2 split at its NaN, dq2, u2
+        assert_eq!(red.len(), 4, "q2 is drawn in two runs around its gap");
     }
 }
