@@ -8,7 +8,8 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::{Cartesian2d, ChartContext, DrawingBackend};
 
 /// How far (px) a dropped point may lie from the segment drawn instead of it: a quarter of the
-/// plots' 2-px line width, and less than the half pixel their rounding to whole pixels moves a point.
+/// plots' 2-px line width, and half of the up to one pixel by which plotters' rounding to whole
+/// pixels already moves every point.
 pub const TOLERANCE_PX: f64 = 0.5;
 
 /// Most points one straight segment may replace (bounds the work of the simplification).
