@@ -17,12 +17,14 @@
 //! [sac]     hidden, learning_rate, gamma, tau, batch_size, target_entropy
 //! [reward]  q, r, r_line, r_vel, r_lqr, v_thresh, height_links, h_line,
 //!           roa_s (16 numbers, row-major), roa_rho, roa_error, velocity_penalty
-//! [eval]    episodes, t_final, controller (the SAC+LQR file, relative to this file)
+//! [eval]    episodes, t_final, controller (the SAC+LQR file, relative to this file),
+//!           robust_episodes (optional, default 0: randomised episodes from rest, needs [randomise])
 //! [randomise]  (optional: domain randomisation, `docs/training.md`)
 //!   measurement_noise = { probability = 0.3, range = [0.0, 0.5], components = "vel" }   # σ
 //!   torque_noise = { probability = 0.3, range = [0.0, 1.1] }                          # σ, N·m
 //!   response = { probability = 0.3, range = [0.1, 2.0] }                              # k at 2 ms
 //!   delay = { probability = 0.3, range = [0.0, 0.04], mode = "posvel" }               # s
+//!   curriculum = [2000000, 8000000]   # optional: ranges widen from nominal between these env steps
 //!   [randomise.model]
 //!   m2r2 = { probability = 0.3, relative = [0.75, 1.25] }
 //!   b1 = { probability = 0.3, absolute = [-0.1, 0.1] }
@@ -50,6 +52,8 @@ pub struct EvalConfig {
     pub t_final: f64,
     /// The SAC+LQR controller file evaluated with the current actor (its `policy` is replaced).
     pub controller: PathBuf,
+    /// Extra episodes from rest under randomisation drawn from the whole `[randomise]` ranges (0: none).
+    pub robust_episodes: usize,
 }
 
 /// A whole training configuration.
@@ -258,9 +262,13 @@ impl TrainConfig {
                 positive(&v, "t_final", t)?
             },
             controller: dir.join(v.str("controller")?),
+            robust_episodes: v.opt_u64("robust_episodes")?.unwrap_or(0) as usize,
         };
         // the evaluation allocates its starts and runs each for t_final at the simulator's 2 ms
-        if eval.episodes > 10_000 {
+        if eval.robust_episodes > 0 && !r.has("randomise") {
+            return Err(v.error("robust_episodes", "needs a [randomise] table to draw the episodes from"));
+        }
+        if eval.episodes + eval.robust_episodes > 10_000 {
             return Err(v.error("episodes", format!("expected at most 10000 episodes, found {}", eval.episodes)));
         }
         if eval.t_final / crate::sim::SimConfig::leaderboard().dt > 1e9 {
@@ -380,6 +388,15 @@ fn read_randomisation(mut t: TableReader<'_>, env: &EnvConfig, eval_interval: u6
         };
         m.finish()?;
         rnd.delay = Some((range, mode));
+    }
+    if let Some(v) = t.opt_f64_array("curriculum", Some(2))? {
+        if !(v.iter().all(|x| *x >= 0.0 && x.fract() == 0.0) && v[0] < v[1]) {
+            return Err(t.error(
+                "curriculum",
+                format!("expected [start, full] environment steps with start < full, found {v:?}"),
+            ));
+        }
+        rnd.curriculum = Some([v[0] as u64, v[1] as u64]);
     }
     if !eval_interval.is_multiple_of(env.episode_steps as u64) {
         return Err(t.error(

@@ -126,8 +126,11 @@ impl Evaluator for TrainEnvEvaluator {
 /// actor written to `<out>/eval_policy.safetensors`, simulated on the leaderboard's v1 settings
 /// (RK4, 500 Hz, 10 s unless `[eval] t_final` says otherwise) on the training model. Episode 0
 /// starts hanging down at rest (the leaderboard's start); the others from the training reset
-/// distribution (fixed seed). Success: the v1 success test (a state in the goal box) and the
-/// final state still in the goal box. The mean return is [`TrainEnvEvaluator`]'s.
+/// distribution (fixed seed); then `[eval] robust_episodes` from rest, each with model errors and
+/// imperfections drawn once (fixed seed) from the whole `[randomise]` ranges, the controller designed
+/// on the nominal model as in the benchmark. Success: the v1 success test (a state in the goal box)
+/// and the final state still in the goal box, over all episodes. The mean return is
+/// [`TrainEnvEvaluator`]'s.
 pub struct SimEvaluator {
     returns: TrainEnvEvaluator,
     controller: toml::Table,
@@ -137,6 +140,9 @@ pub struct SimEvaluator {
     system: System,
     sim: SimConfig,
     starts: Vec<State>,
+    /// Randomised episodes from rest (`[eval] robust_episodes`): the system, settings and noise seed of
+    /// each, drawn once from the whole `[randomise]` ranges at the simulator's 2 ms step.
+    robust: Vec<(System, SimConfig, u64)>,
 }
 
 impl SimEvaluator {
@@ -167,6 +173,17 @@ impl SimEvaluator {
                 }
             })
             .collect();
+        let mut rng = ChaCha8Rng::seed_from_u64(crate::seed::stream(cfg.seed, "eval_randomise"));
+        let robust = match &cfg.randomise {
+            Some(rnd) => (0..cfg.eval.robust_episodes)
+                .map(|_| {
+                    let d = rnd.draw(&params, cfg.robot, sim.dt, 1.0, &mut rng);
+                    let run = SimConfig { imperfections: d.imperfections, ..sim.clone() };
+                    (System::for_robot(d.params, cfg.robot), run, d.noise_seed)
+                })
+                .collect(),
+            None => Vec::new(),
+        };
         Ok(SimEvaluator {
             returns: TrainEnvEvaluator::new(cfg, actor),
             controller,
@@ -176,6 +193,7 @@ impl SimEvaluator {
             system: System::for_robot(params, cfg.robot),
             sim,
             starts,
+            robust,
         })
     }
 }
@@ -211,11 +229,13 @@ impl Observer for UpAtEnd {
 impl Evaluator for SimEvaluator {
     fn description(&self) -> String {
         format!(
-            "SAC+LQR (deterministic actor) in the simulator, RK4 dt {} s, {} s, {} starts (first at rest); \
+            "SAC+LQR (deterministic actor) in the simulator, RK4 dt {} s, {} s, {} starts (first at rest) and {} \
+             randomised episodes from rest (model errors and imperfections drawn from the whole [randomise] ranges); \
              success = v1 success test and the final state in the v1 goal box; return: {}",
             self.sim.dt,
             self.sim.t_final,
             self.starts.len(),
+            self.robust.len(),
             self.returns.description()
         )
     }
@@ -231,16 +251,19 @@ impl Evaluator for SimEvaluator {
         crate::io::write_atomic(&self.controller_file, toml::to_string(&table)?.as_bytes())?;
         let loaded = load_controller(&self.controller_file, &self.ctx)?;
         let mut ok = 0usize;
-        for (k, x0) in self.starts.iter().enumerate() {
-            let mut cfg = self.sim.clone();
-            cfg.x0 = *x0;
+        let nominal = self.starts.iter().enumerate().map(|(k, x0)| {
+            let cfg = SimConfig { x0: *x0, ..self.sim.clone() };
+            (&self.system, cfg, k as u64)
+        });
+        let robust = self.robust.iter().map(|(system, cfg, seed)| (system, cfg.clone(), *seed));
+        for (k, (system, cfg, noise_seed)) in nominal.chain(robust).enumerate() {
             let mut controller = loaded.spec.build(k as u64);
             let mut obs = UpAtEnd { test: SuccessTest::v1(), any: false, last: false };
-            let out = simulate(&self.system, &cfg, controller.as_mut(), k as u64, &mut obs);
+            let out = simulate(system, &cfg, controller.as_mut(), noise_seed, &mut obs);
             ok += (out.divergence.is_none() && obs.any && obs.last) as usize;
         }
-        res.success_rate = ok as f64 / self.starts.len().max(1) as f64;
-        res.episodes = self.starts.len();
+        res.episodes = self.starts.len() + self.robust.len();
+        res.success_rate = ok as f64 / res.episodes.max(1) as f64;
         Ok(res)
     }
 }

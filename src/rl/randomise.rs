@@ -22,11 +22,12 @@ pub struct Range {
 }
 
 impl Range {
-    /// `Some(value)` with the range's probability, else `None`; always two draws.
-    fn draw<R: Rng>(&self, rng: &mut R) -> Option<f64> {
+    /// `Some(value)` with the range's probability, else `None`; always two draws. The value is pulled
+    /// towards `nominal` by the curriculum's `scale` (1: the whole range).
+    fn draw<R: Rng>(&self, nominal: f64, scale: f64, rng: &mut R) -> Option<f64> {
         let on = rng.random::<f64>() < self.probability;
         let u = rng.random::<f64>();
-        on.then_some(self.low + (self.high - self.low) * u)
+        on.then_some(nominal + scale * (self.low + (self.high - self.low) * u - nominal))
     }
 }
 
@@ -59,6 +60,9 @@ pub struct Randomisation {
     pub response: Option<Range>,
     /// Measurement delay (s), whole training steps `trunc(delay/dt)` as in the simulator.
     pub delay: Option<(Range, DelayMode)>,
+    /// Curriculum `[start, full]` (environment steps): no randomisation before `start`, the ranges
+    /// widening linearly about the nominal values up to their whole width at `full`.
+    pub curriculum: Option<[u64; 2]>,
 }
 
 /// What one episode runs with.
@@ -81,28 +85,30 @@ pub fn response_per_step(k: f64, dt: f64) -> f64 {
 }
 
 impl Randomisation {
-    /// True when no entry is configured (the reference's training environment).
-    pub fn is_empty(&self) -> bool {
-        self.model.is_empty()
-            && self.measurement_noise.is_none()
-            && self.torque_noise.is_none()
-            && self.response.is_none()
-            && self.delay.is_none()
+    /// The curriculum's scale of the ranges after `steps` environment steps (1 without a curriculum).
+    pub fn scale(&self, steps: u64) -> f64 {
+        match self.curriculum {
+            None => 1.0,
+            Some([start, _]) if steps < start => 0.0,
+            Some([start, full]) if steps < full => (steps - start) as f64 / (full - start) as f64,
+            Some(_) => 1.0,
+        }
     }
 
-    /// One episode's draw around `nominal` for a training step of `dt`.
-    pub fn draw<R: Rng>(&self, nominal: &ModelParams, robot: Robot, dt: f64, rng: &mut R) -> EpisodeDraw {
+    /// One episode's draw around `nominal` for a training step of `dt`, the ranges scaled by `scale`
+    /// ([`Randomisation::scale`]; 1 for the whole ranges).
+    pub fn draw<R: Rng>(&self, nominal: &ModelParams, robot: Robot, dt: f64, scale: f64, rng: &mut R) -> EpisodeDraw {
         let mut params = *nominal;
         for p in &self.model {
-            if let Some(v) = p.range.draw(rng) {
-                let base = variation::nominal(nominal, &p.name).expect("checked when the file was read");
+            let base = variation::nominal(nominal, &p.name).expect("checked when the file was read");
+            if let Some(v) = p.range.draw(if p.relative { 1.0 } else { base }, scale, rng) {
                 let value = if p.relative { base * v } else { v };
                 params = variation::vary(&params, &p.name, value).expect("checked when the file was read");
             }
         }
         let mut imp = Imperfections::default();
         if let Some((range, on)) = &self.measurement_noise {
-            if let Some(s) = range.draw(rng) {
+            if let Some(s) = range.draw(0.0, scale, rng) {
                 imp.meas_noise_sigma = match on {
                     NoiseComponents::Vel => [0.0, 0.0, s, s],
                     NoiseComponents::Posvel => [s; 4],
@@ -110,17 +116,17 @@ impl Randomisation {
             }
         }
         if let Some(range) = &self.torque_noise {
-            if let Some(s) = range.draw(rng) {
+            if let Some(s) = range.draw(0.0, scale, rng) {
                 imp.torque_noise_sigma[robot.actuated_joint()] = s;
             }
         }
         if let Some(range) = &self.response {
-            if let Some(k) = range.draw(rng) {
+            if let Some(k) = range.draw(1.0, scale, rng) {
                 imp.response = response_per_step(k, dt);
             }
         }
         if let Some((range, mode)) = &self.delay {
-            if let Some(d) = range.draw(rng) {
+            if let Some(d) = range.draw(0.0, scale, rng) {
                 imp.delay_s = d;
                 imp.delay_mode = *mode;
             }
@@ -180,6 +186,7 @@ mod tests {
             torque_noise: Some(r(1.0, 0.0, 1.1)),
             response: Some(r(0.5, 0.1, 2.0)),
             delay: Some((r(0.5, 0.0, 0.04), DelayMode::Posvel)),
+            curriculum: None,
         }
     }
 
@@ -188,7 +195,7 @@ mod tests {
         let (p0, rnd) = (nominal(), full());
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let n = 20_000;
-        let draws: Vec<EpisodeDraw> = (0..n).map(|_| rnd.draw(&p0, Robot::Pendubot, 0.01, &mut rng)).collect();
+        let draws: Vec<EpisodeDraw> = (0..n).map(|_| rnd.draw(&p0, Robot::Pendubot, 0.01, 1.0, &mut rng)).collect();
         let frac = |f: &dyn Fn(&EpisodeDraw) -> bool| draws.iter().filter(|d| f(d)).count() as f64 / n as f64;
         // 3σ of a binomial fraction at n = 20 000 is below 0.011
         let m2r2 = |d: &EpisodeDraw| d.params.m2 * d.params.r2 / (p0.m2 * p0.r2);
@@ -222,7 +229,7 @@ mod tests {
         let (p0, rnd) = (nominal(), full());
         let run = |r: &Randomisation, seed| {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            (0..50).map(|_| r.draw(&p0, Robot::Pendubot, 0.01, &mut rng)).collect::<Vec<_>>()
+            (0..50).map(|_| r.draw(&p0, Robot::Pendubot, 0.01, 1.0, &mut rng)).collect::<Vec<_>>()
         };
         assert_eq!(run(&rnd, 3), run(&rnd, 3));
         assert_ne!(run(&rnd, 3), run(&rnd, 4));
@@ -232,6 +239,35 @@ mod tests {
             assert_eq!(a.params, b.params);
             assert_eq!(a.imperfections.delay_s, b.imperfections.delay_s);
             assert_eq!(b.imperfections.torque_noise_sigma, [0.0, 0.0]);
+        }
+    }
+
+    #[test]
+    fn the_curriculum_widens_the_ranges_about_the_nominal_values() {
+        let (p0, rnd) = (nominal(), Randomisation { curriculum: Some([100, 300]), ..full() });
+        assert_eq!(
+            (rnd.scale(0), rnd.scale(100), rnd.scale(200), rnd.scale(300), rnd.scale(u64::MAX)),
+            (0.0, 0.0, 0.5, 1.0, 1.0)
+        );
+        let draws = |scale| {
+            let mut rng = ChaCha8Rng::seed_from_u64(9);
+            (0..200).map(|_| rnd.draw(&p0, Robot::Pendubot, 0.01, scale, &mut rng)).collect::<Vec<_>>()
+        };
+        let (none, half, whole) = (draws(0.0), draws(0.5), draws(1.0));
+        for ((n, h), w) in none.iter().zip(&half).zip(&whole) {
+            // scale 0 is the nominal episode; the same draws at 1/2 sit half way between it and the whole range
+            let i = &n.imperfections;
+            assert_eq!(
+                (i.meas_noise_sigma, i.torque_noise_sigma, i.response, i.delay_s),
+                ([0.0; 4], [0.0; 2], 1.0, 0.0)
+            );
+            assert_eq!(n.params.b1, p0.b1);
+            assert!((n.params.m2 * n.params.r2 / (p0.m2 * p0.r2) - 1.0).abs() < 1e-15);
+            assert!((h.params.b1 - w.params.b1 / 2.0).abs() < 1e-15);
+            assert!((h.imperfections.delay_s - w.imperfections.delay_s / 2.0).abs() < 1e-15);
+            let (kh, kw) = (h.imperfections.response, w.imperfections.response);
+            assert_eq!(kh == 1.0, kw == 1.0);
+            assert_eq!(n.noise_seed, w.noise_seed, "the same draws, only scaled");
         }
     }
 

@@ -124,7 +124,7 @@ pub fn train(
             // a round: every environment's episode, start to time limit (also past `end`, so that a
             // checkpoint always falls between rounds)
             Some(rnd) => {
-                let setups = state.envs.draw_round(rnd, &cfg.env, &mut state.rngs.randomise);
+                let setups = state.envs.draw_round(rnd, &cfg.env, state.steps, &mut state.rngs.randomise);
                 let mut episodes = state.envs.start_round(&setups);
                 for _ in 0..cfg.env.episode_steps {
                     let random = state.steps < cfg.learning_starts;

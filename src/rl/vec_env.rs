@@ -137,12 +137,20 @@ impl VecEnv {
     }
 
     /// The system and simulator settings of the next round's episodes, one per environment, drawn in
-    /// environment order, each starting from its environment's reset observation.
-    pub fn draw_round(&self, rnd: &Randomisation, cfg: &EnvConfig, rng: &mut ChaCha8Rng) -> Vec<EpisodeSetup> {
+    /// environment order (ranges as the curriculum has them after `steps`), each starting from its
+    /// environment's reset observation.
+    pub fn draw_round(
+        &self,
+        rnd: &Randomisation,
+        cfg: &EnvConfig,
+        steps: u64,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<EpisodeSetup> {
+        let scale = rnd.scale(steps);
         self.envs
             .iter()
             .map(|e| {
-                let draw = rnd.draw(&cfg.params, cfg.robot, cfg.dt, rng);
+                let draw = rnd.draw(&cfg.params, cfg.robot, cfg.dt, scale, rng);
                 draw.setup(cfg.robot, cfg.dt, cfg.torque_max, cfg.episode_steps, unnormalise(&e.obs, cfg.v_max))
             })
             .collect()
@@ -282,7 +290,7 @@ mod tests {
                 }
             }
             Some(rnd) => {
-                let setups = envs.draw_round(rnd, &cfg, &mut draws);
+                let setups = envs.draw_round(rnd, &cfg, 0, &mut draws);
                 let mut episodes = envs.start_round(&setups);
                 for _ in 0..STEPS {
                     envs.step_round(&mut episodes, &actor, true, &rw, &mut buffer, false, &mut explore, &mut reset);
