@@ -87,12 +87,19 @@ fn tiny_config(dir: &Path, total_steps: u64) -> std::path::PathBuf {
     path
 }
 
-/// The tiny config without its `[randomise]` tables (the reference's environment).
-fn without_randomisation(cfg: &Path) -> std::path::PathBuf {
+/// The tiny config without its `[randomise]` tables (the reference's environment) and, unless
+/// `keep_robust`, without the randomised evaluation episodes that need them.
+fn without_randomisation(cfg: &Path, keep_robust: bool) -> std::path::PathBuf {
     let text = std::fs::read_to_string(cfg).unwrap();
-    let cut = text.find("[randomise]").expect("the shipped config randomises");
+    let cut = text.find("\n[randomise]\n").expect("the shipped config randomises");
+    let mut text = text[..cut].to_string();
+    if !keep_robust {
+        let line = text.find("robust_episodes").unwrap();
+        let end = line + text[line..].find('\n').unwrap();
+        text.replace_range(line..=end, "");
+    }
     let path = cfg.with_file_name("plain.toml");
-    std::fs::write(&path, &text[..cut]).unwrap();
+    std::fs::write(&path, text).unwrap();
     path
 }
 
@@ -105,6 +112,9 @@ fn randomised_training_completes_and_resumes_bit_identically() {
     let always =
         text.replace("probability = 0.25", "probability = 1.0").replace("probability = 0.2,", "probability = 1.0,");
     assert!(!always.contains("probability = 0."), "every entry switched on");
+    // the ranges widen over the first half, to their whole width at the interruption
+    let always = always.replace("curriculum = [3000000, 10000000]", "curriculum = [0, 1600]");
+    assert!(always.contains("curriculum = [0, 1600]"));
     // and a two-stage reset: exploring starts until the very step the run is interrupted at
     let always = always.replace(
         "reset_velocity_offset = 0.05",
@@ -128,6 +138,7 @@ fn randomised_training_completes_and_resumes_bit_identically() {
     let prov: toml::Table = std::fs::read_to_string(full.join("provenance.toml")).unwrap().parse().unwrap();
     assert_eq!(prov["steps"].as_integer(), Some(3200));
     assert_eq!(prov["episodes"].as_integer(), Some(16 * 8), "8 rounds of 16 episodes");
+    assert_eq!(prov["last_evaluation"]["episodes"].as_integer(), Some(4 + 16), "4 starts and 16 randomised");
     run(&part, &["--stop-at", "1600"]);
     run(&part, &["--resume"]);
     let bytes = |dir: &Path, name: &str| std::fs::read(dir.join(name)).unwrap();
@@ -138,7 +149,7 @@ fn randomised_training_completes_and_resumes_bit_identically() {
     let plain = tmp.path().join("plain");
     let st = dpbench()
         .args(["train-sac", "--config"])
-        .arg(without_randomisation(&cfg))
+        .arg(without_randomisation(&cfg, false))
         .args(["--seed", "5", "--out"])
         .arg(&plain)
         .output()
@@ -245,6 +256,7 @@ fn bad_config_is_one_line_naming_file_and_key() {
         ("torque_noise = { probability", "torque_noise = { sigma = 1, probability", "randomise.torque_noise.sigma"),
         ("action_rate = 0.3", "action_rate = -1", "reward.action_rate"),
         ("episode_steps = 25", "episode_steps = 30", "randomise"),
+        ("curriculum = [3000000, 10000000]", "curriculum = [3000000, 100]", "randomise.curriculum"),
     ] {
         std::fs::write(&cfg, text.replace(from, to)).unwrap();
         let out = dpbench()
@@ -259,4 +271,15 @@ fn bad_config_is_one_line_naming_file_and_key() {
         assert_eq!(err.trim().lines().count(), 1, "{err}");
         assert!(err.contains("train.toml") && err.contains(&format!("`{key}`")), "{err}");
     }
+    // randomised evaluation episodes without a [randomise] table to draw them from
+    std::fs::write(&cfg, &text).unwrap();
+    let out = dpbench()
+        .args(["train-sac", "--config"])
+        .arg(without_randomisation(&cfg, true))
+        .arg("--out")
+        .arg(tmp.path().join("o"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("plain.toml") && err.contains("`eval.robust_episodes`"), "{err}");
 }
