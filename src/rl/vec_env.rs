@@ -79,7 +79,6 @@ impl VecEnv {
 
     /// Store environment `i`'s transition to its (already set) next observation and count its return;
     /// at the time limit the episode ends and the environment resets.
-    #[allow(clippy::too_many_arguments)]
     fn record(
         &mut self,
         i: usize,
