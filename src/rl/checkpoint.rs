@@ -504,15 +504,15 @@ mod tests {
         let cfg = TrainConfig::load(&path).unwrap();
         let mut s = TrainState::new(&cfg, 7);
         for _ in 0..3 {
-            s.envs.step(
-                &s.sac.actor,
-                true,
-                &cfg.reward,
-                &mut s.buffer,
-                cfg.time_limit_terminal,
-                &mut s.rngs.explore,
-                &mut s.rngs.reset,
-            );
+            s.envs.step(super::super::vec_env::Collect {
+                actor: &s.sac.actor,
+                random: true,
+                reward: &cfg.reward,
+                buffer: &mut s.buffer,
+                time_limit_terminal: cfg.time_limit_terminal,
+                explore_rng: &mut s.rngs.explore,
+                reset_rng: &mut s.rngs.reset,
+            });
         }
         s.steps = 3 * cfg.n_envs as u64;
         s.vector_steps = 3;

@@ -20,6 +20,7 @@ use super::export::{write_sb3_actor, ExportError};
 use super::replay::Batch;
 use super::sac::{UpdateStats, ACT_DIM, OBS_DIM};
 use super::state::{EvalRecord, TrainState};
+use super::vec_env::{Collect, VecEnv};
 use crate::io::{write_atomic, AtomicWriteError};
 
 /// Why a training stopped with an error.
@@ -109,16 +110,8 @@ pub fn train(
         }
         match &cfg.randomise {
             None => {
-                let random = state.steps < cfg.learning_starts;
-                state.envs.step(
-                    &state.sac.actor,
-                    random,
-                    &cfg.reward,
-                    &mut state.buffer,
-                    cfg.time_limit_terminal,
-                    &mut state.rngs.explore,
-                    &mut state.rngs.reset,
-                );
+                let (envs, c) = split(state, cfg, state.steps < cfg.learning_starts);
+                envs.step(c);
                 learn(state, &mut last);
             }
             // a round: every environment's episode, start to time limit (also past `end`, so that a
@@ -127,17 +120,8 @@ pub fn train(
                 let setups = state.envs.draw_round(rnd, &cfg.env, state.steps, &mut state.rngs.randomise);
                 let mut episodes = state.envs.start_round(&setups);
                 for _ in 0..cfg.env.episode_steps {
-                    let random = state.steps < cfg.learning_starts;
-                    state.envs.step_round(
-                        &mut episodes,
-                        &state.sac.actor,
-                        random,
-                        &cfg.reward,
-                        &mut state.buffer,
-                        cfg.time_limit_terminal,
-                        &mut state.rngs.explore,
-                        &mut state.rngs.reset,
-                    );
+                    let (envs, c) = split(state, cfg, state.steps < cfg.learning_starts);
+                    envs.step_round(&mut episodes, c);
                     learn(state, &mut last);
                 }
             }
@@ -188,6 +172,20 @@ pub fn train(
         }
     }
     Ok(())
+}
+
+/// The environments and what they collect with, borrowed apart from one training state.
+fn split<'a>(s: &'a mut TrainState, cfg: &'a TrainConfig, random: bool) -> (&'a mut VecEnv, Collect<'a>) {
+    let c = Collect {
+        actor: &s.sac.actor,
+        random,
+        reward: &cfg.reward,
+        buffer: &mut s.buffer,
+        time_limit_terminal: cfg.time_limit_terminal,
+        explore_rng: &mut s.rngs.explore,
+        reset_rng: &mut s.rngs.reset,
+    };
+    (&mut s.envs, c)
 }
 
 /// User CPU time of this process (s), 0 where `getrusage` fails.

@@ -19,6 +19,19 @@ use super::reward::RewardConfig;
 use super::sac::OBS_DIM;
 use crate::sim::Episode;
 
+/// What a vector step collects with: the acting policy (uniform random actions instead when `random`),
+/// the reward, where transitions go (`d` set at the time limit only when `time_limit_terminal`) and the
+/// exploration and reset streams.
+pub struct Collect<'a> {
+    pub actor: &'a Mlp,
+    pub random: bool,
+    pub reward: &'a RewardConfig,
+    pub buffer: &'a mut ReplayBuffer,
+    pub time_limit_terminal: bool,
+    pub explore_rng: &'a mut ChaCha8Rng,
+    pub reset_rng: &'a mut ChaCha8Rng,
+}
+
 /// The environments and their running episode statistics.
 #[derive(Debug, Clone)]
 pub struct VecEnv {
@@ -111,27 +124,15 @@ impl VecEnv {
         self.episodes += 1;
     }
 
-    /// One vector step. Actions are uniform in `[−1, 1]` when `random`, else sampled from the
-    /// actor. Each transition `(o, a, r, o′, d)` goes to `buffer`; `d` is set at the time limit
-    /// only when `time_limit_terminal`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn step(
-        &mut self,
-        actor: &Mlp,
-        random: bool,
-        reward: &RewardConfig,
-        buffer: &mut ReplayBuffer,
-        time_limit_terminal: bool,
-        explore_rng: &mut ChaCha8Rng,
-        reset_rng: &mut ChaCha8Rng,
-    ) {
-        self.act(actor, random, explore_rng);
+    /// One vector step: each transition `(o, a, r, o′, d)` goes to the buffer.
+    pub fn step(&mut self, c: Collect<'_>) {
+        self.act(c.actor, c.random, c.explore_rng);
         for i in 0..self.envs.len() {
             let a = self.sample.action[i] as f64;
             let e = &mut self.envs[i];
             let truncated = e.step(a);
-            let r = reward.evaluate(&e.obs, a).reward + reward.action_rate_term(a, e.prev_action);
-            self.record(i, r, truncated, buffer, truncated && time_limit_terminal, reset_rng);
+            let r = c.reward.evaluate(&e.obs, a).reward + c.reward.action_rate_term(a, e.prev_action);
+            self.record(i, r, truncated, c.buffer, truncated && c.time_limit_terminal, c.reset_rng);
         }
     }
 
@@ -172,19 +173,8 @@ impl VecEnv {
     /// (responsiveness, noise, clipping), one integrator step, then the delayed, noisy measurement is the
     /// next observation; the reward is of the true state. An episode that diverges ends there (its
     /// transition is not stored); its environment waits for the round's end.
-    #[allow(clippy::too_many_arguments)]
-    pub fn step_round(
-        &mut self,
-        episodes: &mut [Episode<'_>],
-        actor: &Mlp,
-        random: bool,
-        reward: &RewardConfig,
-        buffer: &mut ReplayBuffer,
-        time_limit_terminal: bool,
-        explore_rng: &mut ChaCha8Rng,
-        reset_rng: &mut ChaCha8Rng,
-    ) {
-        self.act(actor, random, explore_rng);
+    pub fn step_round(&mut self, episodes: &mut [Episode<'_>], c: Collect<'_>) {
+        self.act(c.actor, c.random, c.explore_rng);
         for (i, ep) in episodes.iter_mut().enumerate() {
             let e = &mut self.envs[i];
             e.t += 1;
@@ -192,7 +182,7 @@ impl VecEnv {
             if ep.is_done() {
                 // diverged earlier in this round: wait for its end, then start afresh
                 if truncated {
-                    e.reset(reset_rng);
+                    e.reset(c.reset_rng);
                 }
                 continue;
             }
@@ -201,14 +191,15 @@ impl VecEnv {
             if ep.is_done() {
                 self.close_episode(i);
                 if truncated {
-                    self.envs[i].reset(reset_rng);
+                    self.envs[i].reset(c.reset_rng);
                 }
                 continue;
             }
             let v_max = e.cfg.v_max;
-            let r = reward.evaluate(&normalise(ep.x(), v_max), a).reward + reward.action_rate_term(a, e.prev_action);
+            let r =
+                c.reward.evaluate(&normalise(ep.x(), v_max), a).reward + c.reward.action_rate_term(a, e.prev_action);
             e.obs = normalise(&ep.measure(), v_max);
-            self.record(i, r, truncated, buffer, truncated && time_limit_terminal, reset_rng);
+            self.record(i, r, truncated, c.buffer, truncated && c.time_limit_terminal, c.reset_rng);
         }
     }
 
@@ -282,17 +273,26 @@ mod tests {
         let mut envs = VecEnv::new(&cfg, 3, &actor, &mut reset);
         let mut buffer = ReplayBuffer::new(1000, OBS_DIM, 1);
         let rw = reward(&cfg);
+        let collect = |buffer, explore_rng, reset_rng| Collect {
+            actor: &actor,
+            random: true,
+            reward: &rw,
+            buffer,
+            time_limit_terminal: false,
+            explore_rng,
+            reset_rng,
+        };
         match rnd {
             None => {
                 for _ in 0..STEPS {
-                    envs.step(&actor, true, &rw, &mut buffer, false, &mut explore, &mut reset);
+                    envs.step(collect(&mut buffer, &mut explore, &mut reset));
                 }
             }
             Some(rnd) => {
                 let setups = envs.draw_round(rnd, &cfg, 0, &mut draws);
                 let mut episodes = envs.start_round(&setups);
                 for _ in 0..STEPS {
-                    envs.step_round(&mut episodes, &actor, true, &rw, &mut buffer, false, &mut explore, &mut reset);
+                    envs.step_round(&mut episodes, collect(&mut buffer, &mut explore, &mut reset));
                 }
             }
         }
