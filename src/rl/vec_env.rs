@@ -263,6 +263,16 @@ mod tests {
         }
     }
 
+    fn collect<'a>(
+        actor: &'a Mlp,
+        reward: &'a RewardConfig,
+        buffer: &'a mut ReplayBuffer,
+        explore_rng: &'a mut ChaCha8Rng,
+        reset_rng: &'a mut ChaCha8Rng,
+    ) -> Collect<'a> {
+        Collect { actor, random: true, reward, buffer, time_limit_terminal: false, explore_rng, reset_rng }
+    }
+
     /// One episode of 3 environments with random actions (seeded), stepped the reference's way
     /// (`rnd = None`) or in a round of the simulator's episodes; the replay buffer it filled.
     fn episode(rnd: Option<&Randomisation>) -> ReplayBuffer {
@@ -273,26 +283,17 @@ mod tests {
         let mut envs = VecEnv::new(&cfg, 3, &actor, &mut reset);
         let mut buffer = ReplayBuffer::new(1000, OBS_DIM, 1);
         let rw = reward(&cfg);
-        let collect = |buffer, explore_rng, reset_rng| Collect {
-            actor: &actor,
-            random: true,
-            reward: &rw,
-            buffer,
-            time_limit_terminal: false,
-            explore_rng,
-            reset_rng,
-        };
         match rnd {
             None => {
                 for _ in 0..STEPS {
-                    envs.step(collect(&mut buffer, &mut explore, &mut reset));
+                    envs.step(collect(&actor, &rw, &mut buffer, &mut explore, &mut reset));
                 }
             }
             Some(rnd) => {
                 let setups = envs.draw_round(rnd, &cfg, 0, &mut draws);
                 let mut episodes = envs.start_round(&setups);
                 for _ in 0..STEPS {
-                    envs.step_round(&mut episodes, collect(&mut buffer, &mut explore, &mut reset));
+                    envs.step_round(&mut episodes, collect(&actor, &rw, &mut buffer, &mut explore, &mut reset));
                 }
             }
         }
