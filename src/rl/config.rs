@@ -431,8 +431,13 @@ mod tests {
         );
         assert_eq!((a.env.episode_steps, a.env.reset_uniform_fraction), (1000, 0.5));
         assert_eq!(a.reward.roa_s[(0, 0)], 977.0536750948697);
-        for c in [&p, &a] {
-            let rnd = c.randomise.as_ref().expect("the shipped configurations randomise");
+        // the acrobot's shipped policy is still the reference-environment one; its randomised recipe was tried
+        assert!(a.randomise.is_none() && a.reward.action_rate == 0.0);
+        let tried = TrainConfig::load(Path::new("controllers/acrobot/sac_lqr/train_randomised.toml")).unwrap();
+        assert_eq!(tried.env.reset_uniform_until, Some(8_000_000));
+        for c in [&p, &tried] {
+            let rnd = c.randomise.as_ref().expect("the pendubot's and the tried acrobot recipe randomise");
+            assert!(rnd.curriculum.is_some() && c.eval.robust_episodes == 16);
             assert_eq!(rnd.model.len(), 10, "every parameter the robustness benchmark varies");
             assert_eq!(rnd.delay.map(|d| (d.0.high, d.1)), Some((0.04, crate::sim::DelayMode::Posvel)));
             assert_eq!(c.reward.action_rate, 0.3);
