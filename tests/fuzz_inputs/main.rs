@@ -298,7 +298,11 @@ fn model() {
 
 #[test]
 fn train_config() {
-    let bases = ["controllers/pendubot/sac_lqr/train.toml", "controllers/acrobot/sac_lqr/train.toml"];
+    let bases = [
+        "controllers/pendubot/sac_lqr/train.toml",
+        "controllers/acrobot/sac_lqr/train.toml",
+        "controllers/acrobot/sac_lqr/train_randomised.toml",
+    ];
     fuzz("train_config", |seed, dir| {
         let t = pick(seed, &bases);
         mirror(dir, &[t]);
