@@ -1,9 +1,9 @@
 //! The numpy SAC+LQR example submission (`examples/python_sac_lqr/`, protocol 2) against the built-in
-//! `sac_lqr` on a part of the robustness scenario. Its default mode (one BLAS matrix product per layer,
-//! numpy's tanh) sums in another order than the built-in, so torques differ in the last bits: nominal
-//! metrics within 1e-6 relative, nominal successes equal, and the runs whose success differs elsewhere
-//! counted (and bounded). Its `--exact` mode (`tests/fixtures/external/python_sac_lqr_exact`) sums in the
-//! built-in's order with libm's tanh: every run's metrics equal the built-in's bit for bit. Without python3
+//! `sac_lqr` on a part of the robustness scenario. As shipped (`--exact`) it sums in the built-in's order
+//! with libm's tanh: every run's metrics equal the built-in's bit for bit. Its fast mode
+//! (`tests/fixtures/external/python_sac_lqr_fast`: one BLAS matrix product per layer, numpy's tanh) sums in
+//! another order, so torques differ in the last bits: nominal metrics within 1e-6 relative, nominal
+//! successes equal, and the runs whose success differs elsewhere counted (and bounded). Without python3
 //! and numpy it skips visibly, or fails under CI (`common::python`).
 
 mod common;
@@ -48,7 +48,7 @@ fn the_numpy_sac_lqr_submission_runs_like_the_built_in_sac_lqr() {
     let rows = |c: &str| -> Vec<&RunRow> { sweep.rows.iter().filter(|r| r.controller == c).collect() };
     let builtin = rows("sac_lqr");
     assert!(builtin.len() >= 30, "the fixture scenario has {} runs per controller", builtin.len());
-    for name in ["python_sac_lqr", "python_sac_lqr_exact"] {
+    for name in ["python_sac_lqr", "python_sac_lqr_fast"] {
         let numpy = rows(name);
         assert_eq!(numpy.len(), builtin.len(), "{name}");
         let (mut flips, mut identical, mut nominal_worst) = (0, 0, 0.0_f64);
@@ -70,7 +70,7 @@ fn the_numpy_sac_lqr_submission_runs_like_the_built_in_sac_lqr() {
              differ by at most {nominal_worst:e} relative",
             builtin.len()
         );
-        if name == "python_sac_lqr_exact" {
+        if name == "python_sac_lqr" {
             assert_eq!(identical, builtin.len(), "--exact sums in the built-in's order");
         } else {
             // last-bit differences flip only runs on the edge of success: a handful, not a different policy
