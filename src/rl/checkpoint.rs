@@ -136,6 +136,16 @@ impl Stored<'_> {
         self.st.tensor(name).is_ok()
     }
 
+    /// Exactly `n` values of the f64 tensor `name`, or `n` times `default` from a checkpoint written
+    /// before the tensor existed.
+    fn f64s_or(&self, name: &str, n: usize, default: f64) -> Result<Vec<f64>, TensorError> {
+        if self.has(name) {
+            exactly(name, self.f64s(name)?, n)
+        } else {
+            Ok(vec![default; n])
+        }
+    }
+
     pub fn f32s(&self, name: &str) -> Result<Vec<f32>, TensorError> {
         self.read(name, Dtype::F32, f32::from_le_bytes)
     }
@@ -337,8 +347,7 @@ impl Checkpointed for VecEnv {
         let episode_return = exactly(&key, map.f64s(&key)?, self.envs.len())?;
         let finished = map.f64s(&join(name, "finished"))?;
         // absent in checkpoints from before the action-rate term, whose runs did not use it
-        let key = join(name, "prev_action");
-        let prev = if map.has(&key) { exactly(&key, map.f64s(&key)?, self.envs.len())? } else { vec![0.0; ts.len()] };
+        let prev = map.f64s_or(&join(name, "prev_action"), self.envs.len(), 0.0)?;
         for (i, e) in self.envs.iter_mut().enumerate() {
             e.obs.copy_from_slice(&obs[4 * i..4 * i + 4]);
             e.t = ts[i] as usize;
@@ -417,8 +426,7 @@ impl Checkpointed for TrainState {
         let key = join(prefix, "wall_s");
         self.wall_s = exactly(&key, map.f64s(&key)?, 1)?[0];
         // absent in checkpoints from before it was recorded: unknown, counted from here
-        let key = join(prefix, "cpu_s");
-        self.cpu_s = if map.has(&key) { exactly(&key, map.f64s(&key)?, 1)?[0] } else { 0.0 };
+        self.cpu_s = map.f64s_or(&join(prefix, "cpu_s"), 1, 0.0)?[0];
         let key = join(prefix, "history");
         let h = map.f64s(&key)?;
         if h.len() % 5 != 0 {

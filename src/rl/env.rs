@@ -132,6 +132,12 @@ impl TrainEnv {
         let x = unnormalise(&self.obs, self.cfg.v_max);
         let x = Integrator::Rk4.step(&self.plant, &x, &self.torque(a), self.cfg.dt);
         self.obs = normalise(&x, self.cfg.v_max);
+        self.count_step()
+    }
+
+    /// Count one step of the episode; returns whether it reached the time limit (truncated).
+    #[inline]
+    pub fn count_step(&mut self) -> bool {
         self.t += 1;
         self.t >= self.cfg.episode_steps
     }

@@ -177,8 +177,7 @@ impl VecEnv {
         self.act(c.actor, c.random, c.explore_rng);
         for (i, ep) in episodes.iter_mut().enumerate() {
             let e = &mut self.envs[i];
-            e.t += 1;
-            let truncated = e.t >= e.cfg.episode_steps;
+            let truncated = e.count_step();
             if ep.is_done() {
                 // diverged earlier in this round: wait for its end, then start afresh
                 if truncated {

@@ -66,6 +66,18 @@ pub fn href(file: &str) -> String {
     out
 }
 
+/// One `<figure>`: the image `target` with its alt text, `attrs` (raw, e.g. ` loading="lazy"`) on the
+/// `<img>`, and the caption, `caption_html` (raw) after it.
+fn figure(out: &mut String, target: &str, alt: &str, attrs: &str, caption: &str, caption_html: &str) {
+    let _ = writeln!(
+        out,
+        "<figure><img src=\"{}\" alt=\"{}\"{attrs}><figcaption>{}{caption_html}</figcaption></figure>",
+        esc(&href(target)),
+        esc(alt),
+        esc(caption)
+    );
+}
+
 /// The opening of a page: doctype, head with the inline style, and the site navigation slot.
 pub(crate) fn page_start(title: &str) -> String {
     format!(
@@ -193,35 +205,17 @@ impl Html {
 
     fn gallery(out: &mut String, g: &Gallery) {
         if let Some(image) = &g.image {
-            let _ = writeln!(
-                out,
-                "<figure><img src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>",
-                esc(&href(&image.target)),
-                esc(&image.text),
-                esc(&image.text)
-            );
+            figure(out, &image.target, &image.text, "", &image.text, "");
         }
         if !g.links.is_empty() {
             out.push_str("<details><summary>Success against the varied value</summary>\n");
             for l in &g.links {
-                let _ = writeln!(
-                    out,
-                    "<figure><img src=\"{}\" alt=\"success against {}\" loading=\"lazy\"><figcaption>{}</figcaption></figure>",
-                    esc(&href(&l.target)),
-                    esc(&l.text),
-                    esc(&l.text)
-                );
+                figure(out, &l.target, &format!("success against {}", l.text), " loading=\"lazy\"", &l.text, "");
             }
             out.push_str("</details>\n");
         }
         if let Some(m) = &g.margins {
-            let _ = writeln!(
-                out,
-                "<figure><img src=\"{}\" alt=\"{}\" loading=\"lazy\"><figcaption>{} (<code>dpbench margins</code>)</figcaption></figure>",
-                esc(&href(&m.target)),
-                esc(&m.text),
-                esc(&m.text)
-            );
+            figure(out, &m.target, &m.text, " loading=\"lazy\"", &m.text, " (<code>dpbench margins</code>)");
         }
     }
 }
