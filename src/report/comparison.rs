@@ -6,7 +6,7 @@ use std::path::Path;
 
 use polars::prelude::*;
 
-use super::{write_atomic_with, write_file, ReportError};
+use super::{write_file, write_parquet, ReportError};
 use crate::schema::ROBUSTNESS;
 use crate::score::Comparison;
 
@@ -133,14 +133,7 @@ pub fn comparison_csv(comparisons: &[Comparison]) -> String {
 /// naming the file.
 pub fn write_comparison(comparisons: &[Comparison], path: &Path) -> Result<(), ReportError> {
     match path.extension().and_then(|e| e.to_str()) {
-        Some("parquet") => {
-            let mut df = comparison_dataframe(comparisons)?;
-            let written = write_atomic_with(path, |f| {
-                ParquetWriter::new(f).finish(&mut df)?;
-                Ok(())
-            });
-            written.map_err(|e| ReportError::Write(e.into()))
-        }
+        Some("parquet") => write_parquet(&mut comparison_dataframe(comparisons)?, path),
         Some("csv") => write_file(path, comparison_csv(comparisons).as_bytes()),
         _ => Err(ReportError::ComparisonFormat { path: path.display().to_string() }),
     }

@@ -50,12 +50,12 @@ pub fn traces_dataframe(traces: &[(&str, &str, &crate::sim::Trace)]) -> PolarsRe
 }
 
 /// Write a frame as Parquet, atomically.
-pub fn write_parquet(df: &mut DataFrame, path: &Path) -> anyhow::Result<()> {
+pub fn write_parquet(df: &mut DataFrame, path: &Path) -> Result<(), super::ReportError> {
     write_atomic_with(path, |f| {
         ParquetWriter::new(f).finish(df)?;
         Ok(())
-    })?;
-    Ok(())
+    })
+    .map_err(|e| super::ReportError::Write(e.into()))
 }
 
 /// Read a Parquet file. A corrupt file is an error naming it, also where the Parquet decoder

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use polars::prelude::*;
 
-use super::{write_atomic_with, ReportError};
+use super::{write_atomic_with, write_parquet, ReportError};
 use crate::schema::{TRACE_COLUMNS, TRACE_COLUMN_COUNT, TRACE_RESET};
 use crate::sim::Trace;
 
@@ -81,14 +81,7 @@ pub fn trace_dataframe(trace: &Trace) -> PolarsResult<DataFrame> {
 /// Write a trace as CSV or Parquet, chosen by the extension of `path`.
 pub fn write_trace(trace: &Trace, path: &Path) -> Result<(), ReportError> {
     match path.extension().and_then(|e| e.to_str()) {
-        Some("parquet") => {
-            let mut df = trace_dataframe(trace)?;
-            let written = write_atomic_with(path, |f| {
-                ParquetWriter::new(f).finish(&mut df)?;
-                Ok(())
-            });
-            written.map_err(|e| ReportError::Write(e.into()))
-        }
+        Some("parquet") => write_parquet(&mut trace_dataframe(trace)?, path),
         Some("csv") => write_trace_csv(trace, path),
         _ => Err(ReportError::TraceFormat { path: path.display().to_string() }),
     }

@@ -9,7 +9,7 @@ use polars::prelude::*;
 use serde::Serialize;
 
 use crate::report::leaderboard::file_safe;
-use crate::report::{write_atomic_with, write_file, ReportError};
+use crate::report::{write_file, write_parquet, ReportError};
 use crate::schema::run;
 
 type Result<T> = std::result::Result<T, ReportError>;
@@ -221,11 +221,7 @@ pub fn write_runs_downloads(dir: &Path, runs: &DataFrame, robot: &str, controlle
     let csv = runs_csv_file(robot, controller);
     write_file(&dir.join(&csv), frame_csv(&mine).as_bytes())?;
     let parquet = runs_parquet_file(robot, controller);
-    write_atomic_with(&dir.join(&parquet), |f| {
-        ParquetWriter::new(f).finish(&mut mine)?;
-        Ok(())
-    })
-    .map_err(|e| ReportError::Write(e.into()))?;
+    write_parquet(&mut mine, &dir.join(&parquet))?;
     Ok([csv, parquet])
 }
 
