@@ -239,6 +239,75 @@ fn train_sac_writes_an_sb3_policy_and_resumes_bit_identically() {
     assert!(String::from_utf8_lossy(&st.stderr).contains("different train.toml"));
 }
 
+/// The actor tensors of a policy file (its metadata aside).
+fn actor_tensors(path: &Path) -> Vec<(String, Vec<u8>)> {
+    let bytes = std::fs::read(path).unwrap();
+    let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
+    let mut v: Vec<(String, Vec<u8>)> = st.tensors().into_iter().map(|(n, t)| (n, t.data().to_vec())).collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_warm_start_begins_from_the_policy_and_its_critic_warmup_freezes_the_actor() {
+    let tmp = tempdir();
+    let cfg = tiny_config(tmp.path(), 1600);
+    let run = |cfg: &Path, out: &Path, extra: &[&str]| {
+        let st = dpbench()
+            .args(["train-sac", "--config"])
+            .arg(cfg)
+            .args(["--seed", "2"])
+            .args(extra)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    };
+    let stage1 = tmp.path().join("stage1");
+    run(&cfg, &stage1, &[]);
+    let text = std::fs::read_to_string(&cfg).unwrap();
+    let with_init = |name: &str, warmup: u64| {
+        let path = tmp.path().join(name);
+        let init = format!(
+            "\n[init]\npolicy = {:?}\ncritic_warmup = {warmup}\nalpha = 0.5\n",
+            stage1.join("last_policy.safetensors")
+        );
+        std::fs::write(&path, format!("{text}{init}")).unwrap();
+        path
+    };
+    // frozen for the whole run: the actor is the stage-1 actor, bit for bit
+    let frozen = tmp.path().join("frozen");
+    run(&with_init("frozen.toml", 10_000), &frozen, &[]);
+    let start = actor_tensors(&stage1.join("last_policy.safetensors"));
+    assert!(actor_tensors(&frozen.join("last_policy.safetensors")) == start, "the frozen actor moved");
+    let prov: toml::Table = std::fs::read_to_string(frozen.join("provenance.toml")).unwrap().parse().unwrap();
+    assert!(prov["init_policy"].as_str().unwrap().ends_with("last_policy.safetensors"));
+    assert!((prov["alpha"].as_float().unwrap() - 0.5).abs() < 1e-6, "α frozen at its initial value");
+    // frozen for the first 800 steps only: the actor then learns, and an interrupted run resumes
+    // bit-identically (the freeze follows the step count, not the session)
+    let (full, part) = (tmp.path().join("full"), tmp.path().join("part"));
+    let thawed = with_init("thawed.toml", 800);
+    run(&thawed, &full, &[]);
+    assert!(actor_tensors(&full.join("last_policy.safetensors")) != start, "the actor never learnt");
+    run(&thawed, &part, &["--stop-at", "800"]);
+    assert!(actor_tensors(&part.join("last_policy.safetensors")) == start, "frozen until 800 steps");
+    run(&thawed, &part, &["--resume"]);
+    assert!(
+        std::fs::read(full.join("last_policy.safetensors")).unwrap()
+            == std::fs::read(part.join("last_policy.safetensors")).unwrap(),
+        "resume differs"
+    );
+    // a policy of other sizes is an error of the key, naming the file and the tensor
+    let wide = text.replace("hidden = [16, 16]", "hidden = [16, 32]");
+    let bad = tmp.path().join("bad.toml");
+    std::fs::write(&bad, format!("{wide}\n[init]\npolicy = {:?}\n", stage1.join("policy.safetensors"))).unwrap();
+    let st = dpbench().args(["train-sac", "--config"]).arg(&bad).arg("--out").arg(tmp.path().join("x")).output().unwrap();
+    assert_eq!(st.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&st.stderr);
+    assert!(err.contains("init.policy") && err.contains("actor.latent_pi.2.weight"), "{err}");
+}
+
 #[test]
 fn bad_config_is_one_line_naming_file_and_key() {
     let tmp = tempdir();

@@ -30,15 +30,22 @@
 //!   b1 = { probability = 0.3, absolute = [-0.1, 0.1] }
 //! ```
 //! `reward.action_rate` (optional, default 0) weighs the action-rate term.
+//!
+//! `[init]` (optional) starts from a trained actor instead of a random one (a warm start):
+//! `policy = "stage1/policy.safetensors"` (relative to this file, an SB3 actor with the `[sac]`
+//! sizes), `critic_warmup` (environment steps during which only the critics learn; default 0) and
+//! `alpha` (the initial entropy coefficient α; default 1, SB3's).
 
 use std::path::{Path, PathBuf};
 
 use nalgebra::Matrix4;
 
 use super::env::EnvConfig;
+use super::export::sb3_actor_from_bytes;
+use super::mlp::Mlp;
 use super::randomise::{NoiseComponents, ParamRange, Randomisation, Range, BENCHMARK_DT};
 use super::reward::{RewardConfig, RoaError, VelocityPenalty};
-use super::sac::SacConfig;
+use super::sac::{SacConfig, ACT_DIM, OBS_DIM};
 use crate::model::{ModelParams, Robot};
 use crate::toml_reader::{read_table, KeyError, TableReader};
 
@@ -54,6 +61,17 @@ pub struct EvalConfig {
     pub controller: PathBuf,
     /// Extra episodes from rest under randomisation drawn from the whole `[randomise]` ranges (0: none).
     pub robust_episodes: usize,
+}
+
+/// A warm start: the actor to start from, and how the fresh critics catch up with it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InitConfig {
+    /// The policy file (as resolved against the configuration's directory).
+    pub policy: PathBuf,
+    /// The actor read from it.
+    pub actor: Mlp,
+    /// Environment steps during which the updates train the critics only (actor and α frozen).
+    pub critic_warmup: u64,
 }
 
 /// A whole training configuration.
@@ -78,6 +96,8 @@ pub struct TrainConfig {
     pub eval: EvalConfig,
     /// Domain randomisation; `None` without a `[randomise]` table (the reference's environment).
     pub randomise: Option<Randomisation>,
+    /// Warm start; `None` without an `[init]` table (a random actor, SB3's initialisation).
+    pub init: Option<InitConfig>,
 }
 
 fn positive(r: &TableReader<'_>, key: &str, v: f64) -> Result<f64, KeyError> {
@@ -192,7 +212,7 @@ impl TrainConfig {
         if !(tau > 0.0 && tau <= 1.0) {
             return Err(s.error("tau", format!("expected a number in (0, 1], found {tau}")));
         }
-        let sac = SacConfig {
+        let mut sac = SacConfig {
             hidden: hidden.iter().map(|&h| h as usize).collect(),
             lr_actor: lr,
             lr_critic: lr,
@@ -279,6 +299,10 @@ impl TrainConfig {
             None => None,
             Some(t) => Some(read_randomisation(t, &env, eval_interval)?),
         };
+        let init = match r.opt_table("init")? {
+            None => None,
+            Some(t) => Some(read_init(t, dir, &mut sac)?),
+        };
         r.finish()?;
         if sac.batch_size > buffer_size {
             return Err(KeyError {
@@ -305,8 +329,28 @@ impl TrainConfig {
             reward,
             eval,
             randomise,
+            init,
         })
     }
+}
+
+/// The `[init]` table: the actor (read now, so a bad file is an error of this key) and the
+/// initial α (into `sac`).
+fn read_init(mut t: TableReader<'_>, dir: &Path, sac: &mut SacConfig) -> Result<InitConfig, KeyError> {
+    let policy = dir.join(t.str("policy")?);
+    let mut sizes = vec![OBS_DIM];
+    sizes.extend(&sac.hidden);
+    sizes.push(2 * ACT_DIM);
+    let bytes = crate::io::read_input(&policy)
+        .map_err(|e| t.error("policy", format!("cannot read {}: {e}", policy.display())))?;
+    let actor = sb3_actor_from_bytes(&bytes, &sizes).map_err(|e| t.error("policy", format!("{}: {e}", policy.display())))?;
+    let critic_warmup = t.opt_u64("critic_warmup")?.unwrap_or(0);
+    if let Some(alpha) = t.opt_f64("alpha")? {
+        let alpha = positive(&t, "alpha", alpha)?;
+        sac.init_log_alpha = alpha.ln() as f32;
+    }
+    t.finish()?;
+    Ok(InitConfig { policy, actor, critic_warmup })
 }
 
 /// An entry `{ probability = p, <range_key> = [low, high] }` (its own table `t`), with

@@ -60,6 +60,9 @@ pub struct Sac {
     pub opt_critics: [Adam; 2],
     pub opt_alpha: Adam,
     pub updates: u64,
+    /// While set, an update trains the critics only: the actor and α keep their values (a warm
+    /// start's critic warm-up). Not part of the state: the trainer sets it from the step count.
+    pub actor_frozen: bool,
     ws: Workspace,
 }
 
@@ -135,6 +138,7 @@ impl Sac {
             critics,
             targets,
             updates,
+            actor_frozen: false,
             ws,
         }
     }
@@ -174,9 +178,11 @@ impl Sac {
         let alpha = self.log_alpha.exp();
         let mean_term = ws.pi.log_prob[..b].iter().map(|&l| l + self.cfg.target_entropy).sum::<f32>() * inv_b;
         let alpha_loss = -self.log_alpha * mean_term;
-        let mut la = [self.log_alpha];
-        self.opt_alpha.step(&mut la, &[-mean_term]);
-        self.log_alpha = la[0];
+        if !self.actor_frozen {
+            let mut la = [self.log_alpha];
+            self.opt_alpha.step(&mut la, &[-mean_term]);
+            self.log_alpha = la[0];
+        }
 
         // 3. target
         policy::sample(&self.actor, &batch.next_obs, b, xi_next, &mut ws.actor_cache_next, &mut ws.pi_next);
@@ -209,8 +215,9 @@ impl Sac {
         // 5. actor, through the updated critics (the actor is unchanged since step 1, so the
         //    sample and cache of step 1 are this step's)
         let actor_loss = self.actor_loss_grad(&batch.obs, alpha);
-        let ws = &mut self.ws;
-        self.opt_actor.step(&mut self.actor.params, &ws.grad_actor);
+        if !self.actor_frozen {
+            self.opt_actor.step(&mut self.actor.params, &self.ws.grad_actor);
+        }
 
         // 6. targets
         let tau = self.cfg.tau;

@@ -76,7 +76,12 @@ impl TrainState {
     /// A fresh state for `cfg` with `seed`.
     pub fn new(cfg: &TrainConfig, seed_value: u64) -> Self {
         let mut init = ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "init"));
-        let sac = Sac::new(cfg.sac.clone(), &mut init);
+        let mut sac = Sac::new(cfg.sac.clone(), &mut init);
+        // a warm start replaces the random actor (drawn all the same, so the critics' initial
+        // weights do not depend on whether the run is warm-started)
+        if let Some(init) = &cfg.init {
+            sac.actor = init.actor.clone();
+        }
         let mut reset = ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "reset"));
         let envs = VecEnv::new(&cfg.env, cfg.n_envs, &sac.actor, &mut reset);
         TrainState {

@@ -95,6 +95,7 @@ pub fn train(
         state.steps += cfg.n_envs as u64;
         state.vector_steps += 1;
         if state.steps > cfg.learning_starts {
+            state.sac.actor_frozen = cfg.init.as_ref().is_some_and(|i| state.steps <= i.critic_warmup);
             for _ in 0..cfg.gradient_steps {
                 state.buffer.sample(&mut state.rngs.sample, &mut batch);
                 *last = state.sac.update(&batch, &mut state.rngs.update);
@@ -255,6 +256,9 @@ fn write_provenance(
         state.steps, state.sac.updates, state.envs.episodes, state.wall_s, state.cpu_s
     ));
     s.push_str(&format!("alpha = {}\n", state.sac.alpha()));
+    if let Some(init) = &cfg.init {
+        s.push_str(&format!("init_policy = {}\n", toml_str(&init.policy.display().to_string())));
+    }
     s.push_str(&format!("evaluation = {}\n", toml_str(&evaluator.description())));
     s.push_str(&format!(
         "\n[last_evaluation]\nsteps = {}\nmean_return = {}\nsuccess_rate = {}\nepisodes = {}\n",
