@@ -302,7 +302,8 @@ fn a_warm_start_begins_from_the_policy_and_its_critic_warmup_freezes_the_actor()
     let wide = text.replace("hidden = [16, 16]", "hidden = [16, 32]");
     let bad = tmp.path().join("bad.toml");
     std::fs::write(&bad, format!("{wide}\n[init]\npolicy = {:?}\n", stage1.join("policy.safetensors"))).unwrap();
-    let st = dpbench().args(["train-sac", "--config"]).arg(&bad).arg("--out").arg(tmp.path().join("x")).output().unwrap();
+    let st =
+        dpbench().args(["train-sac", "--config"]).arg(&bad).arg("--out").arg(tmp.path().join("x")).output().unwrap();
     assert_eq!(st.status.code(), Some(2));
     let err = String::from_utf8_lossy(&st.stderr);
     assert!(err.contains("init.policy") && err.contains("actor.latent_pi.2.weight"), "{err}");
@@ -326,6 +327,9 @@ fn bad_config_is_one_line_naming_file_and_key() {
         ("action_rate = 0.3", "action_rate = -1", "reward.action_rate"),
         ("episode_steps = 25", "episode_steps = 30", "randomise"),
         ("curriculum = [3000000, 10000000]", "curriculum = [3000000, 100]", "randomise.curriculum"),
+        ("learning_rate = 0.003", "learning_rate = 0.003\nalpha_learning_rate = -1", "sac.alpha_learning_rate"),
+        ("learning_rate = 0.003", "learning_rate = 0.003\nactor_learning_rate = 0", "sac.actor_learning_rate"),
+        ("[eval]", "[init]\npolicy = \"missing.safetensors\"\n[eval]", "init.policy"),
     ] {
         std::fs::write(&cfg, text.replace(from, to)).unwrap();
         let out = dpbench()

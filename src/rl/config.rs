@@ -14,7 +14,8 @@
 //! [env]     dt, torque_max, v_max, episode_steps, reset_noise, reset_velocity_offset,
 //!           reset_uniform_fraction, reset_uniform_velocity (optional, default 0: the reference),
 //!           reset_uniform_until (optional: environment steps after which resets are near-rest only)
-//! [sac]     hidden, learning_rate, gamma, tau, batch_size, target_entropy
+//! [sac]     hidden, learning_rate, gamma, tau, batch_size, target_entropy,
+//!           actor_learning_rate, alpha_learning_rate (optional, default learning_rate; 0 keeps α fixed)
 //! [reward]  q, r, r_line, r_vel, r_lqr, v_thresh, height_links, h_line,
 //!           roa_s (16 numbers, row-major), roa_rho, roa_error, velocity_penalty
 //! [eval]    episodes, t_final, controller (the SAC+LQR file, relative to this file),
@@ -212,11 +213,23 @@ impl TrainConfig {
         if !(tau > 0.0 && tau <= 1.0) {
             return Err(s.error("tau", format!("expected a number in (0, 1], found {tau}")));
         }
+        // optional per-network rates (a warm start's slow actor; α fixed with 0)
+        let mut rate = |key: &str, zero_ok: bool| -> Result<f32, KeyError> {
+            match s.opt_f64(key)? {
+                None => Ok(lr),
+                Some(v) if v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0)) => Ok(v as f32),
+                Some(v) => {
+                    Err(s.error(key, format!("expected a number {} 0, found {v}", if zero_ok { ">=" } else { ">" })))
+                }
+            }
+        };
+        let lr_actor = rate("actor_learning_rate", false)?;
+        let lr_alpha = rate("alpha_learning_rate", true)?;
         let mut sac = SacConfig {
             hidden: hidden.iter().map(|&h| h as usize).collect(),
-            lr_actor: lr,
+            lr_actor,
             lr_critic: lr,
-            lr_alpha: lr,
+            lr_alpha,
             gamma: gamma as f32,
             tau: tau as f32,
             batch_size: count(&mut s, "batch_size")? as usize,
@@ -343,7 +356,8 @@ fn read_init(mut t: TableReader<'_>, dir: &Path, sac: &mut SacConfig) -> Result<
     sizes.push(2 * ACT_DIM);
     let bytes = crate::io::read_input(&policy)
         .map_err(|e| t.error("policy", format!("cannot read {}: {e}", policy.display())))?;
-    let actor = sb3_actor_from_bytes(&bytes, &sizes).map_err(|e| t.error("policy", format!("{}: {e}", policy.display())))?;
+    let actor =
+        sb3_actor_from_bytes(&bytes, &sizes).map_err(|e| t.error("policy", format!("{}: {e}", policy.display())))?;
     let critic_warmup = t.opt_u64("critic_warmup")?.unwrap_or(0);
     if let Some(alpha) = t.opt_f64("alpha")? {
         let alpha = positive(&t, "alpha", alpha)?;
