@@ -34,8 +34,9 @@
 //!
 //! `[init]` (optional) starts from a trained actor instead of a random one (a warm start):
 //! `policy = "stage1/policy.safetensors"` (relative to this file, an SB3 actor with the `[sac]`
-//! sizes), `critic_warmup` (environment steps during which only the critics learn; default 0) and
-//! `alpha` (the initial entropy coefficient α; default 1, SB3's).
+//! sizes), `critic_warmup` (environment steps during which only the critics learn; default 0),
+//! `anchor` (weight of a penalty keeping the actor's mean near the initial actor's, relative to the
+//! critic's scale; default 0) and `alpha` (the initial entropy coefficient α; default 1, SB3's).
 
 use std::path::{Path, PathBuf};
 
@@ -73,6 +74,8 @@ pub struct InitConfig {
     pub actor: Mlp,
     /// Environment steps during which the updates train the critics only (actor and α frozen).
     pub critic_warmup: u64,
+    /// Weight of the anchor term keeping the actor's mean near the initial actor's (0: none).
+    pub anchor: f64,
 }
 
 /// A whole training configuration.
@@ -359,12 +362,18 @@ fn read_init(mut t: TableReader<'_>, dir: &Path, sac: &mut SacConfig) -> Result<
     let actor =
         sb3_actor_from_bytes(&bytes, &sizes).map_err(|e| t.error("policy", format!("{}: {e}", policy.display())))?;
     let critic_warmup = t.opt_u64("critic_warmup")?.unwrap_or(0);
+    let anchor = match t.opt_f64("anchor")? {
+        Some(v) if !(v >= 0.0 && v.is_finite()) => {
+            return Err(t.error("anchor", format!("expected a number >= 0, found {v}")))
+        }
+        v => v.unwrap_or(0.0),
+    };
     if let Some(alpha) = t.opt_f64("alpha")? {
         let alpha = positive(&t, "alpha", alpha)?;
         sac.init_log_alpha = alpha.ln() as f32;
     }
     t.finish()?;
-    Ok(InitConfig { policy, actor, critic_warmup })
+    Ok(InitConfig { policy, actor, critic_warmup, anchor })
 }
 
 /// An entry `{ probability = p, <range_key> = [low, high] }` (its own table `t`), with

@@ -63,7 +63,26 @@ pub struct Sac {
     /// While set, an update trains the critics only: the actor and α keep their values (a warm
     /// start's critic warm-up). Not part of the state: the trainer sets it from the step count.
     pub actor_frozen: bool,
+    /// A warm start's anchor: a penalty keeping the actor's mean near the initial actor's (below).
+    pub anchor: Option<Anchor>,
     ws: Workspace,
+}
+
+/// The anchor term of the actor loss, `w · mean|Q| · mean((μ(o) − μ₀(o))²)` with `μ₀` the initial
+/// actor's mean and `mean|Q|` the batch's (not differentiated), so that `w` is relative to the
+/// critic's scale (as TD3+BC normalises its Q term).
+#[derive(Debug, Clone)]
+pub struct Anchor {
+    pub actor: Mlp,
+    pub weight: f32,
+    cache: MlpCache,
+}
+
+impl Anchor {
+    pub fn new(actor: Mlp, weight: f32, batch_size: usize) -> Self {
+        let cache = MlpCache::new(&actor, batch_size);
+        Anchor { actor, weight, cache }
+    }
 }
 
 /// Preallocated buffers of one update.
@@ -139,6 +158,7 @@ impl Sac {
             targets,
             updates,
             actor_frozen: false,
+            anchor: None,
             ws,
         }
     }
@@ -238,7 +258,7 @@ impl Sac {
         policy::sample(&self.actor, obs, b, xi, &mut self.ws.actor_cache, &mut self.ws.pi);
     }
 
-    /// Actor loss `L_π = mean(α log π − min_j Q_j(o, a_π))` of the last [`Sac::sample_policy`]
+    /// Actor loss `L_π = mean(α log π − min_j Q_j(o, a_π))` (plus the [`Anchor`] term) of the last [`Sac::sample_policy`]
     /// on `obs`, with its gradient in [`Sac::actor_grad`] (the critics get no gradient).
     #[allow(
         clippy::needless_range_loop,
@@ -274,6 +294,15 @@ impl Sac {
         }
         ws.d_logp[..b].fill(alpha * inv_b);
         policy::head_gradient(&ws.pi, &ws.d_action[..b], &ws.d_logp[..b], &mut ws.d_head);
+        if let Some(anchor) = &mut self.anchor {
+            let scale = anchor.weight * ws.q_min[..b].iter().map(|q| q.abs()).sum::<f32>() * inv_b;
+            let y = anchor.actor.forward(obs, b, &mut anchor.cache);
+            for i in 0..b {
+                let e = ws.pi.mu[i] - y[2 * i];
+                actor_loss += scale * e * e * inv_b;
+                ws.d_head[2 * i] += 2.0 * scale * e * inv_b;
+            }
+        }
         ws.grad_actor.fill(0.0);
         self.actor.backward(&mut ws.actor_cache, &ws.d_head[..2 * b], Some(&mut ws.grad_actor), None);
         actor_loss
@@ -375,12 +404,11 @@ mod tests {
         close(sac.log_alpha, 0.2 - 0.1 * g.signum(), "log alpha");
     }
 
-    #[test]
     #[allow(
         clippy::needless_range_loop,
         reason = "index loops follow the matrix formulas (several arrays share the index)"
     )]
-    fn actor_gradient_matches_finite_differences() {
+    fn check_actor_gradient(setup: impl Fn(&mut Sac, &mut rand_chacha::ChaCha8Rng)) {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let mut c = cfg(8);
         c.hidden = vec![6, 5];
@@ -391,13 +419,14 @@ mod tests {
                 *p *= 3.0;
             }
         }
+        setup(&mut sac, &mut rng);
         let obs: Vec<f32> = (0..8 * OBS_DIM).map(|_| rng.random_range(-1.0..1.0)).collect();
         let xi: Vec<f32> = (0..8).map(|_| rng.sample(StandardNormal)).collect();
         let alpha = 0.7;
         sac.sample_policy(&obs, &xi);
         sac.actor_loss_grad(&obs, alpha);
         let grad = sac.actor_grad().to_vec();
-        let h = 1e-2f32;
+        let h = 1e-3f32; // small enough that few ReLU kinks fall inside ±h
         let mut num = vec![0.0f64; grad.len()];
         let params = sac.actor.params.clone();
         for i in 0..grad.len() {
@@ -414,5 +443,29 @@ mod tests {
         let norm: f64 = num.iter().map(|b| b * b).sum::<f64>().sqrt();
         assert!(norm > 1e-3);
         assert!(err / norm < 2e-2, "actor gradient relative error {}", err / norm);
+    }
+
+    #[test]
+    fn actor_gradient_matches_finite_differences() {
+        check_actor_gradient(|_, _| {});
+    }
+
+    /// The anchor term's gradient. Its scale `mean|Q|` is not differentiated, so the critics here
+    /// ignore the action (their action column is zero) and the scale is a constant of the actor.
+    #[test]
+    fn anchored_actor_gradient_matches_finite_differences() {
+        check_actor_gradient(|sac, rng| {
+            let sizes = sac.actor.sizes().to_vec();
+            sac.anchor = Some(Anchor::new(Mlp::new(&sizes, rng), 3.0, 8));
+            for net in sac.critics.iter_mut() {
+                let inputs = net.sizes()[0];
+                for row in 0..net.sizes()[1] {
+                    net.params[row * inputs + OBS_DIM] = 0.0;
+                }
+                // small Q values, so that the loss's constant −Q does not drown the finite differences in f32
+                let (w, _) = net.layer_offsets(net.num_layers() - 1);
+                net.params[w..].iter_mut().for_each(|p| *p *= 0.1);
+            }
+        });
     }
 }

@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::config::TrainConfig;
 use super::replay::ReplayBuffer;
-use super::sac::{Sac, ACT_DIM, OBS_DIM};
+use super::sac::{Anchor, Sac, ACT_DIM, OBS_DIM};
 use super::vec_env::VecEnv;
 use crate::seed;
 
@@ -81,6 +81,9 @@ impl TrainState {
         // weights do not depend on whether the run is warm-started)
         if let Some(init) = &cfg.init {
             sac.actor = init.actor.clone();
+            if init.anchor > 0.0 {
+                sac.anchor = Some(Anchor::new(init.actor.clone(), init.anchor as f32, cfg.sac.batch_size));
+            }
         }
         let mut reset = ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "reset"));
         let envs = VecEnv::new(&cfg.env, cfg.n_envs, &sac.actor, &mut reset);
