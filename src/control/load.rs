@@ -173,7 +173,7 @@ fn read_sac(
     ctx: &DesignContext,
     _: &ControllerTypes,
 ) -> Result<BuiltSpec, ControllerError> {
-    Ok(BuiltSpec::new(Arc::new(super::policy::SacPolicySpec::from_toml(r, dir, ctx.robot)?)))
+    Ok(BuiltSpec::new(Arc::new(super::policy::SacPolicySpec::from_toml(r, dir, ctx.robot, ctx.sim.dt)?)))
 }
 
 fn read_sac_lqr(

@@ -136,7 +136,7 @@ impl ControllerSpec for SacLqrSpec {
 /// or nothing (the reference's value, allowed only when the LQR stage's `S` is the reference's).
 #[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
 pub fn read_sac_lqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Result<SacLqrSpec, ControllerError> {
-    let policy = SacPolicySpec::from_toml(r, dir, ctx.robot)?;
+    let policy = SacPolicySpec::from_toml(r, dir, ctx.robot, ctx.sim.dt)?;
     let mut t = r
         .opt_table("lqr")?
         .ok_or_else(|| r.error("lqr", "missing (expected the LQR stage: Q, R, cost_to_go_cut, ...)"))?;

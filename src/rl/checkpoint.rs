@@ -327,7 +327,8 @@ impl Checkpointed for ReplayBuffer {
 }
 
 /// `{name}.obs` (4 per environment), `{name}.t`, `{name}.episode_return`, `{name}.finished`,
-/// `{name}.prev_action` (the episode count is one of the state's `counters`). A randomised run is
+/// `{name}.prev_action`, with `[env] history` also `{name}.history` (each environment's past
+/// observations and actions, `TrainEnv::past`) (the episode count is one of the state's `counters`). A randomised run is
 /// checkpointed between rounds only, where no simulator episode is running.
 impl Checkpointed for VecEnv {
     fn save(&self, out: &mut TensorMap, name: &str) {
@@ -336,6 +337,9 @@ impl Checkpointed for VecEnv {
         out.f64s(&join(name, "episode_return"), &self.episode_return);
         out.f64s(&join(name, "finished"), &self.finished);
         out.f64s(&join(name, "prev_action"), &self.envs.iter().map(|e| e.prev_action).collect::<Vec<_>>());
+        if self.envs.iter().any(|e| !e.past.is_empty()) {
+            out.f64s(&join(name, "history"), &self.envs.iter().flat_map(|e| e.past.iter().copied()).collect::<Vec<_>>());
+        }
     }
     fn load(&mut self, map: &Stored<'_>, name: &str) -> Result<(), TensorError> {
         let obs = map.f64s(&join(name, "obs"))?;
@@ -348,6 +352,14 @@ impl Checkpointed for VecEnv {
         let finished = map.f64s(&join(name, "finished"))?;
         // absent in checkpoints from before the action-rate term, whose runs did not use it
         let prev = map.f64s_or(&join(name, "prev_action"), self.envs.len(), 0.0)?;
+        let width = self.envs.first().map_or(0, |e| e.past.len());
+        if width > 0 {
+            let key = join(name, "history");
+            let past = exactly(&key, map.f64s(&key)?, self.envs.len() * width)?;
+            for (e, p) in self.envs.iter_mut().zip(past.chunks_exact(width)) {
+                e.past.copy_from_slice(p);
+            }
+        }
         for (i, e) in self.envs.iter_mut().enumerate() {
             e.obs.copy_from_slice(&obs[4 * i..4 * i + 4]);
             e.t = ts[i] as usize;

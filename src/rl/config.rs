@@ -13,7 +13,8 @@
 //! eval_interval = 2000       # vector steps between evaluations (also checkpoints)
 //! [env]     dt, torque_max, v_max, episode_steps, reset_noise, reset_velocity_offset,
 //!           reset_uniform_fraction, reset_uniform_velocity (optional, default 0: the reference),
-//!           reset_uniform_until (optional: environment steps after which resets are near-rest only)
+//!           reset_uniform_until (optional: environment steps after which resets are near-rest only),
+//!           history (optional, default 0: past observations and actions in the observation, 0..=16)
 //! [sac]     hidden, learning_rate, gamma, tau, batch_size, target_entropy
 //! [reward]  q, r, r_line, r_vel, r_lqr, v_thresh, height_links, h_line,
 //!           roa_s (16 numbers, row-major), roa_rho, roa_error, velocity_penalty
@@ -80,6 +81,9 @@ pub struct TrainConfig {
     pub randomise: Option<Randomisation>,
 }
 
+/// The longest `[env] history` accepted.
+pub const MAX_HISTORY: usize = 16;
+
 fn positive(r: &TableReader<'_>, key: &str, v: f64) -> Result<f64, KeyError> {
     if v > 0.0 {
         Ok(v)
@@ -102,7 +106,7 @@ impl TrainConfig {
     /// copies and Adam moments, a batch's activations and the environments. `train-sac` refuses a
     /// configuration beyond `--max-memory-mb` before allocating any of it.
     pub fn memory_estimate_bytes(&self) -> f64 {
-        let (obs, act) = (4.0, 1.0);
+        let (obs, act) = (self.env.obs_dim() as f64, 1.0);
         let buffer = self.buffer_size as f64 * (2.0 * obs + act + 2.0) * 4.0;
         let layers = |input: f64, output: f64| {
             let mut widths = vec![input];
@@ -158,7 +162,11 @@ impl TrainConfig {
             reset_uniform_fraction: e.opt_f64("reset_uniform_fraction")?.unwrap_or(0.0),
             reset_uniform_velocity: e.opt_f64("reset_uniform_velocity")?.unwrap_or(0.0),
             reset_uniform_until: e.opt_u64("reset_uniform_until")?,
+            history: e.opt_u64("history")?.unwrap_or(0) as usize,
         };
+        if env.history > MAX_HISTORY {
+            return Err(e.error("history", format!("expected an integer in 0..={MAX_HISTORY}, found {}", env.history)));
+        }
         if !(0.0..=1.0).contains(&env.reset_uniform_fraction) {
             return Err(e.error(
                 "reset_uniform_fraction",

@@ -6,6 +6,11 @@
 //! actuated joint, integrates one RK4 step of `dt` (100 Hz) on the frictionless plant, and
 //! normalises again — so angles are re-wrapped and velocities clipped every step, as in the
 //! reference.
+//!
+//! With `history = k > 0` the policy's observation is longer: the current one, then the `k` previous
+//! observations (newest first), then the `k` previous actions (newest first), one training step
+//! (`dt`) apart — `4 + 5k` values ([`TrainEnv::observation`]). At an episode's start the past
+//! observations are the first observation repeated and the past actions 0 (the system at rest).
 
 use std::f64::consts::PI;
 
@@ -42,6 +47,21 @@ pub struct EnvConfig {
     /// Two-stage training: the exploring starts stop once training has taken this many environment
     /// steps, and every later reset is the near-rest start (`None`: they never stop).
     pub reset_uniform_until: Option<u64>,
+    /// Past observations and actions in the policy's observation (`[env] history`, 0: none).
+    pub history: usize,
+}
+
+/// Width of the policy's observation with `history` past observations and actions: `4 + 5·history`.
+#[inline]
+pub fn obs_dim(history: usize) -> usize {
+    4 + 5 * history
+}
+
+impl EnvConfig {
+    /// Width of the policy's observation ([`obs_dim`] of `history`).
+    pub fn obs_dim(&self) -> usize {
+        obs_dim(self.history)
+    }
 }
 
 /// Normalised observation of a physical state.
@@ -74,12 +94,50 @@ pub struct TrainEnv {
     pub prev_action: f64,
     /// Whether resets may be exploring starts (false in the second stage, `reset_uniform_until`).
     pub exploring: bool,
+    /// The past `history` observations then the past `history` actions, newest first (`5·history`
+    /// values, the tail of [`TrainEnv::observation`]).
+    pub past: Vec<f64>,
 }
 
 impl TrainEnv {
     pub fn new(cfg: EnvConfig) -> Self {
         let plant = Plant::for_robot(cfg.params.frictionless(), cfg.robot);
-        TrainEnv { cfg, plant, obs: [-1.0, -1.0, 0.0, 0.0], t: 0, prev_action: 0.0, exploring: true }
+        let past = vec![0.0; 5 * cfg.history];
+        let mut env = TrainEnv { cfg, plant, obs: [-1.0, -1.0, 0.0, 0.0], t: 0, prev_action: 0.0, exploring: true, past };
+        env.start_history();
+        env
+    }
+
+    /// An episode's start: the past observations are the current one, the past actions 0.
+    pub fn start_history(&mut self) {
+        let k = self.cfg.history;
+        for j in 0..k {
+            self.past[4 * j..4 * j + 4].copy_from_slice(&self.obs);
+        }
+        self.past[4 * k..].fill(0.0);
+    }
+
+    /// Shift the history by one step: the current observation and the action `a` taken from it
+    /// become the newest past entries (call before the observation changes).
+    #[inline]
+    pub fn remember(&mut self, a: f64) {
+        let k = self.cfg.history;
+        if k == 0 {
+            return;
+        }
+        self.past.copy_within(0..4 * (k - 1), 4);
+        self.past[..4].copy_from_slice(&self.obs);
+        self.past.copy_within(4 * k..5 * k - 1, 4 * k + 1);
+        self.past[4 * k] = a;
+    }
+
+    /// The policy's observation `[o, o₋₁, …, o₋ₖ, a₋₁, …, a₋ₖ]` (as `f32`) into `out`
+    /// ([`EnvConfig::obs_dim`] values).
+    #[inline]
+    pub fn observation(&self, out: &mut [f32]) {
+        for (o, v) in out.iter_mut().zip(self.obs.iter().chain(&self.past)) {
+            *o = *v as f32;
+        }
     }
 
     /// The evaluation start, exactly `[−1, −1, 0, 0]` (hanging down at rest).
@@ -87,6 +145,7 @@ impl TrainEnv {
         self.obs = [-1.0, -1.0, 0.0, 0.0];
         self.t = 0;
         self.prev_action = 0.0;
+        self.start_history();
     }
 
     /// The randomised training reset: the reference's near-rest start, or with probability
@@ -104,6 +163,7 @@ impl TrainEnv {
                 v * rng.random_range(-1.0..1.0),
                 v * rng.random_range(-1.0..1.0),
             ];
+            self.start_history();
             return;
         }
         let n = self.cfg.reset_noise;
@@ -116,6 +176,7 @@ impl TrainEnv {
         }
         self.obs = o;
         self.t = 0;
+        self.start_history();
     }
 
     /// Torque of an action in `[−1, 1]` on the actuated joint.
@@ -131,6 +192,7 @@ impl TrainEnv {
     pub fn step(&mut self, a: f64) -> bool {
         let x = unnormalise(&self.obs, self.cfg.v_max);
         let x = Integrator::Rk4.step(&self.plant, &x, &self.torque(a), self.cfg.dt);
+        self.remember(a);
         self.obs = normalise(&x, self.cfg.v_max);
         self.count_step()
     }
@@ -163,6 +225,7 @@ mod tests {
             reset_uniform_fraction: 0.0,
             reset_uniform_velocity: 0.0,
             reset_uniform_until: None,
+            history: 0,
         }
     }
 

@@ -67,6 +67,8 @@ pub(crate) struct TrainEnvEvaluator {
     steps: usize,
     seed: u64,
     cache: MlpCache,
+    /// The policy's observation (with history).
+    obs: Vec<f32>,
 }
 
 impl TrainEnvEvaluator {
@@ -83,6 +85,7 @@ impl TrainEnvEvaluator {
             steps,
             seed: crate::seed::stream(cfg.seed, "eval_starts"),
             cache: MlpCache::new(actor, 1),
+            obs: vec![0.0; cfg.env.obs_dim()],
         }
     }
 }
@@ -106,8 +109,8 @@ impl Evaluator for TrainEnvEvaluator {
             }
             let mut entered = false;
             for _ in 0..self.steps {
-                let o = self.env.obs.map(|v| v as f32);
-                let a = actor.forward(&o, 1, &mut self.cache)[0].tanh() as f64;
+                self.env.observation(&mut self.obs);
+                let a = actor.forward(&self.obs, 1, &mut self.cache)[0].tanh() as f64;
                 self.env.step(a);
                 let terms = self.reward.evaluate(&self.env.obs, a);
                 total += terms.reward;
@@ -143,6 +146,8 @@ pub struct SimEvaluator {
     /// Randomised episodes from rest (`[eval] robust_episodes`): the system, settings and noise seed of
     /// each, drawn once from the whole `[randomise]` ranges at the simulator's 2 ms step.
     robust: Vec<(System, SimConfig, u64)>,
+    /// The training's `[env] history` and its spacing `dt` (s), given to the controller.
+    history: (usize, f64),
 }
 
 impl SimEvaluator {
@@ -194,6 +199,7 @@ impl SimEvaluator {
             sim,
             starts,
             robust,
+            history: (cfg.env.history, cfg.env.dt),
         })
     }
 }
@@ -248,6 +254,11 @@ impl Evaluator for SimEvaluator {
             "policy".into(),
             toml::Value::String(std::fs::canonicalize(&self.policy_path)?.display().to_string()),
         );
+        if self.history.0 > 0 {
+            // the training's history, so the controller gives the actor what it was trained on
+            table.insert("history".into(), toml::Value::Integer(self.history.0 as i64));
+            table.insert("history_dt".into(), toml::Value::Float(self.history.1));
+        }
         crate::io::write_atomic(&self.controller_file, toml::to_string(&table)?.as_bytes())?;
         let loaded = load_controller(&self.controller_file, &self.ctx)?;
         let mut ok = 0usize;

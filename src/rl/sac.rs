@@ -19,6 +19,8 @@ use super::mlp::{Mlp, MlpCache};
 use super::policy::{self, ActorSample};
 use super::replay::Batch;
 
+/// Width of the observation without history (`[env] history = 0`); with history the networks are
+/// wider ([`Sac::with_obs_dim`], `super::env::obs_dim`).
 pub const OBS_DIM: usize = 4;
 pub const ACT_DIM: usize = 1;
 
@@ -60,6 +62,8 @@ pub struct Sac {
     pub opt_critics: [Adam; 2],
     pub opt_alpha: Adam,
     pub updates: u64,
+    /// Width of the observation (the actor's input).
+    obs_dim: usize,
     ws: Workspace,
 }
 
@@ -88,10 +92,15 @@ struct Workspace {
 
 impl Sac {
     pub fn new<R: Rng>(cfg: SacConfig, rng: &mut R) -> Self {
-        let mut actor_sizes = vec![OBS_DIM];
+        Self::with_obs_dim(cfg, OBS_DIM, rng)
+    }
+
+    /// Fresh networks for observations of `obs_dim` values (the same draws as [`Sac::new`] for 4).
+    pub fn with_obs_dim<R: Rng>(cfg: SacConfig, obs_dim: usize, rng: &mut R) -> Self {
+        let mut actor_sizes = vec![obs_dim];
         actor_sizes.extend(&cfg.hidden);
         actor_sizes.push(2 * ACT_DIM);
-        let mut critic_sizes = vec![OBS_DIM + ACT_DIM];
+        let mut critic_sizes = vec![obs_dim + ACT_DIM];
         critic_sizes.extend(&cfg.hidden);
         critic_sizes.push(1);
         let actor = Mlp::new(&actor_sizes, rng);
@@ -102,6 +111,7 @@ impl Sac {
     /// Assemble from networks (fresh optimisers, `log α` from the config).
     pub fn from_parts(cfg: SacConfig, actor: Mlp, critics: [Mlp; 2], targets: [Mlp; 2], updates: u64) -> Self {
         let b = cfg.batch_size;
+        let obs_dim = actor.sizes()[0];
         let ws = Workspace {
             actor_cache: MlpCache::new(&actor, b),
             actor_cache_next: MlpCache::new(&actor, b),
@@ -110,12 +120,12 @@ impl Sac {
             pi_next: ActorSample::new(b),
             xi: vec![0.0; b],
             xi_next: vec![0.0; b],
-            q_in: vec![0.0; b * (OBS_DIM + ACT_DIM)],
+            q_in: vec![0.0; b * (obs_dim + ACT_DIM)],
             y: vec![0.0; b],
             q_min: vec![0.0; b],
             which: vec![0; b],
             d_q: vec![0.0; b],
-            d_q_in: vec![0.0; b * (OBS_DIM + ACT_DIM)],
+            d_q_in: vec![0.0; b * (obs_dim + ACT_DIM)],
             d_action: vec![0.0; b],
             d_logp: vec![0.0; b],
             d_head: vec![0.0; 2 * b],
@@ -135,6 +145,7 @@ impl Sac {
             critics,
             targets,
             updates,
+            obs_dim,
             ws,
         }
     }
@@ -180,7 +191,7 @@ impl Sac {
 
         // 3. target
         policy::sample(&self.actor, &batch.next_obs, b, xi_next, &mut ws.actor_cache_next, &mut ws.pi_next);
-        fill_critic_input(&mut ws.q_in, &batch.next_obs, &ws.pi_next.action, b);
+        fill_critic_input(&mut ws.q_in, &batch.next_obs, &ws.pi_next.action, b, self.obs_dim);
         for j in 0..2 {
             let q = self.targets[j].forward(&ws.q_in, b, &mut ws.critic_cache[j]);
             for i in 0..b {
@@ -192,7 +203,7 @@ impl Sac {
         }
 
         // 4. critics
-        fill_critic_input(&mut ws.q_in, &batch.obs, &batch.act, b);
+        fill_critic_input(&mut ws.q_in, &batch.obs, &batch.act, b, self.obs_dim);
         let mut critic_loss = 0.0;
         for j in 0..2 {
             let q = self.critics[j].forward(&ws.q_in, b, &mut ws.critic_cache[j]);
@@ -241,7 +252,7 @@ impl Sac {
         let b = self.cfg.batch_size;
         let inv_b = 1.0 / b as f32;
         let ws = &mut self.ws;
-        fill_critic_input(&mut ws.q_in, obs, &ws.pi.action, b);
+        fill_critic_input(&mut ws.q_in, obs, &ws.pi.action, b, self.obs_dim);
         for j in 0..2 {
             let q = self.critics[j].forward(&ws.q_in, b, &mut ws.critic_cache[j]);
             for i in 0..b {
@@ -262,7 +273,7 @@ impl Sac {
             }
             self.critics[j].backward(&mut ws.critic_cache[j], &ws.d_q[..b], None, Some(&mut ws.d_q_in));
             for i in 0..b {
-                ws.d_action[i] += ws.d_q_in[i * (OBS_DIM + ACT_DIM) + OBS_DIM];
+                ws.d_action[i] += ws.d_q_in[i * (self.obs_dim + ACT_DIM) + self.obs_dim];
             }
         }
         ws.d_logp[..b].fill(alpha * inv_b);
@@ -278,12 +289,12 @@ impl Sac {
     }
 }
 
-/// Critic input rows `[o, a]`.
-fn fill_critic_input(q_in: &mut [f32], obs: &[f32], act: &[f32], rows: usize) {
-    const W: usize = OBS_DIM + ACT_DIM;
+/// Critic input rows `[o, a]` (observations of `od` values).
+fn fill_critic_input(q_in: &mut [f32], obs: &[f32], act: &[f32], rows: usize, od: usize) {
+    let w = od + ACT_DIM;
     for i in 0..rows {
-        q_in[i * W..i * W + OBS_DIM].copy_from_slice(&obs[i * OBS_DIM..(i + 1) * OBS_DIM]);
-        q_in[i * W + OBS_DIM] = act[i];
+        q_in[i * w..i * w + od].copy_from_slice(&obs[i * od..(i + 1) * od]);
+        q_in[i * w + od] = act[i];
     }
 }
 

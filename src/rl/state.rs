@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::config::TrainConfig;
 use super::replay::ReplayBuffer;
-use super::sac::{Sac, ACT_DIM, OBS_DIM};
+use super::sac::{Sac, ACT_DIM};
 use super::vec_env::VecEnv;
 use crate::seed;
 
@@ -76,13 +76,13 @@ impl TrainState {
     /// A fresh state for `cfg` with `seed`.
     pub fn new(cfg: &TrainConfig, seed_value: u64) -> Self {
         let mut init = ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "init"));
-        let sac = Sac::new(cfg.sac.clone(), &mut init);
+        let sac = Sac::with_obs_dim(cfg.sac.clone(), cfg.env.obs_dim(), &mut init);
         let mut reset = ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "reset"));
         let envs = VecEnv::new(&cfg.env, cfg.n_envs, &sac.actor, &mut reset);
         TrainState {
             sac,
             envs,
-            buffer: ReplayBuffer::new(cfg.buffer_size, OBS_DIM, ACT_DIM),
+            buffer: ReplayBuffer::new(cfg.buffer_size, cfg.env.obs_dim(), ACT_DIM),
             rngs: Rngs {
                 reset,
                 explore: ChaCha8Rng::seed_from_u64(seed::stream(seed_value, "explore")),

@@ -18,7 +18,7 @@ use super::config::TrainConfig;
 use super::evaluate::{EvalError, EvalResult, Evaluator};
 use super::export::{write_sb3_actor, ExportError};
 use super::replay::Batch;
-use super::sac::{UpdateStats, ACT_DIM, OBS_DIM};
+use super::sac::{UpdateStats, ACT_DIM};
 use super::state::{EvalRecord, TrainState};
 use super::vec_env::{Collect, VecEnv};
 use crate::io::{write_atomic, AtomicWriteError};
@@ -83,7 +83,7 @@ pub fn train(
     report: &mut dyn FnMut(&Progress<'_>),
     tick: &mut dyn FnMut(u64),
 ) -> Result<(), TrainError> {
-    let mut batch = Batch::new(cfg.sac.batch_size, OBS_DIM, ACT_DIM);
+    let mut batch = Batch::new(cfg.sac.batch_size, cfg.env.obs_dim(), ACT_DIM);
     let mut last = UpdateStats::default();
     let mut window_start = (Instant::now(), state.steps, state.sac.updates);
     let mut session_start = Instant::now();
@@ -216,6 +216,17 @@ fn policy_metadata(cfg: &TrainConfig, seed_value: u64, rec: &EvalRecord) -> Hash
         cfg.env.torque_max,
         v = cfg.env.v_max,
     );
+    // with history: how many past observations and actions follow, and their spacing (the run-time
+    // controller's `history` and `history_dt` keys must agree); absent for none, as before
+    let k = cfg.env.history;
+    let text = if k > 0 {
+        format!(
+            "{text}history = {k}\nhistory_dt = {}\nobservation_history = \"then the {k} previous observations and the {k} previous actions, newest first, history_dt apart\"\n",
+            cfg.env.dt
+        )
+    } else {
+        text
+    };
     HashMap::from([("dpbench".to_string(), text)])
 }
 

@@ -16,7 +16,6 @@ use super::policy::{self, ActorSample};
 use super::randomise::{EpisodeSetup, Randomisation};
 use super::replay::ReplayBuffer;
 use super::reward::RewardConfig;
-use super::sac::OBS_DIM;
 use crate::sim::Episode;
 
 /// What a vector step collects with: the acting policy (uniform random actions instead when `random`),
@@ -42,7 +41,10 @@ pub struct VecEnv {
     pub finished: Vec<f64>,
     /// Finished episodes in total.
     pub episodes: u64,
+    /// The policy's observations of this step (`obs_dim` per environment) and one next observation.
     obs: Vec<f32>,
+    next: Vec<f32>,
+    obs_dim: usize,
     xi: Vec<f32>,
     cache: MlpCache,
     sample: ActorSample,
@@ -62,7 +64,9 @@ impl VecEnv {
             episode_return: vec![0.0; n],
             finished: Vec::new(),
             episodes: 0,
-            obs: vec![0.0; n * OBS_DIM],
+            obs: vec![0.0; n * cfg.obs_dim()],
+            next: vec![0.0; cfg.obs_dim()],
+            obs_dim: cfg.obs_dim(),
             xi: vec![0.0; n],
             cache: MlpCache::new(actor, n),
             sample: ActorSample::new(n),
@@ -73,10 +77,9 @@ impl VecEnv {
     /// sampled from the actor.
     fn act(&mut self, actor: &Mlp, random: bool, explore_rng: &mut ChaCha8Rng) {
         let n = self.envs.len();
+        let d = self.obs_dim;
         for (i, e) in self.envs.iter().enumerate() {
-            for k in 0..OBS_DIM {
-                self.obs[i * OBS_DIM + k] = e.obs[k] as f32;
-            }
+            e.observation(&mut self.obs[i * d..(i + 1) * d]);
         }
         if random {
             for i in 0..n {
@@ -104,8 +107,9 @@ impl VecEnv {
         let a = self.sample.action[i];
         let e = &mut self.envs[i];
         e.prev_action = a as f64;
-        let next: [f32; 4] = e.obs.map(|v| v as f32);
-        buffer.push(&self.obs[i * OBS_DIM..(i + 1) * OBS_DIM], &[a], r as f32, &next, done);
+        e.observation(&mut self.next);
+        let d = self.obs_dim;
+        buffer.push(&self.obs[i * d..(i + 1) * d], &[a], r as f32, &self.next, done);
         self.episode_return[i] += r;
         if truncated {
             self.end_episode(i, reset_rng);
@@ -164,6 +168,7 @@ impl VecEnv {
             .map(|(s, e)| {
                 let mut ep = Episode::new(&s.system, &s.sim, s.noise_seed);
                 e.obs = normalise(&ep.measure(), e.cfg.v_max);
+                e.start_history();
                 ep
             })
             .collect()
@@ -197,6 +202,7 @@ impl VecEnv {
             let v_max = e.cfg.v_max;
             let r =
                 c.reward.evaluate(&normalise(ep.x(), v_max), a).reward + c.reward.action_rate_term(a, e.prev_action);
+            e.remember(a);
             e.obs = normalise(&ep.measure(), v_max);
             self.record(i, r, truncated, c.buffer, truncated && c.time_limit_terminal, c.reset_rng);
         }
@@ -239,6 +245,7 @@ mod tests {
             reset_uniform_fraction: 0.0,
             reset_uniform_velocity: 0.0,
             reset_uniform_until: None,
+            history: 0,
         }
     }
 
@@ -280,7 +287,7 @@ mod tests {
         let (mut reset, mut explore, mut draws) =
             (ChaCha8Rng::seed_from_u64(2), ChaCha8Rng::seed_from_u64(3), ChaCha8Rng::seed_from_u64(4));
         let mut envs = VecEnv::new(&cfg, 3, &actor, &mut reset);
-        let mut buffer = ReplayBuffer::new(1000, OBS_DIM, 1);
+        let mut buffer = ReplayBuffer::new(1000, cfg.obs_dim(), 1);
         let rw = reward(&cfg);
         match rnd {
             None => {

@@ -13,5 +13,5 @@ pub mod sb3;
 
 pub use actor::{ActorOutput, ActorWorkspace, Dense, NetworkError, SacActor, LOG_STD_MAX, LOG_STD_MIN};
 pub use observation::Scaling;
-pub use sac::{ActionMode, ActorShapeError, SacPolicy, SacPolicySpec};
+pub use sac::{ActionMode, ActorShapeError, History, SacPolicy, SacPolicySpec};
 pub use sb3::{load_sb3_actor, sb3_actor_from_bytes, PolicyFileError};

@@ -5,8 +5,15 @@
 //! * sampled (the reference's run-time behaviour): `a = tanh(μ(o) + σ(o)·ξ)`, `ξ ~ N(0, 1)`,
 //!   `σ = exp(clamp(log σ(o), −20, 2))`, one draw per call from the instance's seeded stream;
 //!
-//! where `o` is the normalised observation (`super::observation`). No clipping beyond the `tanh`; time is
-//! ignored. A call allocates nothing (buffers live in the instance).
+//! where `o` is the normalised observation (`super::observation`). No clipping beyond the `tanh`. A call
+//! allocates nothing (buffers live in the instance).
+//!
+//! A policy trained with `[env] history = k` (`docs/training.md`, "History") reads
+//! `[o, o(t − h), …, o(t − k·h), a(t − h), …, a(t − k·h)]`, `h` = `history_dt`: the instance keeps a ring
+//! of its last `k·h/dt` observations and actions (one per control step `dt`) and reads every `h/dt`-th. At
+//! its first call, and after any call it did not get (the time is not the last call's plus `dt`: the other
+//! stage of SAC+LQR was active, or a reset), the past observations are the current one and the past
+//! actions 0, as at a training episode's start. Time is read only for that.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -33,37 +40,95 @@ pub enum ActionMode {
     Sampled,
 }
 
-/// A loaded policy: the actor (shared), the robot it drives, the action mode and the scales.
+/// A loaded policy: the actor (shared), the robot it drives, the action mode, the scales and the
+/// history it reads.
 #[derive(Debug, Clone)]
 pub struct SacPolicySpec {
     pub actor: Arc<SacActor>,
     pub robot: Robot,
     pub mode: ActionMode,
     pub scaling: Scaling,
+    pub history: History,
+}
+
+/// The past observations and actions in the observation: `k` of each, `stride` control steps apart
+/// (`k = 0`: none).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct History {
+    pub k: usize,
+    pub stride: usize,
+    /// The controller's step `dt` (s), which tells a missed call from the next one.
+    dt_bits: u64,
+}
+
+impl History {
+    /// `k` past observations and actions, `stride` calls of `dt` seconds apart.
+    pub fn new(k: usize, stride: usize, dt: f64) -> Self {
+        History { k, stride: stride.max(1), dt_bits: dt.to_bits() }
+    }
+
+    /// Width of the observation: `4 + 5k`.
+    pub fn obs_dim(&self) -> usize {
+        4 + 5 * self.k
+    }
+
+    fn dt(&self) -> f64 {
+        f64::from_bits(self.dt_bits)
+    }
 }
 
 /// An actor whose input and output sizes do not fit the double pendulum.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("the actor maps {obs} observations to {act} actions; the double pendulum needs 4 → 1")]
+#[error("the actor maps {obs} observations to {act} actions; the double pendulum needs {want} → 1{}", shape_hint(*.obs, *.history))]
 pub struct ActorShapeError {
     pub obs: usize,
     pub act: usize,
+    pub want: usize,
+    pub history: usize,
+}
+
+/// What an observation width that does not fit says about the history.
+fn shape_hint(obs: usize, history: usize) -> String {
+    if history > 0 {
+        format!(" with history = {history} (4 + 5·{history})")
+    } else if obs >= 9 && (obs - 4) % 5 == 0 {
+        format!(" (the actor's width is that of history = {}: give the controller `history` and `history_dt`)", (obs - 4) / 5)
+    } else {
+        String::new()
+    }
 }
 
 impl SacPolicySpec {
     /// Check that `actor` fits the double pendulum: 4 observations, 1 action.
     pub fn new(actor: SacActor, robot: Robot, mode: ActionMode, scaling: Scaling) -> Result<Self, ActorShapeError> {
-        if actor.obs_dim() != 4 || actor.act_dim() != 1 {
-            return Err(ActorShapeError { obs: actor.obs_dim(), act: actor.act_dim() });
+        Self::with_history(actor, robot, mode, scaling, History::default())
+    }
+
+    /// Check that `actor` fits the double pendulum with `history`: `4 + 5k` observations, 1 action.
+    pub fn with_history(
+        actor: SacActor,
+        robot: Robot,
+        mode: ActionMode,
+        scaling: Scaling,
+        history: History,
+    ) -> Result<Self, ActorShapeError> {
+        if actor.obs_dim() != history.obs_dim() || actor.act_dim() != 1 {
+            return Err(ActorShapeError {
+                obs: actor.obs_dim(),
+                act: actor.act_dim(),
+                want: history.obs_dim(),
+                history: history.k,
+            });
         }
-        Ok(SacPolicySpec { actor: Arc::new(actor), robot, mode, scaling })
+        Ok(SacPolicySpec { actor: Arc::new(actor), robot, mode, scaling, history })
     }
 
     /// The policy keys of a controller table: `policy` (safetensors path, relative to `dir`),
     /// `actions` (`"deterministic"` or `"sampled"`, default deterministic), `torque_scale`
-    /// (N·m, default 5) and `velocity_scale` (rad/s, default 20).
+    /// (N·m, default 5), `velocity_scale` (rad/s, default 20), and for a policy trained with history
+    /// `history` (k, default 0) with `history_dt` (s, a whole multiple of the control step `dt`).
     #[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
-    pub fn from_toml(r: &mut TableReader<'_>, dir: &Path, robot: Robot) -> Result<Self, KeyError> {
+    pub fn from_toml(r: &mut TableReader<'_>, dir: &Path, robot: Robot, dt: f64) -> Result<Self, KeyError> {
         let path = dir.join(r.str("policy")?);
         let mode = match r.opt_str("actions")? {
             None | Some("deterministic") => ActionMode::Deterministic,
@@ -81,17 +146,52 @@ impl SacPolicySpec {
                 *slot = v;
             }
         }
+        let history = read_history(r, dt)?;
         let actor = load_sb3_actor(&path).map_err(|e| r.error("policy", e))?;
-        SacPolicySpec::new(actor, robot, mode, scaling)
-            .map_err(|e| r.error("policy", format!("{}: {e}", path.display())))
+        let key = if history.k > 0 || actor.obs_dim() != 4 { "history" } else { "policy" };
+        SacPolicySpec::with_history(actor, robot, mode, scaling, history)
+            .map_err(|e| r.error(key, format!("{}: {e}", path.display())))
     }
 
     /// A fresh instance; its action noise (sampled mode) comes from `seed`.
     pub fn instance(&self, seed: u64) -> SacPolicy {
+        let h = self.history;
         SacPolicy {
             spec: self.clone(),
             ws: self.actor.workspace(),
             rng: ChaCha8Rng::seed_from_u64(seed::stream(seed, "sac_action_noise")),
+            ring: vec![[0.0; 5]; h.k * h.stride],
+            pos: 0,
+            last_t: f64::NAN,
+            input: vec![0.0; h.obs_dim()],
+        }
+    }
+}
+
+/// The `history` and `history_dt` keys (none: no history).
+#[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
+fn read_history(r: &mut TableReader<'_>, dt: f64) -> Result<History, KeyError> {
+    let k = r.opt_u64("history")?.unwrap_or(0) as usize;
+    let h = r.opt_f64("history_dt")?;
+    match (k, h) {
+        (0, None) => Ok(History::default()),
+        (0, Some(_)) => Err(r.error("history_dt", "given without `history` (expected history = k ≥ 1 with it)")),
+        (_, None) => Err(r.error(
+            "history_dt",
+            "missing: `history` needs the spacing of the past observations in seconds (the training's env.dt)",
+        )),
+        (k, Some(h)) => {
+            let stride = (h / dt).round();
+            if !(h > 0.0) || !(stride >= 1.0) || (stride * dt - h).abs() > 1e-9 * h {
+                return Err(r.error(
+                    "history_dt",
+                    format!("expected a positive whole multiple of the control step {dt} s, found {h}"),
+                ));
+            }
+            if k > 64 {
+                return Err(r.error("history", format!("expected an integer in 0..=64, found {k}")));
+            }
+            Ok(History::new(k, stride as usize, dt))
         }
     }
 }
@@ -111,14 +211,49 @@ pub struct SacPolicy {
     spec: SacPolicySpec,
     ws: ActorWorkspace,
     rng: ChaCha8Rng,
+    /// With history: the last `k·stride` calls' observations and actions (`[o, a]`), slot `pos` next.
+    ring: Vec<[f64; 5]>,
+    pos: usize,
+    /// Time of the last call (NaN before the first).
+    last_t: f64,
+    /// The actor's input (with history).
+    input: Vec<f64>,
 }
 
 impl SacPolicy {
-    /// The action `a ∈ [−1, 1]` for state `x`.
+    /// The action `a ∈ [−1, 1]` for state `x` at time `t`.
     #[inline]
-    pub fn action(&mut self, x: &State) -> f64 {
+    pub fn action(&mut self, t: f64, x: &State) -> f64 {
         let obs = self.spec.scaling.observe(x);
-        let out = self.spec.actor.forward(&obs, &mut self.ws);
+        if self.ring.is_empty() {
+            return self.act(&obs);
+        }
+        let History { k, stride, .. } = self.spec.history;
+        let dt = self.spec.history.dt();
+        if !((t - self.last_t - dt).abs() <= 0.5 * dt) {
+            // the first call, or one after a gap: a history at rest, as at a training episode's start
+            self.ring.fill([obs[0], obs[1], obs[2], obs[3], 0.0]);
+        }
+        self.last_t = t;
+        let n = self.ring.len();
+        let mut input = std::mem::take(&mut self.input);
+        input[..4].copy_from_slice(&obs);
+        for j in 1..=k {
+            let e = &self.ring[(self.pos + n - j * stride) % n];
+            input[4 * j..4 * j + 4].copy_from_slice(&e[..4]);
+            input[4 + 4 * k + j - 1] = e[4];
+        }
+        let a = self.act(&input);
+        self.input = input;
+        self.ring[self.pos] = [obs[0], obs[1], obs[2], obs[3], a];
+        self.pos = (self.pos + 1) % n;
+        a
+    }
+
+    /// The action for the actor's input `obs`.
+    #[inline]
+    fn act(&mut self, obs: &[f64]) -> f64 {
+        let out = self.spec.actor.forward(obs, &mut self.ws);
         match self.spec.mode {
             ActionMode::Deterministic => out.mu[0].tanh(),
             ActionMode::Sampled => {
@@ -132,8 +267,8 @@ impl SacPolicy {
 
 impl Controller for SacPolicy {
     #[inline]
-    fn control(&mut self, _: f64, x: &State) -> Torque {
-        let a = self.action(x);
+    fn control(&mut self, t: f64, x: &State) -> Torque {
+        let a = self.action(t, x);
         self.spec.scaling.torque(self.spec.robot, a)
     }
 }
