@@ -78,3 +78,38 @@ fn the_numpy_sac_lqr_submission_runs_like_the_built_in_sac_lqr() {
         }
     }
 }
+
+/// With a policy trained with history (`tests/fixtures/python_sac_lqr_history`: history = 2, 10 ms apart),
+/// the numpy example (`--exact`, config.json's `history`) keeps the built-in's ring of past observations and
+/// actions: every run's metrics equal the built-in's bit for bit, from rest (the SAC stage throughout) and
+/// from near the top (LQR first; with delay the stages alternate, so the SAC stage resumes after gaps: a numpy
+/// client that did not refill its history after a gap fails the `top` delay runs).
+#[test]
+fn with_a_history_policy_the_numpy_example_runs_like_the_built_in() {
+    if !python3_or_skip("with_a_history_policy_the_numpy_example_runs_like_the_built_in") {
+        return;
+    }
+    if !numpy() {
+        assert!(std::env::var_os("CI").is_none(), "numpy is missing under CI (.ci/run installs it)");
+        eprintln!("SKIPPED with_a_history_policy_the_numpy_example_runs_like_the_built_in: numpy not installed");
+        return;
+    }
+    for start in ["rest", "top"] {
+        let logs = tempdir();
+        let path = fixture(&format!("scenarios/python_sac_lqr_history_{start}.toml"));
+        let scenario = Scenario::load_with_logs(&path, Some(logs.path())).unwrap();
+        let sweep = run_plan(&scenario, &expand(&scenario), 2).unwrap();
+        let rows = |c: &str| -> Vec<&RunRow> { sweep.rows.iter().filter(|r| r.controller == c).collect() };
+        let (builtin, numpy) = (rows("sac_lqr_history"), rows("numpy_sac_lqr_history"));
+        assert!(builtin.len() >= 12 && numpy.len() == builtin.len(), "{start}: {} runs", builtin.len());
+        for (b, p) in builtin.iter().zip(&numpy) {
+            let run = format!("{start}: {} {} #{}", b.criterion, b.value, b.value_index);
+            assert_eq!((&p.criterion, p.value_index), (&b.criterion, b.value_index), "{run}");
+            assert_eq!(p.failure_reason, None, "{run}");
+            assert_eq!(p.metrics, b.metrics, "{run}");
+            assert_eq!(p.success, b.success, "{run}");
+        }
+        // the runs differ from each other (the history policy acts; not one constant torque everywhere)
+        assert!(builtin.iter().any(|r| r.metrics != builtin[0].metrics), "{start}");
+    }
+}

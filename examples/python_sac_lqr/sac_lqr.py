@@ -13,6 +13,11 @@ dpbench_client.serve_batch under protocol 2: one vectorised call per control ste
 - The switching rule is the built-in's: the LQR's cost-to-go V = e'Se with the configured angle wrap; the
   acrobot goes one way into LQR when V < enter*rho, the pendubot into LQR when V < enter*rho and back to SAC
   when V > leave*rho. V too is summed in the built-in's order.
+- A policy trained with history (`[env] history = k`, config.json's "history" and "history_dt") reads
+  [o, o(t-h), ..., o(t-k*h), a(t-h), ..., a(t-k*h)], h = history_dt: per run a ring of the last k*h/dt
+  observations and actions, every (h/dt)-th read; at a run's first SAC step and after a step the SAC did
+  not get (the time is not the last SAC step's plus dt), the past observations are the current one and
+  the past actions 0. The built-in's rule, with its float operations.
 - Every step works on whole arrays: no Python loop over runs (but one, for libm's tanh, under --exact).
 
 Usage: python3 sac_lqr.py [config.json] [--exact]
@@ -65,7 +70,7 @@ def read_safetensors(path):
 class Actor:
     """The SB3 actor's deterministic path: ReLU hidden layers, then the mu head."""
 
-    def __init__(self, path, exact):
+    def __init__(self, path, exact, inputs=4):
         t = read_safetensors(path)
         layers = []
         k = 0
@@ -73,10 +78,11 @@ class Actor:
             layers.append((t["actor.latent_pi.%d.weight" % k], t["actor.latent_pi.%d.bias" % k]))
             k += 2
         layers.append((t["actor.mu.weight"], t["actor.mu.bias"]))
-        width = 4
+        width = inputs
         for w, b in layers:
             if w.shape[1] != width or b.shape != (w.shape[0],):
-                raise ValueError("%s: layer shapes %s do not chain from 4 inputs" % (path, w.shape))
+                raise ValueError("%s: layer shapes %s do not chain from %d inputs (4 + 5 * history)" % (
+                    path, w.shape, inputs))
             width = w.shape[0]
         if width != 1:
             raise ValueError("%s: the actor has %d actions, expected 1" % (path, width))
@@ -84,7 +90,7 @@ class Actor:
         self.wt = [np.ascontiguousarray(w.T) for w, _ in layers]  # (inputs, outputs): H @ wt
         self.b = [b for _, b in layers]
         self.out = []  # per layer: an output buffer, rows for the largest batch so far
-        self.shape = [4] + [w.shape[0] for w, _ in layers]
+        self.shape = [inputs] + [w.shape[0] for w, _ in layers]
 
     def buffers(self, n):
         if not self.out or len(self.out[0]) < n:
@@ -118,7 +124,7 @@ class Actor:
     def rows_independent(self):
         """Whether the actor gives every row the same bits in batches of any size and place (checked on
         random observations): true of the BLAS dpbench was measured with (OpenBLAS)."""
-        O = np.random.default_rng(0).uniform(-1.0, 1.0, (300, 4))
+        O = np.random.default_rng(0).uniform(-1.0, 1.0, (300, self.shape[0]))
         alone = np.array([self.mu_of(O[i : i + 1])[0] for i in range(len(O))])
         return all(
             np.array_equal(self.mu_of(O[i : i + m]), alone[i : i + m])
@@ -191,8 +197,9 @@ class SacLqr:
         if robot not in self.config:
             raise ValueError("no configuration for robot %r" % (robot,))
         c = self.config[robot]
+        hist = int(c.get("history", 0))
         if robot not in self.actors:
-            self.actors[robot] = Actor(os.path.join(HERE, c["policy"]), self.exact)
+            self.actors[robot] = Actor(os.path.join(HERE, c["policy"]), self.exact, 4 + 5 * hist)
             how = "built-in summation order, libm tanh" if self.exact else "matrix products (BLAS), numpy tanh"
             log("%s actor %s, %s" % (robot, self.actors[robot].shape, how))
             if not self.exact and not self.actors[robot].rows_independent():
@@ -204,6 +211,14 @@ class SacLqr:
         limits = [float(v) for v in msg["torque_limit"]]
         sw = c["switching"]
         rho = float(c["rho"])
+        dt = float(msg["dt"])
+        n = len(msg["runs"])
+        stride = 0
+        if hist > 0:
+            h = float(c["history_dt"])
+            stride = round(h / dt)
+            if not (h > 0 and stride >= 1 and abs(stride * dt - h) <= 1e-9 * h):
+                raise ValueError("history_dt %r is not a positive whole multiple of the step %r" % (h, dt))
         self.batch = {
             "act": lqr.ACTUATED[robot],
             "actor": self.actors[robot],
@@ -214,7 +229,15 @@ class SacLqr:
             "wrap": sw["wrap"],
             "tau": float(c["torque_scale"]),
             "v": float(c["velocity_scale"]),
-            "lqr": np.zeros(len(msg["runs"]), dtype=bool),  # per run id: the LQR stage is active
+            "lqr": np.zeros(n, dtype=bool),  # per run id: the LQR stage is active
+            # history: k past observations and actions, `stride` steps apart; per run id a ring of the
+            # last k * stride SAC steps' [o, a], the slot written next, and the time of the last SAC step
+            "k": hist,
+            "stride": stride,
+            "dt": dt,
+            "ring": np.zeros((n, hist * stride, 5)),
+            "pos": np.zeros(n, dtype=np.int64),
+            "last_t": np.full(n, np.nan),
         }
 
     def cost_to_go(self, XT):
@@ -247,15 +270,46 @@ class SacLqr:
             OT = np.empty_like(Xs)
             OT[:2] = (np.mod(Xs[:2], TAU) - PI) / PI
             OT[2:] = np.clip(Xs[2:], -v, v) / v
-            mu = b["actor"].mu_of(OT.T)
-            if self.exact:  # libm's tanh, as the built-in
-                U[sac, b["act"]] = [b["tau"] * math.tanh(m) for m in mu.tolist()]
+            if b["k"] == 0:
+                mu = b["actor"].mu_of(OT.T)
             else:
-                U[sac, b["act"]] = b["tau"] * np.tanh(mu)
+                runs = np.asarray(ids)[sac]
+                mu = self.with_history(t, OT, runs)
+            if self.exact:  # libm's tanh, as the built-in
+                A = np.array([math.tanh(m) for m in mu.tolist()])
+            else:
+                A = np.tanh(mu)
+            U[sac, b["act"]] = b["tau"] * A
+            if b["k"] > 0:
+                ring, pos = b["ring"], b["pos"]
+                ring[runs, pos[runs], :4] = OT.T
+                ring[runs, pos[runs], 4] = A
+                pos[runs] = (pos[runs] + 1) % ring.shape[1]
         if len(sac) < len(ids):
             rows = np.flatnonzero(on)
             b["law"](XT[:, rows] if len(sac) else XT, U, rows)
         return U
+
+
+    def with_history(self, t, OT, runs):
+        """mu of the SAC runs `runs` with their history: [o, o(t-h)..o(t-kh), a(t-h)..a(t-kh)] (the ring
+        is refilled at rest where the run's last SAC step was not the previous step)."""
+        b = self.batch
+        k, s, dt, ring, pos, last_t = b["k"], b["stride"], b["dt"], b["ring"], b["pos"], b["last_t"]
+        gap = ~(np.abs((t - last_t[runs]) - dt) <= 0.5 * dt)
+        if gap.any():
+            g = runs[gap]
+            ring[g, :, :4] = OT.T[gap][:, None, :]
+            ring[g, :, 4] = 0.0
+        last_t[runs] = t
+        n = ring.shape[1]
+        I = np.empty((len(runs), 4 + 5 * k))
+        I[:, :4] = OT.T
+        for j in range(1, k + 1):
+            E = ring[runs, (pos[runs] + n - j * s) % n]
+            I[:, 4 * j : 4 * j + 4] = E[:, :4]
+            I[:, 4 + 4 * k + j - 1] = E[:, 4]
+        return b["actor"].mu_of(I)
 
 
 def main(argv):

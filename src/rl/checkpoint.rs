@@ -338,7 +338,10 @@ impl Checkpointed for VecEnv {
         out.f64s(&join(name, "finished"), &self.finished);
         out.f64s(&join(name, "prev_action"), &self.envs.iter().map(|e| e.prev_action).collect::<Vec<_>>());
         if self.envs.iter().any(|e| !e.past.is_empty()) {
-            out.f64s(&join(name, "history"), &self.envs.iter().flat_map(|e| e.past.iter().copied()).collect::<Vec<_>>());
+            out.f64s(
+                &join(name, "history"),
+                &self.envs.iter().flat_map(|e| e.past.iter().copied()).collect::<Vec<_>>(),
+            );
         }
     }
     fn load(&mut self, map: &Stored<'_>, name: &str) -> Result<(), TensorError> {

@@ -103,7 +103,8 @@ impl TrainEnv {
     pub fn new(cfg: EnvConfig) -> Self {
         let plant = Plant::for_robot(cfg.params.frictionless(), cfg.robot);
         let past = vec![0.0; 5 * cfg.history];
-        let mut env = TrainEnv { cfg, plant, obs: [-1.0, -1.0, 0.0, 0.0], t: 0, prev_action: 0.0, exploring: true, past };
+        let mut env =
+            TrainEnv { cfg, plant, obs: [-1.0, -1.0, 0.0, 0.0], t: 0, prev_action: 0.0, exploring: true, past };
         env.start_history();
         env
     }

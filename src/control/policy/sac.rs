@@ -92,7 +92,10 @@ fn shape_hint(obs: usize, history: usize) -> String {
     if history > 0 {
         format!(" with history = {history} (4 + 5·{history})")
     } else if obs >= 9 && (obs - 4) % 5 == 0 {
-        format!(" (the actor's width is that of history = {}: give the controller `history` and `history_dt`)", (obs - 4) / 5)
+        format!(
+            " (the actor's width is that of history = {}: give the controller `history` and `history_dt`)",
+            (obs - 4) / 5
+        )
     } else {
         String::new()
     }
