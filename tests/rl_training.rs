@@ -103,11 +103,10 @@ fn without_randomisation(cfg: &Path, keep_robust: bool) -> std::path::PathBuf {
     path
 }
 
-#[test]
-fn randomised_training_completes_and_resumes_bit_identically() {
-    let tmp = tempdir();
-    let cfg = tiny_config(tmp.path(), 3200);
-    let text = std::fs::read_to_string(&cfg).unwrap();
+/// Switch every randomisation of the tiny config on in every episode, with a curriculum and a
+/// two-stage reset that both end at step 1600 (where the resume tests interrupt).
+fn every_randomisation(cfg: &Path) {
+    let text = std::fs::read_to_string(cfg).unwrap();
     // every randomisation on in every episode, the model over all ten benchmark parameters
     let always =
         text.replace("probability = 0.25", "probability = 1.0").replace("probability = 0.2,", "probability = 1.0,");
@@ -120,7 +119,14 @@ fn randomised_training_completes_and_resumes_bit_identically() {
         "reset_velocity_offset = 0.05",
         "reset_velocity_offset = 0.05\nreset_uniform_fraction = 0.5\nreset_uniform_velocity = 2.0\nreset_uniform_until = 1600",
     );
-    std::fs::write(&cfg, always).unwrap();
+    std::fs::write(cfg, always).unwrap();
+}
+
+#[test]
+fn randomised_training_completes_and_resumes_bit_identically() {
+    let tmp = tempdir();
+    let cfg = tiny_config(tmp.path(), 3200);
+    every_randomisation(&cfg);
     let run = |out: &Path, extra: &[&str]| {
         let st = dpbench()
             .args(["train-sac", "--config"])
@@ -156,6 +162,56 @@ fn randomised_training_completes_and_resumes_bit_identically() {
         .unwrap();
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
     assert!(bytes(&plain, "last_policy.safetensors") != bytes(&full, "last_policy.safetensors"));
+}
+
+/// `[env] history = 2`, on both training paths (every randomisation on, and the reference environment):
+/// the run completes, its policy takes 4 + 5·2 inputs and records its history, and a run interrupted
+/// half way and resumed writes the same best and last policies, bit for bit.
+#[test]
+fn training_with_history_completes_and_resumes_bit_identically() {
+    let tmp = tempdir();
+    let cfg = tiny_config(tmp.path(), 3200);
+    every_randomisation(&cfg);
+    let text = std::fs::read_to_string(&cfg).unwrap();
+    std::fs::write(&cfg, text.replacen("\n[sac]\n", "history = 2\n\n[sac]\n", 1)).unwrap();
+    let plain = without_randomisation(&cfg, false);
+    let bytes = |dir: &Path, name: &str| std::fs::read(dir.join(name)).unwrap();
+    let mut last = Vec::new();
+    // the randomised path stops between rounds (every environment then starts afresh); the reference path
+    // mid-episode, so the checkpoint carries each environment's history
+    for (name, cfg, stop) in [("randomised", &cfg, "1600"), ("plain", &plain, "1760")] {
+        assert!(std::fs::read_to_string(cfg).unwrap().contains("history = 2\n"));
+        let run = |out: &Path, extra: &[&str]| {
+            let st = dpbench()
+                .args(["train-sac", "--config"])
+                .arg(cfg)
+                .args(["--seed", "5"])
+                .args(extra)
+                .arg("--out")
+                .arg(out)
+                .output()
+                .unwrap();
+            assert!(st.status.success(), "{name}: {}", String::from_utf8_lossy(&st.stderr));
+        };
+        let (full, part) = (tmp.path().join(format!("{name}-full")), tmp.path().join(format!("{name}-part")));
+        run(&full, &[]);
+        run(&part, &["--stop-at", stop]);
+        run(&part, &["--resume"]);
+        for file in ["last_policy.safetensors", "policy.safetensors"] {
+            assert!(bytes(&full, file) == bytes(&part, file), "{name}: resumed {file} differs");
+        }
+        let policy = bytes(&full, "policy.safetensors");
+        let st = safetensors::SafeTensors::deserialize(&policy).unwrap();
+        assert_eq!(st.tensor("actor.latent_pi.0.weight").unwrap().shape(), &[16, 14], "{name}");
+        let (_, meta) = safetensors::SafeTensors::read_metadata(&policy).unwrap();
+        let meta: toml::Table = meta.metadata().as_ref().unwrap()["dpbench"].parse().unwrap();
+        assert_eq!((meta["history"].as_integer(), meta["history_dt"].as_float()), (Some(2), Some(0.01)), "{name}");
+        // the evaluation ran SAC+LQR with the training's history
+        let eval: toml::Table = std::fs::read_to_string(full.join("eval_controller.toml")).unwrap().parse().unwrap();
+        assert_eq!((eval["history"].as_integer(), eval["history_dt"].as_float()), (Some(2), Some(0.01)));
+        last.push(bytes(&full, "last_policy.safetensors"));
+    }
+    assert!(last[0] != last[1], "the two paths train on other transitions");
 }
 
 #[test]

@@ -112,6 +112,49 @@ fn sac_lqr_toml_errors_name_the_key() {
     }
 }
 
+/// The controller file's `history` and `history_dt` must fit the policy: a policy trained with history
+/// (the fixture's, 14 inputs) without the keys, the keys with a 4-input policy, and bad keys are one error
+/// naming the file and the key; the fixture's own file loads.
+#[test]
+fn history_keys_must_fit_the_policy() {
+    let fixture = common::fixture("python_sac_lqr_history/policy.safetensors");
+    let dt = "history_dt = 0.01\n";
+    let cases: [(&str, String, &str); 6] = [
+        ("", String::new(), "key `history`: "),
+        ("constant", format!("history = 2\n{dt}"), "key `history`: "),
+        ("", "history = 3\nhistory_dt = 0.01\n".into(), "needs 19 → 1 with history = 3"),
+        ("", "history = 2\n".into(), "key `history_dt`: missing"),
+        (
+            "",
+            "history = 2\nhistory_dt = 0.003\n".into(),
+            "key `history_dt`: expected a positive whole multiple of the control step 0.002 s, found 0.003",
+        ),
+        ("constant", dt.into(), "key `history_dt`: given without `history`"),
+    ];
+    for (policy, keys, expect) in cases {
+        let dir = tempdir();
+        let policy = if policy == "constant" {
+            let p = dir.path().join("policy.safetensors");
+            write(&p, &constant_policy());
+            p
+        } else {
+            fixture.clone()
+        };
+        let path = sac_lqr_file(dir.path(), &policy, &format!("{keys}{}", lqr_table(Robot::Pendubot)));
+        let e = read_spec(&path, Robot::Pendubot).unwrap_err();
+        assert!(e.contains(expect), "`{e}` should contain `{expect}`");
+        assert!(e.contains("sac_lqr.toml"), "names the file: {e}");
+    }
+    // the 14-input policy without the keys says which history its width is
+    let dir = tempdir();
+    let path = sac_lqr_file(dir.path(), &fixture, lqr_table(Robot::Pendubot));
+    let e = read_spec(&path, Robot::Pendubot).unwrap_err();
+    assert!(e.contains("the actor's width is that of history = 2"), "{e}");
+    let loaded =
+        load_controller(&common::fixture("python_sac_lqr_history/sac_lqr_history.toml"), &ctx(Robot::Pendubot));
+    assert_eq!(loaded.unwrap().kind, "sac_lqr");
+}
+
 /// The goal displaced in `q1` so that the cost-to-go is `level` (`V = α² S11`).
 fn at_level(spec: &SacLqrSpec, level: f64, turns: f64) -> State {
     State::new(PI + (level / spec.lqr.s[(0, 0)]).sqrt() + turns * 2.0 * PI, 0.0, 0.0, 0.0)

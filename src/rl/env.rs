@@ -261,6 +261,48 @@ mod tests {
     }
 
     #[test]
+    fn the_observation_with_history_is_now_then_past_observations_then_past_actions() {
+        let mut env = TrainEnv::new(EnvConfig { history: 2, episode_steps: 100, ..pendubot_cfg() });
+        let mut plain = TrainEnv::new(EnvConfig { episode_steps: 100, ..pendubot_cfg() });
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        env.reset(&mut rng);
+        plain.obs = env.obs;
+        let o0 = env.obs;
+        let mut out = [0f32; 14];
+        // at the start: the first observation repeated, the actions 0
+        env.observation(&mut out);
+        let f = |o: [f64; 4]| o.map(|v| v as f32);
+        assert_eq!(out[..4], f(o0));
+        assert_eq!(out[4..8], f(o0));
+        assert_eq!(out[8..12], f(o0));
+        assert_eq!(out[12..], [0.0, 0.0]);
+        // the history does not change the dynamics: the same step as without it
+        env.step(0.5);
+        plain.step(0.5);
+        assert_eq!(env.obs, plain.obs);
+        let o1 = env.obs;
+        env.step(-0.25);
+        let o2 = env.obs;
+        env.step(1.0);
+        env.observation(&mut out);
+        // [o3, o2, o1, a2, a1]: newest first, one step apart
+        assert_eq!(out[..4], f(env.obs));
+        assert_eq!(out[4..8], f(o2));
+        assert_eq!(out[8..12], f(o1));
+        assert_eq!(out[12..], [1.0, -0.25]);
+        assert_ne!(o1, o0);
+        // without history the observation is the 4 values of today
+        let mut four = [0f32; 4];
+        plain.observation(&mut four);
+        assert_eq!(four, f(plain.obs));
+        assert_eq!((obs_dim(0), obs_dim(2), env.cfg.obs_dim()), (4, 14, 14));
+        // a reset starts the history afresh
+        env.reset(&mut rng);
+        env.observation(&mut out);
+        assert_eq!((out[4..8].to_vec(), out[12..].to_vec()), (f(env.obs).to_vec(), vec![0.0, 0.0]));
+    }
+
+    #[test]
     fn the_second_stage_resets_near_rest_only() {
         let cfg = EnvConfig { reset_uniform_fraction: 1.0, reset_uniform_velocity: 2.0, ..pendubot_cfg() };
         let mut env = TrainEnv::new(cfg);

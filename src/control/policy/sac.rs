@@ -275,3 +275,73 @@ impl Controller for SacPolicy {
         self.spec.scaling.torque(self.spec.robot, a)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::actor::Dense;
+    use super::*;
+
+    /// A policy with history `k = 2`, 5 calls of 2 ms apart, and no hidden layer: `μ = Σ w_j x_j`.
+    fn linear(weights: &[(usize, f64)]) -> SacPolicy {
+        let mut w = vec![0.0; 14];
+        for &(j, v) in weights {
+            w[j] = v;
+        }
+        let mu = Dense::from_row_major(1, 14, &w, &[0.0]).unwrap();
+        let log_std = Dense::from_row_major(1, 14, &[0.0; 14], &[0.0]).unwrap();
+        let actor = SacActor::new(vec![], mu, log_std).unwrap();
+        let h = History::new(2, 5, 0.002);
+        let spec =
+            SacPolicySpec::with_history(actor, Robot::Pendubot, ActionMode::Deterministic, Scaling::default(), h)
+                .unwrap();
+        spec.instance(0)
+    }
+
+    fn state(n: usize) -> State {
+        State::new(0.1 * n as f64, 0.0, 0.0, 0.0)
+    }
+
+    #[test]
+    fn the_history_reads_the_ring_every_stride_calls_and_restarts_after_a_gap() {
+        let o = |n: usize| Scaling::default().observe(&state(n))[0];
+        // μ = o(t − 2h)[0]: the first observation until 10 calls have passed, then the one 10 calls back
+        let mut p = linear(&[(8, 1.0)]);
+        // μ = o[0] + a(t − h): the action of 5 calls back (0 for the first 5)
+        let mut q = linear(&[(0, 1.0), (12, 1.0)]);
+        let mut a_q = Vec::new();
+        let mut t = 0.0;
+        for n in 0..30usize {
+            let want_p = o(n.saturating_sub(10)).tanh();
+            assert_eq!(p.action(t, &state(n)), want_p, "call {n}");
+            let back = if n >= 5 { a_q[n - 5] } else { 0.0 };
+            let a = q.action(t, &state(n));
+            assert_eq!(a, (o(n) + back).tanh(), "call {n}");
+            a_q.push(a);
+            t += 0.002;
+        }
+        // a call after a gap (another stage was active): the past is the present again, actions 0
+        t += 0.01;
+        assert_eq!(p.action(t, &state(3)), o(3).tanh());
+        assert_eq!(q.action(t, &state(3)), o(3).tanh());
+        t += 0.002;
+        assert_eq!(p.action(t, &state(4)), o(3).tanh(), "the refilled ring");
+    }
+
+    #[test]
+    fn the_actor_width_must_be_that_of_the_history() {
+        let mu = Dense::from_row_major(1, 14, &[0.0; 14], &[0.0]).unwrap();
+        let actor = SacActor::new(vec![], mu.clone(), mu).unwrap();
+        let s = Scaling::default();
+        let e = SacPolicySpec::new(actor.clone(), Robot::Pendubot, ActionMode::Deterministic, s).unwrap_err();
+        assert!(e.to_string().contains("that of history = 2"), "{e}");
+        let h = History::new(3, 5, 0.002);
+        let e =
+            SacPolicySpec::with_history(actor.clone(), Robot::Pendubot, ActionMode::Deterministic, s, h).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "the actor maps 14 observations to 1 actions; the double pendulum needs 19 → 1 with history = 3 (4 + 5·3)"
+        );
+        let h = History::new(2, 5, 0.002);
+        assert!(SacPolicySpec::with_history(actor, Robot::Pendubot, ActionMode::Deterministic, s, h).is_ok());
+    }
+}
