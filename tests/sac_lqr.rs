@@ -112,17 +112,34 @@ fn sac_lqr_toml_errors_name_the_key() {
     }
 }
 
+/// A policy of 14 inputs (the width of history = 2) without dpbench metadata, in `dir`.
+fn wide_policy(dir: &Path) -> PathBuf {
+    let mut v = linear("actor.latent_pi.0", 2, 14, &[0.0; 28], &[0.0; 2]);
+    v.extend(linear("actor.mu", 1, 2, &[0.0; 2], &[0.5]));
+    v.extend(linear("actor.log_std", 1, 2, &[0.0; 2], &[-1.0]));
+    let path = dir.join("wide.safetensors");
+    write(&path, &v);
+    path
+}
+
 /// The controller file's `history` and `history_dt` must fit the policy: a policy trained with history
-/// (the fixture's, 14 inputs) without the keys, the keys with a 4-input policy, and bad keys are one error
+/// (the fixture's, 14 inputs, recording history = 2 and 0.01 s) without the keys or with others, the keys with a
+/// 4-input policy, and bad keys are one error
 /// naming the file and the key; the fixture's own file loads.
 #[test]
 fn history_keys_must_fit_the_policy() {
     let fixture = common::fixture("python_sac_lqr_history/policy.safetensors");
     let dt = "history_dt = 0.01\n";
-    let cases: [(&str, String, &str); 6] = [
+    let cases: [(&str, String, &str); 8] = [
         ("", String::new(), "key `history`: "),
         ("constant", format!("history = 2\n{dt}"), "key `history`: "),
-        ("", "history = 3\nhistory_dt = 0.01\n".into(), "needs 19 → 1 with history = 3"),
+        (
+            "",
+            "history = 3\nhistory_dt = 0.01\n".into(),
+            "was trained with history = 2 (its dpbench metadata), this file gives 3",
+        ),
+        ("", "history = 2\nhistory_dt = 0.02\n".into(), "key `history_dt`: "),
+        ("wide", "history = 3\nhistory_dt = 0.01\n".into(), "needs 19 → 1 with history = 3"),
         ("", "history = 2\n".into(), "key `history_dt`: missing"),
         (
             "",
@@ -133,21 +150,23 @@ fn history_keys_must_fit_the_policy() {
     ];
     for (policy, keys, expect) in cases {
         let dir = tempdir();
-        let policy = if policy == "constant" {
-            let p = dir.path().join("policy.safetensors");
-            write(&p, &constant_policy());
-            p
-        } else {
-            fixture.clone()
+        let policy = match policy {
+            "constant" => {
+                let p = dir.path().join("policy.safetensors");
+                write(&p, &constant_policy());
+                p
+            }
+            "wide" => wide_policy(dir.path()),
+            _ => fixture.clone(),
         };
         let path = sac_lqr_file(dir.path(), &policy, &format!("{keys}{}", lqr_table(Robot::Pendubot)));
         let e = read_spec(&path, Robot::Pendubot).unwrap_err();
         assert!(e.contains(expect), "`{e}` should contain `{expect}`");
         assert!(e.contains("sac_lqr.toml"), "names the file: {e}");
     }
-    // the 14-input policy without the keys says which history its width is
+    // a 14-input policy without metadata and without the keys: the error says which history its width is
     let dir = tempdir();
-    let path = sac_lqr_file(dir.path(), &fixture, lqr_table(Robot::Pendubot));
+    let path = sac_lqr_file(dir.path(), &wide_policy(dir.path()), lqr_table(Robot::Pendubot));
     let e = read_spec(&path, Robot::Pendubot).unwrap_err();
     assert!(e.contains("the actor's width is that of history = 2"), "{e}");
     let loaded =

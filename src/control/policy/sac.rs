@@ -24,7 +24,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::actor::{clamp_log_std, ActorWorkspace, SacActor};
 use super::observation::Scaling;
-use super::sb3::load_sb3_actor;
+use super::sb3::{load_sb3_actor, recorded_history};
 use crate::control::{Controller, ControllerSpec};
 use crate::model::Robot;
 use crate::toml_reader::{KeyError, TableReader};
@@ -53,18 +53,20 @@ pub struct SacPolicySpec {
 
 /// The past observations and actions in the observation: `k` of each, `stride` control steps apart
 /// (`k = 0`: none).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct History {
     pub k: usize,
     pub stride: usize,
     /// The controller's step `dt` (s), which tells a missed call from the next one.
     dt_bits: u64,
+    /// The spacing `stride·dt` (s), as the controller file gives it.
+    pub dt_s: f64,
 }
 
 impl History {
     /// `k` past observations and actions, `stride` calls of `dt` seconds apart.
     pub fn new(k: usize, stride: usize, dt: f64) -> Self {
-        History { k, stride: stride.max(1), dt_bits: dt.to_bits() }
+        History { k, stride: stride.max(1), dt_bits: dt.to_bits(), dt_s: stride.max(1) as f64 * dt }
     }
 
     /// Width of the observation: `4 + 5k`.
@@ -151,6 +153,27 @@ impl SacPolicySpec {
         }
         let history = read_history(r, dt)?;
         let actor = load_sb3_actor(&path).map_err(|e| r.error("policy", e))?;
+        if let Some((k, h)) = recorded_history(&path) {
+            let file = path.display();
+            if k != history.k as u64 {
+                return Err(r.error(
+                    "history",
+                    format!(
+                        "{file} was trained with history = {k} (its dpbench metadata), this file gives {}",
+                        history.k
+                    ),
+                ));
+            }
+            if (h - history.dt_s).abs() > 1e-9 * h {
+                return Err(r.error(
+                    "history_dt",
+                    format!(
+                        "{file} was trained with history_dt = {h} s (its dpbench metadata), this file gives {} s",
+                        history.dt_s
+                    ),
+                ));
+            }
+        }
         let key = if history.k > 0 || actor.obs_dim() != 4 { "history" } else { "policy" };
         SacPolicySpec::with_history(actor, robot, mode, scaling, history)
             .map_err(|e| r.error(key, format!("{}: {e}", path.display())))
@@ -194,7 +217,7 @@ fn read_history(r: &mut TableReader<'_>, dt: f64) -> Result<History, KeyError> {
             if k > 64 {
                 return Err(r.error("history", format!("expected an integer in 0..=64, found {k}")));
             }
-            Ok(History::new(k, stride as usize, dt))
+            Ok(History { dt_s: h, ..History::new(k, stride as usize, dt) })
         }
     }
 }

@@ -57,6 +57,17 @@ pub fn load_sb3_actor(path: &Path) -> Result<SacActor, PolicyFileError> {
     sb3_actor_from_bytes(&bytes, &file)
 }
 
+/// The history a dpbench-trained policy file records in its `dpbench` metadata entry (`history`,
+/// `history_dt`), if it records one (SB3 files and dpbench files without history do not).
+pub fn recorded_history(path: &Path) -> Option<(u64, f64)> {
+    let bytes = crate::io::read_input(path).ok()?;
+    let (_, meta) = SafeTensors::read_metadata(&bytes).ok()?;
+    let table: toml::Table = meta.metadata().as_ref()?.get("dpbench")?.parse().ok()?;
+    let k = table.get("history")?.as_integer()?;
+    let dt = table.get("history_dt")?.as_float()?;
+    Some((u64::try_from(k).ok()?, dt))
+}
+
 /// Parse the actor from the bytes of a safetensors file; `file` names it in errors.
 pub fn sb3_actor_from_bytes(bytes: &[u8], file: &str) -> Result<SacActor, PolicyFileError> {
     let st = SafeTensors::deserialize(bytes)
