@@ -96,7 +96,7 @@ fn with_a_history_policy_the_numpy_example_runs_like_the_built_in() {
     }
     for start in ["rest", "top"] {
         let logs = tempdir();
-        let path = fixture(&format!("scenarios/python_sac_lqr_history_{start}.toml"));
+        let path = fixture(format!("scenarios/python_sac_lqr_history_{start}.toml"));
         let scenario = Scenario::load_with_logs(&path, Some(logs.path())).unwrap();
         let sweep = run_plan(&scenario, &expand(&scenario), 2).unwrap();
         let rows = |c: &str| -> Vec<&RunRow> { sweep.rows.iter().filter(|r| r.controller == c).collect() };

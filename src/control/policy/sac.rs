@@ -93,7 +93,7 @@ pub struct ActorShapeError {
 fn shape_hint(obs: usize, history: usize) -> String {
     if history > 0 {
         format!(" with history = {history} (4 + 5·{history})")
-    } else if obs >= 9 && (obs - 4) % 5 == 0 {
+    } else if obs >= 9 && (obs - 4).is_multiple_of(5) {
         format!(
             " (the actor's width is that of history = {}: give the controller `history` and `history_dt`)",
             (obs - 4) / 5
@@ -249,6 +249,7 @@ pub struct SacPolicy {
 impl SacPolicy {
     /// The action `a ∈ [−1, 1]` for state `x` at time `t`.
     #[inline]
+    #[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN (the first call) fails the test too")]
     pub fn action(&mut self, t: f64, x: &State) -> f64 {
         let obs = self.spec.scaling.observe(x);
         if self.ring.is_empty() {
