@@ -13,7 +13,8 @@
 //! eval_interval = 2000       # vector steps between evaluations (also checkpoints)
 //! [env]     dt, torque_max, v_max, episode_steps, reset_noise, reset_velocity_offset,
 //!           reset_uniform_fraction, reset_uniform_velocity (optional, default 0: the reference),
-//!           reset_uniform_until (optional: environment steps after which resets are near-rest only)
+//!           reset_uniform_until (optional: environment steps after which resets are near-rest only),
+//!           history (optional, default 0: past observations and actions in the observation, 0..=16)
 //! [sac]     hidden, learning_rate, gamma, tau, batch_size, target_entropy,
 //!           actor_learning_rate, alpha_learning_rate (optional, default learning_rate; 0 keeps α fixed)
 //! [reward]  q, r, r_line, r_vel, r_lqr, v_thresh, height_links, h_line,
@@ -47,7 +48,7 @@ use super::export::sb3_actor_from_bytes;
 use super::mlp::Mlp;
 use super::randomise::{NoiseComponents, ParamRange, Randomisation, Range, BENCHMARK_DT};
 use super::reward::{RewardConfig, RoaError, VelocityPenalty};
-use super::sac::{SacConfig, ACT_DIM, OBS_DIM};
+use super::sac::{SacConfig, ACT_DIM};
 use crate::model::{ModelParams, Robot};
 use crate::toml_reader::{read_table, KeyError, TableReader};
 
@@ -104,6 +105,9 @@ pub struct TrainConfig {
     pub init: Option<InitConfig>,
 }
 
+/// The longest `[env] history` accepted.
+pub const MAX_HISTORY: usize = 16;
+
 fn positive(r: &TableReader<'_>, key: &str, v: f64) -> Result<f64, KeyError> {
     if v > 0.0 {
         Ok(v)
@@ -126,7 +130,7 @@ impl TrainConfig {
     /// copies and Adam moments, a batch's activations and the environments. `train-sac` refuses a
     /// configuration beyond `--max-memory-mb` before allocating any of it.
     pub fn memory_estimate_bytes(&self) -> f64 {
-        let (obs, act) = (4.0, 1.0);
+        let (obs, act) = (self.env.obs_dim() as f64, 1.0);
         let buffer = self.buffer_size as f64 * (2.0 * obs + act + 2.0) * 4.0;
         let layers = |input: f64, output: f64| {
             let mut widths = vec![input];
@@ -182,7 +186,11 @@ impl TrainConfig {
             reset_uniform_fraction: e.opt_f64("reset_uniform_fraction")?.unwrap_or(0.0),
             reset_uniform_velocity: e.opt_f64("reset_uniform_velocity")?.unwrap_or(0.0),
             reset_uniform_until: e.opt_u64("reset_uniform_until")?,
+            history: e.opt_u64("history")?.unwrap_or(0) as usize,
         };
+        if env.history > MAX_HISTORY {
+            return Err(e.error("history", format!("expected an integer in 0..={MAX_HISTORY}, found {}", env.history)));
+        }
         if !(0.0..=1.0).contains(&env.reset_uniform_fraction) {
             return Err(e.error(
                 "reset_uniform_fraction",
@@ -317,7 +325,7 @@ impl TrainConfig {
         };
         let init = match r.opt_table("init")? {
             None => None,
-            Some(t) => Some(read_init(t, dir, &mut sac)?),
+            Some(t) => Some(read_init(t, dir, env.obs_dim(), &mut sac)?),
         };
         r.finish()?;
         if sac.batch_size > buffer_size {
@@ -352,9 +360,9 @@ impl TrainConfig {
 
 /// The `[init]` table: the actor (read now, so a bad file is an error of this key) and the
 /// initial α (into `sac`).
-fn read_init(mut t: TableReader<'_>, dir: &Path, sac: &mut SacConfig) -> Result<InitConfig, KeyError> {
+fn read_init(mut t: TableReader<'_>, dir: &Path, obs_dim: usize, sac: &mut SacConfig) -> Result<InitConfig, KeyError> {
     let policy = dir.join(t.str("policy")?);
-    let mut sizes = vec![OBS_DIM];
+    let mut sizes = vec![obs_dim];
     sizes.extend(&sac.hidden);
     sizes.push(2 * ACT_DIM);
     let bytes = crate::io::read_input(&policy)
