@@ -1,7 +1,7 @@
 //! The policies dpbench trained itself (`controllers/<robot>/sac_lqr/`): SAC+LQR with them swings
 //! the robot up in the nominal v1 simulation (RK4, 500 Hz, 10 s, from hanging down) — the v1
 //! success test holds and the final state is still in the v1 goal box — and their provenance
-//! records a training of at most 60 CPU-minutes.
+//! records a training of at most 60 CPU-minutes (both stages of a warm start together).
 
 mod common;
 
@@ -29,12 +29,16 @@ fn check(robot: Robot, model: &str) {
     assert!(in_goal(trace.x.last().unwrap(), &v1.goal, &v1.eps), "{robot}: not in the v1 goal box at the end");
     assert!(t_up < 10.0, "{robot}: no final uninterrupted up stretch");
 
-    let prov: toml::Table = std::fs::read_to_string(root.join(format!("controllers/{robot}/sac_lqr/provenance.toml")))
-        .unwrap()
-        .parse()
-        .unwrap();
-    // the budget is CPU time of one thread (user time); policies trained before it was recorded give wall time
-    let spent = prov.get("cpu_time_s").unwrap_or(&prov["wall_time_s"]).as_float().unwrap();
+    let provenance = |dir: &str| -> Option<toml::Table> {
+        let text = std::fs::read_to_string(root.join(format!("controllers/{robot}/{dir}/provenance.toml"))).ok()?;
+        Some(text.parse().unwrap())
+    };
+    let prov = provenance("sac_lqr").unwrap();
+    // the budget is CPU time of one thread (user time); policies trained before it was recorded give wall
+    // time; a warm start's budget includes the stage it started from
+    let cpu = |p: &toml::Table| p.get("cpu_time_s").unwrap_or(&p["wall_time_s"]).as_float().unwrap();
+    let stage1 = prov.get("init_policy").map(|_| provenance("sac_lqr/stage1").expect("stage 1's provenance"));
+    let spent = cpu(&prov) + stage1.as_ref().map_or(0.0, cpu);
     assert!(spent <= 3600.0, "{robot}: trained for {spent} s, more than the 60-minute budget");
     assert_eq!(prov["robot"].as_str(), Some(robot.name()));
 }

@@ -506,13 +506,25 @@ mod tests {
         );
         assert_eq!((a.env.episode_steps, a.env.reset_uniform_fraction), (1000, 0.5));
         assert_eq!(a.reward.roa_s[(0, 0)], 977.0536750948697);
-        // the acrobot's shipped policy is still the reference-environment one; its randomised recipe was tried
-        assert!(a.randomise.is_none() && a.reward.action_rate == 0.0);
+        // the acrobot's stage 1 is the reference-environment policy; stage 2 fine-tunes it, randomised
+        let a1 = TrainConfig::load(Path::new("controllers/acrobot/sac_lqr/stage1/train.toml")).unwrap();
+        assert!(a1.randomise.is_none() && a1.init.is_none() && a1.reward.action_rate == 0.0);
+        assert_eq!(a1.env.reset_uniform_fraction, 0.5);
+        let init = a.init.as_ref().expect("the acrobot's stage 2 is a warm start");
+        assert!(init.policy.ends_with("stage1/policy.safetensors") && init.anchor == 10.0);
+        assert!(a.randomise.as_ref().is_some_and(|r| r.model.len() == 10) && a.eval.robust_episodes == 40);
         let tried = TrainConfig::load(Path::new("controllers/acrobot/sac_lqr/train_randomised.toml")).unwrap();
         assert_eq!(tried.env.reset_uniform_until, Some(8_000_000));
-        for c in [&p, &tried] {
+        // the pendubot's policy is stage 2, warm-started from the policy of stage 1 (trained from scratch)
+        let p1 = TrainConfig::load(Path::new("controllers/pendubot/sac_lqr/stage1/train.toml")).unwrap();
+        assert!(p1.init.is_none() && p1.eval.controller.ends_with("pendubot/sac_lqr/stage1/../../sac_lqr.toml"));
+        let init = p.init.as_ref().expect("stage 2 is a warm start");
+        assert!(init.policy.ends_with("stage1/policy.safetensors"));
+        assert_eq!((init.critic_warmup, init.anchor, p.sac.lr_actor, p.sac.lr_alpha), (1_000_000, 1.0, 1e-4, 0.0));
+        assert_eq!(p.sac.init_log_alpha, 15f64.ln() as f32);
+        for (c, robust) in [(&p, 200), (&p1, 16), (&tried, 16)] {
             let rnd = c.randomise.as_ref().expect("the pendubot's and the tried acrobot recipe randomise");
-            assert!(rnd.curriculum.is_some() && c.eval.robust_episodes == 16);
+            assert!(rnd.curriculum.is_some() && c.eval.robust_episodes == robust);
             assert_eq!(rnd.model.len(), 10, "every parameter the robustness benchmark varies");
             assert_eq!(rnd.delay.map(|d| (d.0.high, d.1)), Some((0.04, crate::sim::DelayMode::Posvel)));
             assert_eq!(c.reward.action_rate, 0.3);
