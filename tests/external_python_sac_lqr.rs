@@ -13,8 +13,17 @@ use common::{fixture, tempdir};
 use dpbench::bench::{expand, run_plan, Scenario};
 use dpbench::score::{Metrics, RunRow};
 
-fn numpy() -> bool {
-    std::process::Command::new("python3").args(["-c", "import numpy"]).status().is_ok_and(|s| s.success())
+/// Whether python3 with numpy is here; without, `test` is skipped visibly (never under CI, which installs both).
+fn numpy_or_skip(test: &str) -> bool {
+    if !python3_or_skip(test) {
+        return false;
+    }
+    let numpy = std::process::Command::new("python3").args(["-c", "import numpy"]).status().is_ok_and(|s| s.success());
+    if !numpy {
+        assert!(std::env::var_os("CI").is_none(), "numpy is missing under CI (.ci/run installs it)");
+        eprintln!("SKIPPED {test}: numpy not installed");
+    }
+    numpy
 }
 
 /// The largest relative difference between two runs' metrics (0 where both are equal, infinities included).
@@ -34,12 +43,7 @@ fn max_relative_difference(a: &Metrics, b: &Metrics) -> f64 {
 
 #[test]
 fn the_numpy_sac_lqr_submission_runs_like_the_built_in_sac_lqr() {
-    if !python3_or_skip("the_numpy_sac_lqr_submission_runs_like_the_built_in_sac_lqr") {
-        return;
-    }
-    if !numpy() {
-        assert!(std::env::var_os("CI").is_none(), "numpy is missing under CI (.ci/run installs it)");
-        eprintln!("SKIPPED the_numpy_sac_lqr_submission_runs_like_the_built_in_sac_lqr: numpy not installed");
+    if !numpy_or_skip("the_numpy_sac_lqr_submission_runs_like_the_built_in_sac_lqr") {
         return;
     }
     let logs = tempdir();
@@ -86,12 +90,7 @@ fn the_numpy_sac_lqr_submission_runs_like_the_built_in_sac_lqr() {
 /// client that did not refill its history after a gap fails the `top` delay runs).
 #[test]
 fn with_a_history_policy_the_numpy_example_runs_like_the_built_in() {
-    if !python3_or_skip("with_a_history_policy_the_numpy_example_runs_like_the_built_in") {
-        return;
-    }
-    if !numpy() {
-        assert!(std::env::var_os("CI").is_none(), "numpy is missing under CI (.ci/run installs it)");
-        eprintln!("SKIPPED with_a_history_policy_the_numpy_example_runs_like_the_built_in: numpy not installed");
+    if !numpy_or_skip("with_a_history_policy_the_numpy_example_runs_like_the_built_in") {
         return;
     }
     for start in ["rest", "top"] {

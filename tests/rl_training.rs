@@ -123,23 +123,26 @@ fn every_randomisation(cfg: &Path) {
     std::fs::write(cfg, always).unwrap();
 }
 
+/// `dpbench train-sac --config CFG --seed SEED EXTRA… --out OUT`, which must succeed.
+fn train_sac(cfg: &Path, seed: u64, extra: &[&str], out: &Path) {
+    let st = dpbench()
+        .args(["train-sac", "--config"])
+        .arg(cfg)
+        .args(["--seed", &seed.to_string()])
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{} {extra:?}: {}", cfg.display(), String::from_utf8_lossy(&st.stderr));
+}
+
 #[test]
 fn randomised_training_completes_and_resumes_bit_identically() {
     let tmp = tempdir();
     let cfg = tiny_config(tmp.path(), 3200);
     every_randomisation(&cfg);
-    let run = |out: &Path, extra: &[&str]| {
-        let st = dpbench()
-            .args(["train-sac", "--config"])
-            .arg(&cfg)
-            .args(["--seed", "5"])
-            .args(extra)
-            .arg("--out")
-            .arg(out)
-            .output()
-            .unwrap();
-        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
-    };
+    let run = |out: &Path, extra: &[&str]| train_sac(&cfg, 5, extra, out);
     let (full, part) = (tmp.path().join("full"), tmp.path().join("part"));
     run(&full, &[]);
     let prov: toml::Table = std::fs::read_to_string(full.join("provenance.toml")).unwrap().parse().unwrap();
@@ -154,14 +157,7 @@ fn randomised_training_completes_and_resumes_bit_identically() {
 
     // the same seed without randomisation trains on other transitions, so another policy
     let plain = tmp.path().join("plain");
-    let st = dpbench()
-        .args(["train-sac", "--config"])
-        .arg(without_randomisation(&cfg, false))
-        .args(["--seed", "5", "--out"])
-        .arg(&plain)
-        .output()
-        .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    train_sac(&without_randomisation(&cfg, false), 5, &[], &plain);
     assert!(bytes(&plain, "last_policy.safetensors") != bytes(&full, "last_policy.safetensors"));
 }
 
@@ -182,18 +178,7 @@ fn training_with_history_completes_and_resumes_bit_identically() {
     // mid-episode, so the checkpoint carries each environment's history
     for (name, cfg, stop) in [("randomised", &cfg, "1600"), ("plain", &plain, "1760")] {
         assert!(std::fs::read_to_string(cfg).unwrap().contains("history = 2\n"));
-        let run = |out: &Path, extra: &[&str]| {
-            let st = dpbench()
-                .args(["train-sac", "--config"])
-                .arg(cfg)
-                .args(["--seed", "5"])
-                .args(extra)
-                .arg("--out")
-                .arg(out)
-                .output()
-                .unwrap();
-            assert!(st.status.success(), "{name}: {}", String::from_utf8_lossy(&st.stderr));
-        };
+        let run = |out: &Path, extra: &[&str]| train_sac(cfg, 5, extra, out);
         let (full, part) = (tmp.path().join(format!("{name}-full")), tmp.path().join(format!("{name}-part")));
         run(&full, &[]);
         run(&part, &["--stop-at", stop]);
@@ -220,9 +205,7 @@ fn train_sac_writes_an_sb3_policy_and_resumes_bit_identically() {
     let tmp = tempdir();
     let cfg = tiny_config(tmp.path(), 3200);
     let full = tmp.path().join("full");
-    let st =
-        dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "3", "--out"]).arg(&full).output().unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    train_sac(&cfg, 3, &[], &full);
     let policy = std::fs::read(full.join("policy.safetensors")).unwrap();
     let st_ = safetensors::SafeTensors::deserialize(&policy).unwrap();
     let mut names = st_.names();
@@ -253,26 +236,12 @@ fn train_sac_writes_an_sb3_policy_and_resumes_bit_identically() {
 
     // the same seed again, stopped half way and resumed: the same last policy, bit for bit
     let part = tmp.path().join("part");
-    let st = dpbench()
-        .args(["train-sac", "--config"])
-        .arg(&cfg)
-        .args(["--seed", "3", "--stop-at", "1600", "--out"])
-        .arg(&part)
-        .output()
-        .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    train_sac(&cfg, 3, &["--stop-at", "1600"], &part);
     let again =
         dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "3", "--out"]).arg(&part).output().unwrap();
     assert!(!again.status.success(), "an existing checkpoint without --resume is an error");
     assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
-    let st = dpbench()
-        .args(["train-sac", "--config"])
-        .arg(&cfg)
-        .args(["--seed", "3", "--resume", "--out"])
-        .arg(&part)
-        .output()
-        .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    train_sac(&cfg, 3, &["--resume"], &part);
     let same = |name: &str| std::fs::read(full.join(name)).unwrap() == std::fs::read(part.join(name)).unwrap();
     assert!(same("last_policy.safetensors"), "resumed run differs from the uninterrupted one");
     // the evaluation history too, except the wall-clock column
@@ -309,18 +278,7 @@ fn actor_tensors(path: &Path) -> Vec<(String, Vec<u8>)> {
 fn a_warm_start_begins_from_the_policy_and_its_critic_warmup_freezes_the_actor() {
     let tmp = tempdir();
     let cfg = tiny_config(tmp.path(), 1600);
-    let run = |cfg: &Path, out: &Path, extra: &[&str]| {
-        let st = dpbench()
-            .args(["train-sac", "--config"])
-            .arg(cfg)
-            .args(["--seed", "2"])
-            .args(extra)
-            .arg("--out")
-            .arg(out)
-            .output()
-            .unwrap();
-        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
-    };
+    let run = |cfg: &Path, out: &Path, extra: &[&str]| train_sac(cfg, 2, extra, out);
     let stage1 = tmp.path().join("stage1");
     run(&cfg, &stage1, &[]);
     let text = std::fs::read_to_string(&cfg).unwrap();
