@@ -62,8 +62,9 @@ pub struct Sac {
     pub opt_critics: [Adam; 2],
     pub opt_alpha: Adam,
     pub updates: u64,
-    /// While set, an update trains the critics only: the actor and α keep their values (a warm
-    /// start's critic warm-up). Not part of the state: the trainer sets it from the step count.
+    /// While set, an update trains the critics only: the actor and α keep their values and the
+    /// actor's loss is not computed (a warm start's critic warm-up). Not part of the state: the
+    /// trainer sets it from the step count.
     pub actor_frozen: bool,
     /// A warm start's anchor: a penalty keeping the actor's mean near the initial actor's (below).
     pub anchor: Option<Anchor>,
@@ -244,9 +245,10 @@ impl Sac {
         }
 
         // 5. actor, through the updated critics (the actor is unchanged since step 1, so the
-        //    sample and cache of step 1 are this step's)
-        let actor_loss = self.actor_loss_grad(&batch.obs, alpha);
+        //    sample and cache of step 1 are this step's); nothing while frozen (its loss reads 0)
+        let mut actor_loss = 0.0;
         if !self.actor_frozen {
+            actor_loss = self.actor_loss_grad(&batch.obs, alpha);
             self.opt_actor.step(&mut self.actor.params, &self.ws.grad_actor);
         }
 
