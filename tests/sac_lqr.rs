@@ -254,7 +254,7 @@ fn reference_run(dir: &Path, robot: Robot, actions: &str, seed: u64) -> Run {
     let params = model(robot);
     let system = System::for_robot(params, robot);
     let cfg = SimConfig::leaderboard();
-    let mut trace = Trace::with_capacity(5000);
+    let mut trace = Trace::with_capacity(5000, false);
     let mut rec = Recorder { inner: spec.instance(seed), handover: None };
     let out = simulate(&system, &cfg, &mut rec, seed, &mut trace);
     assert!(out.divergence.is_none());

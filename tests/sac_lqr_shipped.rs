@@ -18,7 +18,7 @@ fn check(robot: Robot, model: &str) {
     let loaded = load_controller(&root.join(format!("controllers/{robot}/sac_lqr.toml")), &ctx).unwrap();
     let system = System::for_robot(params, robot);
     let cfg = SimConfig::leaderboard();
-    let mut trace = Trace::with_capacity(5001);
+    let mut trace = Trace::with_capacity(5001, false);
     let out = simulate(&system, &cfg, loaded.spec.build(0).as_mut(), 0, &mut trace);
     assert!(out.divergence.is_none());
     let v1 = SuccessTest::v1();

@@ -24,7 +24,7 @@ fn run(file: &Path, params: ModelParams, robot: Robot) -> Trace {
     let ctx = DesignContext::new(params, robot);
     let loaded = load_controller(file, &ctx).unwrap_or_else(|e| panic!("{e}"));
     let system = System::for_robot(params, robot);
-    let mut trace = Trace::with_capacity(5000);
+    let mut trace = Trace::with_capacity(5000, false);
     let out = simulate(&system, &SimConfig::leaderboard(), loaded.spec.build(0).as_mut(), 0, &mut trace);
     assert!(out.divergence.is_none(), "{}: {:?}", file.display(), out.divergence);
     trace

@@ -171,7 +171,7 @@ pub fn encode_record(index: usize, row: &RunRow, wall_time_s: f64, trace: Option
         e.f64(*r);
     }
     e.bool(trace.is_some());
-    if let Some(Trace { t, x_meas, x, u_cmd, u, reset }) = trace {
+    if let Some(Trace { t, x_meas, x, u_cmd, u, reset, .. }) = trace {
         e.f64s(t.iter().map(|v| [*v]));
         e.f64s(x_meas.iter().map(state));
         e.f64s(x.iter().map(state));
@@ -227,7 +227,8 @@ impl RunRecord {
             let u = d.f64s::<2>()?.iter().map(|a| Torque::from_column_slice(a)).collect();
             let n = d.len()?;
             let reset = (0..n).map(|_| d.bool()).collect::<Option<Vec<bool>>>()?;
-            Some(Trace { t, x_meas, x, u_cmd, u, reset })
+            // a run had resets exactly when its row has an uptime (`runner::run_row`)
+            Some(Trace { t, x_meas, x, u_cmd, u, reset, with_resets: uptime.is_some() })
         } else {
             None
         };
@@ -289,7 +290,7 @@ mod tests {
             uptime: Some(Uptime { uptime_s: 12.5, swingups: 7 }),
             realai_v3: Some(12.5 / 60.0),
         };
-        let mut trace = Trace::with_capacity(2);
+        let mut trace = Trace::with_capacity(2, true);
         trace.t = vec![0.0, 0.1];
         trace.x = vec![State::new(1.0, 2.0, 3.0, 4.0), State::zeros()];
         trace.x_meas = vec![State::new(0.5, 0.0, f64::NAN, 1.0)];

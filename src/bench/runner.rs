@@ -86,8 +86,9 @@ pub(super) fn run_observer(
     let tracker = s.success.tracker();
     let metrics = MetricsTracker::new(params.l1, params.l2, cfg.t_final, goal);
     let steps = step_count(cfg.t0, cfg.t_final, cfg.dt);
-    let trace = keep_trace.then(|| Trace::with_capacity(steps));
-    let uptime = cfg.imperfections.resets.is_some().then(|| UptimeTracker::new(params.l1, params.l2, steps));
+    let with_resets = cfg.imperfections.resets.is_some();
+    let trace = keep_trace.then(|| Trace::with_capacity(steps, with_resets));
+    let uptime = with_resets.then(|| UptimeTracker::new(params.l1, params.l2, steps));
     (((tracker, metrics), uptime), trace)
 }
 

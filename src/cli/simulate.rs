@@ -193,7 +193,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let steps = step_count(cfg.t0, cfg.t_final, cfg.dt);
     // v3's score: the height line of the model's own links
     let uptime = imp.resets.as_ref().map(|_| UptimeTracker::new(params.l1, params.l2, steps));
-    let mut observers = (Trace::with_capacity(steps), uptime);
+    let mut observers = (Trace::with_capacity(steps, imp.resets.is_some()), uptime);
     let mut instance = controller.spec.build(seed::stream(a.seed, "controller"));
     let outcome = simulate(&system, &cfg, instance.as_mut(), a.seed, &mut observers);
     let (trace, uptime) = observers;

@@ -31,7 +31,8 @@ pub fn traces_from_dataframe(df: &DataFrame) -> Result<Vec<(String, String, Trac
     for i in 0..df.height() {
         let (robot, controller) = (robots.get(i).unwrap_or(""), controllers.get(i).unwrap_or(""));
         if out.last().is_none_or(|(r, c, _)| r != robot || c != controller) {
-            out.push((robot.to_string(), controller.to_string(), Trace::default()));
+            let trace = Trace { with_resets: reset.is_some(), ..Trace::default() };
+            out.push((robot.to_string(), controller.to_string(), trace));
         }
         let trace = &mut out.last_mut().expect("pushed above").2;
         trace.t.push(v(0, i));
@@ -59,7 +60,7 @@ pub fn write_timeseries_plots(dir: &Path, runs: &DataFrame, traces: &DataFrame) 
             .iter()
             .find(|n| n.robot == robot && n.controller == controller && n.performance.swingup_success)
             .map(|n| (n.performance.get(PerformanceMetric::SwingupTime), "swing-up".to_string()));
-        let run = if trace.reset.is_empty() { "nominal run" } else { "reset schedule 0" };
+        let run = if trace.with_resets { "reset schedule 0" } else { "nominal run" };
         let opts =
             TimeseriesOptions { title: format!("{robot} — {controller}, {run}"), swingup, ..Default::default() };
         let path = dir.join(timeseries_file(&robot, &controller));

@@ -10,10 +10,11 @@ use super::{write_atomic_with, write_parquet, ReportError};
 use crate::schema::{TRACE_COLUMNS, TRACE_COLUMN_COUNT, TRACE_RESET};
 use crate::sim::Trace;
 
-/// The column names of a trace: [`TRACE_COLUMNS`], then [`TRACE_RESET`] for a run with resets.
+/// The column names of a trace: [`TRACE_COLUMNS`], then [`TRACE_RESET`] for a run with resets
+/// (also one that failed before recording a row, so every trace of a scenario has the same columns).
 fn names(trace: &Trace) -> Vec<&'static str> {
     let mut names = TRACE_COLUMNS.to_vec();
-    if !trace.reset.is_empty() {
+    if trace.with_resets {
         names.push(TRACE_RESET);
     }
     names
@@ -36,7 +37,7 @@ fn columns(trace: &Trace) -> Vec<Vec<f64>> {
             cols[11 + i].push(trace.u.get(row).map_or(f64::NAN, |u| u[i]));
         }
     }
-    if !trace.reset.is_empty() {
+    if trace.with_resets {
         cols.push((0..n).map(|row| trace.reset.get(row).map_or(f64::NAN, |r| if *r { 1.0 } else { 0.0 })).collect());
     }
     cols

@@ -25,7 +25,7 @@ fn read(path: &Path) -> Result<Trace, String> {
         })?;
     }
     let reset_col = header.iter().position(|h| h == TRACE_RESET);
-    let mut trace = Trace::default();
+    let mut trace = Trace { with_resets: reset_col.is_some(), ..Trace::default() };
     let mut ended = false;
     for (i, record) in reader.records().enumerate() {
         let row = i + 2;
@@ -93,6 +93,7 @@ mod tests {
         assert_eq!(read_trace_csv(&p).unwrap(), tr);
         // with resets: the reset column after the others, NaN on the final row
         tr.reset = vec![false, true, true];
+        tr.with_resets = true;
         crate::report::write_trace_csv(&tr, &p).unwrap();
         let text = std::fs::read_to_string(&p).unwrap();
         assert!(

@@ -14,18 +14,23 @@ pub struct Trace {
     pub u: Vec<Torque>,
     /// Runs with resets only (else empty): per row with a torque, whether the reset controller gave it.
     pub reset: Vec<bool>,
+    /// Whether the run had resets, so its table has a `reset` column even when no row was recorded
+    /// (a run that failed before its first step).
+    pub with_resets: bool,
 }
 
 impl Trace {
-    /// An empty trace with room for `steps` steps, so recording does not allocate.
-    pub fn with_capacity(steps: usize) -> Self {
+    /// An empty trace with room for `steps` steps, so recording does not allocate, of a run with
+    /// resets or without.
+    pub fn with_capacity(steps: usize, with_resets: bool) -> Self {
         Trace {
             t: Vec::with_capacity(steps + 1),
             x_meas: Vec::with_capacity(steps),
             x: Vec::with_capacity(steps + 1),
             u_cmd: Vec::with_capacity(steps),
             u: Vec::with_capacity(steps),
-            reset: Vec::with_capacity(steps),
+            reset: Vec::with_capacity(if with_resets { steps } else { 0 }),
+            with_resets,
         }
     }
 
