@@ -5,12 +5,46 @@ use std::collections::BTreeSet;
 use std::path::Path;
 
 /// One error line: `file: key `k`: problem`.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+///
+/// Where the problem is a typed error of a lower layer (a reset schedule's, a grid's), [`KeyError::cause`]
+/// keeps it for callers that match on it. It is not the [`std::error::Error::source`]: `problem` already
+/// holds its message, so an error chain (`anyhow`'s `{:#}`) would print it twice.
+#[derive(Debug, Clone, thiserror::Error)]
 #[error("{file}: {}{problem}", if key.is_empty() { String::new() } else { format!("key `{key}`: ") })]
 pub struct KeyError {
     pub file: String,
     pub key: String,
     pub problem: String,
+    cause: Option<std::sync::Arc<dyn std::error::Error + Send + Sync>>,
+}
+
+impl KeyError {
+    /// The error at `key` of `file` (`key` empty: the file as a whole).
+    pub fn new(file: impl Into<String>, key: impl Into<String>, problem: impl Into<String>) -> Self {
+        KeyError { file: file.into(), key: key.into(), problem: problem.into(), cause: None }
+    }
+
+    /// The error at `key` of `file` that `cause` describes (its message is the problem).
+    pub fn caused_by(
+        file: impl Into<String>,
+        key: impl Into<String>,
+        cause: impl std::error::Error + Send + Sync + 'static,
+    ) -> Self {
+        let problem = cause.to_string();
+        KeyError { file: file.into(), key: key.into(), problem, cause: Some(std::sync::Arc::new(cause)) }
+    }
+
+    /// The typed error behind the problem, if there is one.
+    pub fn cause(&self) -> Option<&(dyn std::error::Error + Send + Sync + 'static)> {
+        self.cause.as_deref()
+    }
+}
+
+/// Equal when they say the same (file, key, problem), whatever their causes' types.
+impl PartialEq for KeyError {
+    fn eq(&self, other: &Self) -> bool {
+        (&self.file, &self.key, &self.problem) == (&other.file, &other.key, &other.problem)
+    }
 }
 
 /// Reads one table of a TOML file, remembering which keys were consumed.
@@ -25,16 +59,9 @@ pub struct TableReader<'a> {
 /// Parse a TOML file into a table.
 pub fn read_table(path: &Path) -> Result<toml::Table, KeyError> {
     let file = path.display().to_string();
-    let text = crate::io::read_input_to_string(path).map_err(|e| KeyError {
-        file: file.clone(),
-        key: String::new(),
-        problem: format!("cannot read: {e}"),
-    })?;
-    text.parse::<toml::Table>().map_err(|e| KeyError {
-        file,
-        key: String::new(),
-        problem: format!("not valid TOML: {}", e.message()),
-    })
+    let text =
+        crate::io::read_input_to_string(path).map_err(|e| KeyError::new(file.clone(), "", format!("cannot read: {e}")))?;
+    text.parse::<toml::Table>().map_err(|e| KeyError::new(file, "", format!("not valid TOML: {}", e.message())))
 }
 
 impl<'a> TableReader<'a> {
@@ -52,7 +79,7 @@ impl<'a> TableReader<'a> {
     }
 
     pub fn error(&self, key: &str, problem: impl Into<String>) -> KeyError {
-        KeyError { file: self.file.clone(), key: self.key_name(key), problem: problem.into() }
+        KeyError::new(self.file.clone(), self.key_name(key), problem)
     }
 
     fn get(&mut self, key: &str) -> Option<&'a toml::Value> {

@@ -100,6 +100,17 @@ fn bad_resets_tables_are_errors_naming_the_key() {
 }
 
 #[test]
+fn a_reset_schedule_error_keeps_its_type_behind_the_key_error() {
+    let dir = tempdir();
+    let e = Scenario::load(&scenario(dir.path(), "[resets]\njitter = 0.5\n")).expect_err("jitter too large");
+    let dpbench::bench::ScenarioError::Key(key) = &e else { panic!("a key error: {e}") };
+    let cause = key.cause().expect("the reset schedule's error is kept");
+    let typed = cause.downcast_ref::<dpbench::sim::ResetScheduleError>().expect("typed");
+    assert!(matches!(typed, dpbench::sim::ResetScheduleError::Jitter { .. }), "{typed:?}");
+    assert_eq!(key.problem, typed.to_string(), "the message is the cause's");
+}
+
+#[test]
 fn a_small_v3_scenario_runs_end_to_end() {
     let dir = tempdir();
     let body = "repetitions = 2\n[simulation]\nt_final = 4.0\n[resets]\ncount = 2\njitter = 0.5\n[statistics]\nresamples = 200\n";

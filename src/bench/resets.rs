@@ -63,7 +63,7 @@ impl ScenarioResets {
                 ResetScheduleError::Jitter { .. } | ResetScheduleError::NumpyJitter { .. } => 1,
                 _ => key,
             };
-            KeyError { file: file.clone(), key: names[key].clone(), problem: e.to_string() }
+            KeyError::caused_by(file.clone(), names[key].clone(), e)
         };
         let fixed = match source {
             None => {

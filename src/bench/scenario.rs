@@ -137,10 +137,9 @@ impl Scenario {
                 for (name, grid) in parameters {
                     for entry in &robots {
                         let nominal = variation::nominal(&entry.model, name);
-                        grid.values(nominal).map_err(|e| KeyError {
-                            file: file.clone(),
-                            key: format!("criteria.model.grids.{name}"),
-                            problem: format!("{e} ({} model {})", entry.robot, entry.model_path.display()),
+                        grid.values(nominal).map_err(|e| {
+                            let problem = format!("{e} ({} model {})", entry.robot, entry.model_path.display());
+                            KeyError::new(file.clone(), format!("criteria.model.grids.{name}"), problem)
                         })?;
                     }
                 }

@@ -46,7 +46,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
                 controller: entry.controllers[m.controller].name.clone(),
                 criterion: m.quantity.criterion.key().to_string(),
                 parameter: m.quantity.parameter.clone(),
-                direction: m.quantity.direction.name().to_string(),
+                direction: m.quantity.direction,
                 nominal: m.quantity.nominal,
                 range_end: m.quantity.end,
                 margin: m.deviation(),

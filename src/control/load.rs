@@ -200,11 +200,11 @@ fn read_external(
 pub fn load_lqr(path: &Path, ctx: &DesignContext) -> Result<(LoadedController, LqrSpec), ControllerError> {
     match load_file(path, ctx)? {
         (loaded, Some(lqr)) => Ok((loaded, lqr)),
-        (loaded, None) => Err(KeyError {
-            file: path.display().to_string(),
-            key: "type".into(),
-            problem: format!("expected an `lqr` controller, found `{}`", loaded.kind),
-        }
+        (loaded, None) => Err(KeyError::new(
+            path.display().to_string(),
+            "type",
+            format!("expected an `lqr` controller, found `{}`", loaded.kind),
+        )
         .into()),
     }
 }

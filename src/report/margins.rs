@@ -14,6 +14,7 @@ use super::labels::{criterion_short, robot_title};
 use super::leaderboard::margins_file;
 use super::svg::{font, legend, legend_width, render, series_color, text_width, Mark};
 use super::{write_file, ReportError};
+use crate::schema::Direction;
 
 type Result<T> = std::result::Result<T, ReportError>;
 
@@ -27,8 +28,7 @@ pub struct MarginRow {
     pub criterion: String,
     /// Model parameter for `model`, else the criterion key.
     pub parameter: String,
-    /// `down` or `up`.
-    pub direction: String,
+    pub direction: Direction,
     pub nominal: f64,
     /// The end of the scenario's range in this direction.
     pub range_end: f64,
@@ -66,11 +66,7 @@ impl MarginRow {
 
     /// The value at the margin (nominal ± margin).
     pub fn limit(&self) -> f64 {
-        if self.direction == "down" {
-            self.nominal - self.margin
-        } else {
-            self.nominal + self.margin
-        }
+        self.nominal + self.direction.sign() * self.margin
     }
 
     fn label(&self) -> String {
@@ -79,17 +75,17 @@ impl MarginRow {
         }
         let v = self.limit();
         let value = if self.criterion == "delay" { format!("{:.2} ms", 1e3 * v) } else { sig3(v) };
-        let bound = match (self.at_least, self.direction.as_str()) {
-            (true, "down") => "≤ ",
-            (true, _) => "≥ ",
-            _ => "",
+        let bound = match (self.at_least, self.direction) {
+            (true, Direction::Down) => "≤ ",
+            (true, Direction::Up) => "≥ ",
+            (false, _) => "",
         };
         let rel = self.relative();
         if rel.is_finite() && self.criterion == "model" {
-            let sign = match (self.margin > 0.0, self.direction.as_str()) {
+            let sign = match (self.margin > 0.0, self.direction) {
                 (false, _) => "",
-                (true, "down") => "−",
-                (true, _) => "+",
+                (true, Direction::Down) => "−",
+                (true, Direction::Up) => "+",
             };
             format!("{bound}{value} ({sign}{:.1} %)", 100.0 * rel)
         } else {
@@ -118,7 +114,7 @@ pub fn margins_dataframe(rows: &[MarginRow]) -> Result<DataFrame> {
         Column::new("controller".into(), s(|r| &r.controller)),
         Column::new("criterion".into(), s(|r| &r.criterion)),
         Column::new("parameter".into(), s(|r| &r.parameter)),
-        Column::new("direction".into(), s(|r| &r.direction)),
+        Column::new("direction".into(), s(|r| r.direction.name())),
         Column::new("nominal".into(), x(|r| r.nominal)),
         Column::new("range_end".into(), x(|r| r.range_end)),
         Column::new("margin".into(), x(|r| r.margin)),
@@ -156,15 +152,15 @@ pub fn margins_markdown(rows: &[MarginRow]) -> String {
             .iter()
             .filter(|x| (x.robot.as_str(), x.controller.as_str(), x.criterion.as_str(), x.parameter.as_str()) == key)
             .collect();
-        let side = |d: &str| both.iter().find(|x| x.direction == d).map_or("—".to_string(), |x| x.label());
+        let side = |d: Direction| both.iter().find(|x| x.direction == d).map_or("—".to_string(), |x| x.label());
         let nominal = if r.criterion == "delay" { format!("{:.2} ms", 1e3 * r.nominal) } else { sig3(r.nominal) };
         out.push_str(&format!(
             "| {} | {} | {} | {nominal} | {} | {} | {} | {:.2} |\n",
             r.robot,
             r.controller,
             quantity_label(&r.criterion, &r.parameter),
-            side("down"),
-            side("up"),
+            side(Direction::Down),
+            side(Direction::Up),
             both.iter().map(|x| x.runs).sum::<u32>(),
             both.iter().map(|x| x.run_time_s).sum::<f64>()
         ));
@@ -240,7 +236,7 @@ pub fn margins_chart_svg(rows: &[MarginRow], robot: &str) -> Result<Option<Strin
                 for r in
                     rows.iter().filter(|r| r.controller == *k && r.criterion == *criterion && r.parameter == *parameter)
                 {
-                    let sign = if r.direction == "down" { -1.0 } else { 1.0 };
+                    let sign = r.direction.sign();
                     let f = sign * r.fraction();
                     let color = series_color(ki);
                     let style = if r.at_least { color.mix(0.45).filled() } else { color.filled() };
@@ -282,10 +278,10 @@ mod tests {
     use super::*;
     use crate::report::svg::texts;
 
-    fn row(controller: &str, parameter: &str, direction: &str, margin: f64, at_least: bool) -> MarginRow {
+    fn row(controller: &str, parameter: &str, direction: Direction, margin: f64, at_least: bool) -> MarginRow {
         let (criterion, nominal, end) = match parameter {
             "delay" => ("delay", 0.0, 0.04),
-            _ => ("model", 0.2, if direction == "up" { 0.25 } else { 0.15 }),
+            _ => ("model", 0.2, if direction == Direction::Up { 0.25 } else { 0.15 }),
         };
         MarginRow {
             scenario: "demo".into(),
@@ -293,7 +289,7 @@ mod tests {
             controller: controller.into(),
             criterion: criterion.into(),
             parameter: parameter.into(),
-            direction: direction.into(),
+            direction,
             nominal,
             range_end: end,
             margin,
@@ -308,12 +304,12 @@ mod tests {
     #[test]
     fn chart_has_a_bar_per_controller_quantity_and_direction_with_limit_labels() {
         let rows = vec![
-            row("tvlqr", "m2r2", "down", 0.01, false),
-            row("tvlqr", "m2r2", "up", 0.05, true),
-            row("tvlqr", "delay", "up", 0.031, false),
-            row("lqr", "m2r2", "down", 0.0, false),
-            row("lqr", "m2r2", "up", 0.02, false),
-            row("lqr", "delay", "up", 0.0, false),
+            row("tvlqr", "m2r2", Direction::Down, 0.01, false),
+            row("tvlqr", "m2r2", Direction::Up, 0.05, true),
+            row("tvlqr", "delay", Direction::Up, 0.031, false),
+            row("lqr", "m2r2", Direction::Down, 0.0, false),
+            row("lqr", "m2r2", Direction::Up, 0.02, false),
+            row("lqr", "delay", Direction::Up, 0.0, false),
         ];
         let svg = margins_chart_svg(&rows, "acrobot").unwrap().unwrap();
         let t = texts(&svg);

@@ -329,11 +329,7 @@ impl TrainConfig {
         };
         r.finish()?;
         if sac.batch_size > buffer_size {
-            return Err(KeyError {
-                file,
-                key: "sac.batch_size".into(),
-                problem: "expected at most buffer_size".into(),
-            });
+            return Err(KeyError::new(file, "sac.batch_size", "expected at most buffer_size"));
         }
         Ok(TrainConfig {
             path: path.to_path_buf(),

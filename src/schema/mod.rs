@@ -6,6 +6,7 @@
 
 mod columns;
 mod criteria;
+mod direction;
 mod metrics;
 mod scores;
 mod versions;
@@ -15,6 +16,7 @@ pub use columns::{
     TRACE_COLUMN_COUNT, TRACE_RESET,
 };
 pub use criteria::{CriterionDef, CriterionKind, Pooling};
+pub use direction::Direction;
 pub use metrics::{MetricDef, PerformanceMetric};
 pub use scores::{ScoreDef, COMBINED, CRITERION_SCORE, REALAI, ROBUSTNESS, SCORE_KEYS, SWINGUPS, UPTIME_S};
 pub use versions::{ScoreVersion, UnknownVersion, UptimeWeight, VersionDef};

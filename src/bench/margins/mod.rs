@@ -15,27 +15,13 @@ use std::sync::Arc;
 
 pub use search::{run_searches, Evaluate, Found, Search, COARSE, LATTICE};
 
+pub use crate::schema::Direction;
+
 use super::{expand, filter, run_plan, run_seed, variation, Criterion, CriterionKind, Only, RunSpec, Scenario};
 
 /// Coarse levels a search walks out per round (1 % steps): larger rounds mean fewer rounds but
 /// more runs past the first failure.
 pub const WALK_CHUNK: u32 = 20;
-
-/// Which way from nominal a quantity is varied.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Direction {
-    Down,
-    Up,
-}
-
-impl Direction {
-    pub fn name(self) -> &'static str {
-        match self {
-            Direction::Down => "down",
-            Direction::Up => "up",
-        }
-    }
-}
 
 /// One varied quantity of a robot in one direction.
 #[derive(Debug, Clone, PartialEq)]
