@@ -144,6 +144,7 @@ impl TrainConfig {
         buffer + params * 4.0 * 4.0 + activations + self.n_envs as f64 * 1024.0
     }
 
+    /// Read `path` (relative paths in it are relative to its folder).
     pub fn load(path: &Path) -> Result<Self, KeyError> {
         let table = read_table(path)?;
         let file = path.display().to_string();
@@ -164,161 +165,11 @@ impl TrainConfig {
             .ok_or_else(|| r.error("time_limit_terminal", "missing (expected true or false)"))?;
         let eval_interval = count(&mut r, "eval_interval")?;
 
-        let mut e = r.opt_table("env")?.ok_or_else(|| r.error("env", "missing table"))?;
-        let env = EnvConfig {
-            robot,
-            params: params.frictionless(),
-            dt: {
-                let v = e.f64("dt")?;
-                positive(&e, "dt", v)?
-            },
-            torque_max: {
-                let v = e.f64("torque_max")?;
-                positive(&e, "torque_max", v)?
-            },
-            v_max: {
-                let v = e.f64("v_max")?;
-                positive(&e, "v_max", v)?
-            },
-            episode_steps: count(&mut e, "episode_steps")? as usize,
-            reset_noise: e.f64("reset_noise")?,
-            reset_velocity_offset: e.f64("reset_velocity_offset")?,
-            reset_uniform_fraction: e.opt_f64("reset_uniform_fraction")?.unwrap_or(0.0),
-            reset_uniform_velocity: e.opt_f64("reset_uniform_velocity")?.unwrap_or(0.0),
-            reset_uniform_until: e.opt_u64("reset_uniform_until")?,
-            history: e.opt_u64("history")?.unwrap_or(0) as usize,
-        };
-        if env.history > MAX_HISTORY {
-            return Err(e.error("history", format!("expected an integer in 0..={MAX_HISTORY}, found {}", env.history)));
-        }
-        if !(0.0..=1.0).contains(&env.reset_uniform_fraction) {
-            return Err(e.error(
-                "reset_uniform_fraction",
-                format!("expected a number in [0, 1], found {}", env.reset_uniform_fraction),
-            ));
-        }
-        if env.reset_uniform_velocity < 0.0 || env.reset_uniform_velocity > env.v_max {
-            return Err(e.error(
-                "reset_uniform_velocity",
-                format!("expected a number in [0, v_max], found {}", env.reset_uniform_velocity),
-            ));
-        }
-        e.finish()?;
-
-        let mut s = r.opt_table("sac")?.ok_or_else(|| r.error("sac", "missing table"))?;
-        let hidden = s
-            .opt_f64_array("hidden", None)?
-            .ok_or_else(|| s.error("hidden", "missing (expected an array of layer widths)"))?;
-        if hidden.is_empty() || hidden.iter().any(|&h| h < 1.0 || h.fract() != 0.0) {
-            return Err(s.error("hidden", "expected a non-empty array of positive integers"));
-        }
-        let lr = {
-            let v = s.f64("learning_rate")?;
-            positive(&s, "learning_rate", v)?
-        } as f32;
-        let gamma = s.f64("gamma")?;
-        if !(0.0..1.0).contains(&gamma) {
-            return Err(s.error("gamma", format!("expected a number in [0, 1), found {gamma}")));
-        }
-        let tau = s.f64("tau")?;
-        if !(tau > 0.0 && tau <= 1.0) {
-            return Err(s.error("tau", format!("expected a number in (0, 1], found {tau}")));
-        }
-        // optional per-network rates (a warm start's slow actor; α fixed with 0)
-        let mut rate = |key: &str, zero_ok: bool| -> Result<f32, KeyError> {
-            match s.opt_f64(key)? {
-                None => Ok(lr),
-                Some(v) if v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0)) => Ok(v as f32),
-                Some(v) => {
-                    Err(s.error(key, format!("expected a number {} 0, found {v}", if zero_ok { ">=" } else { ">" })))
-                }
-            }
-        };
-        let lr_actor = rate("actor_learning_rate", false)?;
-        let lr_alpha = rate("alpha_learning_rate", true)?;
-        let mut sac = SacConfig {
-            hidden: hidden.iter().map(|&h| h as usize).collect(),
-            lr_actor,
-            lr_critic: lr,
-            lr_alpha,
-            gamma: gamma as f32,
-            tau: tau as f32,
-            batch_size: count(&mut s, "batch_size")? as usize,
-            target_entropy: s.f64("target_entropy")? as f32,
-            init_log_alpha: 0.0,
-        };
-        s.finish()?;
-
-        let mut w = r.opt_table("reward")?.ok_or_else(|| r.error("reward", "missing table"))?;
-        let q = w.opt_f64_array("q", Some(4))?.ok_or_else(|| w.error("q", "missing (expected 4 numbers)"))?;
-        let links = w
-            .opt_f64_array("height_links", Some(2))?
-            .ok_or_else(|| w.error("height_links", "missing (expected 2 numbers)"))?;
-        let s_flat = w
-            .opt_f64_array("roa_s", Some(16))?
-            .ok_or_else(|| w.error("roa_s", "missing (expected 16 numbers, row-major)"))?;
-        let roa_s = Matrix4::from_row_slice(&s_flat);
-        if (roa_s - roa_s.transpose()).amax() > 1e-9 * roa_s.amax() {
-            return Err(w.error("roa_s", "expected a symmetric matrix"));
-        }
-        let roa_error = match w.str("roa_error")? {
-            "reference" => RoaError::Reference,
-            "two_sided" => RoaError::TwoSided,
-            other => return Err(w.error("roa_error", format!("expected `reference` or `two_sided`, found `{other}`"))),
-        };
-        let velocity_penalty = match w.str("velocity_penalty")? {
-            "once" => VelocityPenalty::Once,
-            "per_joint" => VelocityPenalty::PerJoint,
-            other => {
-                return Err(w.error("velocity_penalty", format!("expected `once` or `per_joint`, found `{other}`")))
-            }
-        };
-        let reward = RewardConfig {
-            q: q.try_into().unwrap(),
-            r: w.f64("r")?,
-            r_line: w.f64("r_line")?,
-            r_vel: w.f64("r_vel")?,
-            r_lqr: w.f64("r_lqr")?,
-            v_thresh: w.f64("v_thresh")?,
-            height_links: links.try_into().unwrap(),
-            h_line: w.f64("h_line")?,
-            roa_s,
-            roa_rho: {
-                let v = w.f64("roa_rho")?;
-                positive(&w, "roa_rho", v)?
-            },
-            roa_error,
-            velocity_penalty,
-            action_rate: match w.opt_f64("action_rate")? {
-                Some(v) if v < 0.0 => return Err(w.error("action_rate", format!("expected a number >= 0, found {v}"))),
-                v => v.unwrap_or(0.0),
-            },
-            torque_max: env.torque_max,
-            v_max: env.v_max,
-        };
-        w.finish()?;
-
-        let mut v = r.opt_table("eval")?.ok_or_else(|| r.error("eval", "missing table"))?;
-        let eval = EvalConfig {
-            episodes: count(&mut v, "episodes")? as usize,
-            t_final: {
-                let t = v.f64("t_final")?;
-                positive(&v, "t_final", t)?
-            },
-            controller: dir.join(v.str("controller")?),
-            robust_episodes: v.opt_u64("robust_episodes")?.unwrap_or(0) as usize,
-        };
-        // the evaluation allocates its starts and runs each for t_final at the simulator's 2 ms
-        if eval.robust_episodes > 0 && !r.has("randomise") {
-            return Err(v.error("robust_episodes", "needs a [randomise] table to draw the episodes from"));
-        }
-        if eval.episodes + eval.robust_episodes > 10_000 {
-            return Err(v.error("episodes", format!("expected at most 10000 episodes, found {}", eval.episodes)));
-        }
-        if eval.t_final / crate::sim::SimConfig::leaderboard().dt > 1e9 {
-            return Err(v.error("t_final", format!("{} s is more than 10⁹ steps of 2 ms per episode", eval.t_final)));
-        }
-        v.finish()?;
+        let env = read_env(r.opt_table("env")?.ok_or_else(|| r.error("env", "missing table"))?, robot, &params)?;
+        let mut sac = read_sac(r.opt_table("sac")?.ok_or_else(|| r.error("sac", "missing table"))?)?;
+        let reward = read_reward(r.opt_table("reward")?.ok_or_else(|| r.error("reward", "missing table"))?, &env)?;
+        let has_randomise = r.has("randomise");
+        let eval = read_eval(r.opt_table("eval")?.ok_or_else(|| r.error("eval", "missing table"))?, dir, has_randomise)?;
         let randomise = match r.opt_table("randomise")? {
             None => None,
             Some(t) => Some(read_randomisation(t, &env, eval_interval)?),
@@ -352,6 +203,155 @@ impl TrainConfig {
             init,
         })
     }
+}
+
+/// A number at `key` that must be > 0.
+fn positive_f64(t: &mut TableReader<'_>, key: &str) -> Result<f64, KeyError> {
+    let v = t.f64(key)?;
+    positive(t, key, v)
+}
+
+/// The `[env]` table: the training environment on the frictionless `params`.
+fn read_env(mut e: TableReader<'_>, robot: Robot, params: &ModelParams) -> Result<EnvConfig, KeyError> {
+    let env = EnvConfig {
+        robot,
+        params: params.frictionless(),
+        dt: positive_f64(&mut e, "dt")?,
+        torque_max: positive_f64(&mut e, "torque_max")?,
+        v_max: positive_f64(&mut e, "v_max")?,
+        episode_steps: count(&mut e, "episode_steps")? as usize,
+        reset_noise: e.f64("reset_noise")?,
+        reset_velocity_offset: e.f64("reset_velocity_offset")?,
+        reset_uniform_fraction: e.opt_f64("reset_uniform_fraction")?.unwrap_or(0.0),
+        reset_uniform_velocity: e.opt_f64("reset_uniform_velocity")?.unwrap_or(0.0),
+        reset_uniform_until: e.opt_u64("reset_uniform_until")?,
+        history: e.opt_u64("history")?.unwrap_or(0) as usize,
+    };
+    if env.history > MAX_HISTORY {
+        return Err(e.error("history", format!("expected an integer in 0..={MAX_HISTORY}, found {}", env.history)));
+    }
+    if !(0.0..=1.0).contains(&env.reset_uniform_fraction) {
+        return Err(e.error(
+            "reset_uniform_fraction",
+            format!("expected a number in [0, 1], found {}", env.reset_uniform_fraction),
+        ));
+    }
+    if env.reset_uniform_velocity < 0.0 || env.reset_uniform_velocity > env.v_max {
+        return Err(e.error(
+            "reset_uniform_velocity",
+            format!("expected a number in [0, v_max], found {}", env.reset_uniform_velocity),
+        ));
+    }
+    e.finish()?;
+    Ok(env)
+}
+
+/// The `[sac]` table (the initial α is SB3's until an `[init]` table sets it).
+fn read_sac(mut s: TableReader<'_>) -> Result<SacConfig, KeyError> {
+    let hidden =
+        s.opt_f64_array("hidden", None)?.ok_or_else(|| s.error("hidden", "missing (expected an array of layer widths)"))?;
+    if hidden.is_empty() || hidden.iter().any(|&h| h < 1.0 || h.fract() != 0.0) {
+        return Err(s.error("hidden", "expected a non-empty array of positive integers"));
+    }
+    let lr = positive_f64(&mut s, "learning_rate")? as f32;
+    let gamma = s.f64("gamma")?;
+    if !(0.0..1.0).contains(&gamma) {
+        return Err(s.error("gamma", format!("expected a number in [0, 1), found {gamma}")));
+    }
+    let tau = s.f64("tau")?;
+    if !(tau > 0.0 && tau <= 1.0) {
+        return Err(s.error("tau", format!("expected a number in (0, 1], found {tau}")));
+    }
+    // optional per-network rates (a warm start's slow actor; α fixed with 0)
+    let mut rate = |key: &str, zero_ok: bool| -> Result<f32, KeyError> {
+        match s.opt_f64(key)? {
+            None => Ok(lr),
+            Some(v) if v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0)) => Ok(v as f32),
+            Some(v) => Err(s.error(key, format!("expected a number {} 0, found {v}", if zero_ok { ">=" } else { ">" }))),
+        }
+    };
+    let lr_actor = rate("actor_learning_rate", false)?;
+    let lr_alpha = rate("alpha_learning_rate", true)?;
+    let sac = SacConfig {
+        hidden: hidden.iter().map(|&h| h as usize).collect(),
+        lr_actor,
+        lr_critic: lr,
+        lr_alpha,
+        gamma: gamma as f32,
+        tau: tau as f32,
+        batch_size: count(&mut s, "batch_size")? as usize,
+        target_entropy: s.f64("target_entropy")? as f32,
+        init_log_alpha: 0.0,
+    };
+    s.finish()?;
+    Ok(sac)
+}
+
+/// The `[reward]` table, with the environment's torque and velocity bounds.
+fn read_reward(mut w: TableReader<'_>, env: &EnvConfig) -> Result<RewardConfig, KeyError> {
+    let q = w.opt_f64_array("q", Some(4))?.ok_or_else(|| w.error("q", "missing (expected 4 numbers)"))?;
+    let links =
+        w.opt_f64_array("height_links", Some(2))?.ok_or_else(|| w.error("height_links", "missing (expected 2 numbers)"))?;
+    let s_flat =
+        w.opt_f64_array("roa_s", Some(16))?.ok_or_else(|| w.error("roa_s", "missing (expected 16 numbers, row-major)"))?;
+    let roa_s = Matrix4::from_row_slice(&s_flat);
+    if (roa_s - roa_s.transpose()).amax() > 1e-9 * roa_s.amax() {
+        return Err(w.error("roa_s", "expected a symmetric matrix"));
+    }
+    let roa_error = match w.str("roa_error")? {
+        "reference" => RoaError::Reference,
+        "two_sided" => RoaError::TwoSided,
+        other => return Err(w.error("roa_error", format!("expected `reference` or `two_sided`, found `{other}`"))),
+    };
+    let velocity_penalty = match w.str("velocity_penalty")? {
+        "once" => VelocityPenalty::Once,
+        "per_joint" => VelocityPenalty::PerJoint,
+        other => return Err(w.error("velocity_penalty", format!("expected `once` or `per_joint`, found `{other}`"))),
+    };
+    let reward = RewardConfig {
+        q: q.try_into().unwrap(),
+        r: w.f64("r")?,
+        r_line: w.f64("r_line")?,
+        r_vel: w.f64("r_vel")?,
+        r_lqr: w.f64("r_lqr")?,
+        v_thresh: w.f64("v_thresh")?,
+        height_links: links.try_into().unwrap(),
+        h_line: w.f64("h_line")?,
+        roa_s,
+        roa_rho: positive_f64(&mut w, "roa_rho")?,
+        roa_error,
+        velocity_penalty,
+        action_rate: match w.opt_f64("action_rate")? {
+            Some(v) if v < 0.0 => return Err(w.error("action_rate", format!("expected a number >= 0, found {v}"))),
+            v => v.unwrap_or(0.0),
+        },
+        torque_max: env.torque_max,
+        v_max: env.v_max,
+    };
+    w.finish()?;
+    Ok(reward)
+}
+
+/// The `[eval]` table (`controller` relative to `dir`); robust episodes need a `[randomise]` table.
+fn read_eval(mut v: TableReader<'_>, dir: &Path, has_randomise: bool) -> Result<EvalConfig, KeyError> {
+    let eval = EvalConfig {
+        episodes: count(&mut v, "episodes")? as usize,
+        t_final: positive_f64(&mut v, "t_final")?,
+        controller: dir.join(v.str("controller")?),
+        robust_episodes: v.opt_u64("robust_episodes")?.unwrap_or(0) as usize,
+    };
+    // the evaluation allocates its starts and runs each for t_final at the simulator's 2 ms
+    if eval.robust_episodes > 0 && !has_randomise {
+        return Err(v.error("robust_episodes", "needs a [randomise] table to draw the episodes from"));
+    }
+    if eval.episodes + eval.robust_episodes > 10_000 {
+        return Err(v.error("episodes", format!("expected at most 10000 episodes, found {}", eval.episodes)));
+    }
+    if eval.t_final / crate::sim::SimConfig::leaderboard().dt > 1e9 {
+        return Err(v.error("t_final", format!("{} s is more than 10⁹ steps of 2 ms per episode", eval.t_final)));
+    }
+    v.finish()?;
+    Ok(eval)
 }
 
 /// The `[init]` table: the actor (read now, so a bad file is an error of this key) and the
