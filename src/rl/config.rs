@@ -167,7 +167,8 @@ impl TrainConfig {
 
         let env = read_env(r.opt_table("env")?.ok_or_else(|| r.error("env", "missing table"))?, robot, &params)?;
         let mut sac = read_sac(r.opt_table("sac")?.ok_or_else(|| r.error("sac", "missing table"))?)?;
-        let reward = read_reward(r.opt_table("reward")?.ok_or_else(|| r.error("reward", "missing table"))?, &env)?;
+        let w = r.opt_table("reward")?.ok_or_else(|| r.error("reward", "missing table"))?;
+        let reward = read_reward(w, env.torque_max, env.v_max)?;
         let has_randomise = r.has("randomise");
         let eval = read_eval(r.opt_table("eval")?.ok_or_else(|| r.error("eval", "missing table"))?, dir, has_randomise)?;
         let randomise = match r.opt_table("randomise")? {
@@ -288,7 +289,7 @@ fn read_sac(mut s: TableReader<'_>) -> Result<SacConfig, KeyError> {
 }
 
 /// The `[reward]` table, with the environment's torque and velocity bounds.
-fn read_reward(mut w: TableReader<'_>, env: &EnvConfig) -> Result<RewardConfig, KeyError> {
+pub fn read_reward(mut w: TableReader<'_>, torque_max: f64, v_max: f64) -> Result<RewardConfig, KeyError> {
     let q = w.opt_f64_array("q", Some(4))?.ok_or_else(|| w.error("q", "missing (expected 4 numbers)"))?;
     let links =
         w.opt_f64_array("height_links", Some(2))?.ok_or_else(|| w.error("height_links", "missing (expected 2 numbers)"))?;
@@ -325,8 +326,8 @@ fn read_reward(mut w: TableReader<'_>, env: &EnvConfig) -> Result<RewardConfig, 
             Some(v) if v < 0.0 => return Err(w.error("action_rate", format!("expected a number >= 0, found {v}"))),
             v => v.unwrap_or(0.0),
         },
-        torque_max: env.torque_max,
-        v_max: env.v_max,
+        torque_max,
+        v_max,
     };
     w.finish()?;
     Ok(reward)
