@@ -3,7 +3,8 @@
 //! synced before the rename, after the rename) and SIGKILLed at random times, over the outputs of an
 //! earlier run with another seed. After each crash every output file present must be byte-equal to
 //! the old run's or the new run's (`timings.parquet`, whose wall times differ from run to run, must
-//! read back as a table of either's shape), and the next run must succeed and give the new outputs.
+//! read back as a table of either's shape), and the next run must succeed, give the new outputs and
+//! remove the temporary files the crash left — those of dead writers only, never a live process's.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -160,9 +161,10 @@ fn an_abort_at_any_step_of_any_atomic_write_leaves_old_or_new_files() {
         aborted += 1;
         let when = format!("abort at write step {n}");
         assert_old_or_new(&work, &s.old, &s.new, &when);
-        // the next run succeeds and gives the new outputs
+        // the next run succeeds, gives the new outputs and removes the crashed run's temporary file
         common::ok(&run(&s.new_scenario, &work, &[]));
         assert_old_or_new(&work, &s.new, &s.new, &format!("the run after the {when}"));
+        assert_eq!(temporaries(&work), 0, "the run after the {when} left a temporary file");
     }
     eprintln!("crash safety: aborted at each of {aborted} write steps; every output old or new, every next run ok");
 }
@@ -208,4 +210,79 @@ fn sigkills_at_random_times_leave_old_or_new_files() {
          {finished_first} after the run had finished; every output old or new, every next run ok",
         full.as_secs_f64() * 1e3
     );
+}
+
+/// The temporary files under `dir` (any depth).
+fn temporaries_under(dir: &Path) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            if e.file_type().unwrap().is_dir() {
+                stack.push(e.path());
+            } else if is_temporary(&e.path().display().to_string()) {
+                found.push(e.path());
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+/// `.NAME.tmp-PID-HOST` with another PID.
+fn with_pid(temp: &Path, pid: u32) -> String {
+    let name = temp.file_name().unwrap().to_string_lossy().to_string();
+    let (head, tail) = name.rsplit_once(".tmp-").unwrap();
+    let host = tail.split_once('-').map(|(_, h)| h).unwrap();
+    format!("{head}.tmp-{pid}-{host}")
+}
+
+#[test]
+fn a_run_removes_dead_writers_temporary_files_at_any_depth_and_keeps_a_live_writers() {
+    let s = setup();
+    let work = s._tmp.path().join("work");
+    copy_dir(&s.old_out, &work);
+    // a crash at the first write step leaves a real temporary file of a dead process
+    let o = run(&s.new_scenario, &work, &[("DPBENCH_TEST_CRASH_AT", "1".into())]);
+    assert!(!o.status.success());
+    let left = temporaries_under(&work);
+    assert_eq!(left.len(), 1, "{left:?}");
+    let crashed = &left[0];
+    // the same name in a subfolder, and a live process's (a `sleep`, started before its file is written)
+    let mut live = Command::new("sleep").arg("60").spawn().unwrap();
+    let deep = work.join("data/deeper");
+    std::fs::create_dir_all(&deep).unwrap();
+    let dead_deep = deep.join(crashed.file_name().unwrap());
+    std::fs::copy(crashed, &dead_deep).unwrap();
+    let live_file = deep.join(with_pid(crashed, live.id()));
+    std::fs::write(&live_file, b"being written").unwrap();
+    let o = run(&s.new_scenario, &work, &[]);
+    let stderr = common::ok(&o).to_string() + &String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("removed 2 temporary file(s) of crashed writers under"), "{stderr}");
+    assert_eq!(temporaries_under(&work), vec![live_file.clone()], "only the live writer's file is left");
+    assert_old_or_new(&work, &s.new, &s.new, "the run after the crash");
+    // once its writer has ended, the next run removes it too
+    live.kill().unwrap();
+    live.wait().unwrap();
+    common::ok(&run(&s.new_scenario, &work, &[]));
+    assert_eq!(temporaries_under(&work), Vec::<PathBuf>::new());
+}
+
+#[test]
+fn a_site_crashed_at_its_first_write_is_rebuilt_without_force() {
+    let s = setup();
+    let site = s._tmp.path().join("site");
+    let build = |env: &[(&str, &str)]| {
+        let mut c = dpbench_command();
+        c.args(["site", &s.old_out.display().to_string(), "--out", &site.display().to_string()]);
+        c.envs(env.iter().copied()).output().unwrap()
+    };
+    assert!(!build(&[("DPBENCH_TEST_CRASH_AT", "1")]).status.success());
+    assert_eq!(temporaries_under(&site).len(), 1);
+    // the leftover is no foreign file: it is removed, and the site is written
+    let o = build(&[]);
+    common::ok(&o);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("removed 1 temporary file(s) of crashed writers"));
+    assert_eq!(temporaries_under(&site), Vec::<PathBuf>::new());
+    assert!(site.join("index.html").is_file());
 }

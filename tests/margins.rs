@@ -8,7 +8,9 @@ mod common;
 use std::path::Path;
 
 use common::{dpbench, fixture, ok, tempdir};
-use dpbench::bench::margins::{level_runs, margins, quantities, Direction, COARSE, LATTICE};
+use dpbench::bench::margins::{
+    level_runs, margins, max_runs, quantities, Direction, COARSE, LATTICE, MAX_LEVELS_PER_SEARCH,
+};
 use dpbench::bench::{run_plan, CriterionKind, Scenario};
 
 const SCENARIO: &str = "tests/fixtures/scenarios/seeds_small.toml";
@@ -39,6 +41,11 @@ fn margins_of_a_real_controller_hold_when_rerun() {
     assert_eq!((q[4].nominal, q[4].end, q[6].end), (1.0, 0.5, 0.02));
     let m = margins(&s, &[], 2).unwrap();
     assert_eq!(m.margins.len(), 2 * q.len());
+    // the bound `dpbench margins --max-steps` checks is one: at most 104 levels per search
+    let ran = m.nominal_runs + m.margins.iter().map(|x| x.runs).sum::<usize>();
+    let reps: usize = q.iter().map(|q| q.repetitions).sum();
+    assert_eq!(max_runs(&s, &[]), 2 + 2 * reps * MAX_LEVELS_PER_SEARCH);
+    assert!(ran <= max_runs(&s, &[]), "{ran} runs");
     let majority = |specs: Vec<dpbench::bench::RunSpec>| {
         let reps = specs.len();
         let rows = run_plan(&s, &specs, 2).unwrap().rows;
@@ -99,6 +106,11 @@ fn cli_writes_table_and_chart_and_the_leaderboard_links_it() {
     assert!(html.contains("src=\"margins_acrobot.svg\""));
     let listed = std::fs::read_to_string(out.join("report.toml")).unwrap();
     assert!(listed.contains("margins_acrobot.svg"), "the site copies the chart");
+    // the search's bound, before any run: 2290 runs of 5000 steps
+    let o = dpbench(&["margins", SCENARIO, "--out", p(&out), "--max-steps", "1000000"]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("2290 runs × 5000 steps") && err.contains("--max-steps"), "{err}");
     for args in [vec!["margins", "tests/fixtures/scenarios/missing.toml", "--out", "x"], vec!["margins", SCENARIO]] {
         let o = dpbench(&args);
         let err = String::from_utf8_lossy(&o.stderr).to_string();

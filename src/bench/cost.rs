@@ -89,20 +89,27 @@ impl Limits {
         Ok(())
     }
 
-    /// Refuse the runs `indices` of `plan` if their steps or kept traces are beyond the limits.
-    pub fn check_runs(&self, s: &Scenario, plan: &[RunSpec], indices: &[usize]) -> Result<(), PlanLimitError> {
-        let file = s.path.display().to_string();
+    /// Refuse `runs` runs of `s` if their steps are beyond `max_steps`.
+    pub fn check_steps(&self, s: &Scenario, runs: usize) -> Result<(), PlanLimitError> {
         let steps = steps_estimate(&s.sim);
-        let total = steps * indices.len() as f64;
+        let total = steps * runs as f64;
         if total > self.max_steps as f64 {
             return Err(PlanLimitError::Steps {
-                file,
-                runs: indices.len(),
+                file: s.path.display().to_string(),
+                runs,
                 steps_per_run: steps as u64,
                 total,
                 max: self.max_steps as f64,
             });
         }
+        Ok(())
+    }
+
+    /// Refuse the runs `indices` of `plan` if their steps or kept traces are beyond the limits.
+    pub fn check_runs(&self, s: &Scenario, plan: &[RunSpec], indices: &[usize]) -> Result<(), PlanLimitError> {
+        self.check_steps(s, indices.len())?;
+        let file = s.path.display().to_string();
+        let steps = steps_estimate(&s.sim);
         let traces = indices.iter().filter(|&&i| plan[i].keeps_trace()).count();
         let mb = traces as f64 * steps * TRACE_BYTES_PER_STEP as f64 / (1024.0 * 1024.0);
         if mb > self.max_trace_mb as f64 {

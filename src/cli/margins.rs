@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use dpbench::bench::margins::{margins, quantities};
+use dpbench::bench::cost::Limits;
+use dpbench::bench::margins::{margins, max_runs, quantities};
 use dpbench::bench::{Only, Scenario};
 use dpbench::report::{margins_dataframe, margins_markdown, write_margins_charts, write_parquet, MarginRow};
 
@@ -23,16 +24,27 @@ pub struct Args {
     /// Only robot=…, controller=… or criterion=… (repeatable; the same key twice means either).
     #[arg(long, value_parser = clap::value_parser!(Only))]
     only: Vec<Only>,
+    /// Refuse a scenario whose plan has more runs than this (before --only).
+    #[arg(long, default_value_t = Limits::default().max_runs)]
+    max_runs: u64,
+    /// Refuse a search whose runs could simulate more steps than this in all (its bound: every level
+    /// of every search walked out, before any run).
+    #[arg(long, default_value_t = Limits::default().max_steps)]
+    max_steps: u64,
 }
 
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let start = Instant::now();
+    super::stale::clear_dirs(&[&a.out]);
     let scenario = Scenario::load_with_logs(&a.scenario, Some(&a.out.join("logs")))?;
     anyhow::ensure!(
         (0..scenario.robots.len()).any(|r| !quantities(&scenario, r).is_empty()),
         "{}: key `criteria`: no quantity to search (expected a model, measurement_noise, u_noise, u_responsiveness or delay criterion)",
         a.scenario.display()
     );
+    let limits = Limits { max_runs: a.max_runs, max_steps: a.max_steps, ..Limits::default() };
+    limits.check_plan_len(&scenario)?;
+    limits.check_steps(&scenario, max_runs(&scenario, &a.only))?;
     let found = margins(&scenario, &a.only, a.threads)?;
     anyhow::ensure!(!found.margins.is_empty(), "{}: no margin matches the --only filters", a.scenario.display());
     let rows: Vec<MarginRow> = found

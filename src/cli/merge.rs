@@ -142,6 +142,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let traces = traces.unwrap_or_else(DataFrame::empty);
     let mut tables = Tables { runs, traces, timings };
     let (results, report) = output_dirs(&scenario.name, &a.out);
+    super::stale::clear_dirs(&[&results, &report]);
     write_tables(&mut tables, &results)?;
     write_scores_and_report(&scenario, &tables, &results, &report)?;
     merge_logs(&shards, &results.join("logs"))?;

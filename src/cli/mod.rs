@@ -11,6 +11,7 @@ mod run;
 mod score;
 mod simulate;
 mod site;
+mod stale;
 mod train_sac;
 mod trajopt;
 

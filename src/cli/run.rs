@@ -144,6 +144,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         (Some(sh), None) => (sh.default_dir(&stem), sh.default_dir(&stem)),
         _ => output_dirs(&stem, &a.out),
     };
+    super::stale::clear_dirs(&[&results, &report]);
     let scenario = Scenario::load_with_logs(&a.scenario, Some(&results.join("logs")))?;
     let limits = Limits { max_runs: a.max_runs, max_steps: a.max_steps, max_trace_mb: a.max_trace_mb };
     limits.check_plan_len(&scenario)?;
@@ -211,6 +212,8 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         anyhow::bail!("--resume needs the journal: drop --no-journal");
     }
     let had_journal = journal.exists();
+    // shards on one host each see every CPU: shard K's pinned workers start at CPU (K−1)·T (docs/scale.md)
+    dpbench::control::external::set_first_cpu((shard.k - 1) * a.threads);
     let run = run_journaled(&scenario, &plan, &indices, a.threads, &header, &opts)?;
     match run.start {
         JournalStart::Discarded => eprintln!(
@@ -278,6 +281,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
 fn run_seeds(a: Args, n: usize, start: Instant) -> anyhow::Result<ExitCode> {
     let stem = a.scenario.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
     let (results, report) = output_dirs(&stem, &a.out);
+    super::stale::clear_dirs(&[&results, &report]);
     let scenario = Scenario::load_with_logs(&a.scenario, Some(&results.join("logs")))?;
     let limits = Limits { max_runs: a.max_runs, max_steps: a.max_steps, max_trace_mb: a.max_trace_mb };
     limits.check_plan_len(&scenario)?;

@@ -33,6 +33,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     };
     let mut scores = score_runs(&runs, &weights).with_context(|| format!("scoring {}", a.runs.display()))?;
     let dir = a.out.clone().unwrap_or_else(|| a.runs.parent().map(PathBuf::from).unwrap_or_default());
+    super::stale::clear_dirs(&[&dir]);
     write_parquet(&mut scores, &dir.join("scores.parquet"))?;
     let traces_path = a.runs.with_file_name("traces.parquet");
     let traces = if traces_path.is_file() { Some(read_parquet(&traces_path)?) } else { None };

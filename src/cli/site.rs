@@ -19,6 +19,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let start = Instant::now();
+    super::stale::clear_dirs(&[&a.out]);
     let s = dpbench::report::site::build_site(&a.reports, &a.out, a.force)?;
     eprintln!(
         "site of {} report(s) in {}: {} files, {:.2} MB ({:.2} MB of them downloads) in {:.2} s",

@@ -50,6 +50,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     );
     let seed = args.seed.unwrap_or(cfg.seed);
     let out = OutPaths { dir: args.out.clone() };
+    super::stale::clear_dirs(&[&out.dir]);
     std::fs::create_dir_all(&out.dir).with_context(|| format!("could not create {}", out.dir.display()))?;
     let mut state = TrainState::new(&cfg, seed);
     if args.resume {

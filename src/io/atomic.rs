@@ -1,5 +1,6 @@
 //! Atomic file writes: content goes to a temporary file beside the target, which is then renamed
-//! over it, so an interrupted run never leaves a partial file.
+//! over it, so an interrupted run never leaves a partial file. A crash may leave the temporary file;
+//! `super::stale` removes those of dead writers.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -76,7 +77,7 @@ where
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|source| AtomicWriteError::CreateDir { dir: dir.to_path_buf(), source })?;
     let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let tmp = dir.join(super::stale::temp_name(&name));
     let result = (|| -> Result<(), FillError> {
         let mut file = std::fs::File::create(&tmp)?;
         fill(&mut file)?;

@@ -359,6 +359,39 @@ fn scores_parquet() {
     });
 }
 
+/// `compare`'s inputs: the run table, or the scenario it takes weights and resamples from.
+#[test]
+fn compare_inputs() {
+    let p = prep();
+    fuzz("compare_inputs", |seed, dir| {
+        std::fs::copy(p.dir.join("report/runs.parquet"), dir.join("runs.parquet")).unwrap();
+        // shard_small's pendubot runs lqr and tvlqr
+        let mut args = vec!["compare", "runs.parquet", "lqr", "tvlqr"];
+        let (t, m) = if seed % 2 == 0 {
+            args.extend(["--out", "out/c.csv"]);
+            ("runs.parquet", mutate_file(&dir.join("runs.parquet"), seed))
+        } else {
+            mirror(dir, &[SHARD_SMALL]);
+            args.extend(["--scenario", SHARD_SMALL, "--out", "out/c.parquet"]);
+            (SHARD_SMALL, mutate_file(&dir.join(SHARD_SMALL), seed))
+        };
+        (t.into(), m, os(&args), vec![], vec![0])
+    });
+}
+
+/// `margins`' input: its scenario (criteria ranges, repetitions, seed, simulation).
+#[test]
+fn margins_scenario() {
+    fuzz("margins_scenario", |seed, dir| {
+        let t = "tests/fixtures/fuzz/margins.toml";
+        mirror(dir, &[t]);
+        let m = mutate_file(&dir.join(t), seed);
+        // at most 2·10⁷ steps (a valid case: at most 521 runs of 250 steps)
+        let args = os(&["margins", t, "--out", "out", "--threads", "1", "--max-steps", "20000000"]);
+        (t.into(), m, args, vec![], vec![0])
+    });
+}
+
 #[test]
 fn reset_source() {
     let t_model = "scenarios/models/design_C.1_model_1.1_v3.toml";

@@ -196,11 +196,37 @@ pub fn level_runs(
     })
 }
 
+/// Levels one search evaluates at most: every coarse level of the walk, then the bisection of one
+/// coarse step down to one lattice step.
+pub const MAX_LEVELS_PER_SEARCH: usize = (LATTICE / COARSE + (u32::BITS - (COARSE - 1).leading_zeros())) as usize;
+
+/// The `only` filters of [`margins`]: robot and controller pairs, and the criteria keys.
+fn split_only(only: &[Only]) -> (Vec<Only>, Vec<&str>) {
+    let pairs = only.iter().filter(|o| o.key != "criterion").cloned().collect();
+    let criteria = only.iter().filter(|o| o.key == "criterion").map(|o| o.value.as_str()).collect();
+    (pairs, criteria)
+}
+
+/// The most runs [`margins`] can take on `s` under `only`, before any is run: the nominal runs and, per
+/// search, [`MAX_LEVELS_PER_SEARCH`] levels × the quantity's repetitions.
+pub fn max_runs(s: &Scenario, only: &[Only]) -> usize {
+    let (pairs, criteria) = split_only(only);
+    let nominal: Vec<RunSpec> =
+        filter(expand(s), s, &pairs).into_iter().filter(|r| r.criterion == CriterionKind::Nominal).collect();
+    let searched = |robot: usize| -> usize {
+        quantities(s, robot)
+            .iter()
+            .filter(|q| criteria.is_empty() || criteria.contains(&q.criterion.key()))
+            .map(|q| q.repetitions.saturating_mul(MAX_LEVELS_PER_SEARCH))
+            .fold(0, usize::saturating_add)
+    };
+    nominal.iter().map(|spec| searched(spec.robot)).fold(nominal.len(), usize::saturating_add)
+}
+
 /// The margins of every robot and controller that `only` keeps (`robot=`, `controller=`;
 /// `criterion=` selects the quantities' criteria), on `threads` threads (0: all cores).
 pub fn margins(s: &Scenario, only: &[Only], threads: usize) -> Result<Margins, rayon::ThreadPoolBuildError> {
-    let pairs: Vec<Only> = only.iter().filter(|o| o.key != "criterion").cloned().collect();
-    let criteria: Vec<&str> = only.iter().filter(|o| o.key == "criterion").map(|o| o.value.as_str()).collect();
+    let (pairs, criteria) = split_only(only);
     let nominal: Vec<RunSpec> =
         filter(expand(s), s, &pairs).into_iter().filter(|r| r.criterion == CriterionKind::Nominal).collect();
     let nominal_rows = run_plan(s, &nominal, threads)?.rows;

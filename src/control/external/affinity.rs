@@ -3,14 +3,26 @@
 //! wake-up of an idle core (measured: ≈80 µs → ≈8 µs per step for a lone worker). Linux only;
 //! elsewhere, and wherever a call fails, nothing is pinned and nothing fails.
 
+/// Where worker 0 of this process pins (see [`set_first_cpu`]).
+static FIRST_CPU: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Shift the pinning of this process: worker `i` gets the `(first + i)`-th allowed CPU (modulo their
+/// number) instead of the `i`-th. Shards on one host each see every CPU; `dpbench run --shard K/N
+/// --threads T` sets `(K − 1)·T`, so the shards' workers spread over the CPUs instead of all taking the
+/// first ones.
+pub fn set_first_cpu(first: usize) {
+    FIRST_CPU.store(first, std::sync::atomic::Ordering::Relaxed);
+}
+
 /// Called from a rayon worker thread (outside a pool — a single `simulate`, tests — nothing
 /// happens). `pin`: the worker thread and `child` go to the worker's CPU, worker `i` of the pool
-/// getting the `i`-th CPU (modulo their number) that dpbench may run on. Otherwise `child` may run
+/// getting the `(first + i)`-th CPU (modulo their number) that dpbench may run on. Otherwise `child` may run
 /// on every such CPU again: a process started by a pinned worker inherits the worker's one CPU.
 pub fn place(child: u32, pin: bool) {
     #[cfg(target_os = "linux")]
     if let Some(i) = rayon::current_thread_index() {
-        linux::pin(pin.then_some(i), child);
+        let first = FIRST_CPU.load(std::sync::atomic::Ordering::Relaxed);
+        linux::pin(pin.then_some(first.wrapping_add(i)), child);
     }
     #[cfg(not(target_os = "linux"))]
     let _ = (child, pin);

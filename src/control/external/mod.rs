@@ -19,6 +19,7 @@ mod process;
 mod protocol;
 mod protocol2;
 
+pub use affinity::set_first_cpu;
 pub use config::{find_on_path, ProgramError};
 
 use std::fs::{File, OpenOptions};
