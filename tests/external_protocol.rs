@@ -285,6 +285,35 @@ fn a_sweep_worker_and_its_process_share_one_cpu() {
     assert_eq!(first_torque(&probe(dir.path(), "affinity", ""), 0)[0], cpus, "outside a sweep nothing is pinned");
 }
 
+/// The CPUs this process may run on, in order.
+fn allowed_cpus() -> Vec<usize> {
+    // SAFETY: sched_getaffinity(2) fills the zeroed set it is given; CPU_ISSET only reads it.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        assert_eq!(libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set), 0);
+        (0..libc::CPU_SETSIZE as usize).filter(|&c| libc::CPU_ISSET(c, &set)).collect()
+    }
+}
+
+/// `set_first_cpu(f)` (what `dpbench run --shard K/N --threads T` sets to `(K − 1)·T`): worker 0 pins to
+/// the `f`-th allowed CPU, modulo their number, so shards on one host do not all take the first CPUs.
+#[test]
+fn a_shard_offset_moves_the_pinned_cpu() {
+    if !python3_or_skip("a_shard_offset_moves_the_pinned_cpu") {
+        return;
+    }
+    let allowed = allowed_cpus();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let dir = tempdir();
+    let c = probe(dir.path(), "cpu", "");
+    for first in [1, 0, 5] {
+        dpbench::control::external::set_first_cpu(first);
+        let cpu = pool.install(|| first_torque(&c, 0))[0];
+        assert_eq!(cpu, allowed[first % allowed.len()] as f64, "first = {first}, allowed {allowed:?}");
+    }
+    dpbench::control::external::set_first_cpu(0);
+}
+
 /// A submission that cannot get through its first reset is started three times, not once per run:
 /// the remaining runs fail at once, with the same reason.
 #[test]

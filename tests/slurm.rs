@@ -23,7 +23,12 @@ fn cluster_state(dir: &Path) -> String {
     let mut s = String::new();
     for cmd in [["sinfo", "-N", "-l"], ["squeue", "-l", "-a"]] {
         if let Ok(o) = Command::new(cmd[0]).args(&cmd[1..]).output() {
-            s += &format!("$ {}\n{}{}", cmd.join(" "), String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+            s += &format!(
+                "$ {}\n{}{}",
+                cmd.join(" "),
+                String::from_utf8_lossy(&o.stdout),
+                String::from_utf8_lossy(&o.stderr)
+            );
         }
     }
     for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
@@ -95,12 +100,18 @@ fn the_slurm_array_job_over_the_smoke_shards_merges_to_one_run_s_bytes() {
     );
     for k in 1..=SHARDS {
         let shard = outroot.join(format!("shard-{k}-of-{SHARDS}"));
-        assert!(shard.join("shard.toml").is_file(), "{}: no shard.toml\n{}", shard.display(), cluster_state(dir.path()));
+        assert!(
+            shard.join("shard.toml").is_file(),
+            "{}: no shard.toml\n{}",
+            shard.display(),
+            cluster_state(dir.path())
+        );
     }
     sbatch_wait(&[&log("slurm-merge-%j.out"), "deploy/slurm/merge.sbatch"], &env, dir.path());
     for f in ["runs.parquet", "scores.parquet", "traces.parquet", "leaderboard.md"] {
         let a = std::fs::read(one.join(f)).unwrap();
-        let b = std::fs::read(merged.join(f)).unwrap_or_else(|e| panic!("merged/{f}: {e}\n{}", cluster_state(dir.path())));
+        let b =
+            std::fs::read(merged.join(f)).unwrap_or_else(|e| panic!("merged/{f}: {e}\n{}", cluster_state(dir.path())));
         assert!(a == b, "{f} of the Slurm merge differs from one run's");
     }
 }

@@ -49,7 +49,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         compare(&outcomes, a.robot.as_deref(), &a.a, &a.b, &weights).with_context(|| a.runs.display().to_string())?;
     print!("{}", render_comparison(&comparisons, weights.bootstrap.resamples));
     if let Some(out) = &a.out {
-        super::stale::clear_files(&[out.clone()]);
+        super::stale::clear_files(&[out]);
         write_comparison(&comparisons, out)?;
         println!("wrote {}", out.display());
     }

@@ -64,7 +64,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         torque_limit: a.torque_limit.map(|l| Torque::new(l, l)),
         ..TimeseriesOptions::default()
     };
-    super::stale::clear_files(&[a.out.clone()]);
+    super::stale::clear_files(&[&a.out]);
     plot_timeseries(&trace, &opts, &a.out)?;
     println!("plot: {}", a.out.display());
     Ok(ExitCode::SUCCESS)

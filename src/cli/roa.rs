@@ -117,7 +117,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let s_rows: Vec<toml::Value> =
         (0..4).map(|i| toml::Value::Array((0..4).map(|j| lqr.s[(i, j)].into()).collect())).collect();
     t.insert("S".into(), toml::Value::Array(s_rows));
-    super::stale::clear_files(&[a.out.clone()]);
+    super::stale::clear_files(&[&a.out]);
     write_atomic(&a.out, toml::to_string(&t)?.as_bytes())?;
     println!("rho: {:.6}", est.rho);
     println!("volume: {:.6}", est.volume);

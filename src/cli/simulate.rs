@@ -197,7 +197,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let mut instance = controller.spec.build(seed::stream(a.seed, "controller"));
     let outcome = simulate(&system, &cfg, instance.as_mut(), a.seed, &mut observers);
     let (trace, uptime) = observers;
-    super::stale::clear_files(&[a.out.clone()]);
+    super::stale::clear_files(&[&a.out]);
     write_trace(&trace, &a.out).with_context(|| format!("writing the trace {}", a.out.display()))?;
 
     let diverged = outcome.divergence.is_some();

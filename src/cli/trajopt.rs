@@ -66,7 +66,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     let traj = to_trajectory(p, &sol);
-    super::stale::clear_files(&[a.out.clone(), provenance_path(&a.out)]);
+    super::stale::clear_files(&[&a.out, &provenance_path(&a.out)]);
     traj.write(&a.out)?;
 
     let err = p.final_error(&sol.x);

@@ -35,8 +35,10 @@ fn host() -> &'static str {
         #[cfg(not(unix))]
         let ok = false;
         let end = buf.iter().position(|&b| b == 0).unwrap_or(buf.len());
-        let name: String =
-            String::from_utf8_lossy(&buf[..end]).chars().filter(|c| c.is_ascii_alphanumeric() || *c == '-' || *c == '.').collect();
+        let name: String = String::from_utf8_lossy(&buf[..end])
+            .chars()
+            .filter(|c| c.is_ascii_alphanumeric() || *c == '-' || *c == '.')
+            .collect();
         if ok && !name.is_empty() {
             name
         } else {
@@ -213,10 +215,7 @@ mod tests {
         std::fs::create_dir_all(&sub).unwrap();
         let dead = dead_pid();
         let h = host();
-        let stale = [
-            dir.path().join(format!(".runs.parquet.tmp-{dead}-{h}")),
-            sub.join(format!(".a.svg.tmp-{dead}")),
-        ];
+        let stale = [dir.path().join(format!(".runs.parquet.tmp-{dead}-{h}")), sub.join(format!(".a.svg.tmp-{dead}"))];
         let kept = [
             // this process, alive
             dir.path().join(format!(".b.svg.tmp-{}-{h}", std::process::id())),

@@ -16,8 +16,9 @@ pub fn set_first_cpu(first: usize) {
 
 /// Called from a rayon worker thread (outside a pool — a single `simulate`, tests — nothing
 /// happens). `pin`: the worker thread and `child` go to the worker's CPU, worker `i` of the pool
-/// getting the `(first + i)`-th CPU (modulo their number) that dpbench may run on. Otherwise `child` may run
-/// on every such CPU again: a process started by a pinned worker inherits the worker's one CPU.
+/// getting the `(first + i)`-th CPU (modulo their number) that dpbench may run on. Otherwise
+/// `child` may run on every such CPU again: a process started by a pinned worker inherits the
+/// worker's one CPU.
 pub fn place(child: u32, pin: bool) {
     #[cfg(target_os = "linux")]
     if let Some(i) = rayon::current_thread_index() {
