@@ -298,3 +298,33 @@ fn a_scores_file_with_an_unknown_score_is_an_error_naming_the_file() {
     }
     assert!(!dir.path().join("new.csv").exists(), "nothing written");
 }
+
+/// Fuzz `margins_scenario` seeds 100021 (`delay` value 10¹² s) and 100354 (10³⁰⁸ s): the delay buffer
+/// of `trunc(delay/dt)` steps was allocated whole (1.6·10¹⁴ bytes: an abort), or its length overflowed
+/// to 0 (a division by zero). `dpbench run` did the same. A delay longer than the run now sees `x_0`
+/// throughout, exactly as a delay just longer than the run does.
+#[test]
+fn a_delay_longer_than_any_run_is_simulated_not_allocated() {
+    let dir = tempdir();
+    // near the top, so the LQR torques depend on what it measures
+    let delays = "x0 = [3.0, 0.1, 0.0, 0.0]\n[criteria.delay]\nvalues = [0.0, 0.25, 1e12, 1e308]\nmode = \"posvel\"\n";
+    let s = scenario(dir.path(), "0.2", &[&lqr()], delays).display().to_string();
+    common::ok(&dpbench_in(dir.path(), &["run", &s, "--out", "out", "--threads", "1"], &[]));
+    let runs = dpbench::report::read_parquet(&dir.path().join("out/runs.parquet")).unwrap();
+    let criterion = runs.column("criterion").unwrap().str().unwrap().clone();
+    let delayed: Vec<usize> = (0..runs.height()).filter(|&i| criterion.get(i) == Some("delay")).collect();
+    assert_eq!(delayed.len(), 4);
+    // 0.25 s already exceeds the 0.2-s run: the three long delays give the same outcome columns
+    let outcome = |i: usize| -> String {
+        let names = runs.get_column_names();
+        let from = names.iter().position(|n| n.as_str() == "success").unwrap();
+        runs.get_row(i).unwrap().0[from..].iter().map(|v| v.to_string()).collect::<Vec<_>>().join("|")
+    };
+    let long: Vec<String> = delayed[1..].iter().map(|&i| outcome(i)).collect();
+    assert!(long.windows(2).all(|w| w[0] == w[1]), "{long:#?}");
+    assert_ne!(outcome(delayed[0]), long[0], "a delay of 0 differs");
+    let text = std::fs::read_to_string(fixture("fuzz/margins.toml")).unwrap().replace("[0.0, 0.05]", "[1e308, 0.05]");
+    let m = write(dir.path(), "m.toml", &text.replace("../../../", &format!("{}/", root().display())));
+    let args = ["margins", m.to_str().unwrap(), "--out", "m", "--threads", "1", "--max-steps", "20000000"];
+    common::ok(&dpbench_in(dir.path(), &args, &[]));
+}

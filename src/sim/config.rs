@@ -91,14 +91,18 @@ impl SimConfig {
         }
     }
 
-    /// Delay in whole steps, `trunc(delay/dt)`, or 0 when the mode is `None`.
+    /// Delay in whole steps, `trunc(delay/dt)`, or 0 when the mode is `None`. A delay longer than the
+    /// run is cut to the run's steps + 2 (more than the run can take): every measurement is then `x_0`,
+    /// as it would be with the full delay, and the delay buffer stays the size of the run (fuzz
+    /// `margins_scenario` seeds 100021, 100354: delays of 10¹² s and 10³⁰⁸ s).
     #[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
     pub fn delay_steps(&self) -> usize {
         let imp = &self.imperfections;
         if imp.delay_mode == DelayMode::None || !(imp.delay_s > 0.0) {
             0
         } else {
-            (imp.delay_s / self.dt).trunc() as usize
+            let run = ((self.t_final - self.t0) / self.dt).ceil().max(0.0) + 2.0;
+            (imp.delay_s / self.dt).trunc().min(run) as usize
         }
     }
 }
