@@ -7,6 +7,7 @@
 pub mod bench;
 pub mod control;
 pub mod csv_input;
+pub mod entries;
 pub mod io;
 pub mod model;
 pub mod report;

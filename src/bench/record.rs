@@ -124,8 +124,10 @@ pub fn encode_record(index: usize, row: &RunRow, wall_time_s: f64, trace: Option
         failure_reason,
         uptime,
         realai_v3,
+        passive_impulse_nms,
+        passive_joint,
     } = row;
-    for s in [scenario, version, robot, controller, criterion, parameter] {
+    for s in [scenario, version, robot, controller, criterion, parameter, passive_joint] {
         e.str(s);
     }
     e.f64(*value);
@@ -170,6 +172,7 @@ pub fn encode_record(index: usize, row: &RunRow, wall_time_s: f64, trace: Option
     if let Some(r) = realai_v3 {
         e.f64(*r);
     }
+    e.f64(*passive_impulse_nms);
     e.bool(trace.is_some());
     if let Some(Trace { t, x_meas, x, u_cmd, u, reset }) = trace {
         e.f64s(t.iter().map(|v| [*v]));
@@ -197,8 +200,8 @@ impl RunRecord {
         let mut d = Dec(bytes);
         let index = d.u64()? as usize;
         let wall_time_s = d.f64()?;
-        let (scenario, version, robot, controller, criterion, parameter) =
-            (d.str()?, d.str()?, d.str()?, d.str()?, d.str()?, d.str()?);
+        let (scenario, version, robot, controller, criterion, parameter, passive_joint) =
+            (d.str()?, d.str()?, d.str()?, d.str()?, d.str()?, d.str()?, d.str()?);
         let value = d.f64()?;
         let value_index = u32::try_from(d.u64()?).ok()?;
         let repetition = u32::try_from(d.u64()?).ok()?;
@@ -219,6 +222,7 @@ impl RunRecord {
         let uptime =
             if d.bool()? { Some(Uptime { uptime_s: d.f64()?, swingups: u32::try_from(d.u64()?).ok()? }) } else { None };
         let realai_v3 = if d.bool()? { Some(d.f64()?) } else { None };
+        let passive_impulse_nms = d.f64()?;
         let trace = if d.bool()? {
             let t = d.f64s::<1>()?.into_iter().map(|[v]| v).collect();
             let x_meas = d.f64s::<4>()?.iter().map(|a| State::from_column_slice(a)).collect();
@@ -250,6 +254,8 @@ impl RunRecord {
             failure_reason,
             uptime,
             realai_v3,
+            passive_impulse_nms,
+            passive_joint,
         };
         Some(RunRecord { index, row, wall_time_s, trace })
     }
@@ -288,6 +294,8 @@ mod tests {
             failure_reason: Some("diverged at t = 1: ∞".into()),
             uptime: Some(Uptime { uptime_s: 12.5, swingups: 7 }),
             realai_v3: Some(12.5 / 60.0),
+            passive_impulse_nms: 0.125,
+            passive_joint: "reference-v3".into(),
         };
         let mut trace = Trace::with_capacity(2);
         trace.t = vec![0.0, 0.1];

@@ -24,10 +24,7 @@ impl ScenarioResets {
     pub fn read(mut r: TableReader<'_>, dir: &Path, t_final: f64) -> Result<ScenarioResets, KeyError> {
         let source = match r.opt_str("source")? {
             None => None,
-            Some(text) => Some(match text.parse::<ResetSource>().map_err(|e| r.error("source", e.to_string()))? {
-                ResetSource::Csv(path) => ResetSource::Csv(dir.join(path)),
-                other => other,
-            }),
+            Some(text) => Some(parse_source(text, dir).map_err(|e| r.error("source", e))?),
         };
         let count = match r.opt_u64("count")? {
             None => DrawParams::default().count,
@@ -79,14 +76,42 @@ impl ScenarioResets {
         Ok(ScenarioResets { fixed, draw, params })
     }
 
-    /// The resets of one run: the fixed schedule, or dpbench's draw from `run_seed`; the reset
-    /// controller compensates the gravity of `nominal` (the robot's nominal model).
-    pub fn for_run(&self, run_seed: u64, nominal: ModelParams) -> Resets {
-        let schedule = match &self.fixed {
+    /// A robot's own source (`[[robots]] resets_source`, read by `r`'s key `key`), resolved with this
+    /// table's draw parameters.
+    pub fn robot_source(
+        &self,
+        r: &TableReader<'_>,
+        key: &str,
+        text: &str,
+        dir: &Path,
+    ) -> Result<(ResetSource, ResetSchedule), KeyError> {
+        let source = parse_source(text, dir).map_err(|e| r.error(key, e))?;
+        let schedule = source.resolve(&self.draw).map_err(|e| r.error(key, e.to_string()))?;
+        Ok((source, schedule))
+    }
+
+    /// The resets of one run: the robot's fixed schedule (`robot_fixed`, from its `resets_source`), else
+    /// the table's, else dpbench's draw from `run_seed`; the reset controller compensates the gravity of
+    /// `nominal` (the robot's nominal model).
+    pub fn for_run(
+        &self,
+        run_seed: u64,
+        nominal: ModelParams,
+        robot_fixed: Option<&(ResetSource, ResetSchedule)>,
+    ) -> Resets {
+        let schedule = match robot_fixed.or(self.fixed.as_ref()) {
             Some((_, schedule)) => schedule.clone(),
             None => ResetSchedule::seeded(run_seed, &self.draw)
                 .expect("the draw parameters are checked when the scenario is loaded; the seed does not matter"),
         };
         Resets { schedule, params: self.params, gravity_model: nominal }
+    }
+}
+
+/// A source as written in a scenario, a CSV path resolved against the scenario's folder `dir`.
+fn parse_source(text: &str, dir: &Path) -> Result<ResetSource, String> {
+    match text.parse::<ResetSource>().map_err(|e| e.to_string())? {
+        ResetSource::Csv(path) => Ok(ResetSource::Csv(dir.join(path))),
+        other => Ok(other),
     }
 }

@@ -69,8 +69,8 @@ pub(super) fn run_setup(s: &Scenario, spec: &RunSpec) -> (SimConfig, System) {
         }
     }
     // resets (every run of a scenario with [resets]): the reset controller compensates the nominal gravity
-    cfg.imperfections.resets = s.resets.as_ref().map(|r| r.for_run(spec.seed, entry.model));
-    (cfg, System::for_robot(params, entry.robot))
+    cfg.imperfections.resets = s.resets.as_ref().map(|r| r.for_run(spec.seed, entry.model, entry.reset_source.as_ref()));
+    (cfg, System::with_rule(params, entry.robot, s.passive_joint))
 }
 
 /// A run's observers, fresh.
@@ -96,6 +96,7 @@ pub(super) fn run_row(s: &Scenario, spec: &RunSpec, outcome: SimOutcome, obs: Ru
     let entry = &s.robots[spec.robot];
     let controller = &entry.controllers[spec.controller];
     let (((tracker, metrics), uptime), trace) = obs;
+    let passive_impulse_nms = outcome.passive_impulse_nms;
     let failure_reason = outcome.divergence.map(|d| d.describe());
     let uptime = uptime.map(|u| u.uptime());
     // v3: success = at least one counted swing-up; otherwise the scenario's test
@@ -119,6 +120,8 @@ pub(super) fn run_row(s: &Scenario, spec: &RunSpec, outcome: SimOutcome, obs: Ru
         failure_reason,
         realai_v3: uptime.map(|u| realai_v3(u.uptime_s)),
         uptime,
+        passive_impulse_nms,
+        passive_joint: s.passive_joint.name().to_string(),
     };
     (row, trace)
 }

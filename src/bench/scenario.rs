@@ -9,7 +9,7 @@ use crate::control::{load_controller, DesignContext, LoadedController};
 use crate::model::{ModelParams, Robot};
 use crate::score::{bootstrap, Bootstrap, ScoreVersion, Weights};
 use crate::sim::success::{Check, SuccessTest};
-use crate::sim::{DelayMode, Integrator, SimConfig};
+use crate::sim::{DelayMode, Integrator, PassiveJoint, ResetSchedule, ResetSource, SimConfig};
 use crate::toml_reader::{read_table, KeyError, TableReader};
 use crate::State;
 
@@ -20,6 +20,8 @@ pub struct RobotEntry {
     pub model_path: PathBuf,
     pub model: ModelParams,
     pub controllers: Vec<LoadedController>,
+    /// The robot's own fixed reset schedule (`resets_source`), overriding `[resets] source`.
+    pub reset_source: Option<(ResetSource, ResetSchedule)>,
 }
 
 /// A loaded, validated scenario.
@@ -32,6 +34,8 @@ pub struct Scenario {
     pub seed: u64,
     /// Simulation settings (no imperfection).
     pub sim: SimConfig,
+    /// `[simulation] passive_joint`: what happens to torque on the passive joint outside resets.
+    pub passive_joint: PassiveJoint,
     pub success: SuccessTest,
     pub robots: Vec<RobotEntry>,
     pub criteria: Vec<Criterion>,
@@ -75,7 +79,7 @@ impl Scenario {
         if repetitions == 0 {
             return Err(r.error("repetitions", "expected an integer >= 1").into());
         }
-        let sim = read_simulation(&mut r)?;
+        let (sim, passive_joint) = read_simulation(&mut r)?;
         let success = read_success(&mut r, version)?;
         let criteria = match r.opt_table("criteria")? {
             None => Vec::new(),
@@ -130,7 +134,7 @@ impl Scenario {
             }
             s.finish()?;
         }
-        let robots = read_robots(&mut r, dir, &sim, log_dir)?;
+        let robots = read_robots(&mut r, dir, &sim, log_dir, resets.as_ref(), repetitions)?;
         r.finish()?;
         for c in &criteria {
             if let Criterion::Model { parameters } = c {
@@ -153,6 +157,7 @@ impl Scenario {
             version,
             seed,
             sim,
+            passive_joint,
             success,
             robots,
             criteria,
@@ -163,9 +168,13 @@ impl Scenario {
     }
 }
 
-fn read_simulation(r: &mut TableReader<'_>) -> Result<SimConfig, KeyError> {
+fn read_simulation(r: &mut TableReader<'_>) -> Result<(SimConfig, PassiveJoint), KeyError> {
     let mut sim = SimConfig::leaderboard();
+    let mut passive_joint = PassiveJoint::default();
     if let Some(mut s) = r.opt_table("simulation")? {
+        if let Some(name) = s.opt_str("passive_joint")? {
+            passive_joint = name.parse::<PassiveJoint>().map_err(|e| s.error("passive_joint", e.to_string()))?;
+        }
         if let Some(name) = s.opt_str("integrator")? {
             sim.integrator = name.parse::<Integrator>().map_err(|e| s.error("integrator", e))?;
         }
@@ -199,7 +208,7 @@ fn read_simulation(r: &mut TableReader<'_>) -> Result<SimConfig, KeyError> {
         }
         s.finish()?;
     }
-    Ok(sim)
+    Ok((sim, passive_joint))
 }
 
 fn read_success(r: &mut TableReader<'_>, version: ScoreVersion) -> Result<SuccessTest, KeyError> {
@@ -349,6 +358,8 @@ fn read_robots(
     dir: &Path,
     sim: &SimConfig,
     log_dir: Option<&Path>,
+    resets: Option<&ScenarioResets>,
+    repetitions: usize,
 ) -> Result<Vec<RobotEntry>, ScenarioError> {
     let Some(toml::Value::Array(items)) = r.raw("robots") else {
         return Err(r.error("robots", "missing (expected [[robots]] tables)").into());
@@ -366,15 +377,41 @@ fn read_robots(
         }
         let model_path = dir.join(t.str("model")?);
         let model = ModelParams::load(&model_path)?;
+        let reset_source = match (t.opt_str("resets_source")?, resets) {
+            (None, _) => None,
+            (Some(_), None) => {
+                return Err(t.error("resets_source", "a robot's reset source needs the scenario's [resets] table").into())
+            }
+            (Some(text), Some(resets)) => {
+                if repetitions > 1 {
+                    return Err(t
+                        .error(
+                            "resets_source",
+                            format!(
+                                "`{text}` gives the same schedule for every repetition; set repetitions = 1 (or \
+                                 leave `resets_source` out)"
+                            ),
+                        )
+                        .into());
+                }
+                Some(resets.robot_source(&t, "resets_source", text, dir)?)
+            }
+        };
         let patterns = t
             .opt_str_array("controllers")?
             .ok_or_else(|| t.error("controllers", "missing (expected an array of controller files)"))?;
+        // `optional_controllers`: glob patterns that may match nothing (a folder `import-entries` fills)
+        let optional = t.opt_str_array("optional_controllers")?.unwrap_or_default();
         let mut files = Vec::new();
-        for pattern in patterns {
+        let listed = patterns.iter().map(|p| (*p, "controllers")).chain(optional.iter().map(|p| (*p, "optional_controllers")));
+        for (pattern, key) in listed {
             let full = dir.join(pattern);
-            let matches = expand_glob(&full).map_err(|e| t.error("controllers", e))?;
-            if matches.is_empty() {
-                return Err(t.error("controllers", format!("no controller file matches `{}`", full.display())).into());
+            if key == "optional_controllers" && !is_glob(&full) {
+                return Err(t.error(key, format!("`{pattern}` is not a glob pattern (name a file under `controllers`)")).into());
+            }
+            let matches = expand_glob(&full).map_err(|e| t.error(key, e))?;
+            if matches.is_empty() && key == "controllers" {
+                return Err(t.error(key, format!("no controller file matches `{}`", full.display())).into());
             }
             if is_glob(&full) {
                 // a pattern takes the controllers that support this robot (a named file must support it)
@@ -399,7 +436,7 @@ fn read_robots(
             controllers.push(c);
         }
         t.finish()?;
-        out.push(RobotEntry { robot, model_path, model, controllers });
+        out.push(RobotEntry { robot, model_path, model, controllers, reset_source });
     }
     Ok(out)
 }

@@ -2,6 +2,7 @@
 
 mod check;
 mod compare;
+mod import_entries;
 mod margins;
 mod merge;
 mod plot;
@@ -40,6 +41,8 @@ enum Command {
     Score(score::Args),
     /// Compare two controllers on a runs.parquet: paired differences, intervals, McNemar tests.
     Compare(compare::Args),
+    /// Turn reference leaderboard entries (con_*.py with a leaderboard_config) into submission folders.
+    ImportEntries(import_entries::Args),
     /// Run one simulation, write its trace, print the v1/v2 success and the swing-up time.
     Simulate(simulate::Args),
     /// Train a SAC swing-up policy (writes an SB3-format policy, checkpoints and provenance).
@@ -62,6 +65,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Check(args) => check::run(args),
         Command::Score(args) => score::run(args),
         Command::Compare(args) => compare::run(args),
+        Command::ImportEntries(args) => import_entries::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::TrainSac(args) => train_sac::run(args),
         Command::Trajopt(args) => trajopt::run(args),

@@ -51,6 +51,10 @@ pub mod run {
     pub const UPTIME_S: &str = "uptime_s";
     pub const SWINGUPS: &str = "swingups";
     pub const REALAI_V3: &str = "realai_v3";
+    /// What the controller asked of the passive joint outside resets, `Σ |u_cmd,passive| · dt` (N·m·s).
+    pub const PASSIVE_IMPULSE_NMS: &str = "passive_impulse_nms";
+    /// The passive-joint rule the run ran under: `clip` or `reference-v3`.
+    pub const PASSIVE_JOINT: &str = "passive_joint";
 }
 
 /// Column names of `scores.parquet` besides the key columns.
@@ -123,12 +127,14 @@ const RUN_HEAD: [ColumnDef; 12] = {
 
 /// The run columns after the metrics (the v3 columns are null on runs without resets and absent
 /// in files written before they existed).
-const RUN_TAIL: [ColumnDef; 5] = [
+const RUN_TAIL: [ColumnDef; 7] = [
     opt(run::COST, ColumnType::F64),
     opt(run::FAILURE_REASON, ColumnType::Str),
     opt(run::UPTIME_S, ColumnType::F64),
     opt(run::SWINGUPS, ColumnType::U32),
     opt(run::REALAI_V3, ColumnType::F64),
+    opt(run::PASSIVE_IMPULSE_NMS, ColumnType::F64),
+    opt(run::PASSIVE_JOINT, ColumnType::Str),
 ];
 
 /// The columns of `scores.parquet`, in file order. `ci_low` and `ci_high` (interval bounds of

@@ -28,6 +28,10 @@ pub struct RunRow {
     pub uptime: Option<Uptime>,
     /// Runs with resets: the run's RealAI v3, `weight · uptime / norm` (`docs/scores.md`).
     pub realai_v3: Option<f64>,
+    /// `Σ |u_cmd,passive| · dt` outside resets (N·m·s), whichever passive-joint rule applied.
+    pub passive_impulse_nms: f64,
+    /// The passive-joint rule: `clip` (the passive torque clipped to 0) or `reference-v3` (applied).
+    pub passive_joint: String,
 }
 
 /// The run table of `docs/formats.md` from rows, in the given row order.
@@ -63,6 +67,8 @@ pub fn runs_dataframe(rows: &[RunRow]) -> PolarsResult<DataFrame> {
         Column::new(run::UPTIME_S.into(), rows.iter().map(|r| r.uptime.map(|u| u.uptime_s)).collect::<Vec<_>>()),
         Column::new(run::SWINGUPS.into(), rows.iter().map(|r| r.uptime.map(|u| u.swingups)).collect::<Vec<_>>()),
         Column::new(run::REALAI_V3.into(), rows.iter().map(|r| r.realai_v3).collect::<Vec<_>>()),
+        Column::new(run::PASSIVE_IMPULSE_NMS.into(), rows.iter().map(|r| r.passive_impulse_nms).collect::<Vec<f64>>()),
+        Column::new(run::PASSIVE_JOINT.into(), s(|r| &r.passive_joint)),
     ]);
     DataFrame::new(rows.len(), columns)
 }
@@ -101,10 +107,13 @@ mod tests {
             failure_reason: None,
             uptime: None,
             realai_v3: None,
+            passive_impulse_nms: 0.0,
+            passive_joint: "clip".into(),
         };
         let v3 = RunRow {
             uptime: Some(Uptime { uptime_s: 12.5, swingups: 3 }),
             realai_v3: Some(12.5 / 60.0),
+            passive_impulse_nms: 0.25,
             ..row.clone()
         };
         let df = runs_dataframe(&[row.clone(), RunRow { failure_reason: Some("blow-up".into()), ..row }, v3]).unwrap();
@@ -118,6 +127,7 @@ mod tests {
         assert_eq!(df.column("seed").unwrap().u64().unwrap().get(0), Some(u64::MAX));
         assert_eq!(df.column("failure_reason").unwrap().null_count(), 2);
         assert_eq!(df.column("torque_cost_n2m2s").unwrap().f64().unwrap().get(1), Some(30.0));
+        assert_eq!(df.column("passive_impulse_nms").unwrap().f64().unwrap().get(2), Some(0.25));
     }
 
     #[test]

@@ -48,6 +48,8 @@ pub fn run(
         failure_reason: None,
         uptime: None,
         realai_v3: None,
+        passive_impulse_nms: 0.0,
+        passive_joint: "clip".into(),
     }
 }
 

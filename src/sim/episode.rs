@@ -44,6 +44,8 @@ pub struct Episode<'a> {
     resets: Option<ResetState<'a>>,
     /// This step's torque comes from the reset controller.
     reset_step: bool,
+    /// `Σ |u_cmd,passive| · dt` so far, outside resets.
+    passive_impulse: f64,
 }
 
 impl<'a> Episode<'a> {
@@ -76,6 +78,7 @@ impl<'a> Episode<'a> {
                 .as_ref()
                 .map(|r| ResetState::new(r, &system.plant.params, step_count(cfg.t0, cfg.t_final, cfg.dt))),
             reset_step: false,
+            passive_impulse: 0.0,
         }
     }
 
@@ -147,6 +150,12 @@ impl<'a> Episode<'a> {
         self.resets.as_mut().is_some_and(|r| std::mem::take(&mut r.after_reset))
     }
 
+    /// `Σ |u_cmd,passive| · dt` (N·m·s) over the steps applied so far outside resets.
+    #[inline]
+    pub fn passive_impulse_nms(&self) -> f64 {
+        self.passive_impulse
+    }
+
     /// `(start, end)` times (s) of the resets finished so far.
     pub fn reset_intervals(&self) -> &[(f64, f64)] {
         self.resets.as_ref().map_or(&[], |r| &r.intervals)
@@ -202,6 +211,9 @@ impl<'a> Episode<'a> {
         if self.resets.is_some() {
             observer.reset_row(reset_step);
         }
+        if !reset_step {
+            self.passive_impulse += u_cmd[self.system.passive_joint].abs() * self.cfg.dt;
+        }
         observer.step(t, &self.x_meas, &self.x, &u_cmd, &u);
         self.x = self.cfg.integrator.step(plant, &self.x, &u, self.cfg.dt);
         self.t += self.cfg.dt;
@@ -222,6 +234,12 @@ impl<'a> Episode<'a> {
     /// End the run: the observer gets the last time and true state, and the outcome is returned.
     pub fn finish<O: Observer + ?Sized>(self, observer: &mut O) -> SimOutcome {
         observer.finish(self.t, &self.x);
-        SimOutcome { steps: self.k, t_end: self.t, x_end: self.x, divergence: self.divergence }
+        SimOutcome {
+            steps: self.k,
+            t_end: self.t,
+            x_end: self.x,
+            divergence: self.divergence,
+            passive_impulse_nms: self.passive_impulse,
+        }
     }
 }

@@ -22,5 +22,5 @@ pub use reset_schedule::{
     DrawParams, Reset, ResetCsvError, ResetSchedule, ResetScheduleError, ResetSource, ResetSourceError, RESET_COLUMNS,
 };
 pub use resets::{numpy_sum, ResetParams, Resets};
-pub use simulator::{simulate, Divergence, Observer, SimOutcome, System};
+pub use simulator::{simulate, Divergence, Observer, PassiveJoint, SimOutcome, System, UnknownPassiveJoint};
 pub use trace::Trace;

@@ -5,22 +5,80 @@ use super::{Controller, Episode, SimConfig};
 use crate::model::{ModelParams, Plant, Robot};
 use crate::{State, Torque};
 
-/// The simulated system: the plant and the torque limits the simulator clips to.
+/// What the simulator does with torque a controller puts on the robot's passive joint outside resets
+/// (`[simulation] passive_joint`, `docs/simulator.md`, "The passive joint").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PassiveJoint {
+    /// The robot's own actuation: the passive joint's torque is clipped to 0 (`"clip"`).
+    #[default]
+    Clip,
+    /// The ICRA 2025 simulation stage: both joints driven (`B = I`), each clipped to the model file's
+    /// limit for that joint (`"reference-v3"`).
+    ReferenceV3,
+}
+
+/// A `passive_joint` value other than `clip` or `reference-v3`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown passive-joint rule `{0}`: expected `clip` or `reference-v3`")]
+pub struct UnknownPassiveJoint(pub String);
+
+impl std::str::FromStr for PassiveJoint {
+    type Err = UnknownPassiveJoint;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "clip" => Ok(PassiveJoint::Clip),
+            "reference-v3" => Ok(PassiveJoint::ReferenceV3),
+            other => Err(UnknownPassiveJoint(other.to_string())),
+        }
+    }
+}
+
+impl PassiveJoint {
+    /// The name in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            PassiveJoint::Clip => "clip",
+            PassiveJoint::ReferenceV3 => "reference-v3",
+        }
+    }
+}
+
+/// The simulated system: the plant, the torque limits the simulator clips to, and which joint is the
+/// robot's passive one.
 #[derive(Debug, Clone)]
 pub struct System {
     pub plant: Plant,
-    /// Symmetric limits `|u_i| ≤ torque_limit_i`; the passive joint's is 0.
+    /// Symmetric limits `|u_i| ≤ torque_limit_i`; the passive joint's is 0 under [`PassiveJoint::Clip`].
     pub torque_limit: Torque,
+    /// Index of the robot's passive joint (whose commanded torque is summed into
+    /// [`SimOutcome::passive_impulse_nms`]).
+    pub passive_joint: usize,
 }
 
 impl System {
     /// The robustness benchmark's system: reduced `B` of the robot, the file's limit on the
     /// actuated joint and 0 on the passive one, whatever the file says.
     pub fn for_robot(params: ModelParams, robot: Robot) -> Self {
-        let mut torque_limit = Torque::zeros();
+        Self::with_rule(params, robot, PassiveJoint::Clip)
+    }
+
+    /// The system under a passive-joint rule: [`System::for_robot`] for [`PassiveJoint::Clip`];
+    /// `B = I` and the file's limits `tl1`, `tl2` on both joints for [`PassiveJoint::ReferenceV3`].
+    pub fn with_rule(params: ModelParams, robot: Robot, rule: PassiveJoint) -> Self {
         let a = robot.actuated_joint();
-        torque_limit[a] = [params.tl1, params.tl2][a];
-        System { plant: Plant::for_robot(params, robot), torque_limit }
+        let passive_joint = 1 - a;
+        match rule {
+            PassiveJoint::Clip => {
+                let mut torque_limit = Torque::zeros();
+                torque_limit[a] = [params.tl1, params.tl2][a];
+                System { plant: Plant::for_robot(params, robot), torque_limit, passive_joint }
+            }
+            PassiveJoint::ReferenceV3 => System {
+                plant: Plant::new(params, nalgebra::Matrix2::identity()),
+                torque_limit: Torque::new(params.tl1, params.tl2),
+                passive_joint,
+            },
+        }
     }
 }
 
@@ -69,6 +127,10 @@ pub struct SimOutcome {
     pub x_end: State,
     /// `Some` if the run ended early on a non-finite torque or state, or a blow-up.
     pub divergence: Option<Divergence>,
+    /// `Σ |u_cmd,passive| · dt` over the applied steps outside resets (N·m·s): what the controller asked
+    /// of the robot's passive joint, whether the rule clipped or applied it; 0 for a controller that
+    /// leaves it alone.
+    pub passive_impulse_nms: f64,
 }
 
 /// States beyond this magnitude (rad or rad/s) count as a blow-up and end the run.

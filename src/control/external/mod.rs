@@ -19,7 +19,7 @@ mod process;
 mod protocol;
 mod protocol2;
 
-pub use config::{find_on_path, ProgramError};
+pub use config::{find_on_path, resolve_program, ProgramError};
 
 use std::fs::{File, OpenOptions};
 use std::io::Write;

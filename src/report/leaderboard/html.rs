@@ -129,6 +129,21 @@ pub(crate) fn cell_html(c: &Cell) -> String {
     }
 }
 
+/// Already escaped text with each `` `…` `` pair as `<code>…</code>`.
+fn code_spans(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for (i, part) in text.split('`').enumerate() {
+        if i % 2 == 1 {
+            out.push_str("<code>");
+            out.push_str(part);
+            out.push_str("</code>");
+        } else {
+            out.push_str(part);
+        }
+    }
+    out
+}
+
 /// A note's text as HTML (the same words as `leaderboard.md`).
 pub(crate) fn note_html(n: &Note) -> String {
     match n {
@@ -158,6 +173,7 @@ pub(crate) fn note_html(n: &Note) -> String {
             esc(&super::markdown::not_significant_note(*resamples)).replace("`dpbench compare`", "<code>dpbench compare</code>")
         }
         Note::SeedSpread { seeds } => esc(&super::seed_spread_note(*seeds)),
+        Note::PassiveJoint(u) => code_spans(&esc(&super::passive::passive_note(u))),
     }
 }
 

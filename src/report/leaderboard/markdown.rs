@@ -59,6 +59,7 @@ fn note(n: &Note) -> String {
         Note::Intervals { resamples } => intervals_note(*resamples),
         Note::NotSignificant { resamples } => not_significant_note(*resamples),
         Note::SeedSpread { seeds } => super::seed_spread_note(*seeds),
+        Note::PassiveJoint(u) => super::passive::passive_note(u),
     }
 }
 

@@ -6,6 +6,7 @@ mod build;
 mod html;
 mod markdown;
 mod model;
+mod passive;
 mod reference_csv;
 
 use std::collections::BTreeSet;
@@ -19,6 +20,7 @@ pub use build::{ControllerInfo, ControllerInfos};
 pub(crate) use html::{cell_html, page_end, page_start};
 pub use html::{controller_page_file, esc, file_safe, href, Html, SITE_NAV};
 pub use markdown::Markdown;
+pub use passive::{passive_uses, PassiveUse};
 pub use model::{Align, Cell, Column, Gallery, Leaderboard, Link, Note, Number, RobotBoard, Section, Table, TableKind};
 pub use reference_csv::{reference_csv_file, ReferenceCsv};
 
@@ -107,7 +109,8 @@ pub fn write_leaderboard_md(
         Err(_) => Figures::new(),
     };
     let outcomes = RunOutcomes::from_runs(runs)?;
-    let mut board = Leaderboard::build_tested(&table, &nominal, weights, infos, &figures, Some(&outcomes));
+    let mut board = Leaderboard::build_tested(&table, &nominal, weights, infos, &figures, Some(&outcomes))
+        .with_passive_notes(&passive_uses(runs)?);
     if let Some(spread) = read_seed_spread(dir)? {
         board = board.with_seed_spread(&spread);
     }

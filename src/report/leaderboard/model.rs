@@ -159,4 +159,6 @@ pub enum Note {
     NotSignificant { resamples: usize },
     /// The seed-spread table: how many scenario seeds, and which criteria were rerun per seed.
     SeedSpread { seeds: u32 },
+    /// A controller asked torque of the passive joint (`passive_impulse_nms` non-zero in some run).
+    PassiveJoint(super::passive::PassiveUse),
 }

@@ -55,7 +55,8 @@ pub fn write_report_site(
         Err(_) => Figures::new(),
     };
     let outcomes = RunOutcomes::from_runs(runs)?;
-    let mut board = Leaderboard::build_tested(&table, &nominal, weights, infos, &figures, Some(&outcomes));
+    let mut board = Leaderboard::build_tested(&table, &nominal, weights, infos, &figures, Some(&outcomes))
+        .with_passive_notes(&crate::report::leaderboard::passive_uses(runs)?);
     if let Some(spread) = crate::report::leaderboard::read_seed_spread(dir)? {
         board = board.with_seed_spread(&spread);
     }
