@@ -14,7 +14,7 @@ use common::python::python3_or_skip;
 use common::{dpbench_command, fixture, ok, root, tempdir};
 use dpbench::control::{load_controller, DesignContext};
 use dpbench::model::Robot;
-use dpbench::report::read_parquet;
+use dpbench::bench::{expand, run_plan, Scenario};
 use dpbench::sim::{simulate, Imperfections, Reset, ResetParams, ResetSchedule, Resets, SimConfig, System, Trace};
 
 /// A copy of the stand-in reference in `dir` (so that Python's caches stay out of the repository), with
@@ -197,41 +197,63 @@ fn imported_entries_run_and_a_bad_entry_fails_only_its_own_runs() {
         ),
     )
     .unwrap();
-    let o = dpbench_command().arg("run").arg(&scenario).arg("--out").arg(dir.path().join("o")).output().unwrap();
-    ok(&o);
-    let runs = read_parquet(&dir.path().join("o/runs.parquet")).unwrap();
-    let col = |name: &str| runs.column(name).unwrap().clone();
-    let controllers = col("controller");
-    let reasons = col("failure_reason");
-    let impulses = col("passive_impulse_nms");
-    let (controllers, reasons, impulses) =
-        (controllers.str().unwrap(), reasons.str().unwrap(), impulses.f64().unwrap());
-    assert_eq!(runs.height(), 18, "9 controllers × 2 schedules");
+    // the sweep in the library (`dpbench run` writes the same rows to runs.parquet)
+    let s = Scenario::load_with_logs(&scenario, Some(dir.path())).unwrap();
+    let rows = run_plan(&s, &expand(&s), 2).unwrap().rows;
+    assert_eq!(rows.len(), 18, "9 controllers × 2 schedules");
     let expected_failure = |name: &str| match name {
-        "raises" => Some("ModuleNotFoundError: No module named 'dpbench_fixture_missing_package'"),
-        "ragged" => Some("get_control_output returned [0.0, 0.1, 0.2], not two torques"),
-        "text" => Some("get_control_output returned ['left', 'right'], not two torques"),
-        "hang" => Some("no reply to step within 1 s"),
+        "raises" => Some("controller reported: ModuleNotFoundError: No module named 'dpbench_fixture_missing_package'"),
+        "ragged" => Some("controller reported: TypeError: get_control_output returned [0.0, 0.1, 0.2], not two torques"),
+        "text" => Some("controller reported: TypeError: get_control_output returned ['left', 'right'], not two torques"),
+        "hang" => Some("controller failed at t = 0.5000 s: no reply to step within 1 s"),
         _ => None,
     };
-    for i in 0..runs.height() {
-        let name = controllers.get(i).unwrap();
-        let reason = reasons.get(i);
+    for r in &rows {
+        let name = r.controller.as_str();
         match expected_failure(name) {
-            Some(text) => assert!(reason.is_some_and(|r| r.contains(text)), "{name}: {reason:?}"),
-            None => assert_eq!(reason, None, "{name}"),
+            Some(text) => assert!(r.failure_reason.as_deref().is_some_and(|f| f.contains(text)), "{name}: {r:?}"),
+            None => assert_eq!(r.failure_reason, None, "{name}"),
         }
-        if name == "hang" {
-            assert!(reason.unwrap().contains("at t = 0.5"), "{reason:?}");
-        }
-        let impulse = impulses.get(i).unwrap();
+        assert_eq!(r.passive_joint, "reference-v3");
         if name == "passive" {
             // 0.5 N·m on q1 over the 899 or 900 steps outside the one reset, 2 ms each
-            assert!((0.899 - 1e-9..=0.9 + 1e-9).contains(&impulse), "{impulse}");
+            assert!((0.899 - 1e-9..=0.9 + 1e-9).contains(&r.passive_impulse_nms), "{r:?}");
         } else {
-            assert_eq!(impulse, 0.0, "{name}");
+            assert_eq!(r.passive_impulse_nms, 0.0, "{name}");
         }
     }
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.contains("failed"), "{stderr}");
+    let log = std::fs::read_to_string(dir.path().join("raises.acrobot.stderr.log")).unwrap();
+    assert!(log.contains("Traceback") && log.contains("con_raises.py"), "{log}");
+}
+
+#[test]
+fn the_board_notes_the_torque_asked_of_the_passive_joint_and_the_rule() {
+    if !python3_or_skip("the_board_notes_the_torque_asked_of_the_passive_joint_and_the_rule") {
+        return;
+    }
+    let dir = tempdir();
+    let entries = standin(dir.path());
+    let out = dir.path().join("imported");
+    ok(&import(&[&entries, &out], &[]));
+    for (rule, said) in [("reference-v3", "it was applied"), ("clip", "it was clipped to 0")] {
+        let scenario = dir.path().join(format!("{rule}.toml"));
+        std::fs::write(
+            &scenario,
+            format!(
+                "version = \"v3\"\nseed = 3\nrepetitions = 2\n[simulation]\nt_final = 2.0\npassive_joint = \"{rule}\"\n\
+                 [resets]\ncount = 1\njitter = 0.2\n[statistics]\nresamples = 50\n\
+                 [[robots]]\nrobot = \"acrobot\"\nmodel = \"{}\"\ncontrollers = [\"{}\", \"imported/passive/controller.toml\"]\n",
+                models::path(V3).display(),
+                root().join("controllers/common/zero.toml").display()
+            ),
+        )
+        .unwrap();
+        let results = dir.path().join(rule);
+        ok(&dpbench_command().arg("run").arg(&scenario).arg("--out").arg(&results).output().unwrap());
+        let board = std::fs::read_to_string(results.join("leaderboard.md")).unwrap();
+        let notes: Vec<&str> = board.lines().filter(|l| l.contains("asked torque of the passive joint")).collect();
+        assert_eq!(notes.len(), 1, "{board}");
+        assert!(notes[0].contains("`passive` asked torque of the passive joint in 2 of 2 runs"), "{}", notes[0]);
+        assert!(notes[0].contains(said), "{}", notes[0]);
+    }
 }
