@@ -93,6 +93,8 @@ fn main() -> anyhow::Result<()> {
                 failure_reason: None,
                 uptime: None,
                 realai_v3: None,
+                passive_impulse_nms: 0.0,
+                passive_joint: "clip".into(),
             };
             rows.push(base.clone());
             let mut push = |criterion: &str, parameter: &str, value: f64, index: usize, rep: u32, d: f64| {

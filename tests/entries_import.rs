@@ -12,9 +12,9 @@ mod common;
 use common::models::{self, V3};
 use common::python::python3_or_skip;
 use common::{dpbench_command, fixture, ok, root, tempdir};
+use dpbench::bench::{expand, run_plan, Scenario};
 use dpbench::control::{load_controller, DesignContext};
 use dpbench::model::Robot;
-use dpbench::bench::{expand, run_plan, Scenario};
 use dpbench::sim::{simulate, Imperfections, Reset, ResetParams, ResetSchedule, Resets, SimConfig, System, Trace};
 
 /// A copy of the stand-in reference in `dir` (so that Python's caches stay out of the repository), with
@@ -131,7 +131,11 @@ fn a_folder_without_entries_is_exit_2_with_a_clear_error() {
 fn with_reset() -> SimConfig {
     let schedule = ResetSchedule::new(vec![Reset { t_start: 1.0, target: [1.0, -1.0] }]).unwrap();
     let resets = Some(Resets { schedule, params: ResetParams::default(), gravity_model: models::load(V3) });
-    SimConfig { t_final: 2.0, imperfections: Imperfections { resets, ..Default::default() }, ..SimConfig::leaderboard() }
+    SimConfig {
+        t_final: 2.0,
+        imperfections: Imperfections { resets, ..Default::default() },
+        ..SimConfig::leaderboard()
+    }
 }
 
 #[test]
@@ -203,8 +207,12 @@ fn imported_entries_run_and_a_bad_entry_fails_only_its_own_runs() {
     assert_eq!(rows.len(), 18, "9 controllers × 2 schedules");
     let expected_failure = |name: &str| match name {
         "raises" => Some("controller reported: ModuleNotFoundError: No module named 'dpbench_fixture_missing_package'"),
-        "ragged" => Some("controller reported: TypeError: get_control_output returned [0.0, 0.1, 0.2], not two torques"),
-        "text" => Some("controller reported: TypeError: get_control_output returned ['left', 'right'], not two torques"),
+        "ragged" => {
+            Some("controller reported: TypeError: get_control_output returned [0.0, 0.1, 0.2], not two torques")
+        }
+        "text" => {
+            Some("controller reported: TypeError: get_control_output returned ['left', 'right'], not two torques")
+        }
         "hang" => Some("controller failed at t = 0.5000 s: no reply to step within 1 s"),
         _ => None,
     };

@@ -48,7 +48,11 @@ fn system(set: &Set) -> System {
     let p = params(set);
     match set.robot {
         Some(robot) => System::for_robot(p, robot),
-        None => System { plant: Plant::new(p, Matrix2::identity()), torque_limit: Torque::new(p.tl1, p.tl2) },
+        None => System {
+            plant: Plant::new(p, Matrix2::identity()),
+            torque_limit: Torque::new(p.tl1, p.tl2),
+            passive_joint: None,
+        },
     }
 }
 

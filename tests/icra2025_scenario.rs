@@ -62,7 +62,8 @@ fn the_shipped_icra2025_scenario_has_the_published_protocol() {
 #[test]
 fn passive_joint_and_robot_reset_sources_are_read_and_checked() {
     let dir = tempdir();
-    let s = Scenario::load(&scenario(dir.path(), "repetitions = 1\n[simulation]\npassive_joint = \"clip\"", "")).unwrap();
+    let s =
+        Scenario::load(&scenario(dir.path(), "repetitions = 1\n[simulation]\npassive_joint = \"clip\"", "")).unwrap();
     assert_eq!(s.passive_joint, PassiveJoint::Clip);
     assert!(s.robots[0].reset_source.is_none());
     let s = Scenario::load(&scenario(dir.path(), "repetitions = 1", "resets_source = \"numpy-seed:5\"")).unwrap();
@@ -88,13 +89,15 @@ fn passive_joint_and_robot_reset_sources_are_read_and_checked() {
 #[test]
 fn optional_controller_patterns_may_match_nothing_but_must_be_patterns() {
     let dir = tempdir();
-    let s = Scenario::load(&scenario(dir.path(), "", "optional_controllers = [\"imported/*/controller.toml\"]")).unwrap();
+    let s =
+        Scenario::load(&scenario(dir.path(), "", "optional_controllers = [\"imported/*/controller.toml\"]")).unwrap();
     assert_eq!(s.robots[0].controllers.len(), 1);
     // a match counts like any controller
     let sub = dir.path().join("imported/one");
     std::fs::create_dir_all(&sub).unwrap();
     std::fs::write(sub.join("controller.toml"), "type = \"zero\"\n").unwrap();
-    let s = Scenario::load(&scenario(dir.path(), "", "optional_controllers = [\"imported/*/controller.toml\"]")).unwrap();
+    let s =
+        Scenario::load(&scenario(dir.path(), "", "optional_controllers = [\"imported/*/controller.toml\"]")).unwrap();
     assert_eq!(s.robots[0].controllers.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(), ["zero", "one"]);
     let e = load_error("", "optional_controllers = [\"imported/one/controller.toml\"]");
     assert!(e.contains("robots[0].optional_controllers") && e.contains("not a glob pattern"), "{e}");

@@ -9,7 +9,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use dpbench::control::Controller;
 use dpbench::model::Robot;
-use dpbench::sim::{simulate, Imperfections, PassiveJoint, Reset, ResetParams, ResetSchedule, Resets, SimConfig, System};
+use dpbench::sim::{
+    simulate, Imperfections, PassiveJoint, Reset, ResetParams, ResetSchedule, Resets, SimConfig, System,
+};
 use dpbench::{State, Torque};
 
 struct Counting;
@@ -39,9 +41,11 @@ impl Controller for Both {
 #[test]
 fn no_allocation_per_step_under_either_rule() {
     let model = common::models::load(common::models::V3);
-    let schedule =
-        ResetSchedule::new(vec![Reset { t_start: 0.3, target: [1.0, -1.0] }, Reset { t_start: 0.6, target: [-2.0, 0.5] }])
-            .unwrap();
+    let schedule = ResetSchedule::new(vec![
+        Reset { t_start: 0.3, target: [1.0, -1.0] },
+        Reset { t_start: 0.6, target: [-2.0, 0.5] },
+    ])
+    .unwrap();
     let resets = Resets { schedule, params: ResetParams::default(), gravity_model: model };
     for rule in [PassiveJoint::Clip, PassiveJoint::ReferenceV3] {
         let system = System::with_rule(model, Robot::Acrobot, rule);

@@ -31,7 +31,11 @@ fn cfg(resets: &[f64]) -> SimConfig {
         params: ResetParams::default(),
         gravity_model: v3(),
     });
-    SimConfig { t_final: 2.0, imperfections: Imperfections { resets, ..Default::default() }, ..SimConfig::leaderboard() }
+    SimConfig {
+        t_final: 2.0,
+        imperfections: Imperfections { resets, ..Default::default() },
+        ..SimConfig::leaderboard()
+    }
 }
 
 fn run(robot: Robot, rule: PassiveJoint, c: &mut dyn Controller, cfg: &SimConfig) -> (f64, Trace) {
@@ -45,7 +49,9 @@ fn run(robot: Robot, rule: PassiveJoint, c: &mut dyn Controller, cfg: &SimConfig
 fn clip_zeroes_the_passive_torque_and_reference_v3_applies_it_within_the_file_limit() {
     let c = cfg(&[]);
     let dt = c.dt;
-    for (robot, u, passive) in [(Robot::Acrobot, Torque::new(0.5, 0.0), 0), (Robot::Pendubot, Torque::new(0.0, -8.0), 1)] {
+    for (robot, u, passive) in
+        [(Robot::Acrobot, Torque::new(0.5, 0.0), 0), (Robot::Pendubot, Torque::new(0.0, -8.0), 1)]
+    {
         let (clip_impulse, clip) = run(robot, PassiveJoint::Clip, &mut Constant(u), &c);
         let (v3_impulse, applied) = run(robot, PassiveJoint::ReferenceV3, &mut Constant(u), &c);
         assert_eq!(clip.steps(), 1000);

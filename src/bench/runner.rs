@@ -69,7 +69,8 @@ pub(super) fn run_setup(s: &Scenario, spec: &RunSpec) -> (SimConfig, System) {
         }
     }
     // resets (every run of a scenario with [resets]): the reset controller compensates the nominal gravity
-    cfg.imperfections.resets = s.resets.as_ref().map(|r| r.for_run(spec.seed, entry.model, entry.reset_source.as_ref()));
+    cfg.imperfections.resets =
+        s.resets.as_ref().map(|r| r.for_run(spec.seed, entry.model, entry.reset_source.as_ref()));
     (cfg, System::with_rule(params, entry.robot, s.passive_joint))
 }
 

@@ -380,7 +380,9 @@ fn read_robots(
         let reset_source = match (t.opt_str("resets_source")?, resets) {
             (None, _) => None,
             (Some(_), None) => {
-                return Err(t.error("resets_source", "a robot's reset source needs the scenario's [resets] table").into())
+                return Err(t
+                    .error("resets_source", "a robot's reset source needs the scenario's [resets] table")
+                    .into())
             }
             (Some(text), Some(resets)) => {
                 if repetitions > 1 {
@@ -403,11 +405,14 @@ fn read_robots(
         // `optional_controllers`: glob patterns that may match nothing (a folder `import-entries` fills)
         let optional = t.opt_str_array("optional_controllers")?.unwrap_or_default();
         let mut files = Vec::new();
-        let listed = patterns.iter().map(|p| (*p, "controllers")).chain(optional.iter().map(|p| (*p, "optional_controllers")));
+        let listed =
+            patterns.iter().map(|p| (*p, "controllers")).chain(optional.iter().map(|p| (*p, "optional_controllers")));
         for (pattern, key) in listed {
             let full = dir.join(pattern);
             if key == "optional_controllers" && !is_glob(&full) {
-                return Err(t.error(key, format!("`{pattern}` is not a glob pattern (name a file under `controllers`)")).into());
+                return Err(t
+                    .error(key, format!("`{pattern}` is not a glob pattern (name a file under `controllers`)"))
+                    .into());
             }
             let matches = expand_glob(&full).map_err(|e| t.error(key, e))?;
             if matches.is_empty() && key == "controllers" {

@@ -98,8 +98,7 @@ pub fn import_entries(opts: &ImportOptions) -> Result<ImportReport, ImportError>
     let program = resolve_program(&opts.python, &cwd, std::env::var_os("PATH"))
         .map_err(|source| ImportError::Python { python: opts.python.clone(), source })?;
     // a path is written absolute but not canonical: a venv's bin/python must stay the venv's
-    let command =
-        if opts.python.contains('/') { program.display().to_string() } else { opts.python.clone() };
+    let command = if opts.python.contains('/') { program.display().to_string() } else { opts.python.clone() };
     let reads = read_configs(&program, &files)?;
     let mut pythonpath = vec![client.display().to_string()];
     if let Some(root) = &reference {
@@ -178,10 +177,13 @@ fn entry_files(dir: &Path) -> Result<Vec<PathBuf>, ImportError> {
 
 /// The robot of the last `leaderboard/<robot>` pair of `dir`'s components.
 pub fn robot_from_path(dir: &Path) -> Option<Robot> {
-    let parts: Vec<&std::ffi::OsStr> = dir.components().filter_map(|c| match c {
-        Component::Normal(s) => Some(s),
-        _ => None,
-    }).collect();
+    let parts: Vec<&std::ffi::OsStr> = dir
+        .components()
+        .filter_map(|c| match c {
+            Component::Normal(s) => Some(s),
+            _ => None,
+        })
+        .collect();
     parts.windows(2).rev().find(|w| w[0] == "leaderboard").and_then(|w| w[1].to_str()?.parse().ok())
 }
 
@@ -214,8 +216,10 @@ fn quoted(s: &str) -> String {
 fn controller_toml(run: &RunSettings, file: &str, c: &EntryConfig) -> String {
     let from = run.workdir.join(file);
     format!(
-        "# Imported by `dpbench import-entries` from {from} (docs/icra2025.md): the entry runs unchanged, served by\n\
-         # dpbench_client.wrap with one fresh controller object per run. Re-run the import to update this file.\n\
+        "# Imported by `dpbench import-entries` (docs/icra2025.md) from\n\
+         # {from}\n\
+         # The entry runs unchanged, served by dpbench_client.wrap with one fresh controller object per run.\n\
+         # Re-run the import to update this file.\n\
          type = \"external\"\n\
          robots = [{robot}]\n\
          username = {username}\n\
@@ -250,7 +254,10 @@ fn copy_readme(
     lines: &mut Vec<String>,
 ) -> Result<Option<PathBuf>, ImportError> {
     let Some(rel) = &c.readme_path else {
-        lines.push(format!("warning {}: no `readme_path` in leaderboard_config: imported without a readme", entry.display()));
+        lines.push(format!(
+            "warning {}: no `readme_path` in leaderboard_config: imported without a readme",
+            entry.display()
+        ));
         return Ok(None);
     };
     let src = dir.join(rel);

@@ -211,8 +211,8 @@ impl<'a> Episode<'a> {
         if self.resets.is_some() {
             observer.reset_row(reset_step);
         }
-        if !reset_step {
-            self.passive_impulse += u_cmd[self.system.passive_joint].abs() * self.cfg.dt;
+        if let (false, Some(p)) = (reset_step, self.system.passive_joint) {
+            self.passive_impulse += u_cmd[p].abs() * self.cfg.dt;
         }
         observer.step(t, &self.x_meas, &self.x, &u_cmd, &u);
         self.x = self.cfg.integrator.step(plant, &self.x, &u, self.cfg.dt);

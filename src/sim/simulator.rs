@@ -50,9 +50,9 @@ pub struct System {
     pub plant: Plant,
     /// Symmetric limits `|u_i| ≤ torque_limit_i`; the passive joint's is 0 under [`PassiveJoint::Clip`].
     pub torque_limit: Torque,
-    /// Index of the robot's passive joint (whose commanded torque is summed into
-    /// [`SimOutcome::passive_impulse_nms`]).
-    pub passive_joint: usize,
+    /// Index of the robot's passive joint, whose commanded torque is summed into
+    /// [`SimOutcome::passive_impulse_nms`]; `None` for a system with both joints actuated (no robot).
+    pub passive_joint: Option<usize>,
 }
 
 impl System {
@@ -66,7 +66,7 @@ impl System {
     /// `B = I` and the file's limits `tl1`, `tl2` on both joints for [`PassiveJoint::ReferenceV3`].
     pub fn with_rule(params: ModelParams, robot: Robot, rule: PassiveJoint) -> Self {
         let a = robot.actuated_joint();
-        let passive_joint = 1 - a;
+        let passive_joint = Some(1 - a);
         match rule {
             PassiveJoint::Clip => {
                 let mut torque_limit = Torque::zeros();

@@ -20,8 +20,10 @@ pub use build::{ControllerInfo, ControllerInfos};
 pub(crate) use html::{cell_html, page_end, page_start};
 pub use html::{controller_page_file, esc, file_safe, href, Html, SITE_NAV};
 pub use markdown::Markdown;
-pub use passive::{passive_uses, PassiveUse};
-pub use model::{Align, Cell, Column, Gallery, Leaderboard, Link, Note, Number, RobotBoard, Section, Table, TableKind};
+pub use model::{
+    Align, Cell, Column, Gallery, Leaderboard, Link, Note, Number, PassiveUse, RobotBoard, Section, Table, TableKind,
+};
+pub use passive::passive_uses;
 pub use reference_csv::{reference_csv_file, ReferenceCsv};
 
 use super::{write_file, ReportError};

@@ -160,5 +160,20 @@ pub enum Note {
     /// The seed-spread table: how many scenario seeds, and which criteria were rerun per seed.
     SeedSpread { seeds: u32 },
     /// A controller asked torque of the passive joint (`passive_impulse_nms` non-zero in some run).
-    PassiveJoint(super::passive::PassiveUse),
+    PassiveJoint(PassiveUse),
+}
+
+/// What a controller asked of the passive joint over its runs on one robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassiveUse {
+    pub controller: String,
+    /// Σ over the runs of `passive_impulse_nms` (N·m·s).
+    pub total_nms: f64,
+    /// The largest of one run (N·m·s).
+    pub max_nms: f64,
+    /// Runs with a non-zero value, of `runs`.
+    pub nonzero: usize,
+    pub runs: usize,
+    /// The rules those runs ran under (`clip`, `reference-v3`), sorted, each once.
+    pub rules: Vec<String>,
 }

@@ -6,24 +6,9 @@ use std::collections::BTreeMap;
 
 use polars::prelude::DataFrame;
 
-use super::model::{Leaderboard, Note, Section};
+use super::model::{Leaderboard, Note, PassiveUse, Section};
 use crate::schema::run;
 use crate::score::ScoreError;
-
-/// What a controller asked of the passive joint over its runs on one robot.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PassiveUse {
-    pub controller: String,
-    /// Σ over the runs of `passive_impulse_nms` (N·m·s).
-    pub total_nms: f64,
-    /// The largest of one run (N·m·s).
-    pub max_nms: f64,
-    /// Runs with a non-zero value, of `runs`.
-    pub nonzero: usize,
-    pub runs: usize,
-    /// The rules those runs ran under (`clip`, `reference-v3`), sorted, each once.
-    pub rules: Vec<String>,
-}
 
 /// Robot → the controllers that asked torque of the passive joint, by name. Empty when the run table has
 /// no `passive_impulse_nms` column (files written before it existed); a missing `passive_joint` column
