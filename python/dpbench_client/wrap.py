@@ -45,13 +45,6 @@ def import_object(path, name):
         raise AttributeError("%s has no `%s`" % (path, name)) from None
 
 
-def load(target):
-    """The object NAME of FILE.py, for `target` = "FILE.py:NAME" (the file's folder put first on sys.path)."""
-    path, name = parse(target)
-    sys.path.insert(0, os.path.dirname(path))
-    return import_object(path, name)
-
-
 class Fresh:
     """The factory of every run's controller: a deep copy of `original` (the object NAME of `path` as
     loaded); once a deep copy has failed, `original` itself for the first run that asks and a fresh import
