@@ -20,7 +20,7 @@ mod protocol;
 mod protocol2;
 
 pub use affinity::set_first_cpu;
-pub use config::{find_on_path, ProgramError};
+pub use config::{find_on_path, resolve_program, ProgramError};
 
 use std::fs::{File, OpenOptions};
 use std::io::Write;
