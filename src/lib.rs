@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod control;
+pub mod hardware;
 pub mod csv_input;
 pub mod io;
 pub mod model;

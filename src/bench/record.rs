@@ -124,6 +124,7 @@ pub fn encode_record(index: usize, row: &RunRow, wall_time_s: f64, trace: Option
         failure_reason,
         uptime,
         realai_v3,
+        hardware: _,
     } = row;
     for s in [scenario, version, robot, controller, criterion, parameter] {
         e.str(s);
@@ -250,6 +251,7 @@ impl RunRecord {
             failure_reason,
             uptime,
             realai_v3,
+            hardware: None,
         };
         Some(RunRecord { index, row, wall_time_s, trace })
     }
@@ -288,6 +290,7 @@ mod tests {
             failure_reason: Some("diverged at t = 1: ∞".into()),
             uptime: Some(Uptime { uptime_s: 12.5, swingups: 7 }),
             realai_v3: Some(12.5 / 60.0),
+            hardware: None,
         };
         let mut trace = Trace::with_capacity(2);
         trace.t = vec![0.0, 0.1];

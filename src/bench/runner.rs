@@ -119,6 +119,7 @@ pub(super) fn run_row(s: &Scenario, spec: &RunSpec, outcome: SimOutcome, obs: Ru
         failure_reason,
         realai_v3: uptime.map(|u| realai_v3(u.uptime_s)),
         uptime,
+        hardware: None,
     };
     (row, trace)
 }

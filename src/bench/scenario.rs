@@ -322,7 +322,9 @@ fn read_criteria(mut c: TableReader<'_>, default_reps: usize) -> Result<Vec<Crit
                 }
                 Criterion::Perturbation { repetitions: read_reps(&mut t, 50)?, pulses }
             }
-            CriterionKind::Nominal | CriterionKind::Resets => unreachable!("not in ROBUSTNESS"),
+            CriterionKind::Nominal | CriterionKind::Resets | CriterionKind::Hardware => {
+                unreachable!("not in ROBUSTNESS")
+            }
         };
         t.finish()?;
         out.push(criterion);

@@ -9,6 +9,7 @@ mod report_outputs;
 mod roa;
 mod run;
 mod score;
+mod score_logs;
 mod simulate;
 mod site;
 mod train_sac;
@@ -38,6 +39,8 @@ enum Command {
     Check(check::Args),
     /// Recompute scores, tables and plots from a runs.parquet, without simulating.
     Score(score::Args),
+    /// Score logged real-robot experiments (a src_data folder) into a report; --simulate compares with simulation.
+    ScoreLogs(score_logs::Args),
     /// Compare two controllers on a runs.parquet: paired differences, intervals, McNemar tests.
     Compare(compare::Args),
     /// Run one simulation, write its trace, print the v1/v2 success and the swing-up time.
@@ -61,6 +64,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Merge(args) => merge::run(args),
         Command::Check(args) => check::run(args),
         Command::Score(args) => score::run(args),
+        Command::ScoreLogs(args) => score_logs::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::TrainSac(args) => train_sac::run(args),

@@ -19,7 +19,11 @@ pub fn controller_infos(s: &Scenario) -> ControllerInfos {
         .iter()
         .flat_map(|r| r.controllers.iter().map(move |c| (r.robot.name(), c)))
         .flat_map(|(robot, c)| {
-            let info = ControllerInfo { username: c.username.clone(), description: c.description.clone() };
+            let info = ControllerInfo {
+                username: c.username.clone(),
+                description: c.description.clone(),
+                ..Default::default()
+            };
             [(c.name.clone(), info.clone()), (format!("{robot}/{}", c.name), info)]
         })
         .collect()
@@ -90,13 +94,16 @@ pub fn report_meta(s: Option<&Scenario>) -> ReportMeta {
     ReportMeta { source: s.path.display().to_string(), rules, robots, ..Default::default() }
 }
 
-/// The weights of the version a run table's first row names (without a scenario to take them from);
-/// `path` names the table in errors.
+/// The weights of the version a run table's first row names (without a scenario to take them from),
+/// or of the hardware stage its logged experiments name; `path` names the table in errors.
 pub fn weights_of_runs(runs: &DataFrame, path: &Path) -> anyhow::Result<Weights> {
-    let version = runs
-        .column("version")
-        .ok()
-        .and_then(|c| c.str().ok().and_then(|s| s.get(0).map(str::to_string)))
-        .with_context(|| format!("{}: no `version` column", path.display()))?;
+    let first = |name: &str| runs.column(name).ok().and_then(|c| c.str().ok().and_then(|s| s.get(0).map(str::to_string)));
+    // logged experiments: the stage is their `scenario`
+    if first("criterion").as_deref() == Some(dpbench::schema::CriterionKind::Hardware.key()) {
+        let stage = first("scenario").unwrap_or_default();
+        let stage = dpbench::schema::HardwareStage::parse(&stage).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        return Ok(Weights::hardware(stage));
+    }
+    let version = first("version").with_context(|| format!("{}: no `version` column", path.display()))?;
     Ok(Weights::for_version(ScoreVersion::parse(&version).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?))
 }

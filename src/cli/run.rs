@@ -132,6 +132,9 @@ pub fn write_scores_and_report(scenario: &Scenario, t: &Tables, results: &Path, 
 }
 
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+    if dpbench::hardware::HardwareScenario::is_hardware(&a.scenario) {
+        return super::score_logs::run_scenario(&a.scenario, &a.out, &super::score_logs::Options::default());
+    }
     let start = Instant::now();
     if let Some(v) = &a.seeds {
         let n = parse_seeds(v)?;

@@ -14,6 +14,7 @@ mod error;
 mod labels;
 pub mod leaderboard;
 mod margins;
+mod overlay_plot;
 mod polyline;
 mod report_set;
 mod runs_table;
@@ -42,6 +43,7 @@ pub use leaderboard::{
     Leaderboard, Markdown, Renderer,
 };
 pub use margins::{margins_chart_svg, margins_dataframe, margins_markdown, write_margins_charts, MarginRow};
+pub use overlay_plot::{plot_overlay, Overlay};
 pub use report_set::{write_report, write_report_with_site};
 pub use runs_table::{read_parquet, timings_dataframe, traces_dataframe, write_parquet};
 pub use timeseries_outputs::{traces_from_dataframe, write_timeseries_plots};

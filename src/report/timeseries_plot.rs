@@ -90,7 +90,7 @@ pub fn reset_intervals(trace: &Trace) -> Vec<(f64, f64)> {
 
 /// One panel: two series (joint 1, joint 2) with dashed reference levels and the swing-up line.
 #[allow(clippy::too_many_arguments)]
-fn panel<DB: DrawingBackend>(
+pub(super) fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     t: &[f64],
     t_range: (f64, f64),

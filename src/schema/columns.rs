@@ -51,6 +51,11 @@ pub mod run {
     pub const UPTIME_S: &str = "uptime_s";
     pub const SWINGUPS: &str = "swingups";
     pub const REALAI_V3: &str = "realai_v3";
+    /// Logged real-robot experiments (`dpbench score-logs`): the experiment folder, the log's path
+    /// relative to the logs folder, the experiment's RealAI under the stage's weights.
+    pub const EXPERIMENT: &str = "experiment";
+    pub const SOURCE: &str = "source";
+    pub const REALAI: &str = "realai";
 }
 
 /// Column names of `scores.parquet` besides the key columns.
@@ -121,14 +126,17 @@ const RUN_HEAD: [ColumnDef; 12] = {
     ]
 };
 
-/// The run columns after the metrics (the v3 columns are null on runs without resets and absent
-/// in files written before they existed).
-const RUN_TAIL: [ColumnDef; 5] = [
+/// The run columns after the metrics (the v3 columns are null on runs without resets, the hardware
+/// columns on simulated runs, and both absent in files written before they existed).
+const RUN_TAIL: [ColumnDef; 8] = [
     opt(run::COST, ColumnType::F64),
     opt(run::FAILURE_REASON, ColumnType::Str),
     opt(run::UPTIME_S, ColumnType::F64),
     opt(run::SWINGUPS, ColumnType::U32),
     opt(run::REALAI_V3, ColumnType::F64),
+    opt(run::EXPERIMENT, ColumnType::Str),
+    opt(run::SOURCE, ColumnType::Str),
+    opt(run::REALAI, ColumnType::F64),
 ];
 
 /// The columns of `scores.parquet`, in file order. `ci_low` and `ci_high` (interval bounds of

@@ -1,8 +1,9 @@
 //! The criteria: key (as in scenario files and the `criterion` column), leaderboard labels,
 //! plot colour and pooling rule of each, in the benchmark's canonical order.
 
-/// Criterion keys: the reference's score keys, plus `nominal` for the ideal run and `resets` for
-/// the runs of a v3 scenario (one per reset schedule).
+/// Criterion keys: the reference's score keys, plus `nominal` for the ideal run, `resets` for
+/// the runs of a v3 scenario (one per reset schedule) and `hardware` for a logged real-robot
+/// experiment.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum CriterionKind {
     Nominal,
@@ -13,6 +14,8 @@ pub enum CriterionKind {
     Delay,
     Perturbation,
     Resets,
+    /// One logged real-robot experiment (`dpbench score-logs`).
+    Hardware,
 }
 
 /// How the runs of a criterion become its robustness score (`docs/scores.md`).
@@ -51,7 +54,7 @@ pub struct CriterionDef {
 }
 
 /// Indexed by `CriterionKind as usize`.
-const DEFS: [CriterionDef; 8] = [
+const DEFS: [CriterionDef; 9] = [
     CriterionDef {
         kind: CriterionKind::Nominal,
         key: "nominal",
@@ -137,6 +140,17 @@ const DEFS: [CriterionDef; 8] = [
         title: "Random resets (v3)",
         axis: "reset schedule",
         color: [23, 190, 207],
+        pooling: Pooling::None,
+        plotted: false,
+    },
+    CriterionDef {
+        kind: CriterionKind::Hardware,
+        key: "hardware",
+        label: "Hardware",
+        short: "hardware",
+        title: "Real-robot experiments",
+        axis: "experiment",
+        color: [140, 86, 75],
         pooling: Pooling::None,
         plotted: false,
     },

@@ -6,6 +6,7 @@
 
 mod columns;
 mod criteria;
+mod hardware;
 mod metrics;
 mod scores;
 mod versions;
@@ -15,8 +16,12 @@ pub use columns::{
     TRACE_COLUMN_COUNT, TRACE_RESET,
 };
 pub use criteria::{CriterionDef, CriterionKind, Pooling};
+pub use hardware::{HardwareStage, UnknownStage, HARDWARE_LINKS_M, HARDWARE_T_FINAL_S};
 pub use metrics::{MetricDef, PerformanceMetric};
-pub use scores::{ScoreDef, COMBINED, CRITERION_SCORE, REALAI, ROBUSTNESS, SCORE_KEYS, SWINGUPS, UPTIME_S};
+pub use scores::{
+    ScoreDef, COMBINED, CRITERION_SCORE, EXPERIMENTS, REALAI, REALAI_AVERAGE, REALAI_BEST, ROBUSTNESS, SCORE_KEYS,
+    SWINGUPS, SWINGUP_SUCCESSES, UPTIME_S,
+};
 pub use versions::{ScoreVersion, UnknownVersion, UptimeWeight, VersionDef};
 
 /// `a, b or c` (the items joined for an "expected …" message).

@@ -80,10 +80,55 @@ pub const SWINGUPS: ScoreDef = ScoreDef {
     color: [44, 160, 44],
 };
 
-const AGGREGATES: [ScoreDef; 5] = [ROBUSTNESS, REALAI, COMBINED, UPTIME_S, SWINGUPS];
+/// Hardware stages: the best experiment's RealAI.
+pub const REALAI_BEST: ScoreDef = ScoreDef {
+    key: "realai_best",
+    label: "Best RealAI Score",
+    short: "best RealAI",
+    unit: "",
+    scale: 1.0,
+    decimals: 3,
+    color: [64, 64, 64],
+};
+
+/// Hardware stages: the mean RealAI over the experiments (failures count 0).
+pub const REALAI_AVERAGE: ScoreDef = ScoreDef {
+    key: "realai_average",
+    label: "Average RealAI Score",
+    short: "average RealAI",
+    unit: "",
+    scale: 1.0,
+    decimals: 3,
+    color: [64, 64, 64],
+};
+
+/// Hardware stages: how many experiments swung up (a count).
+pub const SWINGUP_SUCCESSES: ScoreDef = ScoreDef {
+    key: "swingup_successes",
+    label: "Swingup Successes",
+    short: "swing-ups",
+    unit: "",
+    scale: 1.0,
+    decimals: 0,
+    color: [44, 160, 44],
+};
+
+/// Hardware stages: how many experiments were logged (a count).
+pub const EXPERIMENTS: ScoreDef = ScoreDef {
+    key: "experiments",
+    label: "Experiments",
+    short: "experiments",
+    unit: "",
+    scale: 1.0,
+    decimals: 0,
+    color: [64, 64, 64],
+};
+
+const AGGREGATES: [ScoreDef; 9] =
+    [ROBUSTNESS, REALAI, COMBINED, UPTIME_S, SWINGUPS, REALAI_BEST, REALAI_AVERAGE, SWINGUP_SUCCESSES, EXPERIMENTS];
 
 /// Score keys in their canonical row order: the robustness criteria, then the aggregates (v1/v2),
-/// then v3's uptime and swing-ups.
+/// then v3's uptime and swing-ups, then the hardware stages' scores.
 pub const SCORE_KEYS: [&str; CriterionKind::ROBUSTNESS.len() + AGGREGATES.len()] = {
     let criteria = CriterionKind::robustness_keys();
     let mut keys = [""; CriterionKind::ROBUSTNESS.len() + AGGREGATES.len()];
@@ -138,7 +183,11 @@ mod tests {
                 "realai",
                 "combined",
                 "uptime_s",
-                "swingups"
+                "swingups",
+                "realai_best",
+                "realai_average",
+                "swingup_successes",
+                "experiments"
             ]
         );
         assert_eq!(ScoreDef::of("u_responsiveness").unwrap().header(), "Torque Step Response [%]");

@@ -50,7 +50,12 @@ pub fn criterion_robustness(runs: &DataFrame) -> Result<DataFrame, ScoreError> {
     let out = runs
         .clone()
         .lazy()
-        .filter(col(run::CRITERION).neq(lit(NOMINAL)).and(col(run::CRITERION).neq(lit(CriterionKind::Resets.key()))))
+        .filter(
+            col(run::CRITERION)
+                .neq(lit(NOMINAL))
+                .and(col(run::CRITERION).neq(lit(CriterionKind::Resets.key())))
+                .and(col(run::CRITERION).neq(lit(CriterionKind::Hardware.key()))),
+        )
         .group_by(level_keys)
         .agg([
             col(run::SUCCESS).cast(DataType::Float64).sum().alias("n_success"),

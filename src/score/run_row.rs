@@ -28,6 +28,19 @@ pub struct RunRow {
     pub uptime: Option<Uptime>,
     /// Runs with resets: the run's RealAI v3, `weight · uptime / norm` (`docs/scores.md`).
     pub realai_v3: Option<f64>,
+    /// Logged real-robot experiments only (`None` otherwise: null columns).
+    pub hardware: Option<HardwareRun>,
+}
+
+/// What a row of a logged real-robot experiment adds (`docs/hardware.md`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HardwareRun {
+    /// The experiment's folder name (`experiment01`).
+    pub experiment: String,
+    /// The log's path relative to the logs folder (`mcpilco/experiment01/trajectory.csv`).
+    pub source: String,
+    /// The experiment's RealAI under the stage's weights.
+    pub realai: f64,
 }
 
 /// The run table of `docs/formats.md` from rows, in the given row order.
@@ -63,6 +76,15 @@ pub fn runs_dataframe(rows: &[RunRow]) -> PolarsResult<DataFrame> {
         Column::new(run::UPTIME_S.into(), rows.iter().map(|r| r.uptime.map(|u| u.uptime_s)).collect::<Vec<_>>()),
         Column::new(run::SWINGUPS.into(), rows.iter().map(|r| r.uptime.map(|u| u.swingups)).collect::<Vec<_>>()),
         Column::new(run::REALAI_V3.into(), rows.iter().map(|r| r.realai_v3).collect::<Vec<_>>()),
+        Column::new(
+            run::EXPERIMENT.into(),
+            rows.iter().map(|r| r.hardware.as_ref().map(|h| h.experiment.as_str())).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            run::SOURCE.into(),
+            rows.iter().map(|r| r.hardware.as_ref().map(|h| h.source.as_str())).collect::<Vec<_>>(),
+        ),
+        Column::new(run::REALAI.into(), rows.iter().map(|r| r.hardware.as_ref().map(|h| h.realai)).collect::<Vec<_>>()),
     ]);
     DataFrame::new(rows.len(), columns)
 }
@@ -101,6 +123,7 @@ mod tests {
             failure_reason: None,
             uptime: None,
             realai_v3: None,
+            hardware: None,
         };
         let v3 = RunRow {
             uptime: Some(Uptime { uptime_s: 12.5, swingups: 3 }),

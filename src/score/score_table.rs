@@ -5,7 +5,9 @@
 //! scores of the criteria that ran, `robustness` (overall, when a weighted criterion ran), `realai`
 //! (from the `nominal` run), `combined` (when both exist), each with its 95 % interval in
 //! `ci_low`/`ci_high` ([`super::intervals`]). v3 instead: `uptime_s`, `swingups` and
-//! `realai` as means over the reset schedules with bootstrap intervals (`ci_low`, `ci_high`). See
+//! `realai` as means over the reset schedules with bootstrap intervals (`ci_low`, `ci_high`).
+//! Hardware stages: `realai_best`, `realai_average` (with its interval over the experiments),
+//! `swingup_successes` and `experiments` per controller ([`super::hardware`]). See
 //! [`super::robustness`], [`super::realai`] and [`super::bootstrap`] for the formulas.
 
 use std::collections::BTreeMap;
@@ -19,8 +21,8 @@ use super::robustness::{combined_score, criterion_robustness, overall_robustness
 use super::runs_table::{check_runs, floats, nominal_runs, require_columns, strings};
 use super::{ScoreError, Weights};
 use crate::schema::{
-    run, score, ColumnDef, ColumnType, CriterionKind, COMBINED, REALAI, ROBUSTNESS, SCORE_COLUMNS, SCORE_KEYS,
-    SWINGUPS, UPTIME_S,
+    run, score, ColumnDef, ColumnType, CriterionKind, COMBINED, EXPERIMENTS, REALAI, REALAI_AVERAGE, REALAI_BEST,
+    ROBUSTNESS, SCORE_COLUMNS, SCORE_KEYS, SWINGUPS, SWINGUP_SUCCESSES, UPTIME_S,
 };
 
 type Result<T> = std::result::Result<T, ScoreError>;
@@ -37,7 +39,9 @@ pub fn score_runs(runs: &DataFrame, weights: &Weights) -> Result<DataFrame> {
             return Err(ScoreError::VersionMismatch { found: v, weights: weights.version });
         }
     }
-    let table = if weights.version.def().uptime.is_some() {
+    let table = if weights.hardware.is_some() {
+        hardware_scores(runs, weights)?
+    } else if weights.version.def().uptime.is_some() {
         uptime_scores(runs, weights)?
     } else {
         robustness_scores(runs, weights)?
@@ -142,6 +146,27 @@ fn uptime_scores(runs: &DataFrame, weights: &Weights) -> Result<BTreeMap<Key, Ve
             rows.push((score, mean_of(&all), interval));
         }
         table.insert(key, rows);
+    }
+    Ok(table)
+}
+
+/// Hardware stages: per robot and controller the best experiment's RealAI (a zero-width interval),
+/// the mean over the experiments with its percentile-bootstrap interval over the experiments
+/// (stream = robot name), the swing-up count and the experiment count
+/// ([`super::hardware_controllers`]).
+fn hardware_scores(runs: &DataFrame, weights: &Weights) -> Result<BTreeMap<Key, Vec<ScoreRow>>> {
+    let mut table: BTreeMap<Key, Vec<ScoreRow>> = BTreeMap::new();
+    for c in super::hardware_controllers(runs, weights)? {
+        let scores = c.scores();
+        let all: Vec<&f64> = scores.iter().collect();
+        let best = scores[c.best()];
+        let rows = vec![
+            (REALAI_BEST.key, best, Some((best, best))),
+            (REALAI_AVERAGE.key, mean_of(&all), weights.bootstrap.interval(&scores, &c.robot, mean_of)),
+            (SWINGUP_SUCCESSES.key, c.successes() as f64, None),
+            (EXPERIMENTS.key, scores.len() as f64, None),
+        ];
+        table.insert((c.scenario, c.robot, c.controller), rows);
     }
     Ok(table)
 }

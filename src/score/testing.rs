@@ -48,6 +48,7 @@ pub fn run(
         failure_reason: None,
         uptime: None,
         realai_v3: None,
+        hardware: None,
     }
 }
 

@@ -6,7 +6,7 @@ use super::bootstrap::Bootstrap;
 use super::realai::RealAiWeights;
 use super::robustness::CRITERIA;
 use super::WeightError;
-use crate::schema::ScoreVersion;
+use crate::schema::{HardwareStage, ScoreVersion};
 
 /// All weights a scores table is computed with, and how its intervals are computed.
 #[derive(Debug, Clone, PartialEq)]
@@ -19,6 +19,9 @@ pub struct Weights {
     /// Resamples and seed of the bootstrap intervals (a scenario's `[statistics]` and seed; the
     /// default: [`super::bootstrap::DEFAULT_RESAMPLES`], seed 0).
     pub bootstrap: Bootstrap,
+    /// A real-robot stage: its runs are logged experiments, scored with the stage's RealAI weights
+    /// ([`Weights::realai_for`]); no robustness criteria.
+    pub hardware: Option<HardwareStage>,
 }
 
 impl Weights {
@@ -39,6 +42,31 @@ impl Weights {
             robustness: version.def().robustness.iter().map(|(c, w)| (c.key(), *w)).collect(),
             realai: RealAiWeights::for_version(version),
             bootstrap: Bootstrap::default(),
+            hardware: None,
+        }
+    }
+
+    /// The weights of a real-robot stage: its version, no robustness weights, its RealAI weights
+    /// (the pendubot's in `realai`; [`Weights::realai_for`] gives each robot's).
+    pub fn hardware(stage: HardwareStage) -> Self {
+        let (weights, norms) = stage.realai("pendubot");
+        Weights {
+            version: stage.version(),
+            robustness: Vec::new(),
+            realai: RealAiWeights { version: stage.version(), weights, norms },
+            bootstrap: Bootstrap::default(),
+            hardware: Some(stage),
+        }
+    }
+
+    /// The RealAI weights of `robot`: a stage's for that robot, else [`Weights::realai`].
+    pub fn realai_for(&self, robot: &str) -> RealAiWeights {
+        match self.hardware {
+            Some(stage) => {
+                let (weights, norms) = stage.realai(robot);
+                RealAiWeights { version: stage.version(), weights, norms }
+            }
+            None => self.realai,
         }
     }
 
@@ -90,6 +118,11 @@ mod tests {
         let v2 = Weights::for_version(ScoreVersion::V2);
         assert_eq!(v2.robustness_weights().len(), 6);
         assert_eq!(v2.robustness_weight("perturbation"), 1.0 / 6.0);
+        let hw = Weights::hardware(HardwareStage::PerturbedV2);
+        assert!(hw.robustness_weights().is_empty());
+        assert_eq!(hw.realai_for("acrobot").norms[4], 20.0);
+        assert_eq!(hw.realai_for("pendubot").norms[4], 100.0);
+        assert_eq!(v2.realai_for("acrobot"), v2.realai);
     }
 
     #[test]

@@ -22,5 +22,6 @@ pub fn run_row(scenario: &str, version: &str, robot: &str, controller: &str, met
         failure_reason: None,
         uptime: None,
         realai_v3: None,
+        hardware: None,
     }
 }

@@ -338,6 +338,22 @@ fn trace_csv() {
     });
 }
 
+/// A real-robot log (`docs/hardware.md`): one mutated `trajectory.csv` of a logs folder scored by
+/// `score-logs`; a log it cannot read is recorded as a failed experiment (exit 1, one `error:` line
+/// naming the file), never a panic.
+#[test]
+fn hardware_log() {
+    fuzz("hardware_log", |seed, dir| {
+        let from = root().join("tests/fixtures/hardware/acrobot/real_hardware_v2/mcpilco");
+        copy_dir(&from, &dir.join("logs/mcpilco"));
+        let t = "logs/mcpilco/experiment01/trajectory.csv";
+        let m = mutate_file(&dir.join(t), seed);
+        let stage = pick(seed, &["real_hardware_v1", "real_hardware_v2", "real_hardware_perturbed_v2"]);
+        let args = ["score-logs", "logs", "--robot", "acrobot", "--stage", stage, "--out", "out"];
+        (t.into(), m, os(&args), vec![], vec![0, 1])
+    });
+}
+
 #[test]
 fn runs_parquet() {
     let p = prep();

@@ -13,7 +13,10 @@ use std::collections::BTreeMap;
 use super::model::{Align, Cell, Column, Gallery, Leaderboard, Link, Note, RobotBoard, Section, Table, TableKind};
 use super::Figures;
 use crate::report::labels::robot_title;
-use crate::schema::{CriterionKind, PerformanceMetric, ScoreDef, COMBINED, REALAI, ROBUSTNESS, SWINGUPS, UPTIME_S};
+use crate::schema::{
+    CriterionKind, PerformanceMetric, ScoreDef, COMBINED, EXPERIMENTS, REALAI, REALAI_AVERAGE, REALAI_BEST, ROBUSTNESS,
+    SWINGUPS, SWINGUP_SUCCESSES, UPTIME_S,
+};
 use crate::score::{compare_on, NominalRun, RunOutcomes, ScoreTable, SeedSpread, Weights, CRITERIA};
 
 /// Who submitted a controller and what it is (the leaderboards' Username and Short Controller
@@ -22,6 +25,8 @@ use crate::score::{compare_on, NominalRun, RunOutcomes, ScoreTable, SeedSpread, 
 pub struct ControllerInfo {
     pub username: String,
     pub description: String,
+    /// Logged controllers: the description files missing from its folder (a note says so).
+    pub missing: Vec<String>,
 }
 
 /// Controller name → its info; a key `robot/name` holds the info of that robot's controller of that
@@ -316,6 +321,81 @@ fn performance_table(
     Some(Table { kind: TableKind::Performance, columns, rows, notes })
 }
 
+/// Hardware stages: the reference's hardware board (Controller, Short Controller Description,
+/// Swingup Success k/n, the weighted metrics of the best experiment — all seven in v1 —, Best and
+/// Average RealAI Score, Username) with Rank first, ranked by the average; `best` holds each
+/// controller's best experiment.
+fn hardware_table(
+    robot: &str,
+    best: &[&NominalRun],
+    scores: &ScoreTable,
+    weights: &Weights,
+    infos: &ControllerInfos,
+    figures: &Figures,
+) -> Option<Table> {
+    if best.is_empty() || weights.hardware.is_none() {
+        return None;
+    }
+    let metrics = if weights.version.def().shows_unweighted_metrics {
+        PerformanceMetric::ALL.to_vec()
+    } else {
+        weights.realai_for(robot).weighted_metrics()
+    };
+    let mut columns = vec![
+        rank_column(),
+        controller_column(),
+        description_column(),
+        column("swingup_success", "Swingup Success", Align::Right),
+    ];
+    columns.extend(metrics.iter().map(|m| column(m.column(), &m.header(), Align::Right)));
+    columns.extend([score_column(&REALAI_BEST), score_column(&REALAI_AVERAGE), username_column()]);
+    let linked = best.iter().any(|n| figures.contains(&timeseries_file(robot, &n.controller)));
+    if linked {
+        columns.push(column("data", "Data", Align::Left));
+    }
+    let names: Vec<&str> = best.iter().map(|n| n.controller.as_str()).collect();
+    let mut rows = Vec::new();
+    let mut notes = vec![Note::HardwareRule];
+    for (rank, k) in ranked(&names, |k| scores.get(robot, k, REALAI_AVERAGE.key)) {
+        let n = best.iter().find(|n| n.controller == k).expect("ranked names come from the best runs");
+        let p = &n.performance;
+        let (description, username) = info(infos, robot, k);
+        let count = |key: &str| scores.get(robot, k, key).unwrap_or(0.0) as u32;
+        let mut row = vec![
+            Cell::Rank(rank),
+            Cell::Text(k.to_string()),
+            description,
+            Cell::Count { successes: count(SWINGUP_SUCCESSES.key), runs: count(EXPERIMENTS.key) },
+        ];
+        for m in &metrics {
+            let shown = if *m == PerformanceMetric::SwingupTime && !p.swingup_success { None } else { Some(p.get(*m)) };
+            row.push(Cell::number(shown, m.decimals(), m.def().unit));
+        }
+        row.extend([
+            score_cell(scores, robot, k, &REALAI_BEST),
+            score_cell(scores, robot, k, &REALAI_AVERAGE),
+            username,
+        ]);
+        if linked {
+            let series = timeseries_file(robot, k);
+            row.push(if figures.contains(&series) {
+                Cell::Link(Link { text: "best experiment".into(), target: series })
+            } else {
+                Cell::Text(String::new())
+            });
+        }
+        rows.push(row);
+        if let Some(reason) = &n.failure_reason {
+            notes.push(Note::Failed { controller: k.to_string(), reason: reason.clone() });
+        }
+        let i = infos.get(&format!("{robot}/{k}")).or_else(|| infos.get(k));
+        if let Some(i) = i.filter(|i| !i.missing.is_empty()) {
+            notes.push(Note::InfoMissing { controller: k.to_string(), files: i.missing.clone() });
+        }
+    }
+    Some(Table { kind: TableKind::Hardware, columns, rows, notes })
+}
+
 fn combined_table(robot: &str, scores: &ScoreTable, infos: &ControllerInfos) -> Option<Table> {
     let controllers: Vec<&str> =
         scores.controllers(robot).into_iter().filter(|k| scores.get(robot, k, COMBINED.key).is_some()).collect();
@@ -438,7 +518,12 @@ impl Leaderboard {
                     uptime_table(robot, scores, weights, infos, figures).map(Section::Table),
                     robustness_table(robot, scores, weights, infos, outcomes).map(Section::Table),
                     gallery(robot, scores, figures).map(Section::Gallery),
-                    performance_table(robot, &nominal, scores, weights, infos, figures).map(Section::Table),
+                    hardware_table(robot, &nominal, scores, weights, infos, figures).map(Section::Table),
+                    if weights.hardware.is_some() {
+                        None
+                    } else {
+                        performance_table(robot, &nominal, scores, weights, infos, figures).map(Section::Table)
+                    },
                     combined_table(robot, scores, infos).map(Section::Table),
                 ];
                 RobotBoard {

@@ -158,6 +158,12 @@ pub(crate) fn note_html(n: &Note) -> String {
             esc(&super::markdown::not_significant_note(*resamples)).replace("`dpbench compare`", "<code>dpbench compare</code>")
         }
         Note::SeedSpread { seeds } => esc(&super::seed_spread_note(*seeds)),
+        Note::HardwareRule => esc(&super::hardware_rule_note()),
+        Note::InfoMissing { controller, files } => format!(
+            "<code>{}</code>: no {} in its folder; the folder name is used for what is missing.",
+            esc(controller),
+            esc(&files.join(", "))
+        ),
     }
 }
 

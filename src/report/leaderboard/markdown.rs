@@ -59,6 +59,12 @@ fn note(n: &Note) -> String {
         Note::Intervals { resamples } => intervals_note(*resamples),
         Note::NotSignificant { resamples } => not_significant_note(*resamples),
         Note::SeedSpread { seeds } => super::seed_spread_note(*seeds),
+        Note::HardwareRule => super::hardware_rule_note(),
+        Note::InfoMissing { controller, files } => format!(
+            "`{}`: no {} in its folder; the folder name is used for what is missing.",
+            escape(controller),
+            files.join(", ")
+        ),
     }
 }
 

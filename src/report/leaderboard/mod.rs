@@ -23,7 +23,7 @@ pub use model::{Align, Cell, Column, Gallery, Leaderboard, Link, Note, Number, R
 pub use reference_csv::{reference_csv_file, ReferenceCsv};
 
 use super::{write_file, ReportError};
-use crate::score::{nominal_runs, NominalRun, RunOutcomes, ScoreTable, SeedSpread, Weights};
+use crate::score::{board_runs, NominalRun, RunOutcomes, ScoreTable, SeedSpread, Weights};
 
 /// The seed-spread table of `dpbench run --seeds N` in a report directory; the leaderboard shows
 /// it when present.
@@ -51,6 +51,11 @@ pub(crate) fn seed_spread_note(seeds: u32) -> String {
         "Across {seeds} scenario seeds (the scenario's seed and {} derived from it, `dpbench run --seeds {seeds}`). The runs a seed can change — the noise and perturbation criteria, and every run of a controller that draws from its seed or of a scenario with resets — are rerun per seed; the model, torque-response and delay grids and the nominal run of a deterministic controller, which no seed changes, run once, so their spread is 0. SD: sample standard deviation across seeds.",
         seeds.saturating_sub(1)
     )
+}
+
+/// What the hardware table's rule note says (both renderers).
+pub(crate) fn hardware_rule_note() -> String {
+    "Each experiment is one logged run on the real robot, scored with the stage's RealAI weights (0 without a swing-up); Swingup Success counts the experiments that swung up, the metrics are those of the best experiment (the first with the highest score), Best = its score, Average = the mean over all experiments (brackets: its 95 % percentile-bootstrap interval over the experiments). Ranked by Average RealAI Score, as the reference's board.".to_string()
 }
 
 /// A leaderboard output format.
@@ -99,7 +104,7 @@ pub fn write_leaderboard_md(
     if !table.version.is_empty() && table.version != weights.version.name() {
         return Err(ReportError::LeaderboardVersion { found: table.version, weights: weights.version });
     }
-    let nominal = nominal_runs(runs)?;
+    let nominal = board_runs(runs, weights)?;
     let figures: Figures = match std::fs::read_dir(dir) {
         Ok(entries) => {
             entries.filter_map(|e| e.ok()?.file_name().into_string().ok()).filter(|n| n.ends_with(".svg")).collect()
@@ -120,7 +125,7 @@ pub fn write_leaderboard_md(
 mod tests {
     use super::*;
     use crate::score::testing::{metrics, run, runs};
-    use crate::score::{score_runs, RunRow};
+    use crate::score::{nominal_runs, score_runs, RunRow};
 
     fn fixture() -> (DataFrame, DataFrame) {
         let mut rows = Vec::new();
@@ -140,7 +145,11 @@ mod tests {
         let mut infos = ControllerInfos::new();
         infos.insert(
             "tvlqr".into(),
-            ControllerInfo { username: "fwiebe".into(), description: "TVLQR on an iLQR trajectory".into() },
+            ControllerInfo {
+                username: "fwiebe".into(),
+                description: "TVLQR on an iLQR trajectory".into(),
+                ..Default::default()
+            },
         );
         let md = leaderboard_markdown(
             &ScoreTable::from_frame(&scores).unwrap(),

@@ -39,6 +39,8 @@ pub enum TableKind {
     /// Mean, standard deviation, minimum and maximum of every score across scenario seeds
     /// (`dpbench run --seeds N`).
     SeedSpread,
+    /// Logged real-robot experiments: successes, the best experiment's metrics, best and average RealAI.
+    Hardware,
 }
 
 impl TableKind {
@@ -50,6 +52,7 @@ impl TableKind {
             TableKind::Combined => "Combined",
             TableKind::Uptime => "Uptime with random resets",
             TableKind::SeedSpread => "Seed spread",
+            TableKind::Hardware => "Real-robot experiments",
         }
     }
 }
@@ -159,4 +162,8 @@ pub enum Note {
     NotSignificant { resamples: usize },
     /// The seed-spread table: how many scenario seeds, and which criteria were rerun per seed.
     SeedSpread { seeds: u32 },
+    /// Hardware: how the row is computed from the experiments.
+    HardwareRule,
+    /// Hardware: a controller folder lacks some of its description files (`name.txt`, …).
+    InfoMissing { controller: String, files: Vec<String> },
 }

@@ -1,7 +1,8 @@
 //! The reference site's CSV renderer of the [`Leaderboard`]: `leaderboard_<robot>.csv` in the
 //! column names and order of the published RealAIGym leaderboard CSVs (mapping in
 //! `docs/formats.md`): the robustness board's columns when the robot has a robustness table, else
-//! the simulation (performance) board's; no Rank column; a Data column of relative Markdown links.
+//! the hardware board's or the simulation (performance) board's; no Rank column; a Data column of
+//! relative Markdown links.
 
 use std::collections::BTreeMap;
 
@@ -27,7 +28,7 @@ pub fn reference_csv_file(robot: &str) -> String {
 /// The published header of a column, where it differs from `leaderboard.md`'s.
 fn reference_label(kind: TableKind, key: &str, label: &str) -> String {
     // the published simulation board writes no space before the unit
-    if kind == TableKind::Performance && key == PerformanceMetric::TorqueCost.column() {
+    if matches!(kind, TableKind::Performance | TableKind::Hardware) && key == PerformanceMetric::TorqueCost.column() {
         return "Torque Cost[N²m²]".to_string();
     }
     label.to_string()
@@ -68,6 +69,7 @@ impl ReferenceCsv {
         tables
             .iter()
             .find(|t| t.kind == TableKind::Robustness)
+            .or_else(|| tables.iter().find(|t| t.kind == TableKind::Hardware))
             .or_else(|| tables.iter().find(|t| t.kind == TableKind::Performance))
             .copied()
     }

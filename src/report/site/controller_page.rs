@@ -18,6 +18,8 @@ pub struct ControllerPage {
     pub animation: Option<String>,
     /// Whether the animation's trace has a `reset` column.
     pub has_resets: bool,
+    /// The animation's heading (default "Nominal run"; a logged controller's best experiment).
+    pub animation_title: Option<String>,
     /// `timeseries_<robot>_<controller>.svg` when it exists.
     pub timeseries: Option<String>,
     /// `(criterion title, parameter, curve)` of this controller.
@@ -98,8 +100,11 @@ fn fmt_value(x: f64) -> String {
 }
 
 /// The animation block: the pendulum drawing and its controls.
-fn animation_html(json: &str, resets: bool) -> String {
-    let mut s = String::from("<section id=\"animation\">\n<h2>Nominal run</h2>\n<div class=\"anim\">\n");
+fn animation_html(json: &str, resets: bool, title: Option<&str>) -> String {
+    let mut s = format!(
+        "<section id=\"animation\">\n<h2>{}</h2>\n<div class=\"anim\">\n",
+        esc(title.unwrap_or("Nominal run"))
+    );
     s.push_str(concat!(
         "<svg id=\"pendulum\" viewBox=\"0 0 300 300\" role=\"img\" aria-label=\"the double pendulum of the nominal run\">",
         "<circle cx=\"150\" cy=\"150\" r=\"130\" fill=\"none\" stroke=\"#eee\"/>",
@@ -178,7 +183,7 @@ pub fn render_controller_page(board: &Leaderboard, page: &ControllerPage) -> Str
     }
     out.push_str("</section>\n");
     if let Some(json) = &page.animation {
-        out.push_str(&animation_html(json, page.has_resets));
+        out.push_str(&animation_html(json, page.has_resets, page.animation_title.as_deref()));
     }
     if let Some(ts) = &page.timeseries {
         let _ = writeln!(

@@ -92,6 +92,29 @@ impl ReportMeta {
 /// Rules lines for the score formulas and weights of `weights`.
 pub fn score_rules(weights: &Weights) -> Vec<[String; 2]> {
     let mut rules = Vec::new();
+    if let Some(stage) = weights.hardware {
+        let formula = match stage.version().name() {
+            "v1" => "1 − Σ weight · metric / norm",
+            _ => "1 − mean of tanh(π · weight · metric / norm)",
+        };
+        for robot in ["acrobot", "pendubot"] {
+            let r = weights.realai_for(robot);
+            let terms: Vec<String> = r
+                .weighted_metrics()
+                .iter()
+                .map(|m| format!("{} (weight {}, norm {})", m.header(), r.weights[m.index()], r.norms[m.index()]))
+                .collect();
+            rules.push([
+                format!("RealAI score ({robot})"),
+                format!("per experiment: {formula} over {}, 0 without a swing-up", terms.join("; ")),
+            ]);
+        }
+        rules.push([
+            "Swing-up".to_string(),
+            "the end effector above 0.9 (l1 + l2) from the swing-up time to the end of the log, design C.1 / model 1.0 (l1 0.2 m, l2 0.3 m); a log ending before 9.9 s has none".to_string(),
+        ]);
+        return rules;
+    }
     let robust: Vec<String> = weights.robustness_weights().iter().map(|(c, w)| format!("{c} {w}")).collect();
     rules.push([
         "Robustness score".to_string(),

@@ -27,7 +27,7 @@ use super::leaderboard::{
 };
 use super::{criterion_curves, robot_title, write_file, ReportError};
 use crate::schema::CriterionKind;
-use crate::score::{nominal_runs, RunOutcomes, ScoreTable, Weights};
+use crate::score::{board_runs, hardware_controllers, RunOutcomes, ScoreTable, Weights};
 
 /// A criterion's short label and its success curves, one per controller (name, curve).
 type CriterionCurves = (String, Vec<(String, Vec<super::Curve>)>);
@@ -47,7 +47,7 @@ pub fn write_report_site(
     meta: &ReportMeta,
 ) -> Result<Vec<std::path::PathBuf>, ReportError> {
     let table = ScoreTable::from_frame(scores)?;
-    let nominal = nominal_runs(runs)?;
+    let nominal = board_runs(runs, weights)?;
     let figures: Figures = match std::fs::read_dir(dir) {
         Ok(entries) => {
             entries.filter_map(|e| e.ok()?.file_name().into_string().ok()).filter(|n| n.ends_with(".svg")).collect()
@@ -61,6 +61,17 @@ pub fn write_report_site(
     }
     let traces = match traces {
         Some(t) => nominal_traces(t)?,
+        None => Vec::new(),
+    };
+    // logged controllers: the best experiment's folder and log, for the animation's heading
+    let best: Vec<(String, String, String)> = match weights.hardware {
+        Some(_) => hardware_controllers(runs, weights)?
+            .into_iter()
+            .map(|c| {
+                let e = &c.experiments[c.best()];
+                (c.robot.clone(), c.controller.clone(), e.experiment.clone())
+            })
+            .collect(),
         None => Vec::new(),
     };
     let mut files: Vec<String> = Vec::new();
@@ -134,6 +145,10 @@ pub fn write_report_site(
                 username: info.username,
                 animation,
                 has_resets: trace.is_some_and(|t| t.reset.is_some()),
+                animation_title: best
+                    .iter()
+                    .find(|(br, bk, _)| br == r && bk == k)
+                    .map(|(_, _, e)| format!("Best experiment ({e}, as logged)")),
                 timeseries,
                 curves,
                 downloads: page_downloads,
