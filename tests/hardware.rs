@@ -104,7 +104,7 @@ fn score_logs_writes_a_scenarios_outputs_with_the_hardware_columns() {
     ok(&score_logs(&fixture("hardware/acrobot/real_hardware_v2"), "acrobot", "real_hardware_v2", &out, &[]));
     let runs = read_parquet(&out.join("runs.parquet")).unwrap();
     assert_eq!(runs.height(), 2);
-    let s = |c: &str| runs.column(c).unwrap().str().unwrap().into_iter().map(|v| v.unwrap().to_string()).collect::<Vec<_>>();
+    let s = |c: &str| runs.column(c).unwrap().str().unwrap().iter().map(|v| v.unwrap().to_string()).collect::<Vec<_>>();
     assert_eq!(s("scenario"), ["real_hardware_v2"; 2]);
     assert_eq!(s("version"), ["v2"; 2]);
     assert_eq!(s("criterion"), ["hardware"; 2]);
@@ -209,6 +209,7 @@ fn bad_logs_get_one_line_each_and_do_not_stop_the_others() {
     let bad = logs.join("c/experiment02/trajectory.csv");
     write_log(&bad, &[[0.0, 0.0, 0.0, 1.0, 0.0], [0.1, f64::NAN, 0.0, 1.0, 0.0]]);
     let empty = logs.join("c/experiment03/trajectory.csv");
+    std::fs::create_dir_all(empty.parent().unwrap()).unwrap();
     std::fs::write(&empty, "").unwrap();
     let out = tmp.path().join("out");
     let o = score_logs(&logs, "pendubot", "real_hardware_v2", &out, &[]);
@@ -296,5 +297,7 @@ fn simulate_writes_the_gap_table_and_an_overlay() {
     let csv = std::fs::read_to_string(out.join("gap.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 12, "{csv}");
     let svg = std::fs::read_to_string(out.join("overlay_acrobot_ilqr_tvlqr_lqr_tvlqr_v2.svg")).unwrap();
-    assert!(svg.contains(">simulated<") && svg.contains(">measured<"));
+    let texts: Vec<&str> = svg.split("<text").skip(1).filter_map(|t| t.split_once('>')?.1.split_once("</text>")).map(|t| t.0.trim()).collect();
+    assert_eq!(texts.iter().filter(|t| **t == "simulated").count(), 3, "{texts:?}");
+    assert_eq!(texts.iter().filter(|t| **t == "measured").count(), 3, "{texts:?}");
 }

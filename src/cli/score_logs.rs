@@ -14,7 +14,7 @@ use dpbench::hardware::{
     Log, ScoredLogs,
 };
 use dpbench::io::write_atomic;
-use dpbench::model::Robot;
+use dpbench::model::{ModelParams, Robot};
 use dpbench::report::site::{ReportMeta, RobotMeta};
 use dpbench::report::{plot_overlay, traces_dataframe, write_parquet, ControllerInfo, ControllerInfos, Overlay};
 use dpbench::schema::{HardwareStage, HARDWARE_LINKS_M};
@@ -46,6 +46,9 @@ pub struct Options {
     /// (repeatable).
     #[arg(long, value_name = "[FOLDER=]CONTROLLER.toml")]
     simulate: Vec<String>,
+    /// Simulate on this model file instead of the stage's (design C.1 / model 1.0 as identified, 6 N·m).
+    #[arg(long, value_name = "MODEL.toml", requires = "simulate")]
+    sim_model: Option<PathBuf>,
     /// Refuse a log larger than this (MiB).
     #[arg(long, default_value_t = dpbench::hardware::DEFAULT_MAX_LOG_BYTES >> 20)]
     max_log_mb: u64,
@@ -53,7 +56,7 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Self {
-        Options { simulate: Vec::new(), max_log_mb: dpbench::hardware::DEFAULT_MAX_LOG_BYTES >> 20 }
+        Options { simulate: Vec::new(), sim_model: None, max_log_mb: dpbench::hardware::DEFAULT_MAX_LOG_BYTES >> 20 }
     }
 }
 
@@ -125,12 +128,16 @@ fn score_and_write(
     let infos = infos(&scored);
     let meta = meta(stage, source, sources);
     dpbench::report::write_report_with_site(report, &scores, &runs, Some(&traces_df), &weights, &infos, &meta)?;
+    let (model, model_text) = match &options.sim_model {
+        Some(p) => (ModelParams::load(p)?, format!("the model `{}`", p.display())),
+        None => (stage_model(), "the stage's model (design C.1 / model 1.0 as identified, 6 N·m limit)".to_string()),
+    };
     let mut gaps = Vec::new();
     for spec in &options.simulate {
-        gaps.extend(simulate_against(stage, spec, &scored, &best_logs, report)?);
+        gaps.extend(simulate_against(stage, spec, model, &scored, &best_logs, report)?);
     }
     if !gaps.is_empty() {
-        write_atomic(&report.join("gap.md"), gap_markdown(stage, &gaps).as_bytes())?;
+        write_atomic(&report.join("gap.md"), gap_markdown(stage, &model_text, &gaps).as_bytes())?;
         write_atomic(&report.join("gap.csv"), gap_csv(&gaps).as_bytes())?;
     }
     let bad: usize = scored.iter().map(|(_, s)| s.bad.len()).sum();
@@ -223,6 +230,7 @@ fn series(x: &[dpbench::State], u: &[dpbench::Torque], a: usize) -> [Vec<f64>; 3
 fn simulate_against(
     stage: HardwareStage,
     spec: &str,
+    model: ModelParams,
     scored: &[(Robot, ScoredLogs)],
     best: &[(Robot, String, &Log)],
     report: &Path,
@@ -231,7 +239,6 @@ fn simulate_against(
         Some((f, file)) => (Some(f), PathBuf::from(file)),
         None => (None, PathBuf::from(spec)),
     };
-    let model = stage_model();
     let mut out = Vec::new();
     let mut matched = false;
     for (robot, s) in scored {

@@ -11,20 +11,21 @@ use crate::model::Robot;
 use crate::schema::{HardwareStage, PerformanceMetric};
 use crate::score::{Metrics, Performance, Weights};
 
-/// One row: a quantity's measured and simulated means over `pairs` experiments.
+/// One row: a quantity's measured and simulated means over `pairs` experiments and their
+/// difference (simulated − measured); the RMS rows have only the difference.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GapRow {
     pub label: String,
     pub measured: f64,
     pub simulated: f64,
+    pub difference: f64,
     /// Experiments both values are finite in.
     pub pairs: usize,
 }
 
 impl GapRow {
-    /// Simulated minus measured.
-    pub fn difference(&self) -> f64 {
-        self.simulated - self.measured
+    fn means(label: String, (measured, simulated, pairs): (f64, f64, usize)) -> Self {
+        GapRow { label, measured, simulated, difference: simulated - measured, pairs }
     }
 }
 
@@ -82,14 +83,12 @@ pub fn gap_table(
         experiments.iter().filter(|(m, _, s)| f(if sim { &s.metrics } else { *m })).count() as f64
     };
     let swung = |m: &Metrics| m.swingup_success;
-    rows.push(GapRow {
-        label: "Swingup Successes".into(),
-        measured: count(&swung, false),
-        simulated: count(&swung, true),
-        pairs: experiments.len(),
-    });
+    rows.push(GapRow::means(
+        "Swingup Successes".into(),
+        (count(&swung, false), count(&swung, true), experiments.len()),
+    ));
     for pm in PerformanceMetric::ALL {
-        let (measured, simulated, pairs) = paired_means(experiments.iter().map(|(m, _, s)| {
+        let means = paired_means(experiments.iter().map(|(m, _, s)| {
             let (a, b) = (Performance::from(*m), Performance::from(&s.metrics));
             let shown = |p: &Performance| {
                 if pm == PerformanceMetric::SwingupTime && !p.swingup_success {
@@ -100,12 +99,12 @@ pub fn gap_table(
             };
             (shown(&a), shown(&b))
         }));
-        rows.push(GapRow { label: pm.header(), measured, simulated, pairs });
+        rows.push(GapRow::means(pm.header(), means));
     }
-    let (measured, simulated, pairs) = paired_means(
+    let means = paired_means(
         experiments.iter().map(|(m, _, s)| (weights.score(&(*m).into()), weights.score(&(&s.metrics).into()))),
     );
-    rows.push(GapRow { label: "RealAI Score (mean)".into(), measured, simulated, pairs });
+    rows.push(GapRow::means("RealAI Score (mean)".into(), means));
     let a = robot.actuated_joint();
     let trajectory: [(&str, fn(&Log, &Simulated, usize, usize) -> f64); 3] = [
         ("RMS q1 [rad]", |l, s, k, _| l.x[k][0] - s.x_at_log[k][0]),
@@ -113,10 +112,10 @@ pub fn gap_table(
         ("RMS actuated torque [Nm]", |l, s, k, a| l.u[k][a] - s.u_at_log[k][a]),
     ];
     for (label, f) in trajectory {
-        let (_, simulated, pairs) = paired_means(
+        let (_, difference, pairs) = paired_means(
             experiments.iter().map(|(_, l, s)| (0.0, rms((0..l.t.len()).map(|k| f(l, s, k, a))))),
         );
-        rows.push(GapRow { label: label.to_string(), measured: 0.0, simulated, pairs });
+        rows.push(GapRow { label: label.to_string(), measured: f64::NAN, simulated: f64::NAN, difference, pairs });
     }
     GapTable {
         robot: robot.name().to_string(),
@@ -136,15 +135,15 @@ fn num(v: f64) -> String {
     }
 }
 
-/// The gap tables as Markdown, one section each.
-pub fn gap_markdown(stage: HardwareStage, tables: &[GapTable]) -> String {
+/// The gap tables as Markdown, one section each; `model` says what was simulated on.
+pub fn gap_markdown(stage: HardwareStage, model: &str, tables: &[GapTable]) -> String {
     let mut s = format!("# Simulation against reality: {stage}\n\n");
-    s.push_str(
-        "Each logged experiment is simulated from its first measured state for its duration on the stage's model \
-         (`docs/hardware.md`). Values are means over the experiments where both the measured and the simulated \
-         value exist; differences are simulated − measured. The RMS rows are the root-mean-square over the log's \
-         time stamps of measured − simulated, averaged over the experiments (their measured column is 0).\n",
-    );
+    s.push_str(&format!(
+        "Each logged experiment is simulated from its first measured state for its duration on {model} (RK4, \
+         dt 0.002 s, no imperfection; `docs/hardware.md`). Values are means over the experiments where both the measured and the simulated \
+         value exist; differences are simulated − measured. The RMS rows give in the difference column the \
+         root-mean-square over the log's time stamps of measured − simulated, averaged over the experiments.\n"
+    ));
     for t in tables {
         let _ = write!(
             s,
@@ -161,7 +160,7 @@ pub fn gap_markdown(stage: HardwareStage, tables: &[GapTable]) -> String {
                 r.label,
                 num(r.measured),
                 num(r.simulated),
-                num(r.difference()),
+                num(r.difference),
                 r.pairs
             );
         }
@@ -186,7 +185,7 @@ pub fn gap_csv(tables: &[GapTable]) -> String {
                 r.label.replace('"', "'"),
                 r.measured,
                 r.simulated,
-                r.difference(),
+                r.difference,
                 r.pairs
             );
         }
