@@ -93,6 +93,7 @@ fn main() -> anyhow::Result<()> {
                 failure_reason: None,
                 uptime: None,
                 realai_v3: None,
+                hardware: None,
             };
             rows.push(base.clone());
             let mut push = |criterion: &str, parameter: &str, value: f64, index: usize, rep: u32, d: f64| {
@@ -155,15 +156,24 @@ fn main() -> anyhow::Result<()> {
         ControllerInfo {
             username: "fwiebe".into(),
             description: "TVLQR stabilising an iLQR swing-up trajectory".into(),
+            ..Default::default()
         },
     );
     infos.insert(
         "ilqr_mpc".into(),
-        ControllerInfo { username: "demo".into(), description: "iLQR model-predictive control".into() },
+        ControllerInfo {
+            username: "demo".into(),
+            description: "iLQR model-predictive control".into(),
+            ..Default::default()
+        },
     );
     infos.insert(
         "lqr".into(),
-        ControllerInfo { username: "demo".into(), description: "LQR around the upright (cannot swing up)".into() },
+        ControllerInfo {
+            username: "demo".into(),
+            description: "LQR around the upright (cannot swing up)".into(),
+            ..Default::default()
+        },
     );
 
     std::fs::create_dir_all(&dir)?;

@@ -6,8 +6,8 @@
 
 pub mod bench;
 pub mod control;
-pub mod hardware;
 pub mod csv_input;
+pub mod hardware;
 pub mod io;
 pub mod model;
 pub mod report;

@@ -26,14 +26,30 @@ const REFERENCE: [(&str, &str, HardwareStage, &str, [f64; 7]); 4] = [
         "acrobot",
         HardwareStage::V2,
         "ilqr_tvlqr_lqr",
-        [1.0, 4.029878854751587, 13.715187302964896, 3.766054295517793, 0.08859365664815709, 109.6956954801785, 0.5879683591379496],
+        [
+            1.0,
+            4.029878854751587,
+            13.715187302964896,
+            3.766054295517793,
+            0.08859365664815709,
+            109.6956954801785,
+            0.5879683591379496,
+        ],
     ),
     (
         "acrobot/real_hardware_v2",
         "acrobot",
         HardwareStage::V2,
         "MC-PILCO",
-        [1.0, 1.5255897045135498, 18.55457783434688, 12.714985990052758, 0.6729487057627638, 121.58189418959353, 0.4819483865983839],
+        [
+            1.0,
+            1.5255897045135498,
+            18.55457783434688,
+            12.714985990052758,
+            0.6729487057627638,
+            121.58189418959353,
+            0.4819483865983839,
+        ],
     ),
     (
         "pendubot/real_hardware_v2",
@@ -92,7 +108,8 @@ fn stderr(o: &std::process::Output) -> String {
 }
 
 fn score_logs(dir: &Path, robot: &str, stage: &str, out: &Path, extra: &[&str]) -> std::process::Output {
-    let mut args = vec!["score-logs", dir.to_str().unwrap(), "--robot", robot, "--stage", stage, "--out", out.to_str().unwrap()];
+    let mut args =
+        vec!["score-logs", dir.to_str().unwrap(), "--robot", robot, "--stage", stage, "--out", out.to_str().unwrap()];
     args.extend(extra);
     dpbench(&args)
 }
@@ -138,7 +155,12 @@ fn missing_description_files_fall_back_to_the_folder_name_with_a_note() {
     let out = tmp.path().join("p");
     let o = score_logs(&fixture("hardware/pendubot/real_hardware_v2"), "pendubot", "real_hardware_v2", &out, &[]);
     ok(&o);
-    assert!(stderr(&o).contains("sac_lqr: no name.txt, username.txt, short_description.txt; using the folder name `sac_lqr`"), "{}", stderr(&o));
+    assert!(
+        stderr(&o)
+            .contains("sac_lqr: no name.txt, username.txt, short_description.txt; using the folder name `sac_lqr`"),
+        "{}",
+        stderr(&o)
+    );
     let md = std::fs::read_to_string(out.join("leaderboard.md")).unwrap();
     assert!(md.contains("`sac_lqr`: no name.txt, username.txt, short_description.txt in its folder"), "{md}");
     assert!(md.contains("| 1 | sac_lqr |  | 0/1 | — |"), "{md}");
@@ -185,7 +207,11 @@ fn real_hardware_v1_scores_made_logs_with_the_v1_formula_and_failures_zero() {
     assert!((m.energy_j - energy).abs() < 1e-9 && (m.integrated_torque_nms - duration).abs() < 1e-9);
     assert!((m.velocity_cost - 0.25 * duration).abs() < 1e-9 && m.torque_smoothness_nm == 0.0);
     let want = 1.0
-        - (0.2 * 2.0 / 10.0 + 0.1 * energy / 100.0 + 0.1 / 6.0 + 0.1 * duration / 60.0 + 0.1 * duration / 360.0
+        - (0.2 * 2.0 / 10.0
+            + 0.1 * energy / 100.0
+            + 0.1 / 6.0
+            + 0.1 * duration / 60.0
+            + 0.1 * duration / 360.0
             + 0.2 * 0.25 * duration / 1000.0);
     let got = a.hardware.as_ref().unwrap().realai;
     assert!((got - want).abs() < 1e-9, "{got} vs {want}");
@@ -197,7 +223,10 @@ fn real_hardware_v1_scores_made_logs_with_the_v1_formula_and_failures_zero() {
     assert!((scores.get("pendubot", "made", "realai_average").unwrap() - want / 2.0).abs() < 1e-12);
     let md = std::fs::read_to_string(out.join("leaderboard.md")).unwrap();
     // v1 shows all seven metrics, as the reference's v1 hardware board
-    assert!(md.contains("| Swingup Success | Swingup Time [s] | Energy [J] | Max. Torque [Nm] | Integrated Torque [Nms] |"), "{md}");
+    assert!(
+        md.contains("| Swingup Success | Swingup Time [s] | Energy [J] | Max. Torque [Nm] | Integrated Torque [Nms] |"),
+        "{md}"
+    );
     assert!(md.contains("| made |  | 1/2 | 2.00 |"), "{md}");
 }
 
@@ -216,7 +245,10 @@ fn bad_logs_get_one_line_each_and_do_not_stop_the_others() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let errors: Vec<String> = stderr(&o).lines().filter(|l| l.starts_with("error:")).map(String::from).collect();
     assert_eq!(errors.len(), 2, "{errors:?}");
-    assert!(errors[0].contains(&format!("{}: line 3: column `pos_meas1`: NaN (expected a finite number)", bad.display())), "{errors:?}");
+    assert!(
+        errors[0].contains(&format!("{}: line 3: column `pos_meas1`: NaN (expected a finite number)", bad.display())),
+        "{errors:?}"
+    );
     assert!(errors[1].contains(&format!("{}: empty file", empty.display())), "{errors:?}");
     let runs = read_parquet(&out.join("runs.parquet")).unwrap();
     assert_eq!(runs.height(), 3);
@@ -265,7 +297,9 @@ fn a_hardware_scenario_runs_scores_checks_and_joins_a_site() {
     let again = tmp.path().join("again");
     ok(&dpbench(&["score", out.join("runs.parquet").to_str().unwrap(), "--out", again.to_str().unwrap()]));
     let second = read_parquet(&again.join("scores.parquet")).unwrap();
-    let values = |df: &polars::prelude::DataFrame| df.column("value").unwrap().f64().unwrap().into_no_null_iter().collect::<Vec<_>>();
+    let values = |df: &polars::prelude::DataFrame| {
+        df.column("value").unwrap().f64().unwrap().into_no_null_iter().collect::<Vec<_>>()
+    };
     assert_eq!(values(&first), values(&second));
     // `check` against a baseline of itself passes
     let baseline = tmp.path().join("baseline.csv");
@@ -287,7 +321,13 @@ fn simulate_writes_the_gap_table_and_an_overlay() {
     let out = tmp.path().join("a");
     let tvlqr = root().join("controllers/acrobot/tvlqr_v2.toml");
     let spec = format!("ilqr_tvlqr_lqr={}", tvlqr.display());
-    ok(&score_logs(&fixture("hardware/acrobot/real_hardware_v2"), "acrobot", "real_hardware_v2", &out, &["--simulate", &spec]));
+    ok(&score_logs(
+        &fixture("hardware/acrobot/real_hardware_v2"),
+        "acrobot",
+        "real_hardware_v2",
+        &out,
+        &["--simulate", &spec],
+    ));
     let gap = std::fs::read_to_string(out.join("gap.md")).unwrap();
     assert!(gap.contains("## acrobot: logs of `ilqr_tvlqr_lqr`, simulated `tvlqr_v2` (1 experiments)"), "{gap}");
     for q in ["| Swingup Successes | 1.000 |", "| Energy [J] | 13.715 |", "| RMS q1 [rad] |"] {
@@ -297,7 +337,12 @@ fn simulate_writes_the_gap_table_and_an_overlay() {
     let csv = std::fs::read_to_string(out.join("gap.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 12, "{csv}");
     let svg = std::fs::read_to_string(out.join("overlay_acrobot_ilqr_tvlqr_lqr_tvlqr_v2.svg")).unwrap();
-    let texts: Vec<&str> = svg.split("<text").skip(1).filter_map(|t| t.split_once('>')?.1.split_once("</text>")).map(|t| t.0.trim()).collect();
+    let texts: Vec<&str> = svg
+        .split("<text")
+        .skip(1)
+        .filter_map(|t| t.split_once('>')?.1.split_once("</text>"))
+        .map(|t| t.0.trim())
+        .collect();
     assert_eq!(texts.iter().filter(|t| **t == "simulated").count(), 3, "{texts:?}");
     assert_eq!(texts.iter().filter(|t| **t == "measured").count(), 3, "{texts:?}");
 }

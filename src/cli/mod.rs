@@ -59,6 +59,12 @@ enum Command {
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
+        Command::Run(args) if dpbench::hardware::HardwareScenario::is_hardware(&args.scenario) => {
+            if let Some(option) = args.simulation_only_option() {
+                anyhow::bail!("{}: a hardware scenario scores logs; {option} does not apply", args.scenario.display());
+            }
+            score_logs::run_scenario(&args.scenario, &args.out, &score_logs::Options::default())
+        }
         Command::Run(args) => run::run(args),
         Command::Margins(args) => margins::run(args),
         Command::Merge(args) => merge::run(args),

@@ -33,12 +33,12 @@ const TEST_LOAD_ONLY: &str = "DPBENCH_TEST_LOAD_ONLY";
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Scenario file (TOML).
-    scenario: PathBuf,
+    /// Scenario file (TOML); one with a `[hardware]` table scores logs (`docs/hardware.md`).
+    pub scenario: PathBuf,
     /// Write results and report into this folder instead of results/<scenario>/ and report/<scenario>/
     /// (with --shard: the shard folder, default results/<scenario>/shard-K-of-N).
     #[arg(long)]
-    out: Option<PathBuf>,
+    pub out: Option<PathBuf>,
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -67,6 +67,20 @@ pub struct Args {
     /// from it); writes seeds.parquet and the seed spread of every score into the report.
     #[arg(long, value_name = "N")]
     seeds: Option<String>,
+}
+
+impl Args {
+    /// The first option given that a hardware scenario (logs, nothing simulated) does not take.
+    pub fn simulation_only_option(&self) -> Option<&'static str> {
+        [
+            (self.shard.is_some(), "--shard"),
+            (self.resume, "--resume"),
+            (self.seeds.is_some(), "--seeds"),
+            (!self.only.is_empty(), "--only"),
+        ]
+        .into_iter()
+        .find_map(|(given, name)| given.then_some(name))
+    }
 }
 
 /// `--seeds N`: an integer N ≥ 1.
@@ -132,9 +146,6 @@ pub fn write_scores_and_report(scenario: &Scenario, t: &Tables, results: &Path, 
 }
 
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
-    if dpbench::hardware::HardwareScenario::is_hardware(&a.scenario) {
-        return super::score_logs::run_scenario(&a.scenario, &a.out, &super::score_logs::Options::default());
-    }
     let start = Instant::now();
     if let Some(v) = &a.seeds {
         let n = parse_seeds(v)?;

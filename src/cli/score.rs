@@ -6,8 +6,9 @@ use std::process::ExitCode;
 use anyhow::Context;
 
 use dpbench::bench::Scenario;
+use dpbench::hardware::HardwareScenario;
 use dpbench::report::{read_parquet, write_parquet};
-use dpbench::score::{score_runs, Weights};
+use dpbench::score::score_runs;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -24,25 +25,19 @@ pub struct Args {
 /// Recompute scores, tables and plots from a run table, without simulating.
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let runs = read_parquet(&a.runs)?;
-    let hardware = a.scenario.as_deref().filter(|p| dpbench::hardware::HardwareScenario::is_hardware(p));
+    // a hardware scenario gives only the weights (`docs/hardware.md`)
+    let hardware = a.scenario.as_deref().filter(|p| HardwareScenario::is_hardware(p));
+    let hardware = hardware.map(HardwareScenario::load).transpose()?;
     let scenario = match hardware {
         Some(_) => None,
         None => a.scenario.as_deref().map(Scenario::load).transpose()?,
     };
     let infos = scenario.as_ref().map(super::report_outputs::controller_infos).unwrap_or_default();
     let meta = super::report_outputs::report_meta(scenario.as_ref());
-    let weights = match scenario {
-        Some(s) => s.weights,
-        None => super::report_outputs::weights_of_runs(&runs, &a.runs)?,
-    };
-    let weights = match hardware.map(dpbench::hardware::HardwareScenario::load).transpose()? {
-        Some(h) => {
-            let mut w = Weights::hardware(h.stage);
-            w.bootstrap.seed = h.seed;
-            w.bootstrap.resamples = h.resamples.unwrap_or(w.bootstrap.resamples);
-            w
-        }
-        None => weights,
+    let weights = match (scenario, hardware) {
+        (Some(s), _) => s.weights,
+        (None, Some(h)) => h.weights(),
+        (None, None) => super::report_outputs::weights_of_runs(&runs, &a.runs)?,
     };
     let mut scores = score_runs(&runs, &weights).with_context(|| format!("scoring {}", a.runs.display()))?;
     let dir = a.out.clone().unwrap_or_else(|| a.runs.parent().map(PathBuf::from).unwrap_or_default());

@@ -78,11 +78,7 @@ pub fn run_scenario(path: &Path, out: &Option<PathBuf>, options: &Options) -> an
     let s = HardwareScenario::load(path)?;
     let stem = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
     let (results, report) = super::run::output_dirs(&stem, out);
-    let mut weights = Weights::hardware(s.stage);
-    weights.bootstrap.seed = s.seed;
-    if let Some(n) = s.resamples {
-        weights.bootstrap.resamples = n;
-    }
+    let weights = s.weights();
     let sources: Vec<Source> = s.robots.iter().map(|(robot, dir)| Source { robot: *robot, dir: dir.clone() }).collect();
     score_and_write(s.stage, weights, &sources, &results, &report, options, &path.display().to_string())
 }
@@ -202,7 +198,8 @@ fn meta(stage: HardwareStage, source: &str, sources: &[Source]) -> ReportMeta {
     }
     rules.push([
         "Data".to_string(),
-        "per experiment the log's measured state (pos_meas, vel_meas), commanded torque (tau_con) and time stamps".into(),
+        "per experiment the log's measured state (pos_meas, vel_meas), commanded torque (tau_con) and time stamps"
+            .into(),
     ]);
     let robots = sources
         .iter()
@@ -242,7 +239,8 @@ fn simulate_against(
     let mut out = Vec::new();
     let mut matched = false;
     for (robot, s) in scored {
-        let ctx = DesignContext { model, robot: *robot, sim: SimConfig::leaderboard(), log_dir: Some(report.join("logs")) };
+        let ctx =
+            DesignContext { model, robot: *robot, sim: SimConfig::leaderboard(), log_dir: Some(report.join("logs")) };
         let controller: LoadedController =
             load_controller(&file, &ctx).with_context(|| format!("--simulate {spec}: the {robot}"))?;
         if controller.robots.as_ref().is_some_and(|r| !r.contains(robot)) {

@@ -83,11 +83,8 @@ pub fn log_trace(log: &Log) -> Trace {
 pub fn score_folder(dir: &Path, robot: Robot, stage: HardwareStage, max_bytes: u64) -> Result<ScoredLogs, FolderError> {
     let controllers = scan(dir)?;
     let weights = Weights::hardware(stage).realai_for(robot.name());
-    let jobs: Vec<(usize, usize)> = controllers
-        .iter()
-        .enumerate()
-        .flat_map(|(c, logs)| (0..logs.experiments.len()).map(move |e| (c, e)))
-        .collect();
+    let jobs: Vec<(usize, usize)> =
+        controllers.iter().enumerate().flat_map(|(c, logs)| (0..logs.experiments.len()).map(move |e| (c, e))).collect();
     let read: Vec<Result<Log, LogError>> =
         jobs.par_iter().map(|(c, e)| Log::read(&controllers[*c].experiments[*e].1, max_bytes)).collect();
     let mut rows = Vec::with_capacity(jobs.len());

@@ -38,8 +38,8 @@ pub enum FolderError {
 
 /// Sorted subfolder names of `dir` (file names that are not UTF-8 are skipped).
 fn subfolders(dir: &Path) -> Result<Vec<String>, FolderError> {
-    let entries = std::fs::read_dir(dir)
-        .map_err(|e| FolderError::List { dir: dir.display().to_string(), why: e.to_string() })?;
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| FolderError::List { dir: dir.display().to_string(), why: e.to_string() })?;
     let mut names: Vec<String> = entries
         .filter_map(|e| e.ok())
         .filter(|e| e.path().is_dir())

@@ -41,6 +41,9 @@ pub struct GapTable {
     pub rows: Vec<GapRow>,
 }
 
+/// Measured − simulated of one quantity at log row `k` (the last argument: the actuated joint).
+type Difference = fn(&Log, &Simulated, usize, usize) -> f64;
+
 /// Mean over the pairs where both are finite: `(measured, simulated, pairs)`.
 fn paired_means(pairs: impl Iterator<Item = (f64, f64)>) -> (f64, f64, usize) {
     let (mut a, mut b, mut n) = (0.0, 0.0, 0usize);
@@ -80,7 +83,7 @@ pub fn gap_table(
     let weights = Weights::hardware(stage).realai_for(robot.name());
     let mut rows = Vec::new();
     let count = |f: &dyn Fn(&Metrics) -> bool, sim: bool| {
-        experiments.iter().filter(|(m, _, s)| f(if sim { &s.metrics } else { *m })).count() as f64
+        experiments.iter().filter(|(m, _, s)| f(if sim { &s.metrics } else { m })).count() as f64
     };
     let swung = |m: &Metrics| m.swingup_success;
     rows.push(GapRow::means(
@@ -106,15 +109,14 @@ pub fn gap_table(
     );
     rows.push(GapRow::means("RealAI Score (mean)".into(), means));
     let a = robot.actuated_joint();
-    let trajectory: [(&str, fn(&Log, &Simulated, usize, usize) -> f64); 3] = [
+    let trajectory: [(&str, Difference); 3] = [
         ("RMS q1 [rad]", |l, s, k, _| l.x[k][0] - s.x_at_log[k][0]),
         ("RMS q2 [rad]", |l, s, k, _| l.x[k][1] - s.x_at_log[k][1]),
         ("RMS actuated torque [Nm]", |l, s, k, a| l.u[k][a] - s.u_at_log[k][a]),
     ];
     for (label, f) in trajectory {
-        let (_, difference, pairs) = paired_means(
-            experiments.iter().map(|(_, l, s)| (0.0, rms((0..l.t.len()).map(|k| f(l, s, k, a))))),
-        );
+        let (_, difference, pairs) =
+            paired_means(experiments.iter().map(|(_, l, s)| (0.0, rms((0..l.t.len()).map(|k| f(l, s, k, a))))));
         rows.push(GapRow { label: label.to_string(), measured: f64::NAN, simulated: f64::NAN, difference, pairs });
     }
     GapTable {
@@ -173,7 +175,8 @@ pub fn gap_markdown(stage: HardwareStage, model: &str, tables: &[GapTable]) -> S
 
 /// The gap tables as CSV (`robot,log_controller,simulated_controller,quantity,measured,simulated,difference,experiments`).
 pub fn gap_csv(tables: &[GapTable]) -> String {
-    let mut s = String::from("robot,log_controller,simulated_controller,quantity,measured,simulated,difference,experiments\n");
+    let mut s =
+        String::from("robot,log_controller,simulated_controller,quantity,measured,simulated,difference,experiments\n");
     for t in tables {
         for r in &t.rows {
             let _ = writeln!(

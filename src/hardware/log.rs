@@ -61,7 +61,8 @@ impl Log {
     /// Parse a log's bytes; `file` names it in errors.
     pub fn parse(data: &[u8], file: &str) -> Result<Log, LogError> {
         let file = || file.to_string();
-        let text = std::str::from_utf8(data).map_err(|e| LogError::Read { file: file(), why: format!("not UTF-8: {e}") })?;
+        let text =
+            std::str::from_utf8(data).map_err(|e| LogError::Read { file: file(), why: format!("not UTF-8: {e}") })?;
         let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
         let Some((_, header)) = lines.next() else { return Err(LogError::Empty { file: file() }) };
         let names: Vec<&str> = header.split(',').map(str::trim).collect();
@@ -152,9 +153,18 @@ mod tests {
     fn every_bad_log_is_one_line_naming_file_and_line() {
         let cases = [
             ("0,1,2,3,4,0,5,6\n0.1,1,x,3,4,0,5,6\n", "x.csv: line 3: column `pos_meas2`: `x` is not a number"),
-            ("0,1,2,3,4,0,5,6\n0.1,1,2,nan,4,0,5,6\n", "x.csv: line 3: column `vel_meas1`: NaN (expected a finite number)"),
-            ("0,1,2,3,4,0,5,6\n0,1,2,3,4,0,5,6\n", "x.csv: line 3: time 0 s is not after the previous row's 0 s (duplicate times)"),
-            ("0.2,1,2,3,4,0,5,6\n0.1,1,2,3,4,0,5,6\n", "x.csv: line 3: time 0.1 s is not after the previous row's 0.2 s (non-monotone times)"),
+            (
+                "0,1,2,3,4,0,5,6\n0.1,1,2,nan,4,0,5,6\n",
+                "x.csv: line 3: column `vel_meas1`: NaN (expected a finite number)",
+            ),
+            (
+                "0,1,2,3,4,0,5,6\n0,1,2,3,4,0,5,6\n",
+                "x.csv: line 3: time 0 s is not after the previous row's 0 s (duplicate times)",
+            ),
+            (
+                "0.2,1,2,3,4,0,5,6\n0.1,1,2,3,4,0,5,6\n",
+                "x.csv: line 3: time 0.1 s is not after the previous row's 0.2 s (non-monotone times)",
+            ),
             ("0,1,2,3,4,0,5\n", "x.csv: line 2: 7 fields, the header has 8"),
             ("0,1,2,3,4,0,5,6\n", "x.csv: 1 data row(s) (expected at least 2)"),
         ];
@@ -163,7 +173,10 @@ mod tests {
         }
         let e = Log::parse(b"time,pos_meas1\n0,1\n", "y.csv").unwrap_err().to_string();
         assert!(e.starts_with("y.csv: line 1: column `pos_meas2` is missing (required: time, "), "{e}");
-        assert_eq!(Log::parse(b"", "z.csv").unwrap_err().to_string(), "z.csv: empty file (expected a header line and at least 2 data rows)");
+        assert_eq!(
+            Log::parse(b"", "z.csv").unwrap_err().to_string(),
+            "z.csv: empty file (expected a header line and at least 2 data rows)"
+        );
         assert!(Log::parse(b"time,time\n", "d.csv").unwrap_err().to_string().contains("`time` appears twice"));
     }
 

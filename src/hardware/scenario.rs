@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use crate::model::Robot;
 use crate::schema::{HardwareStage, ScoreVersion};
+use crate::score::Weights;
 use crate::toml_reader::{read_table, KeyError, TableReader};
 
 /// A loaded hardware scenario.
@@ -26,6 +27,14 @@ impl HardwareScenario {
     /// Whether a scenario file has a `[hardware]` table (an unreadable file is left to the loader).
     pub fn is_hardware(path: &Path) -> bool {
         read_table(path).is_ok_and(|t| t.contains_key("hardware"))
+    }
+
+    /// The stage's weights with the scenario's bootstrap seed and resamples.
+    pub fn weights(&self) -> Weights {
+        let mut w = Weights::hardware(self.stage);
+        w.bootstrap.seed = self.seed;
+        w.bootstrap.resamples = self.resamples.unwrap_or(w.bootstrap.resamples);
+        w
     }
 
     pub fn load(path: &Path) -> Result<HardwareScenario, KeyError> {

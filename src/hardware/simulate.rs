@@ -56,7 +56,13 @@ fn sample(trace: &Trace, t: f64) -> (State, crate::Torque) {
 
 /// Simulate `controller` on `model` from the log's first measured state for its duration (RK4,
 /// dt 0.002 s, no imperfection); `seed` seeds a stochastic controller.
-pub fn simulate_log(controller: &LoadedController, model: ModelParams, robot: Robot, log: &Log, seed: u64) -> Simulated {
+pub fn simulate_log(
+    controller: &LoadedController,
+    model: ModelParams,
+    robot: Robot,
+    log: &Log,
+    seed: u64,
+) -> Simulated {
     let t0 = log.t[0];
     let cfg = SimConfig { t_final: log.duration(), x0: log.x[0], ..SimConfig::leaderboard() };
     let system = System::for_robot(model, robot);
@@ -68,12 +74,7 @@ pub fn simulate_log(controller: &LoadedController, model: ModelParams, robot: Ro
     let outcome = simulate(&system, &cfg, instance.as_mut(), seed, &mut observers);
     let (trace, metrics) = observers;
     let (x_at_log, u_at_log): (Vec<State>, Vec<crate::Torque>) = log.t.iter().map(|t| sample(&trace, t - t0)).unzip();
-    Simulated {
-        metrics: metrics.metrics(),
-        divergence: outcome.divergence.map(|d| d.describe()),
-        x_at_log,
-        u_at_log,
-    }
+    Simulated { metrics: metrics.metrics(), divergence: outcome.divergence.map(|d| d.describe()), x_at_log, u_at_log }
 }
 
 /// Simulate every log of `logs` in parallel (`None` entries stay `None`).

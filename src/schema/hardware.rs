@@ -93,7 +93,10 @@ mod tests {
         for s in HardwareStage::ALL {
             assert_eq!(HardwareStage::parse(s.name()), Ok(s));
         }
-        assert!(HardwareStage::parse("real_hardware_v3").unwrap_err().to_string().contains("expected \"real_hardware_v1\""));
+        assert!(HardwareStage::parse("real_hardware_v3")
+            .unwrap_err()
+            .to_string()
+            .contains("expected \"real_hardware_v1\""));
         // torque cost and smoothness: the only normalisations that differ between stages and robots
         let tc = PerformanceMetric::TorqueCost.index();
         let sm = PerformanceMetric::TorqueSmoothness.index();

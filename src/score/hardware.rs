@@ -85,8 +85,7 @@ pub fn hardware_controllers(runs: &DataFrame, weights: &Weights) -> Result<Vec<H
     let (experiment, reason) = (optional_str(run::EXPERIMENT)?, optional_str(run::FAILURE_REASON)?);
     let mut groups: BTreeMap<(String, String, String), HardwareController> = BTreeMap::new();
     for i in 0..rows.height() {
-        let performance =
-            Performance { swingup_success: success[i], values: std::array::from_fn(|m| metrics[m][i]) };
+        let performance = Performance { swingup_success: success[i], values: std::array::from_fn(|m| metrics[m][i]) };
         let realai = if reason[i].is_some() { 0.0 } else { weights.realai_for(&robot[i]).score(&performance) };
         let key = (scenario[i].clone(), robot[i].clone(), controller[i].clone());
         let entry = groups.entry(key).or_insert_with(|| HardwareController {

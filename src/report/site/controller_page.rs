@@ -101,10 +101,8 @@ fn fmt_value(x: f64) -> String {
 
 /// The animation block: the pendulum drawing and its controls.
 fn animation_html(json: &str, resets: bool, title: Option<&str>) -> String {
-    let mut s = format!(
-        "<section id=\"animation\">\n<h2>{}</h2>\n<div class=\"anim\">\n",
-        esc(title.unwrap_or("Nominal run"))
-    );
+    let mut s =
+        format!("<section id=\"animation\">\n<h2>{}</h2>\n<div class=\"anim\">\n", esc(title.unwrap_or("Nominal run")));
     s.push_str(concat!(
         "<svg id=\"pendulum\" viewBox=\"0 0 300 300\" role=\"img\" aria-label=\"the double pendulum of the nominal run\">",
         "<circle cx=\"150\" cy=\"150\" r=\"130\" fill=\"none\" stroke=\"#eee\"/>",
