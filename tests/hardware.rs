@@ -5,7 +5,7 @@
 //! a hardware scenario file scores through `run`, `score` and `check`, `site` takes hardware and
 //! simulation reports together, and `--simulate` writes the gap table and overlay plots.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 mod common;
 
@@ -268,25 +268,11 @@ fn bad_logs_get_one_line_each_and_do_not_stop_the_others() {
     assert!(stderr(&o).contains("nope: cannot list"), "{}", stderr(&o));
 }
 
-fn write_scenario(dir: &Path) -> PathBuf {
-    let p = dir.join("hw.toml");
-    let logs = |r: &str| fixture("hardware").join(r).join("real_hardware_v2").display().to_string();
-    std::fs::write(
-        &p,
-        format!(
-            "version = \"v2\"\nseed = 5\n[hardware]\nstage = \"real_hardware_v2\"\n[[robots]]\nrobot = \"acrobot\"\nlogs = {:?}\n[[robots]]\nrobot = \"pendubot\"\nlogs = {:?}\n",
-            logs("acrobot"),
-            logs("pendubot")
-        ),
-    )
-    .unwrap();
-    p
-}
 
 #[test]
 fn a_hardware_scenario_runs_scores_checks_and_joins_a_site() {
     let tmp = tempdir();
-    let scenario = write_scenario(tmp.path());
+    let scenario = fixture("scenarios/hardware_v2.toml");
     let out = tmp.path().join("hw");
     ok(&dpbench(&["run", scenario.to_str().unwrap(), "--out", out.to_str().unwrap()]));
     let first = read_parquet(&out.join("scores.parquet")).unwrap();
