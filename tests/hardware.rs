@@ -268,7 +268,6 @@ fn bad_logs_get_one_line_each_and_do_not_stop_the_others() {
     assert!(stderr(&o).contains("nope: cannot list"), "{}", stderr(&o));
 }
 
-
 #[test]
 fn a_hardware_scenario_runs_scores_checks_and_joins_a_site() {
     let tmp = tempdir();
