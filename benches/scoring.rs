@@ -43,6 +43,7 @@ fn table() -> polars::prelude::DataFrame {
                 realai_v3: None,
                 passive_impulse_nms: 0.0,
                 passive_joint: "clip".into(),
+                hardware: None,
             };
             rows.push(row("nominal", "nominal", 0, 0));
             for p in ["Ir", "m1r1", "I1", "b1", "cf1", "m2r2", "m2", "I2", "b2", "cf2"] {

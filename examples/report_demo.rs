@@ -95,6 +95,7 @@ fn main() -> anyhow::Result<()> {
                 realai_v3: None,
                 passive_impulse_nms: 0.0,
                 passive_joint: "clip".into(),
+                hardware: None,
             };
             rows.push(base.clone());
             let mut push = |criterion: &str, parameter: &str, value: f64, index: usize, rep: u32, d: f64| {
@@ -157,15 +158,24 @@ fn main() -> anyhow::Result<()> {
         ControllerInfo {
             username: "fwiebe".into(),
             description: "TVLQR stabilising an iLQR swing-up trajectory".into(),
+            ..Default::default()
         },
     );
     infos.insert(
         "ilqr_mpc".into(),
-        ControllerInfo { username: "demo".into(), description: "iLQR model-predictive control".into() },
+        ControllerInfo {
+            username: "demo".into(),
+            description: "iLQR model-predictive control".into(),
+            ..Default::default()
+        },
     );
     infos.insert(
         "lqr".into(),
-        ControllerInfo { username: "demo".into(), description: "LQR around the upright (cannot swing up)".into() },
+        ControllerInfo {
+            username: "demo".into(),
+            description: "LQR around the upright (cannot swing up)".into(),
+            ..Default::default()
+        },
     );
 
     std::fs::create_dir_all(&dir)?;

@@ -126,6 +126,7 @@ pub fn encode_record(index: usize, row: &RunRow, wall_time_s: f64, trace: Option
         realai_v3,
         passive_impulse_nms,
         passive_joint,
+        hardware: _,
     } = row;
     for s in [scenario, version, robot, controller, criterion, parameter, passive_joint] {
         e.str(s);
@@ -257,6 +258,7 @@ impl RunRecord {
             realai_v3,
             passive_impulse_nms,
             passive_joint,
+            hardware: None,
         };
         Some(RunRecord { index, row, wall_time_s, trace })
     }
@@ -297,6 +299,7 @@ mod tests {
             realai_v3: Some(12.5 / 60.0),
             passive_impulse_nms: 0.125,
             passive_joint: "reference-v3".into(),
+            hardware: None,
         };
         let mut trace = Trace::with_capacity(2, true);
         trace.t = vec![0.0, 0.1];

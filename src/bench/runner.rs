@@ -124,6 +124,7 @@ pub(super) fn run_row(s: &Scenario, spec: &RunSpec, outcome: SimOutcome, obs: Ru
         uptime,
         passive_impulse_nms,
         passive_joint: s.passive_joint.name().to_string(),
+        hardware: None,
     };
     (row, trace)
 }

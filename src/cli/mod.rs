@@ -10,6 +10,7 @@ mod report_outputs;
 mod roa;
 mod run;
 mod score;
+mod score_logs;
 mod simulate;
 mod site;
 mod stale;
@@ -40,6 +41,8 @@ enum Command {
     Check(check::Args),
     /// Recompute scores, tables and plots from a runs.parquet, without simulating.
     Score(score::Args),
+    /// Score logged real-robot experiments (a src_data folder) into a report; --simulate compares with simulation.
+    ScoreLogs(score_logs::Args),
     /// Compare two controllers on a runs.parquet: paired differences, intervals, McNemar tests.
     Compare(compare::Args),
     /// Turn reference leaderboard entries (con_*.py with a leaderboard_config) into submission folders.
@@ -60,11 +63,18 @@ enum Command {
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
+        Command::Run(args) if dpbench::hardware::HardwareScenario::is_hardware(&args.scenario) => {
+            if let Some(option) = args.simulation_only_option() {
+                anyhow::bail!("{}: a hardware scenario scores logs; {option} does not apply", args.scenario.display());
+            }
+            score_logs::run_scenario(&args.scenario, &args.out, &score_logs::Options::default())
+        }
         Command::Run(args) => run::run(args),
         Command::Margins(args) => margins::run(args),
         Command::Merge(args) => merge::run(args),
         Command::Check(args) => check::run(args),
         Command::Score(args) => score::run(args),
+        Command::ScoreLogs(args) => score_logs::run(args),
         Command::Compare(args) => compare::run(args),
         Command::ImportEntries(args) => import_entries::run(args),
         Command::Simulate(args) => simulate::run(args),

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 
 use dpbench::bench::Scenario;
+use dpbench::hardware::HardwareScenario;
 use dpbench::report::{read_parquet, write_parquet};
 use dpbench::score::score_runs;
 
@@ -24,12 +25,19 @@ pub struct Args {
 /// Recompute scores, tables and plots from a run table, without simulating.
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let runs = read_parquet(&a.runs)?;
-    let scenario = a.scenario.as_deref().map(Scenario::load).transpose()?;
+    // a hardware scenario gives only the weights (`docs/hardware.md`)
+    let hardware = a.scenario.as_deref().filter(|p| HardwareScenario::is_hardware(p));
+    let hardware = hardware.map(HardwareScenario::load).transpose()?;
+    let scenario = match hardware {
+        Some(_) => None,
+        None => a.scenario.as_deref().map(Scenario::load).transpose()?,
+    };
     let infos = scenario.as_ref().map(super::report_outputs::controller_infos).unwrap_or_default();
     let meta = super::report_outputs::report_meta(scenario.as_ref());
-    let weights = match scenario {
-        Some(s) => s.weights,
-        None => super::report_outputs::weights_of_runs(&runs, &a.runs)?,
+    let weights = match (scenario, hardware) {
+        (Some(s), _) => s.weights,
+        (None, Some(h)) => h.weights(),
+        (None, None) => super::report_outputs::weights_of_runs(&runs, &a.runs)?,
     };
     let mut scores = score_runs(&runs, &weights).with_context(|| format!("scoring {}", a.runs.display()))?;
     let dir = a.out.clone().unwrap_or_else(|| a.runs.parent().map(PathBuf::from).unwrap_or_default());

@@ -55,6 +55,11 @@ pub mod run {
     pub const PASSIVE_IMPULSE_NMS: &str = "passive_impulse_nms";
     /// The passive-joint rule the run ran under: `clip` or `reference-v3`.
     pub const PASSIVE_JOINT: &str = "passive_joint";
+    /// Logged real-robot experiments (`dpbench score-logs`): the experiment folder, the log's path
+    /// relative to the logs folder, the experiment's RealAI under the stage's weights.
+    pub const EXPERIMENT: &str = "experiment";
+    pub const SOURCE: &str = "source";
+    pub const REALAI: &str = "realai";
 }
 
 /// Column names of `scores.parquet` besides the key columns.
@@ -125,9 +130,10 @@ const RUN_HEAD: [ColumnDef; 12] = {
     ]
 };
 
-/// The run columns after the metrics (the v3 columns are null on runs without resets and absent
-/// in files written before they existed).
-const RUN_TAIL: [ColumnDef; 7] = [
+/// The run columns after the metrics (the v3 columns are null on runs without resets, the passive-joint
+/// columns on logged experiments, the hardware columns on simulated runs; all absent in files written
+/// before they existed).
+const RUN_TAIL: [ColumnDef; 10] = [
     opt(run::COST, ColumnType::F64),
     opt(run::FAILURE_REASON, ColumnType::Str),
     opt(run::UPTIME_S, ColumnType::F64),
@@ -135,6 +141,9 @@ const RUN_TAIL: [ColumnDef; 7] = [
     opt(run::REALAI_V3, ColumnType::F64),
     opt(run::PASSIVE_IMPULSE_NMS, ColumnType::F64),
     opt(run::PASSIVE_JOINT, ColumnType::Str),
+    opt(run::EXPERIMENT, ColumnType::Str),
+    opt(run::SOURCE, ColumnType::Str),
+    opt(run::REALAI, ColumnType::F64),
 ];
 
 /// The columns of `scores.parquet`, in file order. `ci_low` and `ci_high` (interval bounds of

@@ -32,6 +32,19 @@ pub struct RunRow {
     pub passive_impulse_nms: f64,
     /// The passive-joint rule: `clip` (the passive torque clipped to 0) or `reference-v3` (applied).
     pub passive_joint: String,
+    /// Logged real-robot experiments only (`None` otherwise: null columns).
+    pub hardware: Option<HardwareRun>,
+}
+
+/// What a row of a logged real-robot experiment adds (`docs/hardware.md`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HardwareRun {
+    /// The experiment's folder name (`experiment01`).
+    pub experiment: String,
+    /// The log's path relative to the logs folder (`mcpilco/experiment01/trajectory.csv`).
+    pub source: String,
+    /// The experiment's RealAI under the stage's weights.
+    pub realai: f64,
 }
 
 /// The run table of `docs/formats.md` from rows, in the given row order.
@@ -69,6 +82,15 @@ pub fn runs_dataframe(rows: &[RunRow]) -> PolarsResult<DataFrame> {
         Column::new(run::REALAI_V3.into(), rows.iter().map(|r| r.realai_v3).collect::<Vec<_>>()),
         Column::new(run::PASSIVE_IMPULSE_NMS.into(), rows.iter().map(|r| r.passive_impulse_nms).collect::<Vec<f64>>()),
         Column::new(run::PASSIVE_JOINT.into(), s(|r| &r.passive_joint)),
+        Column::new(
+            run::EXPERIMENT.into(),
+            rows.iter().map(|r| r.hardware.as_ref().map(|h| h.experiment.as_str())).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            run::SOURCE.into(),
+            rows.iter().map(|r| r.hardware.as_ref().map(|h| h.source.as_str())).collect::<Vec<_>>(),
+        ),
+        Column::new(run::REALAI.into(), rows.iter().map(|r| r.hardware.as_ref().map(|h| h.realai)).collect::<Vec<_>>()),
     ]);
     DataFrame::new(rows.len(), columns)
 }
@@ -109,6 +131,7 @@ mod tests {
             realai_v3: None,
             passive_impulse_nms: 0.0,
             passive_joint: "clip".into(),
+            hardware: None,
         };
         let v3 = RunRow {
             uptime: Some(Uptime { uptime_s: 12.5, swingups: 3 }),

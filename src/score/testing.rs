@@ -50,6 +50,7 @@ pub fn run(
         realai_v3: None,
         passive_impulse_nms: 0.0,
         passive_joint: "clip".into(),
+        hardware: None,
     }
 }
 

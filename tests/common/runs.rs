@@ -24,5 +24,6 @@ pub fn run_row(scenario: &str, version: &str, robot: &str, controller: &str, met
         realai_v3: None,
         passive_impulse_nms: 0.0,
         passive_joint: "clip".into(),
+        hardware: None,
     }
 }

@@ -174,6 +174,12 @@ pub(crate) fn note_html(n: &Note) -> String {
         }
         Note::SeedSpread { seeds } => esc(&super::seed_spread_note(*seeds)),
         Note::PassiveJoint(u) => code_spans(&esc(&super::passive::passive_note(u))),
+        Note::HardwareRule => esc(&super::hardware_rule_note()),
+        Note::InfoMissing { controller, files } => format!(
+            "<code>{}</code>: no {} in its folder; the folder name is used for what is missing.",
+            esc(controller),
+            esc(&files.join(", "))
+        ),
     }
 }
 

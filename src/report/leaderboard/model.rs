@@ -39,6 +39,8 @@ pub enum TableKind {
     /// Mean, standard deviation, minimum and maximum of every score across scenario seeds
     /// (`dpbench run --seeds N`).
     SeedSpread,
+    /// Logged real-robot experiments: successes, the best experiment's metrics, best and average RealAI.
+    Hardware,
 }
 
 impl TableKind {
@@ -50,6 +52,7 @@ impl TableKind {
             TableKind::Combined => "Combined",
             TableKind::Uptime => "Uptime with random resets",
             TableKind::SeedSpread => "Seed spread",
+            TableKind::Hardware => "Real-robot experiments",
         }
     }
 }
@@ -161,6 +164,10 @@ pub enum Note {
     SeedSpread { seeds: u32 },
     /// A controller asked torque of the passive joint (`passive_impulse_nms` non-zero in some run).
     PassiveJoint(PassiveUse),
+    /// Hardware: how the row is computed from the experiments.
+    HardwareRule,
+    /// Hardware: a controller folder lacks some of its description files (`name.txt`, …).
+    InfoMissing { controller: String, files: Vec<String> },
 }
 
 /// What a controller asked of the passive joint over its runs on one robot.
