@@ -69,7 +69,7 @@ pub fn simulate_log(
     let steps = step_count(cfg.t0, cfg.t_final, cfg.dt);
     let [l1, l2] = HARDWARE_LINKS_M;
     let goal = State::new(std::f64::consts::PI, 0.0, 0.0, 0.0);
-    let mut observers = (Trace::with_capacity(steps), MetricsTracker::new(l1, l2, HARDWARE_T_FINAL_S, goal));
+    let mut observers = (Trace::with_capacity(steps, false), MetricsTracker::new(l1, l2, HARDWARE_T_FINAL_S, goal));
     let mut instance = controller.spec.build(seed);
     let outcome = simulate(&system, &cfg, instance.as_mut(), seed, &mut observers);
     let (trace, metrics) = observers;

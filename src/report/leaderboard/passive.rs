@@ -57,10 +57,11 @@ pub(crate) fn passive_note(u: &PassiveUse) -> String {
     let what = match u.rules.as_slice() {
         [one] if one == "reference-v3" => "it was applied (`passive_joint = \"reference-v3\"`)".to_string(),
         [one] if one == "clip" => "it was clipped to 0 (`passive_joint = \"clip\"`)".to_string(),
+        [one] if one == "hardware" => "the robot's log records it as commanded (`tau_con`)".to_string(),
         rules => format!("under the rules {}", rules.iter().map(|r| format!("`{r}`")).collect::<Vec<_>>().join(", ")),
     };
     format!(
-        "`{}` asked torque of the passive joint in {} of {} runs: {:.3} N·m·s in all, at most {:.3} N·m·s in one run (Σ |u| · dt outside resets); {what}.",
+        "`{}` asked torque of the passive joint in {} of {} runs: {:.3} N·m·s in all, at most {:.3} N·m·s in one run (Σ |u| · dt outside resets; a log: over its time stamps); {what}.",
         u.controller, u.nonzero, u.runs, u.total_nms, u.max_nms
     )
 }
