@@ -7,7 +7,9 @@
 pub mod bench;
 pub mod control;
 pub mod csv_input;
+pub mod gym;
 pub mod io;
+pub mod job;
 pub mod model;
 pub mod report;
 pub mod rl;

@@ -5,6 +5,7 @@
 //! observers are those it would have alone (`runner::run_setup`, `run_observer`, `run_row`), so it
 //! gets the same row.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -60,12 +61,22 @@ fn tasks<'a>(s: &'a Scenario, plan: &[RunSpec]) -> Vec<Task<'a>> {
 }
 
 /// Run every run of `plan` on the current rayon pool: `one` runs a run alone; `done` is told the
-/// (plan index, result) of each task's runs as the task finishes. The results come in plan order.
-pub(super) fn run_tasks(s: &Scenario, plan: &[RunSpec], one: RunAlone<'_>, done: TaskDone<'_>) -> Vec<RunResult> {
+/// (plan index, result) of each task's runs as the task finishes. The results come in plan order;
+/// `None` when `cancel` was set before every task had started (the tasks not started are skipped).
+pub(super) fn run_tasks(
+    s: &Scenario,
+    plan: &[RunSpec],
+    one: RunAlone<'_>,
+    done: TaskDone<'_>,
+    cancel: &AtomicBool,
+) -> Option<Vec<RunResult>> {
     let tasks = tasks(s, plan);
     let finished: Vec<Vec<(usize, RunResult)>> = tasks
         .par_iter()
         .map(|task| {
+            if cancel.load(Ordering::Relaxed) {
+                return Vec::new();
+            }
             let out = match task {
                 Task::One(i) => vec![(*i, one(&plan[*i]))],
                 Task::Batch(lockstep, runs) => {
@@ -81,7 +92,7 @@ pub(super) fn run_tasks(s: &Scenario, plan: &[RunSpec], one: RunAlone<'_>, done:
     for (i, r) in finished.into_iter().flatten() {
         results[i] = Some(r);
     }
-    results.into_iter().map(|r| r.expect("every run is in one task")).collect()
+    results.into_iter().collect()
 }
 
 /// Simulate `specs` in lockstep with one batch of `lockstep`; each run's wall time is an equal share

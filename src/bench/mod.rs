@@ -22,5 +22,5 @@ pub use criterion::{Criterion, CriterionKind, NoiseMode, PulseSettings};
 pub use grid::{linspace, Grid};
 pub use plan::{expand, filter, run_seed, Only, RunSpec};
 pub use resets::ScenarioResets;
-pub use runner::{run_one, run_plan, run_plan_with, RunDone, SweepResult};
+pub use runner::{run_one, run_plan, run_plan_until, run_plan_with, RunDone, SweepResult};
 pub use scenario::{RobotEntry, Scenario, ScenarioError};

@@ -5,11 +5,12 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
 
 use super::fingerprint::Fingerprint;
 use super::record::{encode_record, RecordError, RunRecord};
-use super::runner::{run_plan_with, SweepResult};
+use super::runner::{run_plan_until, RunDone, SweepResult};
 use super::shard::Shard;
 use super::{RunSpec, Scenario};
 use crate::io::{read_journal, JournalError, JournalWriter};
@@ -34,6 +35,9 @@ pub struct JournalOptions<'a> {
     pub resume: bool,
     /// Called after each journaled record with the number journaled by this process (test hook).
     pub after_record: Option<&'a (dyn Fn(usize) + Sync)>,
+    /// Once set (from another thread), no further run starts and the sweep ends with
+    /// [`ResumeError::Cancelled`]; the runs finished so far stay in the journal.
+    pub cancel: Option<&'a AtomicBool>,
 }
 
 /// What became of a journal found before the sweep.
@@ -70,6 +74,8 @@ pub enum ResumeError {
     Mismatch { path: PathBuf, problem: String },
     #[error(transparent)]
     ThreadPool(#[from] rayon::ThreadPoolBuildError),
+    #[error("interrupted after {finished} of {runs} runs (the finished runs are in the journal: rerun with --resume)")]
+    Cancelled { finished: usize, runs: usize },
 }
 
 /// Run the runs of `plan` (the whole filtered plan) at `indices` (the shard's slice, ascending), journaled
@@ -117,9 +123,18 @@ pub fn run_journaled(
     }
     let todo: Vec<usize> = indices.iter().copied().filter(|i| !recorded.contains_key(i)).collect();
     let specs: Vec<RunSpec> = todo.iter().map(|&i| plan[i].clone()).collect();
+    let never = AtomicBool::new(false);
+    let cancel = opts.cancel.unwrap_or(&never);
+    let finished = AtomicUsize::new(recorded.len());
+    let count = |_: usize, _: &crate::score::RunRow, _: f64, _: Option<&crate::sim::Trace>| {
+        finished.fetch_add(1, Ordering::Relaxed);
+    };
     let fresh = match writer {
-        None => run_plan_with(s, &specs, threads, &|_, _, _, _| {})?,
-        Some(journal) => journaled_plan(s, &specs, threads, &todo, journal, opts.after_record)?,
+        None => run_plan_until(s, &specs, threads, &count, cancel)?,
+        Some(journal) => journaled_plan(s, &specs, threads, &todo, journal, opts.after_record, cancel, &count)?,
+    };
+    let Some(fresh) = fresh else {
+        return Err(ResumeError::Cancelled { finished: finished.load(Ordering::Relaxed), runs: indices.len() });
     };
     let ran = todo.len();
     let n_recorded = recorded.len();
@@ -186,7 +201,9 @@ fn journaled_plan(
     todo: &[usize],
     mut journal: JournalWriter,
     after_record: Option<&(dyn Fn(usize) + Sync)>,
-) -> Result<SweepResult, ResumeError> {
+    cancel: &AtomicBool,
+    also: RunDone<'_>,
+) -> Result<Option<SweepResult>, ResumeError> {
     let (send, receive) = mpsc::sync_channel::<Vec<u8>>(RECORD_QUEUE);
     std::thread::scope(|scope| {
         let writer = scope.spawn(move || -> Result<(), JournalError> {
@@ -204,8 +221,9 @@ fn journaled_plan(
         let done = |i: usize, row: &crate::score::RunRow, wall: f64, trace: Option<&crate::sim::Trace>| {
             // after a failed write the writer is gone and records are dropped; its error is returned below
             let _ = send.send(encode_record(todo[i], row, wall, trace));
+            also(i, row, wall, trace);
         };
-        let sweep = run_plan_with(s, specs, threads, &done);
+        let sweep = run_plan_until(s, specs, threads, &done, cancel);
         drop(send);
         let written = writer.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
         let sweep = sweep?;

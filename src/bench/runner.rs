@@ -1,5 +1,6 @@
 //! The parallel runner: rayon across runs, results in plan order, independent of thread count.
 
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -140,6 +141,19 @@ pub fn run_plan_with(
     threads: usize,
     done: RunDone<'_>,
 ) -> Result<SweepResult, rayon::ThreadPoolBuildError> {
+    let never = AtomicBool::new(false);
+    Ok(run_plan_until(s, plan, threads, done, &never)?.expect("never cancelled"))
+}
+
+/// [`run_plan_with`] that stops starting runs once `cancel` is set (from another thread, e.g. on
+/// Ctrl-C): `None` when it was set before the last run started; the runs under way finish first.
+pub fn run_plan_until(
+    s: &Scenario,
+    plan: &[RunSpec],
+    threads: usize,
+    done: RunDone<'_>,
+    cancel: &AtomicBool,
+) -> Result<Option<SweepResult>, rayon::ThreadPoolBuildError> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let bar = ProgressBar::new(plan.len() as u64);
     bar.set_style(
@@ -148,16 +162,17 @@ pub fn run_plan_with(
             .progress_chars("=> "),
     );
     bar.set_message(s.name.clone());
-    let results: Vec<(RunRow, f64, Option<Trace>)> = pool.install(|| {
+    let results: Option<Vec<(RunRow, f64, Option<Trace>)>> = pool.install(|| {
         // protocol-2 controllers' runs go in lockstep batches, every other run alone (`batch`)
         batch::run_tasks(s, plan, &|spec| run_one(s, spec, spec.keeps_trace()), &|finished| {
             for (i, (row, wall, trace)) in finished {
                 done(*i, row, *wall, trace.as_ref());
             }
             bar.inc(finished.len() as u64)
-        })
+        }, cancel)
     });
     bar.finish_and_clear();
+    let Some(results) = results else { return Ok(None) };
     let mut sweep = SweepResult {
         rows: Vec::with_capacity(plan.len()),
         wall_times_s: Vec::with_capacity(plan.len()),
@@ -170,5 +185,5 @@ pub fn run_plan_with(
         sweep.rows.push(row);
         sweep.wall_times_s.push(wall);
     }
-    Ok(sweep)
+    Ok(Some(sweep))
 }

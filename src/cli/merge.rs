@@ -14,7 +14,7 @@ use dpbench::bench::shard::{check_coverage, ShardManifest};
 use dpbench::bench::{expand, filter, Only, Scenario};
 use dpbench::report::read_parquet;
 
-use super::run::{output_dirs, write_scores_and_report, write_tables, Tables};
+use dpbench::job::{output_dirs, write_scores_and_report, write_tables, Tables};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {

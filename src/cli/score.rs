@@ -25,8 +25,8 @@ pub struct Args {
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let runs = read_parquet(&a.runs)?;
     let scenario = a.scenario.as_deref().map(Scenario::load).transpose()?;
-    let infos = scenario.as_ref().map(super::report_outputs::controller_infos).unwrap_or_default();
-    let meta = super::report_outputs::report_meta(scenario.as_ref());
+    let infos = scenario.as_ref().map(dpbench::job::controller_infos).unwrap_or_default();
+    let meta = dpbench::job::report_meta(scenario.as_ref());
     let weights = match scenario {
         Some(s) => s.weights,
         None => super::report_outputs::weights_of_runs(&runs, &a.runs)?,

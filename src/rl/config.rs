@@ -249,54 +249,8 @@ impl TrainConfig {
         };
         s.finish()?;
 
-        let mut w = r.opt_table("reward")?.ok_or_else(|| r.error("reward", "missing table"))?;
-        let q = w.opt_f64_array("q", Some(4))?.ok_or_else(|| w.error("q", "missing (expected 4 numbers)"))?;
-        let links = w
-            .opt_f64_array("height_links", Some(2))?
-            .ok_or_else(|| w.error("height_links", "missing (expected 2 numbers)"))?;
-        let s_flat = w
-            .opt_f64_array("roa_s", Some(16))?
-            .ok_or_else(|| w.error("roa_s", "missing (expected 16 numbers, row-major)"))?;
-        let roa_s = Matrix4::from_row_slice(&s_flat);
-        if (roa_s - roa_s.transpose()).amax() > 1e-9 * roa_s.amax() {
-            return Err(w.error("roa_s", "expected a symmetric matrix"));
-        }
-        let roa_error = match w.str("roa_error")? {
-            "reference" => RoaError::Reference,
-            "two_sided" => RoaError::TwoSided,
-            other => return Err(w.error("roa_error", format!("expected `reference` or `two_sided`, found `{other}`"))),
-        };
-        let velocity_penalty = match w.str("velocity_penalty")? {
-            "once" => VelocityPenalty::Once,
-            "per_joint" => VelocityPenalty::PerJoint,
-            other => {
-                return Err(w.error("velocity_penalty", format!("expected `once` or `per_joint`, found `{other}`")))
-            }
-        };
-        let reward = RewardConfig {
-            q: q.try_into().unwrap(),
-            r: w.f64("r")?,
-            r_line: w.f64("r_line")?,
-            r_vel: w.f64("r_vel")?,
-            r_lqr: w.f64("r_lqr")?,
-            v_thresh: w.f64("v_thresh")?,
-            height_links: links.try_into().unwrap(),
-            h_line: w.f64("h_line")?,
-            roa_s,
-            roa_rho: {
-                let v = w.f64("roa_rho")?;
-                positive(&w, "roa_rho", v)?
-            },
-            roa_error,
-            velocity_penalty,
-            action_rate: match w.opt_f64("action_rate")? {
-                Some(v) if v < 0.0 => return Err(w.error("action_rate", format!("expected a number >= 0, found {v}"))),
-                v => v.unwrap_or(0.0),
-            },
-            torque_max: env.torque_max,
-            v_max: env.v_max,
-        };
-        w.finish()?;
+        let w = r.opt_table("reward")?.ok_or_else(|| r.error("reward", "missing table"))?;
+        let reward = read_reward(w, env.torque_max, env.v_max)?;
 
         let mut v = r.opt_table("eval")?.ok_or_else(|| r.error("eval", "missing table"))?;
         let eval = EvalConfig {
@@ -321,7 +275,20 @@ impl TrainConfig {
         v.finish()?;
         let randomise = match r.opt_table("randomise")? {
             None => None,
-            Some(t) => Some(read_randomisation(t, &env, eval_interval)?),
+            Some(mut t) => {
+                let rnd = read_randomisation(&mut t, env.dt)?;
+                if !eval_interval.is_multiple_of(env.episode_steps as u64) {
+                    return Err(t.error(
+                        "",
+                        format!(
+                            "randomised episodes run in rounds, so eval_interval ({eval_interval}) must be a multiple of env.episode_steps ({})",
+                            env.episode_steps
+                        ),
+                    ));
+                }
+                t.finish()?;
+                Some(rnd)
+            }
         };
         let init = match r.opt_table("init")? {
             None => None,
@@ -356,6 +323,59 @@ impl TrainConfig {
             init,
         })
     }
+}
+
+/// The `[reward]` table (`w` its reader), for actions scaled by `torque_max` (N·m) and velocities
+/// normalised by `v_max` (rad/s).
+pub fn read_reward(mut w: TableReader<'_>, torque_max: f64, v_max: f64) -> Result<RewardConfig, KeyError> {
+    let q = w.opt_f64_array("q", Some(4))?.ok_or_else(|| w.error("q", "missing (expected 4 numbers)"))?;
+    let links = w
+        .opt_f64_array("height_links", Some(2))?
+        .ok_or_else(|| w.error("height_links", "missing (expected 2 numbers)"))?;
+    let s_flat = w
+        .opt_f64_array("roa_s", Some(16))?
+        .ok_or_else(|| w.error("roa_s", "missing (expected 16 numbers, row-major)"))?;
+    let roa_s = Matrix4::from_row_slice(&s_flat);
+    if (roa_s - roa_s.transpose()).amax() > 1e-9 * roa_s.amax() {
+        return Err(w.error("roa_s", "expected a symmetric matrix"));
+    }
+    let roa_error = match w.str("roa_error")? {
+        "reference" => RoaError::Reference,
+        "two_sided" => RoaError::TwoSided,
+        other => return Err(w.error("roa_error", format!("expected `reference` or `two_sided`, found `{other}`"))),
+    };
+    let velocity_penalty = match w.str("velocity_penalty")? {
+        "once" => VelocityPenalty::Once,
+        "per_joint" => VelocityPenalty::PerJoint,
+        other => {
+            return Err(w.error("velocity_penalty", format!("expected `once` or `per_joint`, found `{other}`")))
+        }
+    };
+    let reward = RewardConfig {
+        q: q.try_into().unwrap(),
+        r: w.f64("r")?,
+        r_line: w.f64("r_line")?,
+        r_vel: w.f64("r_vel")?,
+        r_lqr: w.f64("r_lqr")?,
+        v_thresh: w.f64("v_thresh")?,
+        height_links: links.try_into().unwrap(),
+        h_line: w.f64("h_line")?,
+        roa_s,
+        roa_rho: {
+            let v = w.f64("roa_rho")?;
+            positive(&w, "roa_rho", v)?
+        },
+        roa_error,
+        velocity_penalty,
+        action_rate: match w.opt_f64("action_rate")? {
+            Some(v) if v < 0.0 => return Err(w.error("action_rate", format!("expected a number >= 0, found {v}"))),
+            v => v.unwrap_or(0.0),
+        },
+        torque_max,
+        v_max,
+    };
+    w.finish()?;
+    Ok(reward)
 }
 
 /// The `[init]` table: the actor (read now, so a bad file is an error of this key) and the
@@ -399,9 +419,9 @@ fn read_range(t: &mut TableReader<'_>, range_key: &str, min: f64) -> Result<Rang
     Ok(Range { probability, low: lh[0], high: lh[1] })
 }
 
-/// The `[randomise]` table. Episodes are drawn in rounds, and checkpoints fall between rounds, so
-/// `eval_interval` must be a whole number of episodes.
-fn read_randomisation(mut t: TableReader<'_>, env: &EnvConfig, eval_interval: u64) -> Result<Randomisation, KeyError> {
+/// The entries of a `[randomise]` table (`t` its reader, not finished: the caller may check more) for
+/// episodes stepped at `dt` (s).
+pub fn read_randomisation(t: &mut TableReader<'_>, dt: f64) -> Result<Randomisation, KeyError> {
     let mut rnd = Randomisation::default();
     if let Some(mut m) = t.opt_table("model")? {
         let names: Vec<String> = m.table().keys().cloned().collect();
@@ -444,11 +464,11 @@ fn read_randomisation(mut t: TableReader<'_>, env: &EnvConfig, eval_interval: u6
         m.finish()?;
     }
     if let Some(mut m) = t.opt_table("response")? {
-        let steps = env.dt / BENCHMARK_DT;
+        let steps = dt / BENCHMARK_DT;
         if (steps - steps.round()).abs() > 1e-9 || steps < 0.5 {
             return Err(m.error(
                 "",
-                format!("needs env.dt a whole multiple of the benchmark's {BENCHMARK_DT} s, found {}", env.dt),
+                format!("needs env.dt a whole multiple of the benchmark's {BENCHMARK_DT} s, found {dt}"),
             ));
         }
         rnd.response = Some(read_range(&mut m, "range", 0.0)?);
@@ -473,16 +493,6 @@ fn read_randomisation(mut t: TableReader<'_>, env: &EnvConfig, eval_interval: u6
         }
         rnd.curriculum = Some([v[0] as u64, v[1] as u64]);
     }
-    if !eval_interval.is_multiple_of(env.episode_steps as u64) {
-        return Err(t.error(
-            "",
-            format!(
-                "randomised episodes run in rounds, so eval_interval ({eval_interval}) must be a multiple of env.episode_steps ({})",
-                env.episode_steps
-            ),
-        ));
-    }
-    t.finish()?;
     Ok(rnd)
 }
 

@@ -81,6 +81,19 @@ pub fn unnormalise(o: &[f64; 4], v_max: f64) -> State {
     State::new(PI * o[0] + PI, PI * o[1] + PI, v_max * o[2], v_max * o[3])
 }
 
+/// The reference's training start, an observation near hanging down at rest:
+/// `o = [−1, −1, 0, 0] + noise·U[0,1)⁴`, with `velocity_offset` subtracted from both velocity entries.
+pub fn near_rest_start<R: Rng>(noise: f64, velocity_offset: f64, rng: &mut R) -> [f64; 4] {
+    let mut o = [-1.0, -1.0, 0.0, 0.0];
+    for (i, v) in o.iter_mut().enumerate() {
+        *v += noise * rng.random::<f64>();
+        if i >= 2 {
+            *v -= velocity_offset;
+        }
+    }
+    o
+}
+
 /// One training environment.
 #[derive(Debug, Clone)]
 pub struct TrainEnv {
@@ -167,15 +180,7 @@ impl TrainEnv {
             self.start_history();
             return;
         }
-        let n = self.cfg.reset_noise;
-        let mut o = [-1.0, -1.0, 0.0, 0.0];
-        for (i, v) in o.iter_mut().enumerate() {
-            *v += n * rng.random::<f64>();
-            if i >= 2 {
-                *v -= self.cfg.reset_velocity_offset;
-            }
-        }
-        self.obs = o;
+        self.obs = near_rest_start(self.cfg.reset_noise, self.cfg.reset_velocity_offset, rng);
         self.t = 0;
         self.start_history();
     }

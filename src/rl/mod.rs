@@ -19,6 +19,8 @@ mod state;
 pub mod train;
 mod vec_env;
 
-pub use config::TrainConfig;
+pub use config::{read_randomisation, read_reward, TrainConfig};
+pub use env::{near_rest_start, normalise, unnormalise};
+pub use reward::RewardConfig;
 pub use state::TrainState;
 pub use train::{train, OutPaths};

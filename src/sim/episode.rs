@@ -98,6 +98,12 @@ impl<'a> Episode<'a> {
         &self.x
     }
 
+    /// Why the run ended early, once it diverged (or its controller failed).
+    #[inline]
+    pub fn divergence(&self) -> Option<&Divergence> {
+        self.divergence.as_ref()
+    }
+
     /// Steps taken so far.
     #[inline]
     pub fn steps(&self) -> usize {
