@@ -24,7 +24,8 @@ impl<T> Buffer<T> {
         let bad = |problem: String| PyValueError::new_err(format!("{what}: {problem}"));
         let iface = obj.getattr("__array_interface__").map_err(|_| bad("expected a numpy array".into()))?;
         let iface = iface.cast::<PyDict>().map_err(|_| bad("no array interface".into()))?;
-        let get = |k: &str| iface.get_item(k).ok().flatten().ok_or_else(|| bad(format!("no `{k}` in its array interface")));
+        let get =
+            |k: &str| iface.get_item(k).ok().flatten().ok_or_else(|| bad(format!("no `{k}` in its array interface")));
         let found: String = get("typestr")?.extract()?;
         if found != typestr {
             return Err(bad(format!("expected dtype {typestr}, found {found}")));

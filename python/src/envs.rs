@@ -95,7 +95,9 @@ struct VecBuffers {
 impl VecEnv {
     #[new]
     fn new(robot: &str, options: &str, name: &str, num_envs: i64, seed: u64) -> PyResult<Self> {
-        let n = usize::try_from(num_envs).map_err(|_| value_error(format!("num_envs = {num_envs}: expected an integer in 1..={}", dpbench::gym::MAX_ENVS)))?;
+        let n = usize::try_from(num_envs).map_err(|_| {
+            value_error(format!("num_envs = {num_envs}: expected an integer in 1..={}", dpbench::gym::MAX_ENVS))
+        })?;
         if n == 0 || n > dpbench::gym::MAX_ENVS {
             return Err(value_error(VecError::NumEnvs(n)));
         }

@@ -11,7 +11,12 @@ mod envs;
 mod options;
 mod run;
 
-pyo3::create_exception!(_native, DpbenchError, pyo3::exceptions::PyException, "A dpbench job failed (the CLI's message).");
+pyo3::create_exception!(
+    _native,
+    DpbenchError,
+    pyo3::exceptions::PyException,
+    "A dpbench job failed (the CLI's message)."
+);
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {

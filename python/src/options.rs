@@ -8,8 +8,9 @@ use pyo3::PyResult;
 
 /// The settings of `robot`'s environment `name` from the JSON object `options`.
 pub fn config(robot: &str, options: &str, name: &str) -> PyResult<GymConfig> {
-    let robot: Robot = robot.parse().map_err(|e: dpbench::model::UnknownRobot| PyValueError::new_err(format!("{name}: {e}")))?;
-    let table: toml::Table = serde_json::from_str(options)
-        .map_err(|e| PyValueError::new_err(format!("{name}: keyword arguments: {e}")))?;
+    let robot: Robot =
+        robot.parse().map_err(|e: dpbench::model::UnknownRobot| PyValueError::new_err(format!("{name}: {e}")))?;
+    let table: toml::Table =
+        serde_json::from_str(options).map_err(|e| PyValueError::new_err(format!("{name}: keyword arguments: {e}")))?;
     GymConfig::read(robot, &table, name).map_err(|e| PyValueError::new_err(e.to_string()))
 }

@@ -164,12 +164,18 @@ pub fn run_plan_until(
     bar.set_message(s.name.clone());
     let results: Option<Vec<(RunRow, f64, Option<Trace>)>> = pool.install(|| {
         // protocol-2 controllers' runs go in lockstep batches, every other run alone (`batch`)
-        batch::run_tasks(s, plan, &|spec| run_one(s, spec, spec.keeps_trace()), &|finished| {
-            for (i, (row, wall, trace)) in finished {
-                done(*i, row, *wall, trace.as_ref());
-            }
-            bar.inc(finished.len() as u64)
-        }, cancel)
+        batch::run_tasks(
+            s,
+            plan,
+            &|spec| run_one(s, spec, spec.keeps_trace()),
+            &|finished| {
+                for (i, (row, wall, trace)) in finished {
+                    done(*i, row, *wall, trace.as_ref());
+                }
+                bar.inc(finished.len() as u64)
+            },
+            cancel,
+        )
     });
     bar.finish_and_clear();
     let Some(results) = results else { return Ok(None) };

@@ -84,9 +84,11 @@ impl GymConfig {
         let mut merged = options.clone();
         let mut reward = recipe["reward"].as_table().expect("the shipped recipes have [reward]").clone();
         if let Some(v) = options.get("reward") {
-            let own = v
-                .as_table()
-                .ok_or_else(|| KeyError { file: name.into(), key: "reward".into(), problem: "expected a table".into() })?;
+            let own = v.as_table().ok_or_else(|| KeyError {
+                file: name.into(),
+                key: "reward".into(),
+                problem: "expected a table".into(),
+            })?;
             reward.extend(own.clone());
         }
         merged.insert("reward".into(), toml::Value::Table(reward));
@@ -109,7 +111,9 @@ impl GymConfig {
         }
         let integrator = match r.opt_str("integrator")? {
             None => Integrator::Rk4,
-            Some(text) => text.parse().map_err(|e: crate::sim::UnknownIntegrator| r.error("integrator", e.to_string()))?,
+            Some(text) => {
+                text.parse().map_err(|e: crate::sim::UnknownIntegrator| r.error("integrator", e.to_string()))?
+            }
         };
         let episode_steps = match r.opt_u64("episode_steps")? {
             None => 5000,
@@ -177,7 +181,10 @@ mod tests {
     fn the_defaults_are_the_benchmarks_and_the_shipped_recipes_reward() {
         let c = read("").unwrap();
         assert_eq!((c.dt, c.episode_steps, c.torque_limit, c.x0), (0.002, 5000, 6.0, State::zeros()));
-        assert_eq!((c.integrator, c.resets.is_none(), c.randomise == Randomisation::default()), (Integrator::Rk4, true, true));
+        assert_eq!(
+            (c.integrator, c.resets.is_none(), c.randomise == Randomisation::default()),
+            (Integrator::Rk4, true, true)
+        );
         assert!((c.reward_scale - 0.2).abs() < 1e-15);
         assert_eq!((c.reward.q, c.reward.action_rate, c.reward.torque_max), ([8.0, 5.0, 0.1, 0.1], 0.3, 5.0));
         let t = read("dt = 0.01\ntorque_limit = 5.0\nepisode_steps = 500\nfrictionless = true").unwrap();
@@ -191,7 +198,9 @@ mod tests {
         let e = |text: &str| read(text).unwrap_err().to_string();
         assert!(e("dtt = 1.0").starts_with("env: key `dtt`: unknown key"), "{}", e("dtt = 1.0"));
         assert!(e("dt = 0.0").contains("key `dt`: expected a number > 0"));
-        assert!(e("model = \"nope\"").contains("key `model`") && e("model = \"nope\"").contains("design_A.0_model_2.0"));
+        assert!(
+            e("model = \"nope\"").contains("key `model`") && e("model = \"nope\"").contains("design_A.0_model_2.0")
+        );
         assert!(e("episode_steps = 0").contains("key `episode_steps`"));
         assert!(e("randomise = { delay = { probability = 2.0, range = [0.0, 0.1] } }")
             .contains("key `randomise.delay.probability`"));

@@ -166,7 +166,11 @@ mod tests {
                     let s = e.step(actions[i]).unwrap();
                     (s.obs, s.reward, s.terminated, s.truncated)
                 };
-                assert_eq!((&obs[4 * i..4 * i + 4], rew[i], term[i], trunc[i]), (o.as_slice(), r, t, tr), "step {k}, env {i}");
+                assert_eq!(
+                    (&obs[4 * i..4 * i + 4], rew[i], term[i], trunc[i]),
+                    (o.as_slice(), r, t, tr),
+                    "step {k}, env {i}"
+                );
             }
         }
         assert_eq!(resets, 2 * n, "episodes of 7 steps, each followed by a reset step");

@@ -347,9 +347,7 @@ pub fn read_reward(mut w: TableReader<'_>, torque_max: f64, v_max: f64) -> Resul
     let velocity_penalty = match w.str("velocity_penalty")? {
         "once" => VelocityPenalty::Once,
         "per_joint" => VelocityPenalty::PerJoint,
-        other => {
-            return Err(w.error("velocity_penalty", format!("expected `once` or `per_joint`, found `{other}`")))
-        }
+        other => return Err(w.error("velocity_penalty", format!("expected `once` or `per_joint`, found `{other}`"))),
     };
     let reward = RewardConfig {
         q: q.try_into().unwrap(),
@@ -466,10 +464,9 @@ pub fn read_randomisation(t: &mut TableReader<'_>, dt: f64) -> Result<Randomisat
     if let Some(mut m) = t.opt_table("response")? {
         let steps = dt / BENCHMARK_DT;
         if (steps - steps.round()).abs() > 1e-9 || steps < 0.5 {
-            return Err(m.error(
-                "",
-                format!("needs env.dt a whole multiple of the benchmark's {BENCHMARK_DT} s, found {dt}"),
-            ));
+            return Err(
+                m.error("", format!("needs env.dt a whole multiple of the benchmark's {BENCHMARK_DT} s, found {dt}"))
+            );
         }
         rnd.response = Some(read_range(&mut m, "range", 0.0)?);
         m.finish()?;
