@@ -8,6 +8,7 @@ import os
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
@@ -150,7 +151,7 @@ class DoublePendulumVecEnv(VectorEnv):
         if isinstance(seed, (list, tuple)):
             raise ValueError("seed: expected one integer (environment i is seeded seed + i)")
         if seed is not None:
-            self._np_random, self._np_random_seed = gym.utils.seeding.np_random(seed)
+            self._np_random, self._np_random_seed = seeding.np_random(seed)
         elif not self._seeded:
             seed = int(self.np_random.integers(2**63))
         self._seeded = True
