@@ -2,8 +2,6 @@
 //! (`__arrow_c_stream__`): the consumer (pyarrow, polars, pandas) imports the same buffers, nothing
 //! is copied.
 
-use std::ffi::CString;
-
 use polars::prelude::{CompatLevel, DataFrame};
 use polars_arrow::array::{Array, StructArray};
 use polars_arrow::datatypes::{ArrowDataType, Field};
@@ -56,8 +54,7 @@ impl Table {
     ) -> PyResult<Bound<'py, PyCapsule>> {
         // a requested schema is a hint the producer may ignore (the interface's rule)
         let _ = requested_schema;
-        let name = CString::new("arrow_array_stream").expect("no NUL");
-        PyCapsule::new(py, SendStream(self.stream()), Some(name))
+        PyCapsule::new_with_value(py, SendStream(self.stream()), c"arrow_array_stream")
     }
 
     #[getter]
@@ -70,7 +67,7 @@ impl Table {
         self.df.get_column_names().iter().map(|s| s.to_string()).collect()
     }
 
-    fn __len__(&self) -> usize {
+    pub fn __len__(&self) -> usize {
         self.df.height()
     }
 

@@ -220,17 +220,18 @@ def test_a_rollout_equals_dpbench_simulate_bit_for_bit(tmp_path, repo, dpbench_b
         xs, _ = rollout(env, torques, 0)
         t, rows = 0.0, []
         for u in torques:
-            rows.append(f"{t!r},0.0,{u!r}")
+            rows.append(f"{t!r},0.0,{float(u)!r}")
             t += dt
         (tmp_path / "u.csv").write_text("t,u1,u2\n" + "\n".join(rows) + "\n")
         (tmp_path / "replay.toml").write_text('type = "replay"\ntrace = "u.csv"\n')
         out = tmp_path / f"trace_{integrator}.parquet"
-        subprocess.run(
+        p = subprocess.run(
             [dpbench_bin, "simulate", "--model", model, "--robot", "acrobot", "--controller", tmp_path / "replay.toml",
              "--x0", ",".join(map(repr, x0)), "--dt", repr(dt), "--t-final", repr(steps * dt),
              "--integrator", integrator, "--out", out],
-            check=True, capture_output=True,
+            capture_output=True, text=True,
         )
+        assert p.returncode == 0, p.stderr
         trace = pq.read_table(out)
         sim = np.column_stack([trace[c].to_numpy() for c in ("q1", "q2", "dq1", "dq2")])
         # the CLI's loop runs while the accumulated time is below t_final: one step more at most

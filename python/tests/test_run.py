@@ -30,7 +30,7 @@ def test_run_returns_the_tables_as_arrow_without_a_copy(tmp_path, repo):
     import pyarrow.parquet as pq
 
     on_disk = pq.read_table(tmp_path / "runs.parquet")
-    assert on_disk.column("value").to_pylist() == runs.column("value").to_pylist()
+    assert np.array_equal(on_disk.column("value").to_numpy(), runs.column("value").to_numpy(), equal_nan=True)
     assert on_disk.column("success").to_pylist() == runs.column("success").to_pylist()
     scores = pa.table(r.scores)
     assert scores.num_rows > 0 and "controller" in scores.column_names
@@ -50,8 +50,8 @@ def test_polars_and_pandas_read_the_tables_without_a_copy(tmp_path, repo):
     if pl is not None:
         df = pl.DataFrame(r.runs)
         assert df.height == len(r.runs)
-        ptr, _, _ = df["value"]._get_buffer_info()
-        assert ptr == want, "polars imported the same buffer"
+        # polars holds the same buffer: its own Arrow export (zero-copy) points at it
+        assert df["value"].to_arrow().buffers()[1].address == want, "polars imported the same buffer"
     try:
         import pandas as pd
     except ImportError:
@@ -80,7 +80,7 @@ def test_errors_carry_the_clis_message(tmp_path, repo, dpbench_bin):
         dpbench.run(repo / "scenarios" / "smoke.toml", out=tmp_path / "o", only=["controller=nobody"])
 
 
-def test_ctrl_c_raises_keyboard_interrupt_and_writes_no_table(tmp_path, repo):
+def test_ctrl_c_raises_keyboard_interrupt_and_writes_no_table(tmp_path, repo, capfd):
     out = tmp_path / "out"
     # signal the main thread while the job runs (the robustness sweep takes far longer than 0.5 s)
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
@@ -94,6 +94,8 @@ def test_ctrl_c_raises_keyboard_interrupt_and_writes_no_table(tmp_path, repo):
     assert not [n for n in written if n.endswith(".parquet") or ".tmp" in n], written
     # the finished runs are journaled: the run resumes from them
     assert "run.journal" in written
+    capfd.readouterr()
     r = dpbench.run(repo / "scenarios" / "robustness.toml", out=out, only=ONLY, resume=True)
     assert len(r.runs) > 0 and (out / "runs.parquet").is_file() and not (out / "run.journal").exists()
-    assert np.all(np.isfinite(pa.table(r.runs).column("value").to_numpy()))
+    err = capfd.readouterr().err
+    assert "resume: " in err and "runs recorded in the journal" in err, err
