@@ -32,8 +32,8 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         Some(_) => None,
         None => a.scenario.as_deref().map(Scenario::load).transpose()?,
     };
-    let infos = scenario.as_ref().map(super::report_outputs::controller_infos).unwrap_or_default();
-    let meta = super::report_outputs::report_meta(scenario.as_ref());
+    let infos = scenario.as_ref().map(dpbench::job::controller_infos).unwrap_or_default();
+    let meta = dpbench::job::report_meta(scenario.as_ref());
     let weights = match (scenario, hardware) {
         (Some(s), _) => s.weights,
         (None, Some(h)) => h.weights(),

@@ -67,7 +67,7 @@ struct Source {
 }
 
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
-    let (results, report) = super::run::output_dirs(a.stage.name(), &a.out);
+    let (results, report) = dpbench::job::output_dirs(a.stage.name(), &a.out);
     let weights = Weights::hardware(a.stage);
     let sources = vec![Source { robot: a.robot, dir: a.dir.clone() }];
     score_and_write(a.stage, weights, &sources, &results, &report, &a.options, &a.dir.display().to_string())
@@ -77,7 +77,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
 pub fn run_scenario(path: &Path, out: &Option<PathBuf>, options: &Options) -> anyhow::Result<ExitCode> {
     let s = HardwareScenario::load(path)?;
     let stem = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-    let (results, report) = super::run::output_dirs(&stem, out);
+    let (results, report) = dpbench::job::output_dirs(&stem, out);
     let weights = s.weights();
     let sources: Vec<Source> = s.robots.iter().map(|(robot, dir)| Source { robot: *robot, dir: dir.clone() }).collect();
     score_and_write(s.stage, weights, &sources, &results, &report, options, &path.display().to_string())

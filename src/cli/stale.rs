@@ -7,12 +7,8 @@ use dpbench::io::StaleTemps;
 
 /// Clear the output folders `dirs` and their subfolders (each folder once).
 pub fn clear_dirs(dirs: &[&Path]) {
-    let mut seen: Vec<&Path> = Vec::new();
-    for &d in dirs {
-        if !seen.contains(&d) {
-            seen.push(d);
-            tell(d, dpbench::io::remove_stale_temps(d));
-        }
+    for line in dpbench::job::clear_stale_temps(dirs) {
+        eprintln!("{line}");
     }
 }
 

@@ -173,7 +173,20 @@ impl TrainConfig {
         let eval = read_eval(r.opt_table("eval")?.ok_or_else(|| r.error("eval", "missing table"))?, dir, has_randomise)?;
         let randomise = match r.opt_table("randomise")? {
             None => None,
-            Some(t) => Some(read_randomisation(t, &env, eval_interval)?),
+            Some(mut t) => {
+                let rnd = read_randomisation(&mut t, env.dt)?;
+                if !eval_interval.is_multiple_of(env.episode_steps as u64) {
+                    return Err(t.error(
+                        "",
+                        format!(
+                            "randomised episodes run in rounds, so eval_interval ({eval_interval}) must be a multiple of env.episode_steps ({})",
+                            env.episode_steps
+                        ),
+                    ));
+                }
+                t.finish()?;
+                Some(rnd)
+            }
         };
         let init = match r.opt_table("init")? {
             None => None,
@@ -396,9 +409,9 @@ fn read_range(t: &mut TableReader<'_>, range_key: &str, min: f64) -> Result<Rang
     Ok(Range { probability, low: lh[0], high: lh[1] })
 }
 
-/// The `[randomise]` table. Episodes are drawn in rounds, and checkpoints fall between rounds, so
-/// `eval_interval` must be a whole number of episodes.
-fn read_randomisation(mut t: TableReader<'_>, env: &EnvConfig, eval_interval: u64) -> Result<Randomisation, KeyError> {
+/// The entries of a `[randomise]` table (`t` its reader, not finished: the caller may check more) for
+/// episodes stepped at `dt` (s).
+pub fn read_randomisation(t: &mut TableReader<'_>, dt: f64) -> Result<Randomisation, KeyError> {
     let mut rnd = Randomisation::default();
     if let Some(mut m) = t.opt_table("model")? {
         let names: Vec<String> = m.table().keys().cloned().collect();
@@ -441,12 +454,11 @@ fn read_randomisation(mut t: TableReader<'_>, env: &EnvConfig, eval_interval: u6
         m.finish()?;
     }
     if let Some(mut m) = t.opt_table("response")? {
-        let steps = env.dt / BENCHMARK_DT;
+        let steps = dt / BENCHMARK_DT;
         if (steps - steps.round()).abs() > 1e-9 || steps < 0.5 {
-            return Err(m.error(
-                "",
-                format!("needs env.dt a whole multiple of the benchmark's {BENCHMARK_DT} s, found {}", env.dt),
-            ));
+            return Err(
+                m.error("", format!("needs env.dt a whole multiple of the benchmark's {BENCHMARK_DT} s, found {dt}"))
+            );
         }
         rnd.response = Some(read_range(&mut m, "range", 0.0)?);
         m.finish()?;
@@ -470,16 +482,6 @@ fn read_randomisation(mut t: TableReader<'_>, env: &EnvConfig, eval_interval: u6
         }
         rnd.curriculum = Some([v[0] as u64, v[1] as u64]);
     }
-    if !eval_interval.is_multiple_of(env.episode_steps as u64) {
-        return Err(t.error(
-            "",
-            format!(
-                "randomised episodes run in rounds, so eval_interval ({eval_interval}) must be a multiple of env.episode_steps ({})",
-                env.episode_steps
-            ),
-        ));
-    }
-    t.finish()?;
     Ok(rnd)
 }
 
