@@ -59,8 +59,8 @@ pub struct TableReader<'a> {
 /// Parse a TOML file into a table.
 pub fn read_table(path: &Path) -> Result<toml::Table, KeyError> {
     let file = path.display().to_string();
-    let text =
-        crate::io::read_input_to_string(path).map_err(|e| KeyError::new(file.clone(), "", format!("cannot read: {e}")))?;
+    let text = crate::io::read_input_to_string(path)
+        .map_err(|e| KeyError::new(file.clone(), "", format!("cannot read: {e}")))?;
     text.parse::<toml::Table>().map_err(|e| KeyError::new(file, "", format!("not valid TOML: {}", e.message())))
 }
 

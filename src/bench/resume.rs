@@ -194,6 +194,7 @@ const RECORD_QUEUE: usize = 256;
 /// Run `specs` (plan indices `todo`) with each finished run appended to `journal`. Workers only encode
 /// and queue their records; one writer thread appends and syncs them, so a slow sync (a busy disk)
 /// never stalls the simulation. A failed write stops journaling and is returned after the sweep.
+#[allow(clippy::too_many_arguments)] // one private call site; each argument is a different part of the job
 fn journaled_plan(
     s: &Scenario,
     specs: &[RunSpec],

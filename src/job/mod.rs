@@ -2,6 +2,10 @@
 //! journaled and resumable, then its tables, scores and report — what the CLI and the Python
 //! package's `dpbench.run` both call.
 
+// A job's errors (polars' and the report's inside) are returned once per job, never in a loop: their
+// size costs nothing measurable, and boxing each variant would only add noise.
+#![allow(clippy::result_large_err)]
+
 mod report_meta;
 mod run;
 mod tables;

@@ -12,8 +12,11 @@ pub fn controller_infos(s: &Scenario) -> ControllerInfos {
         .iter()
         .flat_map(|r| r.controllers.iter().map(move |c| (r.robot.name(), c)))
         .flat_map(|(robot, c)| {
-            let info =
-                ControllerInfo { username: c.username.clone(), description: c.description.clone(), ..Default::default() };
+            let info = ControllerInfo {
+                username: c.username.clone(),
+                description: c.description.clone(),
+                ..Default::default()
+            };
             [(c.name.clone(), info.clone()), (format!("{robot}/{}", c.name), info)]
         })
         .collect()

@@ -248,7 +248,11 @@ pub fn clear_stale_temps(dirs: &[&Path]) -> Vec<String> {
         seen.push(d);
         let done = crate::io::remove_stale_temps(d);
         if !done.removed.is_empty() {
-            lines.push(format!("removed {} temporary file(s) of crashed writers under {}", done.removed.len(), d.display()));
+            lines.push(format!(
+                "removed {} temporary file(s) of crashed writers under {}",
+                done.removed.len(),
+                d.display()
+            ));
         }
         for (path, e) in done.failed {
             lines.push(format!("warning: could not remove the stale temporary file {}: {e}", path.display()));

@@ -170,7 +170,8 @@ impl TrainConfig {
         let w = r.opt_table("reward")?.ok_or_else(|| r.error("reward", "missing table"))?;
         let reward = read_reward(w, env.torque_max, env.v_max)?;
         let has_randomise = r.has("randomise");
-        let eval = read_eval(r.opt_table("eval")?.ok_or_else(|| r.error("eval", "missing table"))?, dir, has_randomise)?;
+        let eval =
+            read_eval(r.opt_table("eval")?.ok_or_else(|| r.error("eval", "missing table"))?, dir, has_randomise)?;
         let randomise = match r.opt_table("randomise")? {
             None => None,
             Some(mut t) => {
@@ -262,8 +263,9 @@ fn read_env(mut e: TableReader<'_>, robot: Robot, params: &ModelParams) -> Resul
 
 /// The `[sac]` table (the initial α is SB3's until an `[init]` table sets it).
 fn read_sac(mut s: TableReader<'_>) -> Result<SacConfig, KeyError> {
-    let hidden =
-        s.opt_f64_array("hidden", None)?.ok_or_else(|| s.error("hidden", "missing (expected an array of layer widths)"))?;
+    let hidden = s
+        .opt_f64_array("hidden", None)?
+        .ok_or_else(|| s.error("hidden", "missing (expected an array of layer widths)"))?;
     if hidden.is_empty() || hidden.iter().any(|&h| h < 1.0 || h.fract() != 0.0) {
         return Err(s.error("hidden", "expected a non-empty array of positive integers"));
     }
@@ -281,7 +283,9 @@ fn read_sac(mut s: TableReader<'_>) -> Result<SacConfig, KeyError> {
         match s.opt_f64(key)? {
             None => Ok(lr),
             Some(v) if v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0)) => Ok(v as f32),
-            Some(v) => Err(s.error(key, format!("expected a number {} 0, found {v}", if zero_ok { ">=" } else { ">" }))),
+            Some(v) => {
+                Err(s.error(key, format!("expected a number {} 0, found {v}", if zero_ok { ">=" } else { ">" })))
+            }
         }
     };
     let lr_actor = rate("actor_learning_rate", false)?;
@@ -304,10 +308,12 @@ fn read_sac(mut s: TableReader<'_>) -> Result<SacConfig, KeyError> {
 /// The `[reward]` table, with the environment's torque and velocity bounds.
 pub fn read_reward(mut w: TableReader<'_>, torque_max: f64, v_max: f64) -> Result<RewardConfig, KeyError> {
     let q = w.opt_f64_array("q", Some(4))?.ok_or_else(|| w.error("q", "missing (expected 4 numbers)"))?;
-    let links =
-        w.opt_f64_array("height_links", Some(2))?.ok_or_else(|| w.error("height_links", "missing (expected 2 numbers)"))?;
-    let s_flat =
-        w.opt_f64_array("roa_s", Some(16))?.ok_or_else(|| w.error("roa_s", "missing (expected 16 numbers, row-major)"))?;
+    let links = w
+        .opt_f64_array("height_links", Some(2))?
+        .ok_or_else(|| w.error("height_links", "missing (expected 2 numbers)"))?;
+    let s_flat = w
+        .opt_f64_array("roa_s", Some(16))?
+        .ok_or_else(|| w.error("roa_s", "missing (expected 16 numbers, row-major)"))?;
     let roa_s = Matrix4::from_row_slice(&s_flat);
     if (roa_s - roa_s.transpose()).amax() > 1e-9 * roa_s.amax() {
         return Err(w.error("roa_s", "expected a symmetric matrix"));
