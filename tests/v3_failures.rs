@@ -41,13 +41,18 @@ fn scenario(dir: &Path, reps: usize, command: &str, args: &[&str]) -> PathBuf {
     path
 }
 
-/// `misbehave.py MODE STEP` under `python3`, or None (skipped) without it.
-fn misbehave(name: &str, mode: &str, step: &str) -> Option<(String, Vec<String>)> {
+/// `dpbench run` of the fixed-schedule scenario with `misbehave.py MODE STEP` as `broken` (under
+/// `python3`): the temporary folder and the output folder, or None (skipped) without `python3`.
+fn run_misbehave(name: &str, mode: &str, step: &str) -> Option<(tempfile::TempDir, PathBuf)> {
     if !common::python::python3_or_skip(name) {
         return None;
     }
     let script = fixture("external/misbehave.py").display().to_string();
-    Some(("python3".into(), vec![script, mode.into(), step.into()]))
+    let dir = tempdir();
+    let s = scenario(dir.path(), 1, "python3", &[&script, mode, step]);
+    let out = dir.path().join("out");
+    ok(&dpbench(&["run", p(&s), "--out", p(&out)]));
+    Some((dir, out))
 }
 
 fn p(path: &Path) -> &str {
@@ -137,13 +142,9 @@ fn a_v3_submission_that_exits_at_start_fails_only_its_runs_through_shards_merge_
 
 #[test]
 fn a_v3_submission_that_fails_mid_run_fails_only_its_runs() {
-    let Some((command, args)) = misbehave("a_v3_submission_that_fails_mid_run", "crash", "50") else {
+    let Some((_dir, out)) = run_misbehave("a_v3_submission_that_fails_mid_run", "crash", "50") else {
         return;
     };
-    let dir = tempdir();
-    let s = scenario(dir.path(), 1, &command, &args.iter().map(String::as_str).collect::<Vec<_>>());
-    let out = dir.path().join("out");
-    ok(&dpbench(&["run", p(&s), "--out", p(&out)]));
     for r in assert_only_broken_failed(&out, 1) {
         assert!(r.contains("exited") && r.contains("status 3"), "{r}");
     }
@@ -152,13 +153,9 @@ fn a_v3_submission_that_fails_mid_run_fails_only_its_runs() {
 #[test]
 fn a_v3_submission_whose_process_ends_during_a_reset_fails_only_its_runs_when_next_asked() {
     // step 500 is the last one asked before the reset at 1.0 s (dt 0.002 s); the process then exits
-    let Some((command, args)) = misbehave("a_v3_submission_whose_process_ends_during_a_reset", "quit", "500") else {
+    let Some((_dir, out)) = run_misbehave("a_v3_submission_whose_process_ends_during_a_reset", "quit", "500") else {
         return;
     };
-    let dir = tempdir();
-    let s = scenario(dir.path(), 1, &command, &args.iter().map(String::as_str).collect::<Vec<_>>());
-    let out = dir.path().join("out");
-    ok(&dpbench(&["run", p(&s), "--out", p(&out)]));
     for r in assert_only_broken_failed(&out, 1) {
         assert!(r.contains("exited"), "{r}");
     }

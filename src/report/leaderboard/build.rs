@@ -132,6 +132,17 @@ fn lead_significant(
 
 /// The robustness bar chart as an image and links to the criterion plots, for those that exist
 /// and belong to criteria with scores (a stale file of an earlier run is not linked).
+/// The link to `controller`'s time-series figure on `robot`, labelled `text`, or an empty cell when
+/// there is no figure (a run that failed on its first step).
+fn series_cell(figures: &Figures, robot: &str, controller: &str, text: &str) -> Cell {
+    let series = timeseries_file(robot, controller);
+    if figures.contains(&series) {
+        Cell::Link(Link { text: text.into(), target: series })
+    } else {
+        Cell::Text(String::new())
+    }
+}
+
 fn gallery(robot: &str, scores: &ScoreTable, figures: &Figures) -> Option<Gallery> {
     let controllers = scores.controllers(robot);
     let ran = |c: &str| controllers.iter().any(|k| scores.get(robot, k, c).is_some());
@@ -300,12 +311,7 @@ fn performance_table(
         }
         row.extend([score_cell(scores, robot, k, &REALAI), username]);
         if linked {
-            let series = timeseries_file(robot, k);
-            row.push(if figures.contains(&series) {
-                Cell::Link(Link { text: "time series".into(), target: series })
-            } else {
-                Cell::Text(String::new())
-            });
+            row.push(series_cell(figures, robot, k, "time series"));
         }
         rows.push(row);
         let controller = k.to_string();
@@ -377,12 +383,7 @@ fn hardware_table(
             username,
         ]);
         if linked {
-            let series = timeseries_file(robot, k);
-            row.push(if figures.contains(&series) {
-                Cell::Link(Link { text: "best experiment".into(), target: series })
-            } else {
-                Cell::Text(String::new())
-            });
+            row.push(series_cell(figures, robot, k, "best experiment"));
         }
         rows.push(row);
         if let Some(reason) = &n.failure_reason {
@@ -467,12 +468,7 @@ fn uptime_table(
             username,
         ];
         if linked {
-            let series = timeseries_file(robot, k);
-            row.push(if figures.contains(&series) {
-                Cell::Link(Link { text: "time series".into(), target: series })
-            } else {
-                Cell::Text(String::new())
-            });
+            row.push(series_cell(figures, robot, k, "time series"));
         }
         rows.push(row);
     }
