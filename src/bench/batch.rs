@@ -2,7 +2,7 @@
 //! are grouped, in plan order, into batches of up to its `batch` runs, and each batch is simulated on one
 //! worker by driving one [`Episode`] per run, step by step, asking the controller once per step for every
 //! run that needs a torque. Every other run is a task of its own. Each run's episode, seeds and
-//! observers are those it would have alone (`runner::run_setup`, `run_observer`, `run_row`), so it
+//! observers are those it would have alone (`one_run::run_setup`, `run_observer`, `run_row`), so it
 //! gets the same row.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::runner::{run_observer, run_row, run_setup};
+use super::one_run::{run_observer, run_row, run_setup};
 use super::{RunSpec, Scenario};
 use crate::control::{Ask, Lockstep};
 use crate::score::RunRow;

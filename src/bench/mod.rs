@@ -8,6 +8,7 @@ mod criterion;
 pub mod fingerprint;
 mod grid;
 pub mod margins;
+mod one_run;
 mod plan;
 pub mod record;
 mod resets;

@@ -232,7 +232,7 @@ impl RunRecord {
             let u = d.f64s::<2>()?.iter().map(|a| Torque::from_column_slice(a)).collect();
             let n = d.len()?;
             let reset = (0..n).map(|_| d.bool()).collect::<Option<Vec<bool>>>()?;
-            // a run had resets exactly when its row has an uptime (`runner::run_row`)
+            // a run had resets exactly when its row has an uptime (`one_run::run_row`)
             Some(Trace { t, x_meas, x, u_cmd, u, reset, with_resets: uptime.is_some() })
         } else {
             None
