@@ -3,8 +3,6 @@
 
 use std::path::Path;
 
-use dpbench::io::StaleTemps;
-
 /// Clear the output folders `dirs` and their subfolders (each folder once).
 pub fn clear_dirs(dirs: &[&Path]) {
     for line in dpbench::job::clear_stale_temps(dirs) {
@@ -15,15 +13,8 @@ pub fn clear_dirs(dirs: &[&Path]) {
 /// Clear the temporary files beside the single output files `files`.
 pub fn clear_files(files: &[&Path]) {
     for &f in files {
-        tell(f, dpbench::io::remove_stale_temps_of(f));
-    }
-}
-
-fn tell(place: &Path, done: StaleTemps) {
-    if !done.removed.is_empty() {
-        eprintln!("removed {} temporary file(s) of crashed writers under {}", done.removed.len(), place.display());
-    }
-    for (path, e) in done.failed {
-        eprintln!("warning: could not remove the stale temporary file {}: {e}", path.display());
+        for line in dpbench::io::remove_stale_temps_of(f).lines(f) {
+            eprintln!("{line}");
+        }
     }
 }

@@ -72,6 +72,21 @@ pub struct StaleTemps {
     pub failed: Vec<(PathBuf, std::io::Error)>,
 }
 
+impl StaleTemps {
+    /// What to tell the user about clearing `place`: a line for the files removed (if any) and one per
+    /// file that could not be removed.
+    pub fn lines(&self, place: &Path) -> Vec<String> {
+        let removed = (!self.removed.is_empty()).then(|| {
+            format!("removed {} temporary file(s) of crashed writers under {}", self.removed.len(), place.display())
+        });
+        let failed = self
+            .failed
+            .iter()
+            .map(|(path, e)| format!("warning: could not remove the stale temporary file {}: {e}", path.display()));
+        removed.into_iter().chain(failed).collect()
+    }
+}
+
 /// Remove the temporary files of dead writers in `dir` and its subfolders (symbolic links are not
 /// followed; a missing `dir` has none). Never fails: what cannot be read is skipped, what cannot be
 /// removed is listed in `failed`.

@@ -246,17 +246,7 @@ pub fn clear_stale_temps(dirs: &[&Path]) -> Vec<String> {
             continue;
         }
         seen.push(d);
-        let done = crate::io::remove_stale_temps(d);
-        if !done.removed.is_empty() {
-            lines.push(format!(
-                "removed {} temporary file(s) of crashed writers under {}",
-                done.removed.len(),
-                d.display()
-            ));
-        }
-        for (path, e) in done.failed {
-            lines.push(format!("warning: could not remove the stale temporary file {}: {e}", path.display()));
-        }
+        lines.extend(crate::io::remove_stale_temps(d).lines(d));
     }
     lines
 }

@@ -17,7 +17,7 @@ use crate::schema::{
     CriterionKind, PerformanceMetric, ScoreDef, COMBINED, EXPERIMENTS, REALAI, REALAI_AVERAGE, REALAI_BEST, ROBUSTNESS,
     SWINGUPS, SWINGUP_SUCCESSES, UPTIME_S,
 };
-use crate::score::{compare_on, NominalRun, RunOutcomes, ScoreTable, SeedSpread, Weights, CRITERIA};
+use crate::score::{compare_on, NominalRun, RealAiWeights, RunOutcomes, ScoreTable, SeedSpread, Weights, CRITERIA};
 
 /// Who submitted a controller and what it is (the leaderboards' Username and Short Controller
 /// Description columns).
@@ -132,6 +132,25 @@ fn lead_significant(
 
 /// The robustness bar chart as an image and links to the criterion plots, for those that exist
 /// and belong to criteria with scores (a stale file of an earlier run is not linked).
+/// The metrics a performance board shows (all seven where the version shows unweighted metrics, else
+/// those `realai` weighs) and its first columns: rank, controller, description, swing-up success, then
+/// one per metric.
+fn performance_columns(weights: &Weights, realai: &RealAiWeights) -> (Vec<PerformanceMetric>, Vec<Column>) {
+    let metrics = if weights.version.def().shows_unweighted_metrics {
+        PerformanceMetric::ALL.to_vec()
+    } else {
+        realai.weighted_metrics()
+    };
+    let mut columns = vec![
+        rank_column(),
+        controller_column(),
+        description_column(),
+        column("swingup_success", "Swingup Success", Align::Right),
+    ];
+    columns.extend(metrics.iter().map(|m| column(m.column(), &m.header(), Align::Right)));
+    (metrics, columns)
+}
+
 /// The link to `controller`'s time-series figure on `robot`, labelled `text`, or an empty cell when
 /// there is no figure (a run that failed on its first step).
 fn series_cell(figures: &Figures, robot: &str, controller: &str, text: &str) -> Cell {
@@ -274,18 +293,7 @@ fn performance_table(
     if nominal.is_empty() {
         return None;
     }
-    let metrics = if weights.version.def().shows_unweighted_metrics {
-        PerformanceMetric::ALL.to_vec()
-    } else {
-        weights.realai.weighted_metrics()
-    };
-    let mut columns = vec![
-        rank_column(),
-        controller_column(),
-        description_column(),
-        column("swingup_success", "Swingup Success", Align::Right),
-    ];
-    columns.extend(metrics.iter().map(|m| column(m.column(), &m.header(), Align::Right)));
+    let (metrics, mut columns) = performance_columns(weights, &weights.realai);
     columns.extend([score_column(&REALAI), username_column()]);
     let linked = nominal.iter().any(|n| figures.contains(&timeseries_file(robot, &n.controller)));
     if linked {
@@ -342,18 +350,7 @@ fn hardware_table(
     if best.is_empty() || weights.hardware.is_none() {
         return None;
     }
-    let metrics = if weights.version.def().shows_unweighted_metrics {
-        PerformanceMetric::ALL.to_vec()
-    } else {
-        weights.realai_for(robot).weighted_metrics()
-    };
-    let mut columns = vec![
-        rank_column(),
-        controller_column(),
-        description_column(),
-        column("swingup_success", "Swingup Success", Align::Right),
-    ];
-    columns.extend(metrics.iter().map(|m| column(m.column(), &m.header(), Align::Right)));
+    let (metrics, mut columns) = performance_columns(weights, &weights.realai_for(robot));
     columns.extend([score_column(&REALAI_BEST), score_column(&REALAI_AVERAGE), username_column()]);
     let linked = best.iter().any(|n| figures.contains(&timeseries_file(robot, &n.controller)));
     if linked {
