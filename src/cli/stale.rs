@@ -5,7 +5,7 @@ use std::path::Path;
 
 /// Clear the output folders `dirs` and their subfolders (each folder once).
 pub fn clear_dirs(dirs: &[&Path]) {
-    for line in dpbench::job::clear_stale_temps(dirs) {
+    for line in dpbench::io::remove_stale_temps_in(dirs) {
         eprintln!("{line}");
     }
 }

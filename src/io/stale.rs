@@ -87,6 +87,21 @@ impl StaleTemps {
     }
 }
 
+/// Remove the temporary files that crashed writers left in the output folders `dirs` and their
+/// subfolders (each folder once; `docs/robustness-of-inputs.md`); the lines saying so.
+pub fn remove_stale_temps_in(dirs: &[&Path]) -> Vec<String> {
+    let mut seen: Vec<&Path> = Vec::new();
+    let mut lines = Vec::new();
+    for &d in dirs {
+        if seen.contains(&d) {
+            continue;
+        }
+        seen.push(d);
+        lines.extend(remove_stale_temps(d).lines(d));
+    }
+    lines
+}
+
 /// Remove the temporary files of dead writers in `dir` and its subfolders (symbolic links are not
 /// followed; a missing `dir` has none). Never fails: what cannot be read is skipped, what cannot be
 /// removed is listed in `failed`.

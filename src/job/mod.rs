@@ -11,5 +11,5 @@ mod run;
 mod tables;
 
 pub use report_meta::{controller_infos, report_meta};
-pub use run::{clear_stale_temps, failure_summary, run_scenario, JobError, RunJob, RunOutcome, RunTables};
+pub use run::{failure_summary, run_scenario, JobError, RunJob, RunOutcome, RunTables};
 pub use tables::{output_dirs, sweep_tables, write_scores_and_report, write_tables, Tables, TablesError};

@@ -92,7 +92,7 @@ pub fn run_scenario(job: &RunJob<'_>) -> Result<RunOutcome, JobError> {
         (Some(sh), None) => (sh.default_dir(&stem), sh.default_dir(&stem)),
         _ => output_dirs(&stem, &job.out),
     };
-    let mut messages = clear_stale_temps(&[&results, &report]);
+    let mut messages = crate::io::remove_stale_temps_in(&[&results, &report]);
     let scenario = Scenario::load_with_logs(path, Some(&results.join("logs")))?;
     job.limits.check_plan_len(&scenario)?;
     let plan = filter(expand(&scenario), &scenario, &job.only);
@@ -234,19 +234,4 @@ pub fn failure_summary(rows: &[RunRow], logs: &Path) -> Vec<String> {
         .collect();
     lines.sort_by_key(|(n, _)| std::cmp::Reverse(*n));
     lines.into_iter().map(|(_, line)| line).collect()
-}
-
-/// Remove the temporary files that crashed writers left in the output folders `dirs` and their
-/// subfolders (each folder once; `docs/robustness-of-inputs.md`); the lines saying so.
-pub fn clear_stale_temps(dirs: &[&Path]) -> Vec<String> {
-    let mut seen: Vec<&Path> = Vec::new();
-    let mut lines = Vec::new();
-    for &d in dirs {
-        if seen.contains(&d) {
-            continue;
-        }
-        seen.push(d);
-        lines.extend(crate::io::remove_stale_temps(d).lines(d));
-    }
-    lines
 }
