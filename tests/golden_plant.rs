@@ -171,3 +171,54 @@ fn replaying_golden_torques_reproduces_golden_states() {
         }
     }
 }
+
+
+/// The plant has the reference's bits wherever the golden machine's numpy and this one's agree. `C·q̇`
+/// and `q̈2` are bit-identical on all 200 golden samples. `q̈1` is too, except where the golden values'
+/// numpy (2.4.6 on a CPU whose OpenBLAS kernels fuse the multiply-subtract of the inverse's back
+/// substitution) rounded once less than numpy does on an FMA CPU without them (2.3.5 and 2.4.6 alike,
+/// `tests/fixtures/numpy_bits/`): on those samples the fused variant, computed here, gives the golden
+/// bits. A wrong operation order anywhere else would fail on most samples.
+#[test]
+fn plant_terms_have_the_reference_bits() {
+    let mut fused_only = 0;
+    for set in &SETS {
+        let full = Plant::new(params(set), Matrix2::identity());
+        let selected = system(set).plant;
+        let (h, rows) = read_csv(&fixture(set, "dynamics_samples.csv"));
+        let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+        for (i, r) in rows.iter().enumerate() {
+            let x = State::new(r[0], r[1], r[2], r[3]);
+            let u = Torque::new(r[4], r[5]);
+            let c = full.coriolis_times_qd(&x);
+            for (plant, sel) in [(&full, ""), (&selected, "_sel")] {
+                let a = plant.forward_dynamics(&x, &u);
+                let what = |t: &str| format!("{} sample {i} {t}{sel}", set.dir);
+                assert_eq!(a[1].to_bits(), r[col(&format!("ddq2{sel}"))].to_bits(), "{}", what("ddq2"));
+                let golden = r[col(&format!("ddq1{sel}"))];
+                if a[0].to_bits() != golden.to_bits() {
+                    assert_eq!(fused_back_substitution_ddq1(plant, &x, &u).to_bits(), golden.to_bits(), "{}", what("ddq1"));
+                    fused_only += 1;
+                }
+            }
+            assert_eq!(c[0].to_bits(), r[col("Cqd1")].to_bits(), "{} sample {i} Cqd1", set.dir);
+            assert_eq!(c[1].to_bits(), r[col("Cqd2")].to_bits(), "{} sample {i} Cqd2", set.dir);
+        }
+    }
+    assert!(fused_only < 60, "{fused_only} of 400 q̈1 values need the fused variant");
+}
+
+/// `q̈1` with the inverse's first row from a fused back substitution: `fma(−b, x, 1)/a` instead of
+/// `(1 − b·x)/a` (both by the reciprocal of `a`), the rest as `Plant::forward_dynamics` (no row swap:
+/// `|M12| < M11` for every golden set).
+fn fused_back_substitution_ddq1(plant: &Plant, x: &State, u: &Torque) -> f64 {
+    let m = plant.mass_matrix(x[1]);
+    let (a, b, d) = (m[(0, 0)], m[(0, 1)], m[(1, 1)]);
+    assert!(b.abs() <= a.abs());
+    let force = plant.gravity(x) + plant.b * u - plant.coriolis_times_qd(x) - plant.friction(x);
+    let l = b * (1.0 / a);
+    let (inv_a, inv_d) = (1.0 / a, 1.0 / (d - l * b));
+    let (x1c0, x1c1) = (-l * inv_d, inv_d);
+    let (i00, i01) = ((-b).mul_add(x1c0, 1.0) * inv_a, (-b).mul_add(x1c1, 0.0) * inv_a);
+    i00.mul_add(force[0], i01 * force[1])
+}

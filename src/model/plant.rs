@@ -67,14 +67,14 @@ impl Plant {
     }
 
     /// Coriolis/centrifugal term `C(q, q̇)·q̇ = [−h s2 (2 q̇1 q̇2 + q̇2²), h s2 q̇1²]`, evaluated as the
-    /// reference does (`C` first, then the product).
+    /// reference does: `C` first, then the product as NumPy's `dot` computes it ([`matvec2`]).
     #[inline]
     pub fn coriolis_times_qd(&self, x: &State) -> Vector2<f64> {
         let hs2 = self.h * x[1].sin();
         let c11 = -2.0 * hs2 * x[3];
         let c12 = -hs2 * x[3];
         let c21 = hs2 * x[2];
-        Vector2::new(c11 * x[2] + c12 * x[3], c21 * x[2])
+        Vector2::new(dot2(c11, x[2], c12, x[3]), c21 * x[2] + 0.0 * x[3])
     }
 
     /// Gravity vector `G(q)` (a generalized force on the right-hand side):
@@ -94,14 +94,17 @@ impl Plant {
         Vector2::new(p.b1 * x[2] + p.cf1 * (100.0 * x[2]).atan(), p.b2 * x[3] + p.cf2 * (100.0 * x[3]).atan())
     }
 
-    /// Forward dynamics `q̈ = M⁻¹ (G + B u − C q̇ − F)`.
+    /// Forward dynamics `q̈ = M⁻¹ (G + B u − C q̇ − F)`, in the reference's floating-point operations:
+    /// the inverse as `np.linalg.inv` computes it ([`inverse_sym_lapack`]), then the product as
+    /// `np.dot` does ([`matvec2`]). `docs/simulator.md`, "Bit for bit".
     #[inline]
     pub fn forward_dynamics(&self, x: &State, u: &Torque) -> Vector2<f64> {
         let mut force = self.gravity(x) + self.b * u - self.coriolis_times_qd(x);
         if self.has_friction {
             force -= self.friction(x);
         }
-        solve2(&self.mass_matrix(x[1]), &force)
+        let m = self.mass_matrix(x[1]);
+        matvec2(&inverse_sym_lapack(m[(0, 0)], m[(0, 1)], m[(1, 1)]), &force)
     }
 
     /// State derivative `ẋ = f(x, u) = [q̇1, q̇2, q̈1, q̈2]`.
@@ -146,6 +149,44 @@ impl Plant {
 #[inline]
 pub fn end_effector_height(l1: f64, l2: f64, q1: f64, q2: f64) -> f64 {
     -l1 * q1.cos() - l2 * (q1 + q2).cos()
+}
+
+/// `a·x + b·y` as NumPy's `dot` of a 2×2 matrix row with a 2-vector computes it through OpenBLAS's
+/// `dgemv` kernel on an FMA machine: `fma(a, x, b·y)` (one rounding less than the plain sum).
+#[inline]
+fn dot2(a: f64, x: f64, b: f64, y: f64) -> f64 {
+    a.mul_add(x, b * y)
+}
+
+/// `A·r` for a 2×2 matrix, each row by [`dot2`] (NumPy's `A.dot(r)`).
+#[inline]
+pub(crate) fn matvec2(a: &Matrix2<f64>, r: &Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(dot2(a[(0, 0)], r[0], a[(0, 1)], r[1]), dot2(a[(1, 0)], r[0], a[(1, 1)], r[1]))
+}
+
+/// The inverse of the symmetric matrix `[[a, b], [b, d]]` in the floating-point operations of
+/// `np.linalg.inv` (LAPACK `dgesv` against the identity, as OpenBLAS computes it): `getrf` with
+/// partial pivoting (rows swapped when `|b| > |a|`) scales the column below the pivot by the pivot's
+/// reciprocal and updates `d' = d − l·u`; `getrs` solves the unit-lower then the upper triangle
+/// column by column, multiplying by the reciprocal of each diagonal element.
+/// Zero pivots give infinities or NaN (the simulator then reports a divergence).
+#[inline]
+pub(crate) fn inverse_sym_lapack(a: f64, b: f64, d: f64) -> Matrix2<f64> {
+    if b.abs() > a.abs() {
+        // P·A = [[b, d], [a, b]] = L·U with L = [[1, 0], [l, 1]], U = [[b, d], [0, d']]
+        let l = a * (1.0 / b);
+        let (inv_u11, inv_u22) = (1.0 / b, 1.0 / (b - l * d));
+        // the permuted identity's columns [0, 1] and [1, −l] through U⁻¹
+        let (x1c0, x1c1) = (inv_u22, -l * inv_u22);
+        Matrix2::new((0.0 - d * x1c0) * inv_u11, (1.0 - d * x1c1) * inv_u11, x1c0, x1c1)
+    } else {
+        // A = L·U with L = [[1, 0], [l, 1]], U = [[a, b], [0, d']]
+        let l = b * (1.0 / a);
+        let (inv_u11, inv_u22) = (1.0 / a, 1.0 / (d - l * b));
+        // the identity's columns through L⁻¹: [1, −l] and [0, 1], then through U⁻¹
+        let (x1c0, x1c1) = (-l * inv_u22, inv_u22);
+        Matrix2::new((1.0 - b * x1c0) * inv_u11, (0.0 - b * x1c1) * inv_u11, x1c0, x1c1)
+    }
 }
 
 /// `M⁻¹ r` for a 2×2 matrix by the explicit inverse (equal to a general inverse up to rounding).
@@ -233,11 +274,53 @@ pub(super) mod tests {
             let x = State::new(s.sin() * 3.0, (1.3 * s).cos() * 3.0, 7.0 * (0.7 * s).sin(), -6.0 * (0.3 * s).cos());
             let u = Torque::new(s.cos(), -s.sin());
             let full = plant.gravity(&x) + plant.b * u - plant.coriolis_times_qd(&x) - plant.friction(&x);
-            let expect = solve2(&plant.mass_matrix(x[1]), &full);
+            let m = plant.mass_matrix(x[1]);
+            let expect = matvec2(&inverse_sym_lapack(m[(0, 0)], m[(0, 1)], m[(1, 1)]), &full);
             let got = plant.forward_dynamics(&x, &u);
             assert_eq!(got[0].to_bits(), expect[0].to_bits());
             assert_eq!(got[1].to_bits(), expect[1].to_bits());
         }
+    }
+
+    fn numpy_rows(csv: &str, width: usize) -> Vec<Vec<f64>> {
+        let rows: Vec<Vec<f64>> =
+            csv.lines().skip(1).map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect()).collect();
+        assert!(rows.len() >= 400 && rows.iter().all(|r| r.len() == width));
+        rows
+    }
+
+    /// Bit for bit what `np.linalg.inv` gives for symmetric 2×2 matrices, with and without the row swap
+    /// (`tests/fixtures/numpy_bits/`: numpy 2.3.5, OpenBLAS 0.3.30, an FMA CPU). The explicit inverse
+    /// `solve2` disagrees in the last bit on most of them, which a 60-s run amplifies to different runs.
+    #[test]
+    fn inverse_has_the_bits_of_numpy_linalg_inv() {
+        let rows = numpy_rows(include_str!("../../tests/fixtures/numpy_bits/inverse.csv"), 7);
+        let (mut swapped, mut solve2_differs) = (0, 0);
+        for r in &rows {
+            let inv = inverse_sym_lapack(r[0], r[1], r[2]);
+            for (k, (i, j)) in [(0, 0), (0, 1), (1, 0), (1, 1)].into_iter().enumerate() {
+                assert_eq!(inv[(i, j)].to_bits(), r[3 + k].to_bits(), "inv({}, {}, {})[{i}][{j}]", r[0], r[1], r[2]);
+            }
+            swapped += usize::from(r[1].abs() > r[0].abs());
+            let m = Matrix2::new(r[0], r[1], r[1], r[2]);
+            let e0 = solve2(&m, &Vector2::new(1.0, 0.0));
+            solve2_differs += usize::from(e0[0] != r[3] || e0[1] != r[5]);
+        }
+        assert!(swapped >= 100, "both pivot branches are covered ({swapped} swapped)");
+        assert!(solve2_differs >= 100, "the fixture tells the two inverses apart ({solve2_differs})");
+    }
+
+    /// Bit for bit what `A.dot(x)` gives for a 2×2 `A` (`fma(a00, x0, a01·x1)` per row).
+    #[test]
+    fn matrix_vector_product_has_the_bits_of_numpy_dot() {
+        let rows = numpy_rows(include_str!("../../tests/fixtures/numpy_bits/dot.csv"), 8);
+        let mut plain_differs = 0;
+        for r in &rows {
+            let y = matvec2(&Matrix2::new(r[0], r[1], r[2], r[3]), &Vector2::new(r[4], r[5]));
+            assert_eq!((y[0].to_bits(), y[1].to_bits()), (r[6].to_bits(), r[7].to_bits()), "row {r:?}");
+            plain_differs += usize::from(r[0] * r[4] + r[1] * r[5] != r[6]);
+        }
+        assert!(plain_differs >= 50, "the fixture tells fma from the plain sum apart ({plain_differs})");
     }
 
     #[test]

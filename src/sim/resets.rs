@@ -137,13 +137,11 @@ impl<'a> ResetState<'a> {
     }
 }
 
-/// `np.sum` of a float64 vector, in NumPy's order: the first element, plus the pairwise sum of the rest
-/// (blocks of up to 128 summed with 8 accumulators, halves otherwise).
+/// `np.sum` of a contiguous float64 vector, in NumPy's order: the reduction starts from the identity 0
+/// and adds the pairwise sum of the whole vector (blocks of up to 128 summed with 8 accumulators, halves
+/// otherwise). Checked bit for bit against numpy 2.3.5 and 2.4.6 (`tests/fixtures/numpy_bits/sum.csv`).
 pub fn numpy_sum(a: &[f64]) -> f64 {
-    match a.split_first() {
-        None => 0.0,
-        Some((first, rest)) => first + pairwise_sum(rest),
-    }
+    0.0 + pairwise_sum(a)
 }
 
 fn pairwise_sum(a: &[f64]) -> f64 {
@@ -190,7 +188,25 @@ mod tests {
         let sequential = v.iter().fold(0.0, |s, x| s + x);
         assert_eq!(sequential, 1e16);
         assert_eq!(numpy_sum(&v), 1e16 + 16.0, "the ones are summed in accumulators before meeting 1e16");
-        let big: Vec<f64> = (0..1000).map(|i| (i as f64 * 0.37).sin()).collect();
-        assert!((numpy_sum(&big) - big.iter().sum::<f64>()).abs() < 1e-12);
+        assert_eq!(numpy_sum(&[-0.0]).to_bits(), 0.0f64.to_bits(), "np.sum([-0.0]) is +0.0");
+    }
+
+    /// Bit for bit what `np.sum` gives for `a_i = 3 sin(0.37 i + n)`, n = 0 … 299 and eight longer vectors
+    /// (`tests/fixtures/numpy_bits/sum.csv`, numpy 2.3.5 and 2.4.6 alike). Adding the first element to the
+    /// pairwise sum of the rest, which this function once did, fails on 199 of them.
+    #[test]
+    fn numpy_sum_has_the_bits_of_np_sum() {
+        let csv = include_str!("../../tests/fixtures/numpy_bits/sum.csv");
+        let mut first_plus_rest_differs = 0;
+        for line in csv.lines().skip(1) {
+            let (n, want) = line.split_once(',').unwrap();
+            let (n, want) = (n.parse::<usize>().unwrap(), want.parse::<f64>().unwrap());
+            let a: Vec<f64> = (0..n).map(|i| 3.0 * (0.37 * i as f64 + n as f64).sin()).collect();
+            assert_eq!(numpy_sum(&a).to_bits(), want.to_bits(), "n = {n}: {} vs numpy {want}", numpy_sum(&a));
+            if let Some((first, rest)) = a.split_first() {
+                first_plus_rest_differs += usize::from(first + pairwise_sum(rest) != want);
+            }
+        }
+        assert!(first_plus_rest_differs > 100, "the fixture tells the orders apart ({first_plus_rest_differs})");
     }
 }
