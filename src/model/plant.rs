@@ -56,7 +56,7 @@ impl Plant {
 
     /// Mass matrix `M(q)` including motor inertia: `M11 = I1 + I2 + m2 l1² + 2h c2 + gr² Ir + Ir`,
     /// `M12 = M21 = I2 + h c2 − gr Ir`, `M22 = I2 + gr² Ir`.
-    #[inline]
+    #[inline(always)]
     pub fn mass_matrix(&self, q2: f64) -> Matrix2<f64> {
         let p = &self.params;
         let hc2 = self.h * q2.cos();
@@ -68,7 +68,7 @@ impl Plant {
 
     /// Coriolis/centrifugal term `C(q, q̇)·q̇ = [−h s2 (2 q̇1 q̇2 + q̇2²), h s2 q̇1²]`, evaluated as the
     /// reference does: `C` first, then the product as NumPy's `dot` computes it ([`matvec2`]).
-    #[inline]
+    #[inline(always)]
     pub fn coriolis_times_qd(&self, x: &State) -> Vector2<f64> {
         let hs2 = self.h * x[1].sin();
         let c11 = -2.0 * hs2 * x[3];
@@ -79,7 +79,7 @@ impl Plant {
 
     /// Gravity vector `G(q)` (a generalized force on the right-hand side):
     /// `G1 = −m1 g r1 s1 − m2 g (l1 s1 + r2 s12)`, `G2 = −m2 g r2 s12`.
-    #[inline]
+    #[inline(always)]
     pub fn gravity(&self, x: &State) -> Vector2<f64> {
         let s1 = x[0].sin();
         let s12 = (x[0] + x[1]).sin();
@@ -88,7 +88,7 @@ impl Plant {
     }
 
     /// Friction `F_i = b_i q̇_i + cf_i·atan(100 q̇_i)`.
-    #[inline]
+    #[inline(always)]
     pub fn friction(&self, x: &State) -> Vector2<f64> {
         let p = &self.params;
         Vector2::new(p.b1 * x[2] + p.cf1 * (100.0 * x[2]).atan(), p.b2 * x[3] + p.cf2 * (100.0 * x[3]).atan())
@@ -97,7 +97,7 @@ impl Plant {
     /// Forward dynamics `q̈ = M⁻¹ (G + B u − C q̇ − F)`, in the reference's floating-point operations:
     /// the inverse as `np.linalg.inv` computes it ([`inverse_sym_lapack`]), then the product as
     /// `np.dot` does ([`matvec2`]). `docs/simulator.md`, "Bit for bit".
-    #[inline]
+    #[inline(always)]
     pub fn forward_dynamics(&self, x: &State, u: &Torque) -> Vector2<f64> {
         let mut force = self.gravity(x) + self.b * u - self.coriolis_times_qd(x);
         if self.has_friction {
@@ -108,7 +108,7 @@ impl Plant {
     }
 
     /// State derivative `ẋ = f(x, u) = [q̇1, q̇2, q̈1, q̈2]`.
-    #[inline]
+    #[inline(always)]
     pub fn rhs(&self, x: &State, u: &Torque) -> State {
         let qdd = self.forward_dynamics(x, u);
         State::new(x[2], x[3], qdd[0], qdd[1])
@@ -153,13 +153,13 @@ pub fn end_effector_height(l1: f64, l2: f64, q1: f64, q2: f64) -> f64 {
 
 /// `a·x + b·y` as NumPy's `dot` of a 2×2 matrix row with a 2-vector computes it through OpenBLAS's
 /// `dgemv` kernel on an FMA machine: `fma(a, x, b·y)` (one rounding less than the plain sum).
-#[inline]
+#[inline(always)]
 fn dot2(a: f64, x: f64, b: f64, y: f64) -> f64 {
     a.mul_add(x, b * y)
 }
 
 /// `A·r` for a 2×2 matrix, each row by [`dot2`] (NumPy's `A.dot(r)`).
-#[inline]
+#[inline(always)]
 pub(crate) fn matvec2(a: &Matrix2<f64>, r: &Vector2<f64>) -> Vector2<f64> {
     Vector2::new(dot2(a[(0, 0)], r[0], a[(0, 1)], r[1]), dot2(a[(1, 0)], r[0], a[(1, 1)], r[1]))
 }
@@ -170,7 +170,7 @@ pub(crate) fn matvec2(a: &Matrix2<f64>, r: &Vector2<f64>) -> Vector2<f64> {
 /// reciprocal and updates `d' = d − l·u`; `getrs` solves the unit-lower then the upper triangle
 /// column by column, multiplying by the reciprocal of each diagonal element.
 /// Zero pivots give infinities or NaN (the simulator then reports a divergence).
-#[inline]
+#[inline(always)]
 pub(crate) fn inverse_sym_lapack(a: f64, b: f64, d: f64) -> Matrix2<f64> {
     if b.abs() > a.abs() {
         // P·A = [[b, d], [a, b]] = L·U with L = [[1, 0], [l, 1]], U = [[b, d], [0, d']]

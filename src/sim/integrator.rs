@@ -17,8 +17,31 @@ pub enum Integrator {
 }
 
 impl Integrator {
+    /// One step of `dt` from `x` under the held torque `u`.
+    ///
+    /// The plant's fused multiply-adds (`docs/simulator.md`, "Bit for bit") are correctly rounded
+    /// whichever way they run; on an x86-64 CPU with FMA the step is compiled with FMA instructions
+    /// ([`fma_cpu`]), elsewhere `f64::mul_add` calls libm's `fma`. Both give the same bits.
     #[inline]
     pub fn step(self, plant: &Plant, x: &State, u: &Torque, dt: f64) -> State {
+        #[cfg(target_arch = "x86_64")]
+        if fma_cpu() {
+            // SAFETY: `fma_cpu` checked that this CPU has the `fma` feature (and the OS its AVX state).
+            return unsafe { self.step_fma(plant, x, u, dt) };
+        }
+        self.step_any(plant, x, u, dt)
+    }
+
+    /// [`Integrator::step`] compiled with the `fma` target feature, so the plant's `mul_add`s are
+    /// instructions rather than calls into libm (20–35 % of a step's time without it).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "fma")]
+    unsafe fn step_fma(self, plant: &Plant, x: &State, u: &Torque, dt: f64) -> State {
+        self.step_any(plant, x, u, dt)
+    }
+
+    #[inline(always)]
+    fn step_any(self, plant: &Plant, x: &State, u: &Torque, dt: f64) -> State {
         match self {
             Integrator::Euler => x + plant.rhs(x, u) * dt,
             Integrator::Rk4 => {
@@ -38,6 +61,13 @@ impl Integrator {
             Integrator::Rk4 => "rk4",
         }
     }
+}
+
+/// Whether this CPU runs FMA instructions (std caches the CPUID probe; this is one atomic load).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub fn fma_cpu() -> bool {
+    std::arch::is_x86_feature_detected!("fma")
 }
 
 /// An integrator name that is neither `rk4` (alias `runge_kutta`) nor `euler`.
@@ -79,6 +109,36 @@ pub fn step_count(t0: f64, tf: f64, dt: f64) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::ModelParams;
+    use nalgebra::Matrix2;
+
+    /// The FMA-compiled step and the portable one (libm's `fma`) agree to the bit, over states from
+    /// rest to 20 rad/s and torques to ±6 N·m, with friction and motor inertia (every plant term).
+    #[test]
+    fn fma_instructions_and_libm_fma_give_the_same_bits() {
+        let text = include_str!("../../scenarios/models/design_C.1_model_1.0.toml");
+        let params = ModelParams::from_toml_str(text, "design_C.1_model_1.0.toml").unwrap();
+        let params = ModelParams { b1: 0.001, b2: 0.001, cf1: 0.16, cf2: 0.12, Ir: 6.3e-5, ..params };
+        let plant = Plant::new(params, Matrix2::identity());
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut draw = |scale: f64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            scale * ((seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0)
+        };
+        for _ in 0..2000 {
+            let x = State::new(draw(7.0), draw(7.0), draw(20.0), draw(20.0));
+            let u = Torque::new(draw(6.0), draw(6.0));
+            for integrator in [Integrator::Rk4, Integrator::Euler] {
+                let (fast, portable) =
+                    (integrator.step(&plant, &x, &u, 0.002), integrator.step_any(&plant, &x, &u, 0.002));
+                for i in 0..4 {
+                    assert_eq!(fast[i].to_bits(), portable[i].to_bits(), "{integrator:?} from {x:?}, u {u:?}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn step_counts_follow_accumulated_time() {
