@@ -1,5 +1,5 @@
 #!/bin/sh
-# The two commands every job template of deploy/ runs (docs/scale.md); tests/cli_shards.rs runs this
+# The two commands every job template of deploy/ runs (docs/scale.md); tests/all/cli_shards.rs runs this
 # very script, so the templates cannot drift from the CLI.
 #
 #   deploy/sweep.sh shard SCENARIO K N OUTROOT   run shard K of N into OUTROOT/shard-K-of-N (resumes)
