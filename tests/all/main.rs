@@ -28,6 +28,7 @@ mod external_protocol2;
 mod external_python_lqr;
 mod external_python_sac_lqr;
 mod external_resets;
+mod file_graph;
 mod fuzz_inputs;
 mod fuzz_regressions;
 mod golden_plant;

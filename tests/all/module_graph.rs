@@ -10,32 +10,16 @@
 //! - a file's unit tests do not count: the text from its first `#[cfg(test)] mod tests {` on is ignored;
 //! - a cycle is a group of two or more modules each reachable from every other (a strongly connected
 //!   component); the test prints each group as `cycle: a <-> b | edges: a->b, b->a` and fails.
+//!
+//! `file_graph` checks the same between the files.
 
 use crate::common;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
+use common::import_graph::{assert_acyclic, cycles, describe, graph, rust_files, summary, Graph};
 use common::{root, tempdir};
-
-/// Module name → the modules it imports.
-type Graph = BTreeMap<String, BTreeSet<String>>;
-
-/// Every `.rs` file under `dir`, recursively, sorted.
-fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .map(|e| e.unwrap_or_else(|e| panic!("{}: {e}", dir.display())).path())
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            rust_files(&p, out);
-        } else if p.extension().is_some_and(|e| e == "rs") {
-            out.push(p);
-        }
-    }
-}
 
 /// The top-level modules of `src` with their files.
 fn modules(src: &Path) -> BTreeMap<String, Vec<PathBuf>> {
@@ -140,78 +124,10 @@ fn graph_of(src: &Path) -> Graph {
     g
 }
 
-/// The modules reachable from `from` by one or more edges.
-fn reachable(g: &Graph, from: &str) -> BTreeSet<String> {
-    let mut seen = BTreeSet::new();
-    let mut stack: Vec<&str> = g.get(from).into_iter().flatten().map(String::as_str).collect();
-    while let Some(m) = stack.pop() {
-        if seen.insert(m.to_string()) {
-            stack.extend(g.get(m).into_iter().flatten().map(String::as_str));
-        }
-    }
-    seen
-}
-
-/// The groups of two or more modules that all reach each other, each sorted, in order of their first module.
-fn cycles(g: &Graph) -> Vec<Vec<String>> {
-    let reach: BTreeMap<&str, BTreeSet<String>> = g.keys().map(|m| (m.as_str(), reachable(g, m))).collect();
-    let mut done = BTreeSet::new();
-    let mut out = Vec::new();
-    for m in g.keys() {
-        if done.contains(m) || !reach[m.as_str()].contains(m) {
-            continue;
-        }
-        let group: Vec<String> =
-            g.keys().filter(|n| reach[m.as_str()].contains(*n) && reach[n.as_str()].contains(m)).cloned().collect();
-        done.extend(group.iter().cloned());
-        out.push(group);
-    }
-    out
-}
-
-/// `cycle: a <-> b | edges: a->b, b->a` (the group's edges, in order).
-fn describe(g: &Graph, group: &[String]) -> String {
-    let edges: Vec<String> = group
-        .iter()
-        .flat_map(|a| g[a].iter().filter(|b| group.contains(b)).map(move |b| format!("{a}->{b}")))
-        .collect();
-    format!("cycle: {} | edges: {}", group.join(" <-> "), edges.join(", "))
-}
-
-/// `modgraph: N modules, E edges, C cyclic groups (M modules in cycles)`.
-fn summary(g: &Graph, cycles: &[Vec<String>]) -> String {
-    let edges: usize = g.values().map(BTreeSet::len).sum();
-    let in_cycles: usize = cycles.iter().map(Vec::len).sum();
-    format!(
-        "modgraph: {} modules, {edges} edges, {} cyclic groups ({in_cycles} modules in cycles)",
-        g.len(),
-        cycles.len()
-    )
-}
-
-/// A graph from `a->b` edges (every name mentioned becomes a module).
-fn graph(edges: &[(&str, &str)], lone: &[&str]) -> Graph {
-    let mut g = Graph::new();
-    for m in lone {
-        g.entry(m.to_string()).or_default();
-    }
-    for (a, b) in edges {
-        g.entry(b.to_string()).or_default();
-        g.entry(a.to_string()).or_default().insert(b.to_string());
-    }
-    g
-}
-
 #[test]
 fn src_top_level_modules_import_each_other_without_a_cycle() {
     let g = graph_of(&root().join("src"));
-    let found = cycles(&g);
-    let lines: Vec<String> = found.iter().map(|c| describe(&g, c)).collect();
-    for l in &lines {
-        eprintln!("{l}");
-    }
-    eprintln!("{}", summary(&g, &found));
-    assert!(found.is_empty(), "import cycles between top-level modules of src/:\n{}", lines.join("\n"));
+    assert_acyclic("modgraph", "modules", &g, "top-level modules of src/");
 }
 
 #[test]
@@ -219,7 +135,10 @@ fn a_layered_graph_has_no_cycle() {
     let g =
         graph(&[("cli", "bench"), ("bench", "sim"), ("bench", "model"), ("sim", "model"), ("cli", "model")], &["seed"]);
     assert!(cycles(&g).is_empty());
-    assert_eq!(summary(&g, &[]), "modgraph: 5 modules, 5 edges, 0 cyclic groups (0 modules in cycles)");
+    assert_eq!(
+        summary("modgraph", "modules", &g, &[]),
+        "modgraph: 5 modules, 5 edges, 0 cyclic groups (0 modules in cycles)"
+    );
 }
 
 #[test]
@@ -232,7 +151,10 @@ fn cycles_are_the_groups_that_reach_each_other() {
     assert_eq!(found, [vec!["a", "b", "c"], vec!["d", "e"]]);
     assert_eq!(describe(&g, &found[0]), "cycle: a <-> b <-> c | edges: a->b, b->c, c->a");
     assert_eq!(describe(&g, &found[1]), "cycle: d <-> e | edges: d->e, e->d");
-    assert_eq!(summary(&g, &found), "modgraph: 8 modules, 8 edges, 2 cyclic groups (5 modules in cycles)");
+    assert_eq!(
+        summary("modgraph", "modules", &g, &found),
+        "modgraph: 8 modules, 8 edges, 2 cyclic groups (5 modules in cycles)"
+    );
     // one edge back closes a cycle through a whole chain
     let chain = graph(&[("a", "b"), ("b", "c"), ("c", "d")], &[]);
     assert!(cycles(&chain).is_empty());

@@ -7,6 +7,7 @@
 
 pub mod alloc_count;
 pub mod browser;
+pub mod import_graph;
 pub mod models;
 pub mod python;
 pub mod reference;
