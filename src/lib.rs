@@ -19,6 +19,7 @@ pub mod schema;
 pub mod score;
 pub mod seed;
 pub mod sim;
+pub mod test_hooks;
 pub mod toml_reader;
 pub mod trajopt;
 

@@ -18,15 +18,7 @@ use dpbench::job::{
 use dpbench::report::leaderboard::SEED_SPREAD;
 use dpbench::report::write_parquet;
 use dpbench::score::{runs_dataframe, score_runs, seed_spread, seeds_dataframe};
-
-/// Test-only hook: exit (code 86) right after this many runs were journaled by this process.
-const STOP_AFTER: &str = "DPBENCH_TEST_STOP_AFTER";
-/// Test-only: run at most this many runs of the plan (the first ones of the shard), so the fuzzer's
-/// valid cases take milliseconds (`docs/robustness-of-inputs.md`).
-const TEST_MAX_RUNS: &str = "DPBENCH_TEST_MAX_RUNS";
-/// Test-only: load the scenario and check its plan, then exit 0 without starting any run (the
-/// fuzzer loads mutated external-controller files this way, never starting their programs).
-const TEST_LOAD_ONLY: &str = "DPBENCH_TEST_LOAD_ONLY";
+use dpbench::test_hooks::{self, LOAD_ONLY, STOP_AFTER};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -96,14 +88,14 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         anyhow::ensure!(!a.resume, "--seeds cannot be combined with --resume (a seed-spread run is not journaled)");
         return run_seeds(a, n, start);
     }
-    let stop_after: Option<usize> = std::env::var(STOP_AFTER).ok().and_then(|v| v.parse().ok());
+    let stop_after = test_hooks::stop_after();
     let hook = move |count: usize| {
         if Some(count) == stop_after {
             eprintln!("{STOP_AFTER}: stopping after {count} journaled runs");
             std::process::exit(86);
         }
     };
-    let load_only = std::env::var_os(TEST_LOAD_ONLY).is_some();
+    let load_only = test_hooks::load_only();
     let job = RunJob {
         scenario: a.scenario,
         out: a.out,
@@ -113,7 +105,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         resume: a.resume,
         journal: !a.no_journal,
         limits: Limits { max_runs: a.max_runs, max_steps: a.max_steps, max_trace_mb: a.max_trace_mb },
-        max_runs: std::env::var(TEST_MAX_RUNS).ok().and_then(|v| v.parse::<usize>().ok()),
+        max_runs: test_hooks::max_runs(),
         load_only,
         after_record: stop_after.is_some().then_some(&hook as &(dyn Fn(usize) + Sync)),
         cancel: None,
@@ -121,7 +113,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let outcome = run_scenario(&job)?;
     for line in outcome.messages {
         if load_only {
-            eprintln!("{TEST_LOAD_ONLY}: {line}");
+            eprintln!("{LOAD_ONLY}: {line}");
         } else {
             eprintln!("{line}");
         }

@@ -5,6 +5,8 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use crate::test_hooks::CRASH_AT;
+
 /// What a fill function may fail with: any error (its chain is kept as the cause).
 pub type FillError = Box<dyn std::error::Error + Send + Sync>;
 
@@ -27,12 +29,8 @@ pub enum AtomicWriteError {
     },
 }
 
-/// Test-only crash hook (`docs/robustness-of-inputs.md`): with `DPBENCH_TEST_CRASH_AT=n` the process
-/// aborts at the n-th step (counted from 1 over all atomic writes of the process) of the write
-/// sequence — [`Stage`] — as a crash there would, so tests can prove no output is ever torn.
-pub const CRASH_AT: &str = "DPBENCH_TEST_CRASH_AT";
-
-/// The steps of an atomic write at which [`CRASH_AT`] can abort.
+/// The steps of an atomic write at which the test hook [`CRASH_AT`] aborts the process, as a crash there
+/// would, so tests can prove no output is ever torn.
 #[derive(Debug, Clone, Copy)]
 enum Stage {
     /// The temporary file exists with part of its content (a byte buffer: its first half).
@@ -48,7 +46,7 @@ enum Stage {
 fn crash_point(stage: Stage, path: &Path) {
     static AT: std::sync::OnceLock<Option<usize>> = std::sync::OnceLock::new();
     static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let Some(at) = *AT.get_or_init(|| std::env::var(CRASH_AT).ok().and_then(|v| v.parse().ok())) else {
+    let Some(at) = *AT.get_or_init(crate::test_hooks::crash_at) else {
         return;
     };
     let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;

@@ -7,7 +7,7 @@ mod journal;
 mod read;
 mod stale;
 
-pub use atomic::{write_atomic, write_atomic_with, AtomicWriteError, FillError, CRASH_AT};
+pub use atomic::{write_atomic, write_atomic_with, AtomicWriteError, FillError};
 pub use journal::{read_journal, JournalContents, JournalError, JournalWriter, SYNC_INTERVAL};
 pub use read::{ensure_regular_file, read_input, read_input_to_string};
 pub use stale::{remove_stale_temps, remove_stale_temps_in, remove_stale_temps_of, StaleTemps};

@@ -31,9 +31,10 @@ pub struct RunJob<'a> {
     /// Journal finished runs (so an interrupted run can be resumed).
     pub journal: bool,
     pub limits: Limits,
-    /// Run at most this many runs of the plan (a test hook).
+    /// Run at most this many runs of the plan, after the limits were checked on all of it (a test
+    /// hook, `crate::test_hooks::MAX_RUNS`).
     pub max_runs: Option<usize>,
-    /// Load and check the plan, then stop before any run (a test hook).
+    /// Load and check the plan, then stop before any run (a test hook, `crate::test_hooks::LOAD_ONLY`).
     pub load_only: bool,
     /// Called after each journaled record with the count journaled by this process (a test hook).
     pub after_record: Option<&'a (dyn Fn(usize) + Sync)>,
@@ -104,10 +105,11 @@ pub fn run_scenario(job: &RunJob<'_>) -> Result<RunOutcome, JobError> {
     if indices.is_empty() {
         return Err(JobError::EmptyShard { shard, path: path.clone(), runs: plan.len() });
     }
+    // the limits see the whole plan (or shard); the test hook cuts it afterwards
+    job.limits.check_runs(&scenario, &plan, &indices)?;
     if let Some(max) = job.max_runs {
         indices.truncate(max.max(1));
     }
-    job.limits.check_runs(&scenario, &plan, &indices)?;
     let nothing = |messages| RunOutcome { results: results.clone(), report: report.clone(), tables: None, messages };
     if job.load_only {
         messages.push(format!("{} loaded, {} of {} runs planned", path.display(), indices.len(), plan.len()));
