@@ -11,7 +11,7 @@ use polars::prelude::DataFrame;
 use super::labels::{criterion_short, robot_title};
 use super::leaderboard::bar_chart_file;
 use super::svg::{criterion_color, font, legend, legend_width, render, text_width, Mark};
-use super::{write_file, ReportError};
+use super::{write_svgs, ReportError};
 use crate::schema::ROBUSTNESS;
 use crate::score::{ScoreTable, CRITERIA};
 
@@ -101,15 +101,7 @@ pub fn robustness_bar_chart_svg(scores: &ScoreTable, robot: &str) -> Result<Opti
 /// returns the paths written.
 pub fn write_robustness_bar_charts(dir: &Path, scores: &DataFrame) -> Result<Vec<PathBuf>> {
     let table = ScoreTable::from_frame(scores)?;
-    let mut written = Vec::new();
-    for robot in table.scores.keys() {
-        if let Some(svg) = robustness_bar_chart_svg(&table, robot)? {
-            let path = dir.join(bar_chart_file(robot));
-            write_file(&path, svg.as_bytes())?;
-            written.push(path);
-        }
-    }
-    Ok(written)
+    write_svgs(dir, table.scores.keys().map(|robot| Ok((bar_chart_file(robot), robustness_bar_chart_svg(&table, robot)?))))
 }
 
 #[cfg(test)]

@@ -22,7 +22,7 @@ use polars::prelude::*;
 use super::labels::{criterion_axis, criterion_title, robot_title};
 use super::leaderboard::criterion_plot_file;
 use super::svg::{font, legend, legend_width, render, series_color, Area, Mark};
-use super::{write_file, ReportError};
+use super::{write_svgs, ReportError};
 use crate::schema::{run, CriterionKind, KEY_COLUMNS};
 use crate::score::{check_runs, CRITERIA};
 
@@ -237,7 +237,7 @@ pub fn write_criterion_plots(dir: &Path, runs: &DataFrame) -> Result<Vec<PathBuf
     let mut robots = robot.clone();
     robots.sort();
     robots.dedup();
-    let mut written = Vec::new();
+    let mut plots = Vec::new();
     for r in &robots {
         let mut colors: Vec<String> =
             (0..keys.height()).filter(|i| &robot[*i] == r).map(|i| controller[i].clone()).collect();
@@ -252,14 +252,10 @@ pub fn write_criterion_plots(dir: &Path, runs: &DataFrame) -> Result<Vec<PathBuf
                 continue;
             }
             let caption = format!("{} — {}, {label}", robot_title(r), criterion_title(c));
-            if let Some(svg) = criterion_plot_svg(runs, r, c, &caption, &colors)? {
-                let path = dir.join(criterion_plot_file(r, c));
-                write_file(&path, svg.as_bytes())?;
-                written.push(path);
-            }
+            plots.push(Ok((criterion_plot_file(r, c), criterion_plot_svg(runs, r, c, &caption, &colors)?)));
         }
     }
-    Ok(written)
+    write_svgs(dir, plots)
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! Errors of writing and reading the report's files: one line naming the file (or table), the
 //! column and what was expected.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use polars::prelude::PolarsError;
 
@@ -54,4 +54,21 @@ impl<E: std::error::Error + Send + Sync> From<plotters::drawing::DrawingAreaErro
 /// Write `bytes` to `path` atomically.
 pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     super::write_atomic(path, bytes).map_err(|e| ReportError::Write(e.into()))
+}
+
+/// Write each plot of `plots` — its file name in `dir` and its SVG, `None` for a plot without data —
+/// atomically, in order; returns the paths written. The first error stops the writing.
+pub(crate) fn write_svgs(
+    dir: &Path,
+    plots: impl IntoIterator<Item = Result<(String, Option<String>), ReportError>>,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let mut written = Vec::new();
+    for plot in plots {
+        if let (name, Some(svg)) = plot? {
+            let path = dir.join(name);
+            write_file(&path, svg.as_bytes())?;
+            written.push(path);
+        }
+    }
+    Ok(written)
 }

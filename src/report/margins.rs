@@ -13,7 +13,7 @@ use polars::prelude::*;
 use super::labels::{criterion_short, robot_title};
 use super::leaderboard::margins_file;
 use super::svg::{font, legend, legend_width, render, series_color, text_width, Mark};
-use super::{write_file, ReportError};
+use super::{write_svgs, ReportError};
 use crate::schema::Direction;
 
 type Result<T> = std::result::Result<T, ReportError>;
@@ -262,15 +262,7 @@ pub fn write_margins_charts(dir: &Path, rows: &[MarginRow]) -> Result<Vec<PathBu
     let mut robots: Vec<&str> = rows.iter().map(|r| r.robot.as_str()).collect();
     robots.sort();
     robots.dedup();
-    let mut written = Vec::new();
-    for robot in robots {
-        if let Some(svg) = margins_chart_svg(rows, robot)? {
-            let path = dir.join(margins_file(robot));
-            write_file(&path, svg.as_bytes())?;
-            written.push(path);
-        }
-    }
-    Ok(written)
+    write_svgs(dir, robots.into_iter().map(|robot| Ok((margins_file(robot), margins_chart_svg(rows, robot)?))))
 }
 
 #[cfg(test)]

@@ -35,7 +35,7 @@ pub use baseline::{
 };
 pub use comparison::{comparison_csv, comparison_dataframe, render_comparison, write_comparison, COMPARISON_COLUMNS};
 pub use criterion_plot::{criterion_curves, criterion_plot_svg, write_criterion_plots, Curve};
-pub(crate) use error::write_file;
+pub(crate) use error::{write_file, write_svgs};
 pub use error::ReportError;
 pub use labels::robot_title;
 pub use leaderboard::{
