@@ -4,10 +4,7 @@
 
 use std::path::Path;
 
-use plotters::prelude::*;
-
-use super::svg_groups::group_shapes;
-use super::timeseries_plot::panel;
+use super::timeseries_plot::{panel, stacked_panels};
 use super::{write_file, ReportError};
 
 /// The three quantities of an overlay, each measured and simulated at the log's time stamps.
@@ -23,42 +20,23 @@ pub struct Overlay {
     pub actuated_joint: usize,
 }
 
-fn plot(e: impl std::fmt::Display) -> ReportError {
-    ReportError::Plot(format!("plot: {e}"))
-}
-
 /// Draw `o` into an SVG at `path` (written atomically).
 pub fn plot_overlay(o: &Overlay, path: &Path) -> Result<(), ReportError> {
     if o.t.len() < 2 {
         return Err(ReportError::Plot("plot: the log has fewer than 2 rows".into()));
     }
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (1000, 900)).into_drawing_area();
-        root.fill(&WHITE).map_err(plot)?;
-        let body = root.titled(&o.title, ("sans-serif", 22)).map_err(plot)?;
-        let panels = body.split_evenly((3, 1));
-        let t_range = (o.t[0], o.t[o.t.len() - 1]);
-        let tau = format!("u{} [N·m]", o.actuated_joint);
-        let names = ["q1 [rad]", "q2 [rad]", tau.as_str()];
+    let tau = format!("u{} [N·m]", o.actuated_joint);
+    let names = ["q1 [rad]", "q2 [rad]", tau.as_str()];
+    let t_range = (o.t[0], o.t[o.t.len() - 1]);
+    let svg = stacked_panels(1000, 900, Some(&o.title), |panels| {
         for (i, area) in panels.iter().enumerate() {
             let x_label = (i == 2).then_some("time [s]");
-            panel(
-                area,
-                &o.t,
-                t_range,
-                [&o.measured[i], &o.simulated[i]],
-                ["measured", "simulated"],
-                names[i],
-                &[],
-                None,
-                x_label,
-                &[],
-            )?;
+            let series = [o.measured[i].as_slice(), o.simulated[i].as_slice()];
+            panel(area, &o.t, t_range, series, ["measured", "simulated"], names[i], &[], None, x_label, &[])?;
         }
-        root.present().map_err(plot)?;
-    }
-    write_file(path, group_shapes(&svg).as_bytes())
+        Ok(())
+    })?;
+    write_file(path, svg.as_bytes())
 }
 
 #[cfg(test)]

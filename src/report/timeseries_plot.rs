@@ -9,7 +9,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::polyline::chart_runs;
-use super::svg_groups::group_shapes;
+use super::svg::{render, Area};
 use super::{write_file, ReportError};
 use crate::sim::Trace;
 use crate::{State, Torque};
@@ -218,16 +218,8 @@ pub fn plot_timeseries(trace: &Trace, opts: &TimeseriesOptions, path: &Path) -> 
     if trace.t.len() < 2 {
         return Err(ReportError::Plot("plot: the trace has fewer than 2 rows".into()));
     }
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (opts.width, opts.height)).into_drawing_area();
-        root.fill(&WHITE).map_err(plot)?;
-        let body = if opts.title.is_empty() {
-            root.clone()
-        } else {
-            root.titled(&opts.title, ("sans-serif", 22)).map_err(plot)?
-        };
-        let panels = body.split_evenly((3, 1));
+    let title = (!opts.title.is_empty()).then_some(opts.title.as_str());
+    let svg = stacked_panels(opts.width, opts.height, title, |panels| {
         let t = &trace.t;
         let t_range = (t[0], t[t.len() - 1]);
         let col = |i: usize| trace.x.iter().map(|x| x[i]).collect::<Vec<f64>>();
@@ -260,10 +252,26 @@ pub fn plot_timeseries(trace: &Trace, opts: &TimeseriesOptions, path: &Path) -> 
             swingup,
             Some("time [s]"),
             &shaded,
-        )?;
-        root.present().map_err(plot)?;
-    }
-    write_file(path, group_shapes(&svg).as_bytes())
+        )
+    })?;
+    write_file(path, svg.as_bytes())
+}
+
+/// A `width × height` px SVG of three stacked panels under `title` (if any), which `draw` fills (the
+/// time series, the overlay of simulation against a log); same-styled shapes grouped.
+pub(super) fn stacked_panels(
+    width: u32,
+    height: u32,
+    title: Option<&str>,
+    draw: impl FnOnce(&[Area]) -> Result<(), ReportError>,
+) -> Result<String, ReportError> {
+    render(width, height, |root| {
+        let body = match title {
+            Some(title) => root.titled(title, ("sans-serif", 22))?,
+            None => root.clone(),
+        };
+        draw(&body.split_evenly((3, 1)))
+    })
 }
 
 #[cfg(test)]
