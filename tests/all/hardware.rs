@@ -145,6 +145,9 @@ fn score_logs_writes_a_scenarios_outputs_with_the_hardware_columns() {
     // a page per controller with its best experiment animated from the log
     let page = std::fs::read_to_string(out.join("controller_acrobot_MC-PILCO.html")).unwrap();
     assert!(page.contains("id=\"trace-data\"") && page.contains("Best experiment (experiment01"), "{page}");
+    // its download says what the file is: the logged experiment, not a simulated nominal run
+    assert!(page.contains("best experiment&#39;s log (experiment01, CSV, reference trajectory columns)"), "{page}");
+    assert!(!page.contains("nominal trace"), "{page}");
     let index = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert!(index.contains("real_hardware_v2") && index.contains("(weight 1, norm 100)"), "{index}");
 }

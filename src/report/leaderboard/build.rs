@@ -97,6 +97,11 @@ fn ranked<'a>(controllers: &[&'a str], score: impl Fn(&str) -> Option<f64>) -> V
     out
 }
 
+/// The controllers of a ranking, in its order.
+fn names(order: &[(usize, &str)]) -> Vec<String> {
+    order.iter().map(|(_, k)| k.to_string()).collect()
+}
+
 /// `(description, username)` of a controller, empty when unknown.
 fn info(infos: &ControllerInfos, robot: &str, controller: &str) -> (Cell, Cell) {
     let i = infos.get(&format!("{robot}/{controller}")).or_else(|| infos.get(controller)).cloned().unwrap_or_default();
@@ -211,7 +216,8 @@ fn seed_spread_table(robot: &str, spread: &SeedSpread) -> Option<Table> {
         column("seeds", "Seeds", Align::Right),
     ];
     let mut rows = Vec::new();
-    for (rank, k) in ranked(&controllers, |k| spread.get(robot, k, rank_by).map(|s| s.mean)) {
+    let order = ranked(&controllers, |k| spread.get(robot, k, rank_by).map(|s| s.mean));
+    for &(rank, k) in &order {
         for d in &keys {
             let Some(s) = spread.get(robot, k, d.key) else { continue };
             let n = |v: f64, extra: usize| Cell::number(Some(d.scale * v), d.decimals + extra, d.unit);
@@ -227,7 +233,8 @@ fn seed_spread_table(robot: &str, spread: &SeedSpread) -> Option<Table> {
             ]);
         }
     }
-    Some(Table { kind: TableKind::SeedSpread, columns, rows, notes: vec![Note::SeedSpread { seeds: spread.seeds() }] })
+    let notes = vec![Note::SeedSpread { seeds: spread.seeds() }];
+    Some(Table { kind: TableKind::SeedSpread, controllers: names(&order), columns, rows, notes })
 }
 
 fn robustness_table(
@@ -279,7 +286,7 @@ fn robustness_table(
     if tested {
         notes.push(Note::NotSignificant { resamples: weights.bootstrap.resamples });
     }
-    Some(Table { kind: TableKind::Robustness, columns, rows, notes })
+    Some(Table { kind: TableKind::Robustness, controllers: names(&order), columns, rows, notes })
 }
 
 fn performance_table(
@@ -299,10 +306,11 @@ fn performance_table(
     if linked {
         columns.push(column("data", "Data", Align::Left));
     }
-    let names: Vec<&str> = nominal.iter().map(|n| n.controller.as_str()).collect();
+    let nominal_names: Vec<&str> = nominal.iter().map(|n| n.controller.as_str()).collect();
     let mut rows = Vec::new();
     let mut notes = Vec::new();
-    for (rank, k) in ranked(&names, |k| scores.get(robot, k, REALAI.key)) {
+    let order = ranked(&nominal_names, |k| scores.get(robot, k, REALAI.key));
+    for &(rank, k) in &order {
         let n = nominal.iter().find(|n| n.controller == k).expect("ranked names come from the nominal runs");
         let p = &n.performance;
         let (description, username) = info(infos, robot, k);
@@ -332,7 +340,7 @@ fn performance_table(
             (None, true) => {}
         }
     }
-    Some(Table { kind: TableKind::Performance, columns, rows, notes })
+    Some(Table { kind: TableKind::Performance, controllers: names(&order), columns, rows, notes })
 }
 
 /// Hardware stages: the reference's hardware board (Controller, Short Controller Description,
@@ -356,10 +364,11 @@ fn hardware_table(
     if linked {
         columns.push(column("data", "Data", Align::Left));
     }
-    let names: Vec<&str> = best.iter().map(|n| n.controller.as_str()).collect();
+    let best_names: Vec<&str> = best.iter().map(|n| n.controller.as_str()).collect();
     let mut rows = Vec::new();
     let mut notes = vec![Note::HardwareRule];
-    for (rank, k) in ranked(&names, |k| scores.get(robot, k, REALAI_AVERAGE.key)) {
+    let order = ranked(&best_names, |k| scores.get(robot, k, REALAI_AVERAGE.key));
+    for &(rank, k) in &order {
         let n = best.iter().find(|n| n.controller == k).expect("ranked names come from the best runs");
         let p = &n.performance;
         let (description, username) = info(infos, robot, k);
@@ -391,7 +400,7 @@ fn hardware_table(
             notes.push(Note::InfoMissing { controller: k.to_string(), files: i.missing.clone() });
         }
     }
-    Some(Table { kind: TableKind::Hardware, columns, rows, notes })
+    Some(Table { kind: TableKind::Hardware, controllers: names(&order), columns, rows, notes })
 }
 
 fn combined_table(robot: &str, scores: &ScoreTable, infos: &ControllerInfos) -> Option<Table> {
@@ -409,7 +418,8 @@ fn combined_table(robot: &str, scores: &ScoreTable, infos: &ControllerInfos) -> 
         username_column(),
     ];
     let mut rows = Vec::new();
-    for (rank, k) in ranked(&controllers, |k| scores.get(robot, k, COMBINED.key)) {
+    let order = ranked(&controllers, |k| scores.get(robot, k, COMBINED.key));
+    for &(rank, k) in &order {
         let s = |d: &ScoreDef| score_cell(scores, robot, k, d);
         rows.push(vec![
             Cell::Rank(rank),
@@ -420,7 +430,7 @@ fn combined_table(robot: &str, scores: &ScoreTable, infos: &ControllerInfos) -> 
             info(infos, robot, k).1,
         ]);
     }
-    Some(Table { kind: TableKind::Combined, columns, rows, notes: vec![Note::CombinedRule] })
+    Some(Table { kind: TableKind::Combined, controllers: names(&order), columns, rows, notes: vec![Note::CombinedRule] })
 }
 
 /// v3: the competition's table (Controller, Short Controller Description, #swingups, Uptime [s],
@@ -452,7 +462,8 @@ fn uptime_table(
         columns.push(column("data", "Data", Align::Left));
     }
     let mut rows = Vec::new();
-    for (rank, k) in ranked(&controllers, |k| scores.get(robot, k, REALAI.key)) {
+    let order = ranked(&controllers, |k| scores.get(robot, k, REALAI.key));
+    for &(rank, k) in &order {
         let (description, username) = info(infos, robot, k);
         let s = |d: &ScoreDef| score_cell(scores, robot, k, d);
         let mut row = vec![
@@ -470,7 +481,7 @@ fn uptime_table(
         rows.push(row);
     }
     let notes = vec![Note::ScheduleMeans { resamples: weights.bootstrap.resamples }];
-    Some(Table { kind: TableKind::Uptime, columns, rows, notes })
+    Some(Table { kind: TableKind::Uptime, controllers: names(&order), columns, rows, notes })
 }
 
 impl Leaderboard {

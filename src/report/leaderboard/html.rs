@@ -7,6 +7,7 @@ use std::collections::BTreeSet;
 use std::fmt::Write;
 
 use super::model::{Align, Cell, Gallery, Leaderboard, Note, Section, Table};
+use super::notes::note_source;
 use super::Renderer;
 
 /// The inline style of every page of the site.
@@ -144,43 +145,9 @@ fn code_spans(text: &str) -> String {
     out
 }
 
-/// A note's text as HTML (the same words as `leaderboard.md`).
+/// A note's text as HTML: the words of `leaderboard.md`, escaped, with its code spans as `<code>`.
 pub(crate) fn note_html(n: &Note) -> String {
-    match n {
-        Note::CriteriaNotRun(keys) => format!(
-            "“—”: criterion not run in this scenario ({}); the overall score is the weighted mean of the criteria that ran.",
-            esc(&keys.join(", "))
-        ),
-        Note::Failed { controller, reason } => {
-            format!("<code>{}</code> failed ({}); its RealAI score is 0.", esc(controller), esc(reason))
-        }
-        Note::NoSwingUp { controller } => format!(
-            "<code>{}</code> did not swing up (end effector not above 0.9 (l1 + l2) through the end of the run); its RealAI score is 0.",
-            esc(controller)
-        ),
-        Note::StartsUp { controller, swingup_time_s } => format!(
-            "<code>{}</code> is up from the start (swing-up time {swingup_time_s:.3} s): the run starts in the upright region, so its swing-up metrics and RealAI score measure holding the pendulum up, not swinging it up.",
-            esc(controller)
-        ),
-        Note::CombinedRule => {
-            "Combined = ½ (RealAI + overall robustness), the rule inferred from the seed paper's numbers.".into()
-        }
-        Note::ScheduleMeans { resamples } => format!(
-            "Means over the reset schedules (one run each), with 95 % percentile-bootstrap intervals over the schedules ({resamples} resamples) in brackets; RealAI = uptime / 60 s. Ranked by RealAI."
-        ),
-        Note::Intervals { resamples } => esc(&super::markdown::intervals_note(*resamples)),
-        Note::NotSignificant { resamples } => {
-            esc(&super::markdown::not_significant_note(*resamples)).replace("`dpbench compare`", "<code>dpbench compare</code>")
-        }
-        Note::SeedSpread { seeds } => esc(&super::seed_spread_note(*seeds)),
-        Note::PassiveJoint(u) => code_spans(&esc(&super::passive::passive_note(u))),
-        Note::HardwareRule => esc(&super::hardware_rule_note()),
-        Note::InfoMissing { controller, files } => format!(
-            "<code>{}</code>: no {} in its folder; the folder name is used for what is missing.",
-            esc(controller),
-            esc(&files.join(", "))
-        ),
-    }
+    code_spans(&esc(&note_source(n, str::to_string)))
 }
 
 impl Html {
@@ -299,6 +266,7 @@ mod tests {
                 title: "Acrobot".into(),
                 sections: vec![Section::Table(Table {
                     kind: TableKind::Performance,
+                    controllers: vec!["a&b".into(), "c".into()],
                     columns: vec![
                         col("rank", "Rank", Align::Right),
                         col("controller", "Controller", Align::Left),

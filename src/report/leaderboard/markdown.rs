@@ -3,7 +3,8 @@
 
 use std::fmt::Write;
 
-use super::model::{Align, Cell, Gallery, Leaderboard, Note, Section, Table};
+use super::model::{Align, Cell, Gallery, Leaderboard, Section, Table};
+use super::notes::note_source;
 use super::Renderer;
 
 /// Renders `leaderboard.md`.
@@ -35,54 +36,6 @@ fn cell(c: &Cell) -> String {
     }
 }
 
-fn note(n: &Note) -> String {
-    match n {
-        Note::CriteriaNotRun(keys) => format!(
-            "\"—\": criterion not run in this scenario ({}); the overall score is the weighted mean of the criteria that ran.",
-            keys.join(", ")
-        ),
-        Note::Failed { controller, reason } => {
-            format!("`{controller}` failed ({}); its RealAI score is 0.", escape(reason))
-        }
-        Note::NoSwingUp { controller } => format!(
-            "`{controller}` did not swing up (end effector not above 0.9 (l1 + l2) through the end of the run); its RealAI score is 0."
-        ),
-        Note::StartsUp { controller, swingup_time_s } => format!(
-            "`{controller}` is up from the start (swing-up time {swingup_time_s:.3} s): the run starts in the upright region, so its swing-up metrics and RealAI score measure holding the pendulum up, not swinging it up."
-        ),
-        Note::CombinedRule => {
-            "Combined = ½ (RealAI + overall robustness), the rule inferred from the seed paper's numbers.".into()
-        }
-        Note::ScheduleMeans { resamples } => format!(
-            "Means over the reset schedules (one run each), with 95 % percentile-bootstrap intervals over the schedules ({resamples} resamples) in brackets; RealAI = uptime / 60 s. Ranked by RealAI."
-        ),
-        Note::Intervals { resamples } => intervals_note(*resamples),
-        Note::NotSignificant { resamples } => not_significant_note(*resamples),
-        Note::SeedSpread { seeds } => super::seed_spread_note(*seeds),
-        Note::PassiveJoint(u) => super::passive::passive_note(u),
-        Note::HardwareRule => super::hardware_rule_note(),
-        Note::InfoMissing { controller, files } => format!(
-            "`{}`: no {} in its folder; the folder name is used for what is missing.",
-            escape(controller),
-            files.join(", ")
-        ),
-    }
-}
-
-/// The text of [`Note::Intervals`] (the HTML renderer uses the same words).
-pub(crate) fn intervals_note(resamples: usize) -> String {
-    format!(
-        "Brackets: 95 % percentile-bootstrap intervals ({resamples} resamples) that resample what is random — the repetitions within each noise level, the perturbation draws. A score without brackets has a zero-width interval: the grid criteria (model, torque step response, time delay) have one run per grid value and nothing sampled, and a noise criterion whose levels all pass or all fail unanimously has nothing to resample."
-    )
-}
-
-/// The text of [`Note::NotSignificant`].
-pub(crate) fn not_significant_note(resamples: usize) -> String {
-    format!(
-        "≈ after a rank: the lead of that controller's overall robustness over the next-ranked one is not significant at the 5 % level — the 95 % paired-bootstrap interval of the difference ({resamples} resamples over the runs the two share a seed with; `dpbench compare`) contains 0."
-    )
-}
-
 fn table(out: &mut String, t: &Table) {
     let line = |cells: Vec<String>| format!("| {} |\n", cells.join(" | "));
     out.push_str(&format!("### {}\n\n", t.kind.title()));
@@ -95,7 +48,7 @@ fn table(out: &mut String, t: &Table) {
     }
     for n in &t.notes {
         out.push('\n');
-        out.push_str(&note(n));
+        out.push_str(&note_source(n, escape));
         out.push('\n');
     }
     out.push('\n');
@@ -151,6 +104,7 @@ mod tests {
                 sections: vec![
                     Section::Table(Table {
                         kind: TableKind::Robustness,
+                        controllers: vec!["a|b".into(), "c".into()],
                         columns: vec![
                             col("rank", "Rank", Align::Right),
                             col("controller", "Controller", Align::Left),
@@ -183,6 +137,7 @@ mod tests {
                     }),
                     Section::Table(Table {
                         kind: TableKind::Performance,
+                        controllers: vec!["c".into()],
                         columns: vec![
                             col("swingup_success", "Swingup Success", Align::Right),
                             col("data", "Data", Align::Left),
@@ -198,6 +153,7 @@ mod tests {
                     }),
                     Section::Table(Table {
                         kind: TableKind::Combined,
+                        controllers: vec!["c".into()],
                         columns: vec![col("combined", "Combined Score", Align::Right)],
                         rows: vec![vec![Cell::number(Some(0.5), 3, "")]],
                         notes: vec![Note::CombinedRule],

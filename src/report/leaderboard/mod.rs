@@ -6,6 +6,7 @@ mod build;
 mod html;
 mod markdown;
 mod model;
+mod notes;
 mod passive;
 mod reference_csv;
 
@@ -47,19 +48,6 @@ pub fn read_seed_spread(dir: &Path) -> Result<Option<SeedSpread>, ReportError> {
     use polars::prelude::SerReader;
     let df = polars::prelude::ParquetReader::new(file).finish().map_err(|e| problem(&e))?;
     SeedSpread::from_frame(&df).map(Some).map_err(|e| problem(&e))
-}
-
-/// What the seed-spread table's note says (both renderers).
-pub(crate) fn seed_spread_note(seeds: u32) -> String {
-    format!(
-        "Across {seeds} scenario seeds (the scenario's seed and {} derived from it, `dpbench run --seeds {seeds}`). The runs a seed can change — the noise and perturbation criteria, and every run of a controller that draws from its seed or of a scenario with resets — are rerun per seed; the model, torque-response and delay grids and the nominal run of a deterministic controller, which no seed changes, run once, so their spread is 0. SD: sample standard deviation across seeds.",
-        seeds.saturating_sub(1)
-    )
-}
-
-/// What the hardware table's rule note says (both renderers).
-pub(crate) fn hardware_rule_note() -> String {
-    "Each experiment is one logged run on the real robot, scored with the stage's RealAI weights (0 without a swing-up); Swingup Success counts the experiments that swung up, the metrics are those of the best experiment (the first with the highest score), Best = its score, Average = the mean over all experiments (brackets: its 95 % percentile-bootstrap interval over the experiments). Ranked by Average RealAI Score, as the reference's board.".to_string()
 }
 
 /// A leaderboard output format.
@@ -108,22 +96,41 @@ pub fn write_leaderboard_md(
     if !table.version.is_empty() && table.version != weights.version.name() {
         return Err(ReportError::LeaderboardVersion { found: table.version, weights: weights.version });
     }
-    let nominal = board_runs(runs, weights)?;
-    let figures: Figures = match std::fs::read_dir(dir) {
+    let (board, _) = report_board(dir, &table, runs, weights, infos)?;
+    let path = dir.join("leaderboard.md");
+    write_file(&path, Markdown.render(&board).as_bytes())?;
+    Ok(path)
+}
+
+/// The SVG file names in `dir` (none when it cannot be read).
+fn figures_in(dir: &Path) -> Figures {
+    match std::fs::read_dir(dir) {
         Ok(entries) => {
             entries.filter_map(|e| e.ok()?.file_name().into_string().ok()).filter(|n| n.ends_with(".svg")).collect()
         }
         Err(_) => Figures::new(),
-    };
+    }
+}
+
+/// The board of the report in `dir`, as `leaderboard.md` and the site show it: built from the scores
+/// and the run table with its robustness ranks tested, the passive-joint notes, and the seed spread
+/// when `dir` has one; with the figures in `dir` it links.
+pub(crate) fn report_board(
+    dir: &Path,
+    scores: &ScoreTable,
+    runs: &DataFrame,
+    weights: &Weights,
+    infos: &ControllerInfos,
+) -> Result<(Leaderboard, Figures), ReportError> {
+    let nominal = board_runs(runs, weights)?;
+    let figures = figures_in(dir);
     let outcomes = RunOutcomes::from_runs(runs)?;
-    let mut board = Leaderboard::build_tested(&table, &nominal, weights, infos, &figures, Some(&outcomes))
+    let mut board = Leaderboard::build_tested(scores, &nominal, weights, infos, &figures, Some(&outcomes))
         .with_passive_notes(&passive_uses(runs)?);
     if let Some(spread) = read_seed_spread(dir)? {
         board = board.with_seed_spread(&spread);
     }
-    let path = dir.join("leaderboard.md");
-    write_file(&path, Markdown.render(&board).as_bytes())?;
-    Ok(path)
+    Ok((board, figures))
 }
 
 #[cfg(test)]

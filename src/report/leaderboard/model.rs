@@ -22,6 +22,24 @@ pub struct RobotBoard {
     pub sections: Vec<Section>,
 }
 
+impl RobotBoard {
+    /// The robot's controllers: those of its tables in display order, each where it first appears
+    /// (the first table's rank order, then any the later tables add).
+    pub fn controllers(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for s in &self.sections {
+            if let Section::Table(t) = s {
+                for k in &t.controllers {
+                    if !out.contains(k) {
+                        out.push(k.clone());
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub enum Section {
     Table(Table),
@@ -61,6 +79,9 @@ impl TableKind {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
     pub kind: TableKind,
+    /// The table's controllers in rank order, each once (a seed-spread table has a row per score of
+    /// each).
+    pub controllers: Vec<String>,
     pub columns: Vec<Column>,
     /// In rank order.
     pub rows: Vec<Vec<Cell>>,

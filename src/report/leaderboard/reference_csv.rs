@@ -127,6 +127,7 @@ mod tests {
                 title: "Acrobot".into(),
                 sections: vec![Section::Table(Table {
                     kind: TableKind::Performance,
+                    controllers: vec!["tvlqr".into()],
                     columns: vec![
                         col("rank", "Rank"),
                         col("controller", "Controller"),

@@ -9,7 +9,7 @@ mod data;
 mod meta;
 
 use std::collections::BTreeSet;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use polars::prelude::DataFrame;
 
@@ -22,12 +22,12 @@ pub use data::{
 pub use meta::{score_rules, MetaError, ReportMeta, RobotMeta, REPORT_TOML};
 
 use super::leaderboard::{
-    bar_chart_file, controller_page_file, reference_csv_file, timeseries_file, Cell, ControllerInfos, Figures, Html,
-    Leaderboard, ReferenceCsv, Renderer, Section,
+    bar_chart_file, controller_page_file, margins_file, reference_csv_file, report_board, timeseries_file,
+    ControllerInfos, Figures, Html, Leaderboard, ReferenceCsv, Renderer, RobotBoard,
 };
 use super::{criterion_curves, robot_title, write_file, ReportError};
 use crate::schema::CriterionKind;
-use crate::score::{board_runs, hardware_controllers, RunOutcomes, ScoreTable, Weights};
+use crate::score::{hardware_controllers, ScoreTable, Weights};
 
 /// A criterion's short label and its success curves, one per controller (name, curve).
 type CriterionCurves = (String, Vec<(String, Vec<super::Curve>)>);
@@ -45,124 +45,30 @@ pub fn write_report_site(
     weights: &Weights,
     infos: &ControllerInfos,
     meta: &ReportMeta,
-) -> Result<Vec<std::path::PathBuf>, ReportError> {
-    let table = ScoreTable::from_frame(scores)?;
-    let nominal = board_runs(runs, weights)?;
-    let figures: Figures = match std::fs::read_dir(dir) {
-        Ok(entries) => {
-            entries.filter_map(|e| e.ok()?.file_name().into_string().ok()).filter(|n| n.ends_with(".svg")).collect()
-        }
-        Err(_) => Figures::new(),
-    };
-    let outcomes = RunOutcomes::from_runs(runs)?;
-    let mut board = Leaderboard::build_tested(&table, &nominal, weights, infos, &figures, Some(&outcomes))
-        .with_passive_notes(&crate::report::leaderboard::passive_uses(runs)?);
-    if let Some(spread) = crate::report::leaderboard::read_seed_spread(dir)? {
-        board = board.with_seed_spread(&spread);
-    }
-    let traces = match traces {
-        Some(t) => nominal_traces(t)?,
-        None => Vec::new(),
-    };
-    // logged controllers: the best experiment's folder and log, for the animation's heading
-    let best: Vec<(String, String, String)> = match weights.hardware {
-        Some(_) => hardware_controllers(runs, weights)?
-            .into_iter()
-            .map(|c| {
-                let e = &c.experiments[c.best()];
-                (c.robot.clone(), c.controller.clone(), e.experiment.clone())
-            })
-            .collect(),
-        None => Vec::new(),
+) -> Result<Vec<PathBuf>, ReportError> {
+    let (board, figures) = report_board(dir, &ScoreTable::from_frame(scores)?, runs, weights, infos)?;
+    let site = Site {
+        dir,
+        runs,
+        board: &board,
+        figures: &figures,
+        infos,
+        traces: match traces {
+            Some(t) => nominal_traces(t)?,
+            None => Vec::new(),
+        },
+        best: best_experiments(runs, weights)?,
     };
     let mut files: Vec<String> = Vec::new();
-    let write = |name: String, bytes: &[u8], files: &mut Vec<String>| -> Result<(), ReportError> {
-        write_file(&dir.join(&name), bytes)?;
-        files.push(name);
-        Ok(())
-    };
     let mut pages: BTreeSet<(String, String)> = BTreeSet::new();
     let mut robots_meta = Vec::new();
     let mut downloads = Vec::new();
     for robot in &board.robots {
         let r = robot.robot.as_str();
-        let mut controllers: Vec<String> = Vec::new();
-        for s in &robot.sections {
-            if let Section::Table(t) = s {
-                let at = t.columns.iter().position(|c| c.key == "controller");
-                for row in &t.rows {
-                    if let Some(Cell::Text(name)) = at.map(|i| &row[i]) {
-                        if !controllers.contains(name) {
-                            controllers.push(name.clone());
-                        }
-                    }
-                }
-            }
-        }
+        let controllers = robot.controllers();
         let geometry = meta.robots.iter().find(|m| m.robot == r).cloned().unwrap_or_default();
-        let mut csv = ReferenceCsv { robot: r.to_string(), ..Default::default() };
-        let criteria: Vec<CriterionCurves> = CriterionKind::ROBUSTNESS
-            .iter()
-            .filter(|c| c.def().plotted)
-            .map(|c| Ok((c.def().short.to_string(), criterion_curves(runs, r, c.key())?)))
-            .collect::<Result<_, ReportError>>()?;
-        for k in &controllers {
-            let [runs_csv, runs_parquet] = data::write_runs_downloads(dir, runs, r, k)?;
-            files.extend([runs_csv.clone(), runs_parquet.clone()]);
-            let mut page_downloads =
-                vec![("runs (CSV)".to_string(), runs_csv.clone()), ("runs (Parquet)".to_string(), runs_parquet)];
-            let mut data_links = Vec::new();
-            let trace = traces.iter().find(|t| t.robot == r && t.controller == *k);
-            let animation = trace.map(|t| {
-                Animation::of(t, geometry.l1, geometry.l2, geometry.actuated_joint, geometry.torque_limit).to_json()
-            });
-            if let Some(t) = trace {
-                let file = trajectory_file(r, k);
-                write(file.clone(), trajectory_csv(t).as_bytes(), &mut files)?;
-                page_downloads.push(("nominal trace (CSV, reference trajectory columns)".to_string(), file.clone()));
-                data_links.push(("data".to_string(), file));
-            }
-            let ts = timeseries_file(r, k);
-            let timeseries = figures.contains(&ts).then_some(ts);
-            if let Some(ts) = &timeseries {
-                data_links.push(("plot".to_string(), ts.clone()));
-            }
-            let curves = criteria
-                .iter()
-                .flat_map(|(title, panels)| {
-                    panels.iter().filter_map(move |(parameter, curves)| {
-                        curves
-                            .iter()
-                            .find(|c| c.controller == *k)
-                            .map(|c| (title.clone(), parameter.clone(), c.clone()))
-                    })
-                })
-                .collect();
-            let info = infos.get(k).cloned().unwrap_or_default();
-            let page = ControllerPage {
-                robot: r.to_string(),
-                controller: k.clone(),
-                description: info.description,
-                username: info.username,
-                animation,
-                has_resets: trace.is_some_and(|t| t.reset.is_some()),
-                animation_title: best
-                    .iter()
-                    .find(|(br, bk, _)| br == r && bk == k)
-                    .map(|(_, _, e)| format!("Best experiment ({e}, as logged)")),
-                timeseries,
-                curves,
-                downloads: page_downloads,
-            };
-            let page_file = controller_page_file(r, k);
-            write(page_file.clone(), render_controller_page(&board, &page).as_bytes(), &mut files)?;
-            data_links.push(("page".to_string(), page_file.clone()));
-            csv.pages.insert(k.clone(), page_file);
-            csv.data.insert(k.clone(), data_links);
-            pages.insert((r.to_string(), k.clone()));
-        }
-        let csv_file = reference_csv_file(r);
-        write(csv_file.clone(), csv.render(&board).as_bytes(), &mut files)?;
+        let csv_file = site.write_robot(robot, &controllers, &geometry, &mut files)?;
+        pages.extend(controllers.iter().map(|k| (r.to_string(), k.clone())));
         downloads.push((format!("{} board as the reference site's CSV", robot.title), csv_file));
         robots_meta.push(RobotMeta {
             robot: r.to_string(),
@@ -176,21 +82,9 @@ pub fn write_report_site(
     rules.extend(score_rules(weights));
     let html =
         Html { rules: rules.iter().map(|[a, b]| (a.clone(), b.clone())).collect(), controller_pages: pages, downloads };
-    write("index.html".to_string(), html.render(&board).as_bytes(), &mut files)?;
+    site.write("index.html".to_string(), html.render(&board).as_bytes(), &mut files)?;
     // the figures the pages show are part of the report too
-    let shown: BTreeSet<String> = figures
-        .iter()
-        .filter(|f| {
-            board.robots.iter().any(|r| {
-                **f == bar_chart_file(&r.robot)
-                    || f.starts_with(&format!("criterion_{}_", r.robot))
-                    || f.starts_with(&format!("timeseries_{}_", r.robot))
-                    || **f == crate::report::leaderboard::margins_file(&r.robot)
-            })
-        })
-        .cloned()
-        .collect();
-    files.extend(shown);
+    files.extend(shown_figures(&board, &figures));
     if dir.join("leaderboard.md").is_file() {
         files.push("leaderboard.md".to_string());
     }
@@ -205,10 +99,149 @@ pub fn write_report_site(
         robots: robots_meta,
         files,
     };
-    let mut written: Vec<std::path::PathBuf> = out.files.iter().map(|f| dir.join(f)).collect();
+    let mut written: Vec<PathBuf> = out.files.iter().map(|f| dir.join(f)).collect();
     write_file(&dir.join(REPORT_TOML), out.to_toml().as_bytes())?;
     written.sort();
     Ok(written)
+}
+
+/// Logged controllers (a hardware scenario): `(robot, controller, experiment)` of each one's best
+/// experiment, for the animation's heading and the log's download; none for a simulated scenario.
+fn best_experiments(runs: &DataFrame, weights: &Weights) -> Result<Vec<(String, String, String)>, ReportError> {
+    if weights.hardware.is_none() {
+        return Ok(Vec::new());
+    }
+    Ok(hardware_controllers(runs, weights)?
+        .into_iter()
+        .map(|c| {
+            let e = &c.experiments[c.best()];
+            (c.robot.clone(), c.controller.clone(), e.experiment.clone())
+        })
+        .collect())
+}
+
+/// The SVG files among `figures` that the board's pages show: each robot's bar chart, criterion plots,
+/// time series and margins chart.
+fn shown_figures(board: &Leaderboard, figures: &Figures) -> Vec<String> {
+    figures
+        .iter()
+        .filter(|f| {
+            board.robots.iter().any(|r| {
+                **f == bar_chart_file(&r.robot)
+                    || f.starts_with(&format!("criterion_{}_", r.robot))
+                    || f.starts_with(&format!("timeseries_{}_", r.robot))
+                    || **f == margins_file(&r.robot)
+            })
+        })
+        .cloned()
+        .collect()
+}
+
+/// What every page of one report's site is made from.
+struct Site<'a> {
+    dir: &'a Path,
+    runs: &'a DataFrame,
+    board: &'a Leaderboard,
+    figures: &'a Figures,
+    infos: &'a ControllerInfos,
+    traces: Vec<NominalTrace>,
+    /// [`best_experiments`].
+    best: Vec<(String, String, String)>,
+}
+
+impl Site<'_> {
+    /// Write `dir/name` atomically and list it among the report's `files`.
+    fn write(&self, name: String, bytes: &[u8], files: &mut Vec<String>) -> Result<(), ReportError> {
+        write_file(&self.dir.join(&name), bytes)?;
+        files.push(name);
+        Ok(())
+    }
+
+    /// The pages and downloads of every controller of `robot`, then its board as the reference site's
+    /// CSV; returns the CSV's file name.
+    fn write_robot(
+        &self,
+        robot: &RobotBoard,
+        controllers: &[String],
+        geometry: &RobotMeta,
+        files: &mut Vec<String>,
+    ) -> Result<String, ReportError> {
+        let r = robot.robot.as_str();
+        let criteria: Vec<CriterionCurves> = CriterionKind::ROBUSTNESS
+            .iter()
+            .filter(|c| c.def().plotted)
+            .map(|c| Ok((c.def().short.to_string(), criterion_curves(self.runs, r, c.key())?)))
+            .collect::<Result<_, ReportError>>()?;
+        let mut csv = ReferenceCsv { robot: r.to_string(), ..Default::default() };
+        for k in controllers {
+            let (page_file, data_links) = self.write_controller(r, k, &criteria, geometry, files)?;
+            csv.pages.insert(k.clone(), page_file);
+            csv.data.insert(k.clone(), data_links);
+        }
+        let csv_file = reference_csv_file(r);
+        self.write(csv_file.clone(), csv.render(self.board).as_bytes(), files)?;
+        Ok(csv_file)
+    }
+
+    /// Controller `k`'s downloads (its runs; its trace, when there is one) and its page; returns the
+    /// page's file name and the reference CSV's data links of the controller.
+    fn write_controller(
+        &self,
+        r: &str,
+        k: &str,
+        criteria: &[CriterionCurves],
+        geometry: &RobotMeta,
+        files: &mut Vec<String>,
+    ) -> Result<(String, Vec<(String, String)>), ReportError> {
+        let [runs_csv, runs_parquet] = data::write_runs_downloads(self.dir, self.runs, r, k)?;
+        files.extend([runs_csv.clone(), runs_parquet.clone()]);
+        let mut downloads = vec![("runs (CSV)".to_string(), runs_csv), ("runs (Parquet)".to_string(), runs_parquet)];
+        let mut data_links = Vec::new();
+        let best = self.best.iter().find(|(br, bk, _)| br == r && bk == k).map(|(_, _, e)| e.as_str());
+        let trace = self.traces.iter().find(|t| t.robot == r && t.controller == k);
+        let animation = trace
+            .map(|t| Animation::of(t, geometry.l1, geometry.l2, geometry.actuated_joint, geometry.torque_limit).to_json());
+        if let Some(t) = trace {
+            let file = trajectory_file(r, k);
+            self.write(file.clone(), trajectory_csv(t).as_bytes(), files)?;
+            let what = match best {
+                Some(e) => format!("best experiment's log ({e}, CSV, reference trajectory columns)"),
+                None => "nominal trace (CSV, reference trajectory columns)".to_string(),
+            };
+            downloads.push((what, file.clone()));
+            data_links.push(("data".to_string(), file));
+        }
+        let ts = timeseries_file(r, k);
+        let timeseries = self.figures.contains(&ts).then_some(ts);
+        if let Some(ts) = &timeseries {
+            data_links.push(("plot".to_string(), ts.clone()));
+        }
+        let curves = criteria
+            .iter()
+            .flat_map(|(title, panels)| {
+                panels.iter().filter_map(move |(parameter, curves)| {
+                    curves.iter().find(|c| c.controller == k).map(|c| (title.clone(), parameter.clone(), c.clone()))
+                })
+            })
+            .collect();
+        let info = self.infos.get(k).cloned().unwrap_or_default();
+        let page = ControllerPage {
+            robot: r.to_string(),
+            controller: k.to_string(),
+            description: info.description,
+            username: info.username,
+            animation,
+            has_resets: trace.is_some_and(|t| t.reset.is_some()),
+            animation_title: best.map(|e| format!("Best experiment ({e}, as logged)")),
+            timeseries,
+            curves,
+            downloads,
+        };
+        let page_file = controller_page_file(r, k);
+        self.write(page_file.clone(), render_controller_page(self.board, &page).as_bytes(), files)?;
+        data_links.push(("page".to_string(), page_file.clone()));
+        Ok((page_file, data_links))
+    }
 }
 
 #[cfg(test)]
