@@ -15,6 +15,9 @@ pub enum ReportError {
     Score(#[from] ScoreError),
     #[error(transparent)]
     Polars(#[from] PolarsError),
+    /// A Parquet input could not be read (the error names the file).
+    #[error(transparent)]
+    ReadParquet(#[from] super::ParquetReadError),
     /// A file could not be written (the atomic writer's error, which names the file).
     #[error(transparent)]
     Write(Box<dyn std::error::Error + Send + Sync>),

@@ -45,7 +45,7 @@ pub use leaderboard::{
 pub use margins::{margins_chart_svg, margins_dataframe, margins_markdown, write_margins_charts, MarginRow};
 pub use overlay_plot::{plot_overlay, Overlay};
 pub use report_set::{write_report, write_report_with_site};
-pub use runs_table::{read_parquet, timings_dataframe, traces_dataframe, write_parquet};
+pub use runs_table::{read_parquet, timings_dataframe, traces_dataframe, write_parquet, ParquetReadError};
 pub use timeseries_outputs::{traces_from_dataframe, write_timeseries_plots};
 pub use timeseries_plot::{plot_timeseries, TimeseriesOptions};
 pub use trace_file::{trace_dataframe, write_trace, write_trace_csv};

@@ -1,7 +1,7 @@
 //! `runs.parquet`, `traces.parquet`, `timings.parquet` (docs/formats.md): their frames, and
 //! Parquet writing (atomic) and reading. Takes plain names, not the scenario.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 
@@ -58,16 +58,34 @@ pub fn write_parquet(df: &mut DataFrame, path: &Path) -> Result<(), super::Repor
     .map_err(|e| super::ReportError::Write(e.into()))
 }
 
+/// Why a Parquet file could not be read; the message names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum ParquetReadError {
+    /// Not a regular file, or it could not be opened.
+    #[error("{}: cannot open", path.display())]
+    Open {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The decoder refused the file.
+    #[error("{}: not a readable Parquet file: {error}", path.display())]
+    Decode { path: PathBuf, error: PolarsError },
+    /// The decoder panicked on corrupt data (`why`: its message).
+    #[error("{}: not a readable Parquet file (corrupt data: {why})", path.display())]
+    Corrupt { path: PathBuf, why: String },
+}
+
 /// Read a Parquet file. A corrupt file is an error naming it, also where the Parquet decoder
 /// panics on it (Polars 0.55 asserts on some corrupt pages instead of returning an error).
-pub fn read_parquet(path: &Path) -> anyhow::Result<DataFrame> {
-    use anyhow::Context;
-    crate::io::ensure_regular_file(path).with_context(|| format!("{}: cannot open", path.display()))?;
-    let file = std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
+pub fn read_parquet(path: &Path) -> Result<DataFrame, ParquetReadError> {
+    let open = |source| ParquetReadError::Open { path: path.to_path_buf(), source };
+    crate::io::ensure_regular_file(path).map_err(open)?;
+    let file = std::fs::File::open(path).map_err(open)?;
     match quiet_catch_unwind(|| ParquetReader::new(file).finish()) {
         Ok(Ok(df)) => Ok(df),
-        Ok(Err(e)) => Err(anyhow::anyhow!("{}: not a readable Parquet file: {e}", path.display())),
-        Err(why) => Err(anyhow::anyhow!("{}: not a readable Parquet file (corrupt data: {why})", path.display())),
+        Ok(Err(error)) => Err(ParquetReadError::Decode { path: path.to_path_buf(), error }),
+        Err(why) => Err(ParquetReadError::Corrupt { path: path.to_path_buf(), why }),
     }
 }
 

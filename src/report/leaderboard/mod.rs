@@ -44,9 +44,8 @@ pub fn read_seed_spread(dir: &Path) -> Result<Option<SeedSpread>, ReportError> {
         path: path.display().to_string(),
         problem: e.to_string(),
     };
-    let file = std::fs::File::open(&path).map_err(|e| problem(&e))?;
-    use polars::prelude::SerReader;
-    let df = polars::prelude::ParquetReader::new(file).finish().map_err(|e| problem(&e))?;
+    // the guarded reader: a corrupt file is an error naming it, never a panic
+    let df = super::read_parquet(&path)?;
     SeedSpread::from_frame(&df).map(Some).map_err(|e| problem(&e))
 }
 
