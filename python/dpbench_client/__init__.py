@@ -3,5 +3,11 @@
 
 from .server import ProtocolError, serve, serve_batch
 
-__all__ = ["serve", "serve_batch", "ProtocolError"]
-__version__ = "0.1.0"
+__all__ = ["serve", "serve_batch", "ProtocolError", "__version__"]
+
+try:  # the one version is the distribution's (python/Cargo.toml, through maturin)
+    from importlib.metadata import PackageNotFoundError, version
+
+    __version__ = version("dpbench-harness")
+except PackageNotFoundError:  # used from the source tree (PYTHONPATH), not installed
+    __version__ = "unknown"

@@ -2,12 +2,14 @@
 frames in, replies out on the real stdout (``print`` goes to stderr, so a stray print cannot corrupt
 the protocol)."""
 
+from __future__ import annotations
+
 import json
-import math
 import os
 import re
 import struct
 import sys
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
 try:  # numpy is optional: used for batches when present (DPBENCH_CLIENT_NUMPY=0 turns it off)
     if os.environ.get("DPBENCH_CLIENT_NUMPY", "1") == "0":
@@ -24,15 +26,15 @@ KIND_TORQUES = 2
 STEP1 = re.compile(rb'\{"type":"step","t":([^,]+),"x":\[([^,]+),([^,]+),([^,]+),([^\]]+)\]\}\n?')
 
 
-def pad8(n):
+def pad8(n: int) -> int:
     return (n + 7) // 8 * 8
 
 
-def finite(v):
+def finite(v: float) -> bool:
     return v - v == 0.0
 
 
-def log(text):
+def log(text: str) -> None:
     sys.stderr.write("dpbench_client: %s\n" % text)
     sys.stderr.flush()
 
@@ -40,19 +42,19 @@ def log(text):
 class Wire:
     """stdin and the real stdout (a file descriptor written with os.write: nothing to flush)."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.inp = sys.stdin.buffer
         self.fd = sys.stdout.fileno()
         sys.stdout = sys.stderr
 
-    def peek(self):
+    def peek(self) -> bytes:
         """The next byte without consuming it; b'' at the end of input."""
         return self.inp.peek(1)[:1]
 
-    def readline(self):
+    def readline(self) -> bytes:
         return self.inp.readline()
 
-    def read_frame(self):
+    def read_frame(self) -> Tuple[float, Any, Any, Any]:
         """A binary step frame: (t, ids, after_reset, X), numpy arrays when numpy is present."""
         head = self.inp.read(24)
         if len(head) < 24:
@@ -75,32 +77,32 @@ class Wire:
             X = [list(flat[4 * i : 4 * i + 4]) for i in range(n)]
         return t, ids, after, X
 
-    def write(self, data):
+    def write(self, data: bytes) -> None:
         n = os.write(self.fd, data)
         while n < len(data):  # a short write (rare on a pipe): write the rest
             data = data[n:]
             n = os.write(self.fd, data)
 
 
-def ready(protocol, framing=None):
-    msg = {"type": "ready", "protocol": protocol}
+def ready(protocol: int, framing: Optional[str] = None) -> bytes:
+    msg: Dict[str, Any] = {"type": "ready", "protocol": protocol}
     if framing:
         msg["framing"] = framing
     return (json.dumps(msg) + "\n").encode()
 
 
-def error(why):
+def error(why: str) -> bytes:
     return (json.dumps({"error": why}) + "\n").encode()
 
 
-def torque1(u0, u1):
+def torque1(u0: float, u1: float) -> bytes:
     """A protocol-1 reply: floats in shortest round-trip form (non-finite ones as JSON cannot hold them)."""
     if finite(u0) and finite(u1):
         return b'{"u":[%r,%r]}\n' % (u0, u1)
     return (json.dumps({"u": [u0, u1]}) + "\n").encode()
 
 
-def torques2(ids, U, errors, binary):
+def torques2(ids: Sequence[int], U: Any, errors: Mapping[int, str], binary: bool) -> bytes:
     """A protocol-2 reply for `ids` with torques `U` (n x 2) and per-run `errors` {id: why}."""
     if binary and not errors:
         n = len(ids)
@@ -113,17 +115,17 @@ def torques2(ids, U, errors, binary):
         return struct.pack("<4sIII", MAGIC, KIND_TORQUES, n, 0) + body
     if np is not None and isinstance(U, np.ndarray):
         U = U.tolist()
-    msg = {"ids": [int(i) for i in ids], "u": [[float(a), float(b)] for a, b in U]}
+    msg: Dict[str, Any] = {"ids": [int(i) for i in ids], "u": [[float(a), float(b)] for a, b in U]}
     if errors:
         msg["errors"] = {str(int(k)): v for k, v in errors.items()}
     return (json.dumps(msg) + "\n").encode()
 
 
-def last_line(e):
+def last_line(e: BaseException) -> str:
     """The last line of an exception's traceback: `ZeroDivisionError: division by zero`."""
     import traceback
 
     return traceback.format_exception_only(type(e), e)[-1].strip()
 
 
-__all__ = ["Wire", "np", "STEP1", "math"]
+__all__ = ["Wire", "np", "STEP1"]

@@ -13,16 +13,19 @@ Prints one JSON object per file, in argument order, as a JSON list:
 Uses the standard library only, so that it runs under any Python 3.8+ without the entries' packages.
 """
 
+from __future__ import annotations
+
 import ast
 import json
 import sys
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 
 class Unknown(Exception):
     """An expression whose value cannot be worked out from the source alone."""
 
 
-def evaluate(node, names):
+def evaluate(node: ast.expr, names: Dict[str, Any]) -> Any:
     """The value of expression `node` with module-level `names`; raises Unknown."""
     if isinstance(node, ast.Constant) and isinstance(node.value, (str, int, float, bool, type(None))):
         return node.value
@@ -31,7 +34,7 @@ def evaluate(node, names):
             return names[node.id]
         raise Unknown("uses `%s`, which is not a literal assigned at module level before" % node.id)
     if isinstance(node, ast.JoinedStr):
-        parts = []
+        parts: List[str] = []
         for part in node.values:
             if isinstance(part, ast.FormattedValue):
                 if part.conversion not in (-1, None) or part.format_spec is not None:
@@ -55,10 +58,11 @@ def evaluate(node, names):
     raise Unknown("a %s expression, which is not read without running the file" % type(node).__name__)
 
 
-def evaluate_dict(node, names):
+def evaluate_dict(node: ast.Dict, names: Dict[str, Any]) -> Tuple[Dict[str, Any], Dict[str, str]]:
     """(dict of the keys whose value is known, {key: reason} of the others); raises Unknown for a key
     that is not a known string."""
-    known, unknown = {}, {}
+    known: Dict[str, Any] = {}
+    unknown: Dict[str, str] = {}
     for k, v in zip(node.keys, node.values):
         if k is None:
             raise Unknown("a `**` entry in a dict")
@@ -74,7 +78,7 @@ def evaluate_dict(node, names):
     return known, unknown
 
 
-def read(path):
+def read(path: str) -> Dict[str, Any]:
     """The result object of one file."""
     try:
         with open(path, "rb") as f:
@@ -84,8 +88,11 @@ def read(path):
         return {"file": path, "error": "line %s: %s: %s" % (e.lineno, type(e).__name__, e.msg)}
     except (OSError, ValueError) as e:  # unreadable, or not decodable / NUL bytes
         return {"file": path, "error": "%s: %s" % (type(e).__name__, e)}
-    names, config, why = {}, None, "no module-level `leaderboard_config = {...}`"
+    names: Dict[str, Any] = {}
+    config: Optional[Tuple[Dict[str, Any], Dict[str, str]]] = None
+    why = "no module-level `leaderboard_config = {...}`"
     for stmt in tree.body:
+        targets: List[ast.expr]
         if isinstance(stmt, ast.Assign):
             targets, value = stmt.targets, stmt.value
         elif isinstance(stmt, ast.AnnAssign) and stmt.value is not None:
@@ -113,7 +120,7 @@ def read(path):
     return {"file": path, "config": config[0], "unreadable": config[1]}
 
 
-def main(argv):
+def main(argv: Sequence[str]) -> int:
     json.dump([read(p) for p in argv[1:]], sys.stdout)
     sys.stdout.write("\n")
     return 0

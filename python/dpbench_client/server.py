@@ -1,35 +1,39 @@
 """serve(factory) and serve_batch(policy): a submission's main loop over dpbench's protocol, versions 1
 and 2 (docs/controller-protocol.md, docs/python.md)."""
 
+from __future__ import annotations
+
 import inspect
 import json
 import os
 import sys
 import traceback
+from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Set, Tuple
 
 from . import _wire
 from ._wire import np
 
 # What a factory or policy hook may ask for by naming a parameter (or get all of with **kwargs).
-RESET_FIELDS = ("seed", "robot", "model", "dt", "t0", "t_final", "torque_limit", "x0", "id")
+RESET_FIELDS: Tuple[str, ...] = ("seed", "robot", "model", "dt", "t0", "t_final", "torque_limit", "x0", "id")
 
 
 class ProtocolError(Exception):
     """A message dpbench should not have sent (or a reply that cannot be made)."""
 
 
-def _accepts(fn, names):
+def _accepts(fn: Callable[..., Any], names: Iterable[str]) -> Set[str]:
     """The subset of `names` that `fn` takes as keyword arguments (all of them if it takes **kwargs)."""
+    wanted = set(names)
     try:
         params = inspect.signature(fn).parameters.values()
     except (TypeError, ValueError):
         return set()
     if any(p.kind == p.VAR_KEYWORD for p in params):
-        return set(names)
-    return {p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)} & set(names)
+        return wanted
+    return {p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)} & wanted
 
 
-def _runs(msg):
+def _runs(msg: Mapping[str, Any]) -> List[Dict[str, Any]]:
     """A reset's runs as [{"id", "seed", "x0"}] whatever its protocol."""
     if msg.get("protocol") == 1:
         return [{"id": 0, "seed": msg.get("seed"), "x0": msg.get("x0")}]
@@ -39,7 +43,7 @@ def _runs(msg):
     return runs
 
 
-def _pair(u):
+def _pair(u: Any) -> Tuple[float, float]:
     try:
         a, b = u
         a, b = float(a), float(b)
@@ -48,7 +52,7 @@ def _pair(u):
     return a, b
 
 
-def _show(v):
+def _show(v: Any) -> str:
     text = repr(v)
     return text if len(text) <= 60 else text[:60] + "..."
 
@@ -56,12 +60,12 @@ def _show(v):
 class _PerRun:
     """serve(factory): one controller object per run."""
 
-    def __init__(self, factory):
+    def __init__(self, factory: Callable[..., Any]) -> None:
         self.factory = factory
         self.wants = _accepts(factory, RESET_FIELDS)
-        self.objs = {}
+        self.objs: Dict[int, Any] = {}
 
-    def reset(self, msg):
+    def reset(self, msg: Mapping[str, Any]) -> None:
         self.objs = {}
         for run in _runs(msg):
             info = dict(msg, **run)
@@ -74,7 +78,7 @@ class _PerRun:
                     f()
             self.objs[int(run["id"])] = obj
 
-    def control(self, obj, t, x, after_reset):
+    def control(self, obj: Any, t: float, x: Any, after_reset: bool) -> Tuple[float, float]:
         if after_reset:
             f = getattr(obj, "after_reset", None)
             if callable(f):
@@ -83,11 +87,12 @@ class _PerRun:
             x = np.array(x, dtype=float)
         return _pair(obj.get_control_output(x, t))
 
-    def step1(self, t, x, after_reset):
+    def step1(self, t: float, x: Sequence[float], after_reset: bool) -> Tuple[float, float]:
         return self.control(self.objs[0], t, x, after_reset)
 
-    def step2(self, t, ids, X, after):
-        U, errors = [], {}
+    def step2(self, t: float, ids: Sequence[int], X: Any, after: Sequence[bool]) -> Tuple[Any, Dict[int, str]]:
+        U: List[Tuple[float, float]] = []
+        errors: Dict[int, str] = {}
         for j, i in enumerate(ids):
             i = int(i)
             obj = self.objs.get(i)
@@ -106,18 +111,18 @@ class _PerRun:
 class _Batch:
     """serve_batch(policy): one vectorised call per step."""
 
-    def __init__(self, policy, on_reset):
+    def __init__(self, policy: Callable[..., Any], on_reset: Optional[Callable[[Dict[str, Any]], Any]]) -> None:
         self.policy = policy
         self.on_reset = on_reset
         self.wants = _accepts(policy, ("ids", "after_reset"))
 
-    def reset(self, msg):
+    def reset(self, msg: Mapping[str, Any]) -> None:
         msg = dict(msg, runs=_runs(msg))
         if self.on_reset is not None:
             self.on_reset(msg)
 
-    def call(self, t, ids, X, after):
-        kw = {}
+    def call(self, t: float, ids: Any, X: Any, after: Any) -> Any:
+        kw: Dict[str, Any] = {}
         if "ids" in self.wants:
             kw["ids"] = ids
         if "after_reset" in self.wants:
@@ -134,8 +139,10 @@ class _Batch:
             raise ValueError("the policy returned %d torque pairs for %d runs" % (len(U), n))
         return U
 
-    def step1(self, t, x, after_reset):
-        ids, after = [0], [after_reset]
+    def step1(self, t: float, x: Sequence[float], after_reset: bool) -> Tuple[float, float]:
+        ids: Any = [0]
+        after: Any = [after_reset]
+        X: Any
         if np is not None:
             ids, after = np.zeros(1, dtype=np.uint32), np.array([after_reset])
             X = np.array([x], dtype=float)
@@ -144,18 +151,19 @@ class _Batch:
         U = self.call(t, ids, X, after)
         return float(U[0][0]), float(U[0][1])
 
-    def step2(self, t, ids, X, after):
+    def step2(self, t: float, ids: Any, X: Any, after: Any) -> Tuple[Any, Dict[int, str]]:
         if np is not None and not isinstance(X, np.ndarray):
             ids, after = np.asarray(ids, dtype=np.uint32), np.asarray(after, dtype=bool)
             X = np.asarray(X, dtype=float).reshape(len(ids), 4)
         return self.call(t, ids, X, after), {}
 
 
-def _loop(handler, framing):
+def _loop(handler: Any, framing: str) -> int:
     wire = _wire.Wire()
-    protocol, binary = None, False
+    protocol: Optional[int] = None
+    binary = False
     match = _wire.STEP1.fullmatch
-    said = None  # what the log last said about protocol and framing
+    said: Optional[str] = None  # what the log last said about protocol and framing
     while True:
         first = wire.peek()
         if not first:
@@ -218,7 +226,7 @@ def _loop(handler, framing):
             wire.write(_wire.error(_wire.last_line(e)))
 
 
-def _main(handler, framing):
+def _main(handler: Any, framing: str) -> int:
     framing = os.environ.get("DPBENCH_CLIENT_FRAMING", framing)
     if framing not in ("binary", "json"):
         raise ValueError("framing must be 'binary' or 'json', not %r" % (framing,))
@@ -231,7 +239,7 @@ def _main(handler, framing):
         return 130
 
 
-def serve(factory, framing="binary"):
+def serve(factory: Callable[..., Any], framing: str = "binary") -> int:
     """Serve dpbench's protocol (1 or 2, as each reset says) until the end of input, with one controller
     object per run: `factory(...)` gets, by name, the reset fields its parameters ask for (`seed`, `robot`,
     `model`, `dt`, `t0`, `t_final`, `torque_limit`, `x0`, `id`); if it does not take `seed` and the object
@@ -241,7 +249,11 @@ def serve(factory, framing="binary"):
     return _main(_PerRun(factory), framing)
 
 
-def serve_batch(policy, on_reset=None, framing="binary"):
+def serve_batch(
+    policy: Callable[..., Any],
+    on_reset: Optional[Callable[[Dict[str, Any]], Any]] = None,
+    framing: str = "binary",
+) -> int:
     """Serve a vectorised `policy(t, X) -> U` (X: n x 4 measured states, U: n x 2 torques; numpy arrays
     when numpy is installed). If the policy takes `ids` or `after_reset` parameters it gets the runs' ids
     and a mask of the runs at their first step after a reset of simulation v3. `on_reset(msg)` is called

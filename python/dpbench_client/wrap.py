@@ -1,4 +1,4 @@
-"""python -m dpbench_client.wrap FILE.py:NAME — serve an existing reference-style controller file as is.
+"""python -m dpbench_client.wrap FILE.py:NAME (or `dpbench-wrap FILE.py:NAME`) — serve an existing reference-style controller file as is.
 
 The file is imported (its folder first on sys.path), `NAME` taken from it, and every run gets its own
 `copy.deepcopy` of that object as loaded, then `reset()` and `init()` on the copy (as the reference's
@@ -13,17 +13,20 @@ A file that raises while being imported, or has no `NAME`, is served anyway: eve
 with the error's last line, so each run fails with it as its reason.
 """
 
+from __future__ import annotations
+
 import copy
 import importlib.util
 import os
 import sys
 import traceback
+from typing import Any, Optional, Sequence, Tuple
 
 from . import _wire
 from .server import serve
 
 
-def parse(target):
+def parse(target: str) -> Tuple[str, str]:
     """(absolute FILE.py, NAME) for `target` = "FILE.py:NAME"."""
     path, sep, name = target.rpartition(":")
     if not sep or not path or not name:
@@ -31,7 +34,7 @@ def parse(target):
     return os.path.abspath(path), name
 
 
-def import_object(path, name):
+def import_object(path: str, name: str) -> Any:
     """Run the file `path` as a fresh module and return its `name`."""
     spec = importlib.util.spec_from_file_location(os.path.splitext(os.path.basename(path))[0], path)
     if spec is None or spec.loader is None:
@@ -50,12 +53,12 @@ class Fresh:
     loaded); once a deep copy has failed, `original` itself for the first run that asks and a fresh import
     of the file for every later one."""
 
-    def __init__(self, original, path, name):
+    def __init__(self, original: Any, path: str, name: str) -> None:
         self.original, self.path, self.name = original, path, name
         self.copy_failed = False
         self.original_given = False
 
-    def __call__(self):
+    def __call__(self) -> Any:
         if not self.copy_failed:
             try:
                 return copy.deepcopy(self.original)
@@ -73,14 +76,18 @@ class Fresh:
 class Failed:
     """The factory of a file that could not be loaded: raises its import's exception for every run."""
 
-    def __init__(self, error):
+    def __init__(self, error: BaseException) -> None:
         self.error = error
 
-    def __call__(self):
+    def __call__(self) -> Any:
         raise self.error.with_traceback(None)
 
 
-def main(argv):
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Serve `argv[1]` (default: the command line's) = "FILE.py:NAME"; returns the exit code. The
+    console script `dpbench-wrap` calls it without arguments."""
+    if argv is None:
+        argv = sys.argv
     if len(argv) != 2:
         sys.stderr.write("usage: python -m dpbench_client.wrap FILE.py:NAME\n")
         return 2
@@ -89,7 +96,7 @@ def main(argv):
     real, sys.stdout = sys.stdout, sys.stderr
     try:
         sys.path.insert(0, os.path.dirname(path))
-        factory = Fresh(import_object(path, name), path, name)
+        factory: Any = Fresh(import_object(path, name), path, name)
     except Exception as e:  # the entry's own import failed: its runs fail with the reason, dpbench goes on
         traceback.print_exc(file=sys.stderr)
         factory = Failed(e)
