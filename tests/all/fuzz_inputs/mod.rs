@@ -352,6 +352,35 @@ fn hardware_log() {
     });
 }
 
+/// A hardware scenario (`[hardware]`, `[[robots]] logs`, `docs/hardware.md`): the mutated
+/// tests/fixtures/scenarios/hardware_v2.toml run over copies of the sample logs.
+#[test]
+fn hardware_scenario() {
+    fuzz("hardware_scenario", |seed, dir| {
+        let t = "tests/fixtures/scenarios/hardware_v2.toml";
+        mirror(dir, &[t]);
+        // the logs it names are copies, not links into the repository
+        let logs = dir.join("tests/fixtures/hardware");
+        std::fs::remove_file(&logs).unwrap();
+        copy_dir(&root().join("tests/fixtures/hardware"), &logs);
+        let m = mutate_file(&dir.join(t), seed);
+        (t.into(), m, os(&["run", t, "--out", "out"]), vec![], vec![0, 1])
+    });
+}
+
+/// A logged controller's description files (`name.txt`, `username.txt`, `short_description.txt`),
+/// one mutated, scored by `score-logs`.
+#[test]
+fn hardware_description() {
+    fuzz("hardware_description", |seed, dir| {
+        copy_dir(&root().join("tests/fixtures/hardware/acrobot/real_hardware_v2/mcpilco"), &dir.join("logs/mcpilco"));
+        let t = format!("logs/mcpilco/{}", pick(seed, &["name.txt", "username.txt", "short_description.txt"]));
+        let m = mutate_file(&dir.join(&t), seed);
+        let args = ["score-logs", "logs", "--robot", "acrobot", "--stage", "real_hardware_v2", "--out", "out"];
+        (t, m, os(&args), vec![], vec![0, 1])
+    });
+}
+
 #[test]
 fn runs_parquet() {
     let p = prep();
