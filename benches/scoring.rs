@@ -42,7 +42,7 @@ fn table() -> polars::prelude::DataFrame {
                 uptime: None,
                 realai_v3: None,
                 passive_impulse_nms: 0.0,
-                passive_joint: "clip".into(),
+                passive_joint: dpbench::schema::PassiveRule::Clip,
                 hardware: None,
             };
             rows.push(row("nominal", "nominal", 0, 0));

@@ -4,9 +4,10 @@
 use rand::SeedableRng;
 
 use super::{variation, Criterion, RunSpec, Scenario};
+use crate::schema::PassiveRule;
 use crate::score::{realai_v3, MetricsTracker, RunRow, ScoreVersion, UptimeTracker};
 use crate::sim::success::GoalTracker;
-use crate::sim::{step_count, Observer, Perturbation, SimConfig, SimOutcome, System, Trace};
+use crate::sim::{step_count, Observer, PassiveJoint, Perturbation, SimConfig, SimOutcome, System, Trace};
 use crate::{seed, State, Torque};
 
 /// The observers of one run: success test, metrics, uptime (runs with resets), and the trace if asked for.
@@ -123,8 +124,16 @@ pub(super) fn run_row(s: &Scenario, spec: &RunSpec, outcome: SimOutcome, obs: Ru
         realai_v3: uptime.map(|u| realai_v3(u.uptime_s)),
         uptime,
         passive_impulse_nms,
-        passive_joint: s.passive_joint.name().to_string(),
+        passive_joint: passive_rule(s.passive_joint),
         hardware: None,
     };
     (row, trace)
+}
+
+/// The run table's name for the simulator's passive-joint rule.
+fn passive_rule(rule: PassiveJoint) -> PassiveRule {
+    match rule {
+        PassiveJoint::Clip => PassiveRule::Clip,
+        PassiveJoint::ReferenceV3 => PassiveRule::ReferenceV3,
+    }
 }

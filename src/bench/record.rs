@@ -3,6 +3,7 @@
 //! uninterrupted one. The structs are destructured without `..`: a field added to `RunRow`, `Metrics`
 //! or `Trace` fails to compile here until the codec carries it.
 
+use crate::schema::PassiveRule;
 use crate::score::{Metrics, RunRow, Uptime};
 use crate::sim::Trace;
 use crate::{State, Torque};
@@ -128,9 +129,10 @@ pub fn encode_record(index: usize, row: &RunRow, wall_time_s: f64, trace: Option
         passive_joint,
         hardware: _,
     } = row;
-    for s in [scenario, version, robot, controller, criterion, parameter, passive_joint] {
+    for s in [scenario, version, robot, controller, criterion, parameter] {
         e.str(s);
     }
+    e.str(passive_joint.name());
     e.f64(*value);
     e.u64(*value_index as u64);
     e.u64(*repetition as u64);
@@ -201,8 +203,9 @@ impl RunRecord {
         let mut d = Dec(bytes);
         let index = d.u64()? as usize;
         let wall_time_s = d.f64()?;
-        let (scenario, version, robot, controller, criterion, parameter, passive_joint) =
-            (d.str()?, d.str()?, d.str()?, d.str()?, d.str()?, d.str()?, d.str()?);
+        let (scenario, version, robot, controller, criterion, parameter) =
+            (d.str()?, d.str()?, d.str()?, d.str()?, d.str()?, d.str()?);
+        let passive_joint: PassiveRule = d.str()?.parse().ok()?;
         let value = d.f64()?;
         let value_index = u32::try_from(d.u64()?).ok()?;
         let repetition = u32::try_from(d.u64()?).ok()?;
@@ -298,7 +301,7 @@ mod tests {
             uptime: Some(Uptime { uptime_s: 12.5, swingups: 7 }),
             realai_v3: Some(12.5 / 60.0),
             passive_impulse_nms: 0.125,
-            passive_joint: "reference-v3".into(),
+            passive_joint: PassiveRule::ReferenceV3,
             hardware: None,
         };
         let mut trace = Trace::with_capacity(2, true);

@@ -128,7 +128,7 @@ pub fn score_folder(dir: &Path, robot: Robot, stage: HardwareStage, max_bytes: u
             uptime: None,
             realai_v3: None,
             passive_impulse_nms: log.as_ref().map_or(0.0, |l| passive_impulse_nms(l, robot)),
-            passive_joint: "hardware".into(),
+            passive_joint: crate::schema::PassiveRule::Hardware,
             hardware: Some(HardwareRun { experiment: experiment.clone(), source, realai }),
         });
         logs.push(log);

@@ -9,6 +9,7 @@ mod criteria;
 mod direction;
 mod hardware;
 mod metrics;
+mod passive_rule;
 mod scores;
 mod versions;
 
@@ -20,6 +21,7 @@ pub use criteria::{CriterionDef, CriterionKind, Pooling};
 pub use direction::Direction;
 pub use hardware::{HardwareStage, UnknownStage, HARDWARE_LINKS_M, HARDWARE_T_FINAL_S};
 pub use metrics::{MetricDef, PerformanceMetric};
+pub use passive_rule::{PassiveRule, UnknownPassiveRule};
 pub use scores::{
     ScoreDef, COMBINED, CRITERION_SCORE, EXPERIMENTS, REALAI, REALAI_AVERAGE, REALAI_BEST, ROBUSTNESS, SCORE_KEYS,
     SWINGUPS, SWINGUP_SUCCESSES, UPTIME_S,

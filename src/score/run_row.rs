@@ -4,7 +4,7 @@
 use polars::prelude::*;
 
 use super::{Metrics, Performance, Uptime};
-use crate::schema::{run, PerformanceMetric};
+use crate::schema::{run, PassiveRule, PerformanceMetric};
 
 /// One run's result: a row of `runs.parquet`.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,8 +30,8 @@ pub struct RunRow {
     pub realai_v3: Option<f64>,
     /// `Σ |u_cmd,passive| · dt` outside resets (N·m·s), whichever passive-joint rule applied.
     pub passive_impulse_nms: f64,
-    /// The passive-joint rule: `clip` (the passive torque clipped to 0) or `reference-v3` (applied).
-    pub passive_joint: String,
+    /// The passive-joint rule (the `passive_joint` column: `clip`, `reference-v3` or `hardware`).
+    pub passive_joint: PassiveRule,
     /// Logged real-robot experiments only (`None` otherwise: null columns).
     pub hardware: Option<HardwareRun>,
 }
@@ -81,7 +81,7 @@ pub fn runs_dataframe(rows: &[RunRow]) -> PolarsResult<DataFrame> {
         Column::new(run::SWINGUPS.into(), rows.iter().map(|r| r.uptime.map(|u| u.swingups)).collect::<Vec<_>>()),
         Column::new(run::REALAI_V3.into(), rows.iter().map(|r| r.realai_v3).collect::<Vec<_>>()),
         Column::new(run::PASSIVE_IMPULSE_NMS.into(), rows.iter().map(|r| r.passive_impulse_nms).collect::<Vec<f64>>()),
-        Column::new(run::PASSIVE_JOINT.into(), s(|r| &r.passive_joint)),
+        Column::new(run::PASSIVE_JOINT.into(), rows.iter().map(|r| r.passive_joint.name()).collect::<Vec<_>>()),
         Column::new(
             run::EXPERIMENT.into(),
             rows.iter().map(|r| r.hardware.as_ref().map(|h| h.experiment.as_str())).collect::<Vec<_>>(),
@@ -130,7 +130,7 @@ mod tests {
             uptime: None,
             realai_v3: None,
             passive_impulse_nms: 0.0,
-            passive_joint: "clip".into(),
+            passive_joint: PassiveRule::Clip,
             hardware: None,
         };
         let v3 = RunRow {

@@ -49,7 +49,7 @@ pub fn run(
         uptime: None,
         realai_v3: None,
         passive_impulse_nms: 0.0,
-        passive_joint: "clip".into(),
+        passive_joint: crate::schema::PassiveRule::Clip,
         hardware: None,
     }
 }

@@ -93,7 +93,7 @@ mod tests {
     fn controllers_that_asked_are_noted_with_how_much_in_how_many_runs_and_the_rule() {
         let asked = |rep: u32, v: f64, rule: &str| RunRow {
             passive_impulse_nms: v,
-            passive_joint: rule.into(),
+            passive_joint: rule.parse().unwrap(),
             ..v3_run("pendubot", "mcpilco", rep, 20.0, 3)
         };
         let df = runs(vec![

@@ -23,7 +23,7 @@ pub fn run_row(scenario: &str, version: &str, robot: &str, controller: &str, met
         uptime: None,
         realai_v3: None,
         passive_impulse_nms: 0.0,
-        passive_joint: "clip".into(),
+        passive_joint: dpbench::schema::PassiveRule::Clip,
         hardware: None,
     }
 }
