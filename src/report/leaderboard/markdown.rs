@@ -90,7 +90,7 @@ impl Renderer for Markdown {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::leaderboard::model::{Column, Link, RobotBoard, TableKind};
+    use crate::report::leaderboard::model::{Column, Link, Note, RobotBoard, TableKind};
 
     #[test]
     fn renders_a_hand_built_leaderboard() {
