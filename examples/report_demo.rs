@@ -94,7 +94,7 @@ fn main() -> anyhow::Result<()> {
                 uptime: None,
                 realai_v3: None,
                 passive_impulse_nms: 0.0,
-                passive_joint: "clip".into(),
+                passive_joint: dpbench::schema::PassiveRule::Clip,
                 hardware: None,
             };
             rows.push(base.clone());

@@ -222,7 +222,7 @@ fn imported_entries_run_and_a_bad_entry_fails_only_its_own_runs() {
             Some(text) => assert!(r.failure_reason.as_deref().is_some_and(|f| f.contains(text)), "{name}: {r:?}"),
             None => assert_eq!(r.failure_reason, None, "{name}"),
         }
-        assert_eq!(r.passive_joint, "reference-v3");
+        assert_eq!(r.passive_joint, dpbench::schema::PassiveRule::ReferenceV3);
         if name == "passive" {
             // 0.5 N·m on q1 over the 899 or 900 steps outside the one reset, 2 ms each
             assert!((0.899 - 1e-9..=0.9 + 1e-9).contains(&r.passive_impulse_nms), "{r:?}");
