@@ -6,7 +6,7 @@
 //! This module reads the environment only; what each hook does lives with the code it stops.
 
 /// Abort the process at the N-th step (counted from 1 over all atomic writes of the process) of the
-/// atomic-write sequence, as a crash there would (`crate::io::write_atomic_with`).
+/// atomic-write sequence, as a crash there would (`write_atomic_with` of the `io` module).
 pub const CRASH_AT: &str = "DPBENCH_TEST_CRASH_AT";
 /// `dpbench run`: exit (code 86) right after this many runs were journaled by this process.
 pub const STOP_AFTER: &str = "DPBENCH_TEST_STOP_AFTER";
