@@ -4,7 +4,7 @@
 use crate::toml_reader::{KeyError, TableReader};
 
 /// The most values one grid may have (the reference's grids have 21).
-pub const MAX_GRID_VALUES: usize = 100_000;
+pub(super) const MAX_GRID_VALUES: usize = 100_000;
 
 /// A grid as written in a scenario; `Relative` is resolved against a nominal value per robot.
 #[derive(Debug, Clone, PartialEq)]

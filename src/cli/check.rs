@@ -11,7 +11,7 @@ use dpbench::report::{
 use dpbench::score::ScoreTable;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(super) struct Args {
     /// Baseline CSV (robot,controller,score,value).
     #[arg(long)]
     baseline: PathBuf,
@@ -27,7 +27,7 @@ pub struct Args {
 
 /// Exit 1 when any score is more than the tolerance below its baseline, or a baseline row is
 /// missing from the scores; print the differences as a table.
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(super) fn run(a: Args) -> anyhow::Result<ExitCode> {
     let scores = read_parquet(&a.scores)?;
     // the scores file's own problems name it; what remains below is about the baseline
     ScoreTable::from_frame(&scores).with_context(|| a.scores.display().to_string())?;

@@ -10,7 +10,7 @@ use dpbench::report::{read_parquet, render_comparison, write_comparison};
 use dpbench::score::{compare, RunOutcomes};
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(super) struct Args {
     /// A runs.parquet written by `dpbench run`.
     runs: PathBuf,
     /// Controller A.
@@ -30,7 +30,7 @@ pub struct Args {
 }
 
 /// Compare A with B per criterion and overall; print the table, write it with `--out`.
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(super) fn run(a: Args) -> anyhow::Result<ExitCode> {
     if let Some(out) = &a.out {
         if !matches!(out.extension().and_then(|e| e.to_str()), Some("parquet" | "csv")) {
             anyhow::bail!("{}: unknown comparison format; expected a .csv or .parquet extension", out.display());

@@ -10,7 +10,7 @@ use dpbench::entries::{import_entries, ImportOptions};
 use dpbench::model::Robot;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(super) struct Args {
     /// The entries' folder: a reference leaderboard folder such as leaderboard/acrobot/simulation_v3, or any
     /// folder of con_*.py files with a `leaderboard_config` dict.
     dir: PathBuf,
@@ -33,7 +33,7 @@ pub struct Args {
 /// dpbench's own `python/` folder (the `dpbench_client` package), of the source tree it was built from.
 const CLIENT_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/python");
 
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(super) fn run(a: Args) -> anyhow::Result<ExitCode> {
     let opts = ImportOptions {
         dir: a.dir.clone(),
         out: a.out.clone(),

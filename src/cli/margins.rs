@@ -12,7 +12,7 @@ use dpbench::bench::{Only, Scenario};
 use dpbench::report::{margins_dataframe, margins_markdown, write_margins_charts, write_parquet, MarginRow};
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(super) struct Args {
     /// Scenario file (TOML): its criteria's ranges, repetitions and seed.
     scenario: PathBuf,
     /// Output folder (e.g. the scenario's report folder, whose leaderboard then links the charts).
@@ -33,7 +33,7 @@ pub struct Args {
     max_steps: u64,
 }
 
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(super) fn run(a: Args) -> anyhow::Result<ExitCode> {
     let start = Instant::now();
     super::stale::clear_dirs(&[&a.out]);
     let scenario = Scenario::load_with_logs(&a.scenario, Some(&a.out.join("logs")))?;

@@ -17,7 +17,7 @@ use dpbench::report::read_parquet;
 use dpbench::job::{output_dirs, write_scores_and_report, write_tables, Tables};
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(super) struct Args {
     /// The shard folders written by `dpbench run --shard K/N` (every K of one N, any order).
     #[arg(required = true)]
     shards: Vec<PathBuf>,
@@ -95,7 +95,7 @@ fn trace_rows(df: &DataFrame, robot: &str, controller: &str) -> anyhow::Result<O
     Ok(Some(block))
 }
 
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(super) fn run(a: Args) -> anyhow::Result<ExitCode> {
     let mut manifests = Vec::new();
     for dir in &a.shards {
         manifests.push((dir.clone(), ShardManifest::read(dir)?));

@@ -24,7 +24,7 @@ use clap::{Parser, Subcommand};
 /// dpbench — robustness benchmark and leaderboard for the acrobot and the pendubot.
 #[derive(Parser, Debug)]
 #[command(version, about)]
-pub struct Cli {
+pub(crate) struct Cli {
     #[command(subcommand)]
     command: Command,
 }
@@ -61,7 +61,7 @@ enum Command {
     Site(site::Args),
 }
 
-pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+pub(crate) fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Run(args) if dpbench::hardware::HardwareScenario::is_hardware(&args.scenario) => {
             if let Some(option) = args.simulation_only_option() {
@@ -87,7 +87,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 }
 
 /// Parse `a,b,c,...` into exactly `N` numbers.
-pub fn parse_list<const N: usize>(s: &str) -> Result<[f64; N], String> {
+pub(crate) fn parse_list<const N: usize>(s: &str) -> Result<[f64; N], String> {
     let values: Vec<f64> = s
         .split(',')
         .map(|p| p.trim().parse::<f64>().map_err(|_| format!("`{p}` is not a number")))

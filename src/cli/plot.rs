@@ -9,7 +9,7 @@ use dpbench::sim::success::{in_goal, swingup_success, swingup_time, EPS_V1, GOAL
 use dpbench::{State, Torque};
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(super) struct Args {
     /// Trace CSV written by `dpbench simulate`.
     trace: PathBuf,
     /// Output SVG.
@@ -41,7 +41,7 @@ fn stays_in_goal_from(t: &[f64], x: &[State]) -> Option<f64> {
     since
 }
 
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(super) fn run(a: Args) -> anyhow::Result<ExitCode> {
     let trace = read_trace_csv(&a.trace).map_err(anyhow::Error::msg)?;
     let n = trace.steps();
     let swingup = match &a.model {

@@ -9,7 +9,7 @@ use dpbench::score::{ScoreVersion, Weights};
 
 /// The weights of the version a run table's first row names (without a scenario to take them from),
 /// or of the hardware stage its logged experiments name; `path` names the table in errors.
-pub fn weights_of_runs(runs: &DataFrame, path: &Path) -> anyhow::Result<Weights> {
+pub(super) fn weights_of_runs(runs: &DataFrame, path: &Path) -> anyhow::Result<Weights> {
     let first =
         |name: &str| runs.column(name).ok().and_then(|c| c.str().ok().and_then(|s| s.get(0).map(str::to_string)));
     // logged experiments: the stage is their `scenario`

@@ -13,7 +13,7 @@ use dpbench::report::write_atomic;
 use dpbench::sim::System;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(super) struct Args {
     /// LQR controller file (`type = "lqr"`).
     #[arg(long)]
     controller: PathBuf,
@@ -57,7 +57,7 @@ fn listed_robot(path: &std::path::Path) -> Option<Robot> {
     }
 }
 
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(super) fn run(a: Args) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(a.samples >= 1, "--samples: expected at least 1");
     anyhow::ensure!(a.t_final.is_finite() && a.t_final > 0.0, "--t-final: expected a number > 0");
     let steps = a.samples as f64 * (a.t_final / dpbench::sim::SimConfig::leaderboard().dt).ceil();

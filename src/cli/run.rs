@@ -21,7 +21,7 @@ use dpbench::score::{runs_dataframe, score_runs, seed_spread, seeds_dataframe};
 use dpbench::test_hooks::{self, LOAD_ONLY, STOP_AFTER};
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(super) struct Args {
     /// Scenario file (TOML); one with a `[hardware]` table scores logs (`docs/hardware.md`).
     pub scenario: PathBuf,
     /// Write results and report into this folder instead of results/<scenario>/ and report/<scenario>/
@@ -60,7 +60,7 @@ pub struct Args {
 
 impl Args {
     /// The first option given that a hardware scenario (logs, nothing simulated) does not take.
-    pub fn simulation_only_option(&self) -> Option<&'static str> {
+    pub(super) fn simulation_only_option(&self) -> Option<&'static str> {
         [
             (self.shard.is_some(), "--shard"),
             (self.resume, "--resume"),
@@ -80,7 +80,7 @@ fn parse_seeds(v: &str) -> anyhow::Result<usize> {
     }
 }
 
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(super) fn run(a: Args) -> anyhow::Result<ExitCode> {
     let start = Instant::now();
     if let Some(v) = &a.seeds {
         let n = parse_seeds(v)?;

@@ -11,7 +11,7 @@ use dpbench::report::{read_parquet, write_parquet};
 use dpbench::score::score_runs;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(super) struct Args {
     /// A runs.parquet written by `dpbench run`.
     runs: PathBuf,
     /// Take the score weights from this scenario (default: the weights of the runs' version).
@@ -23,7 +23,7 @@ pub struct Args {
 }
 
 /// Recompute scores, tables and plots from a run table, without simulating.
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(super) fn run(a: Args) -> anyhow::Result<ExitCode> {
     let runs = read_parquet(&a.runs)?;
     // a hardware scenario gives only the weights (`docs/hardware.md`)
     let hardware = a.scenario.as_deref().filter(|p| HardwareScenario::is_hardware(p));

@@ -22,7 +22,7 @@ use dpbench::score::{hardware_controllers, runs_dataframe, score_runs, RunRow, W
 use dpbench::sim::SimConfig;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(super) struct Args {
     /// A `src_data`-style folder: one subfolder per controller holding `experimentNN/trajectory.csv`.
     dir: PathBuf,
     /// The robot the logs come from.
@@ -40,7 +40,7 @@ pub struct Args {
 
 /// What `score-logs` and `run` on a hardware scenario share.
 #[derive(clap::Args, Debug, Clone)]
-pub struct Options {
+pub(super) struct Options {
     /// Also simulate this controller file from each log's initial state for its duration and write
     /// the gap table and overlay plots; `FOLDER=FILE` against that controller folder's logs only
     /// (repeatable).
@@ -66,7 +66,7 @@ struct Source {
     dir: PathBuf,
 }
 
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(super) fn run(a: Args) -> anyhow::Result<ExitCode> {
     let (results, report) = dpbench::job::output_dirs(a.stage.name(), &a.out);
     let weights = Weights::hardware(a.stage);
     let sources = vec![Source { robot: a.robot, dir: a.dir.clone() }];
@@ -74,7 +74,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
 }
 
 /// `dpbench run` on a scenario with a `[hardware]` table.
-pub fn run_scenario(path: &Path, out: &Option<PathBuf>, options: &Options) -> anyhow::Result<ExitCode> {
+pub(super) fn run_scenario(path: &Path, out: &Option<PathBuf>, options: &Options) -> anyhow::Result<ExitCode> {
     let s = HardwareScenario::load(path)?;
     let stem = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
     let (results, report) = dpbench::job::output_dirs(&stem, out);

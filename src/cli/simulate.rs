@@ -28,7 +28,7 @@ const RESETS_EXPECTED: &str =
     "expected `numpy-seed:S`, `numpy-seed-icra2025:S` or a CSV file with the columns `t,q1,q2`";
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(super) struct Args {
     /// Model parameter file (TOML with the reference's keys).
     #[arg(long)]
     model: PathBuf,
@@ -146,7 +146,7 @@ fn resets_from_args(a: &Args, text: &str, t_final: f64, model: dpbench::model::M
     Ok(Resets { schedule, params, gravity_model: model })
 }
 
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(super) fn run(a: Args) -> anyhow::Result<ExitCode> {
     let t_final = a.t_final.unwrap_or(if a.resets.is_some() { T_FINAL_V3_S } else { T_FINAL_S });
     for (name, v, ok) in [
         ("--t-final", t_final, t_final.is_finite()),

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(super) struct Args {
     /// Report directories written by `dpbench run` or `dpbench score` (each has a report.toml).
     #[arg(required = true)]
     reports: Vec<PathBuf>,
@@ -17,7 +17,7 @@ pub struct Args {
     force: bool,
 }
 
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(super) fn run(a: Args) -> anyhow::Result<ExitCode> {
     let start = Instant::now();
     super::stale::clear_dirs(&[&a.out]);
     let s = dpbench::report::site::build_site(&a.reports, &a.out, a.force)?;

@@ -4,14 +4,14 @@
 use std::path::Path;
 
 /// Clear the output folders `dirs` and their subfolders (each folder once).
-pub fn clear_dirs(dirs: &[&Path]) {
+pub(super) fn clear_dirs(dirs: &[&Path]) {
     for line in dpbench::io::remove_stale_temps_in(dirs) {
         eprintln!("{line}");
     }
 }
 
 /// Clear the temporary files beside the single output files `files`.
-pub fn clear_files(files: &[&Path]) {
+pub(super) fn clear_files(files: &[&Path]) {
     for &f in files {
         for line in dpbench::io::remove_stale_temps_of(f).lines(f) {
             eprintln!("{line}");

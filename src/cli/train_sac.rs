@@ -11,7 +11,7 @@ use dpbench::rl::train::{checkpoint_key, Progress};
 use dpbench::rl::{checkpoint, train, OutPaths, TrainConfig, TrainState};
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(super) struct Args {
     /// Training configuration (`controllers/<robot>/sac_lqr/train.toml`).
     #[arg(long)]
     config: PathBuf,
@@ -34,7 +34,7 @@ pub struct Args {
     max_memory_mb: u64,
 }
 
-pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+pub(super) fn run(args: Args) -> anyhow::Result<ExitCode> {
     let cfg = TrainConfig::load(&args.config)?;
     let mb = cfg.memory_estimate_bytes() / (1024.0 * 1024.0);
     anyhow::ensure!(

@@ -12,7 +12,7 @@ use dpbench::trajopt::config::to_trajectory;
 use dpbench::trajopt::{solve, TrajoptConfig};
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(super) struct Args {
     /// Trajectory-optimisation config (TOML: robot, model, N, dt, costs, solver limits).
     #[arg(long)]
     config: PathBuf,
@@ -26,13 +26,13 @@ pub struct Args {
 }
 
 /// `<dir>/<stem>.provenance.toml` for an output file.
-pub fn provenance_path(out: &Path) -> PathBuf {
+pub(super) fn provenance_path(out: &Path) -> PathBuf {
     let stem = out.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
     out.with_file_name(format!("{stem}.provenance.toml"))
 }
 
 /// The command line as typed (arguments quoted when needed), for provenance files.
-pub fn command_line() -> String {
+pub(super) fn command_line() -> String {
     let args: Vec<String> = std::env::args().collect();
     let mut parts = vec!["dpbench".to_string()];
     for a in args.iter().skip(1) {
@@ -45,7 +45,7 @@ pub fn command_line() -> String {
     parts.join(" ")
 }
 
-pub fn run(a: Args) -> anyhow::Result<ExitCode> {
+pub(super) fn run(a: Args) -> anyhow::Result<ExitCode> {
     let cfg = TrajoptConfig::load(&a.config)?;
     let config_text = std::fs::read_to_string(&a.config).with_context(|| format!("reading {}", a.config.display()))?;
     let p = &cfg.problem;

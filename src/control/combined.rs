@@ -117,7 +117,7 @@ impl Region {
 }
 
 /// A custom switching rule `(t, x) ↦ bool`.
-pub type ConditionFn = Arc<dyn Fn(f64, &State) -> bool + Send + Sync>;
+pub(super) type ConditionFn = Arc<dyn Fn(f64, &State) -> bool + Send + Sync>;
 
 /// A switching condition, a function of `(t, x)` (time first, as the reference's).
 #[derive(Clone)]

@@ -35,35 +35,35 @@ impl DesignContext {
 /// What a controller table builds: the spec, and the design itself when the type is `lqr` (a
 /// combined controller's cost-to-go condition and the region-of-attraction estimate need `S`).
 #[derive(Debug, Clone)]
-pub struct BuiltSpec {
+pub(super) struct BuiltSpec {
     pub spec: Arc<dyn ControllerSpec>,
     pub lqr: Option<LqrSpec>,
 }
 
 impl BuiltSpec {
-    pub fn new(spec: Arc<dyn ControllerSpec>) -> Self {
+    pub(super) fn new(spec: Arc<dyn ControllerSpec>) -> Self {
         BuiltSpec { spec, lqr: None }
     }
 }
 
 /// The reader of one controller type: its type-specific keys of table `r` (paths relative to
 /// `dir`), with the type table for nested controller tables.
-pub type ReadFn =
+pub(super) type ReadFn =
     fn(&mut TableReader<'_>, &Path, &DesignContext, &ControllerTypes) -> Result<BuiltSpec, ControllerError>;
 
 /// The controller types: `type` name → reader, in the order the error message lists them.
 #[derive(Debug, Clone, Copy)]
-pub struct ControllerTypes(pub &'static [(&'static str, ReadFn)]);
+pub(super) struct ControllerTypes(pub &'static [(&'static str, ReadFn)]);
 
 impl ControllerTypes {
     /// The type names, comma-separated (`zero, replay, …`).
-    pub fn names(&self) -> String {
+    pub(super) fn names(&self) -> String {
         self.0.iter().map(|(name, _)| *name).collect::<Vec<_>>().join(", ")
     }
 
     /// Build the spec of a controller table of type `kind` (its type-specific keys; the common
     /// keys belong to the file). An unknown type is an error on key `type` listing the types.
-    pub fn build(
+    pub(super) fn build(
         &self,
         kind: &str,
         r: &mut TableReader<'_>,
@@ -79,7 +79,7 @@ impl ControllerTypes {
     }
 
     /// A nested controller table `key` (with its own `type`), read strictly.
-    pub fn read_child(
+    pub(super) fn read_child(
         &self,
         r: &mut TableReader<'_>,
         key: &str,

@@ -5,7 +5,7 @@ use crate::{State, Torque};
 
 /// Filter settings from a controller's `[filter]` table.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub enum FilterSpec {
+pub(crate) enum FilterSpec {
     /// `y = x̃`.
     #[default]
     Identity,
@@ -18,7 +18,7 @@ pub enum FilterSpec {
 /// Per-run filter state. Every filter first applies the optional velocity cut: measured
 /// velocities with `|q̇_i| < velocity_cut` become 0 (disabled when the cut is 0).
 #[derive(Debug, Clone)]
-pub struct Filter {
+pub(crate) struct Filter {
     spec: FilterSpec,
     velocity_cut: f64,
     last: State,
@@ -28,7 +28,7 @@ pub struct Filter {
 
 impl Filter {
     /// Fresh state (the ring buffer of the running mean is allocated here, not per call).
-    pub fn new(spec: FilterSpec, velocity_cut: f64) -> Self {
+    pub(crate) fn new(spec: FilterSpec, velocity_cut: f64) -> Self {
         let (last, window) = match &spec {
             FilterSpec::Lowpass { x0, .. } => (State::from(*x0), Vec::new()),
             FilterSpec::RunningMean { window } => (State::zeros(), vec![State::zeros(); *window]),
@@ -39,7 +39,7 @@ impl Filter {
 
     /// Filtered state for the raw measurement `x`; `_u_prev` is the controller's previous output
     /// (unused by these filters, kept for the reference's interface).
-    pub fn apply(&mut self, x: &State, _u_prev: &Torque) -> State {
+    pub(crate) fn apply(&mut self, x: &State, _u_prev: &Torque) -> State {
         let mut xc = *x;
         if self.velocity_cut > 0.0 {
             for i in 2..4 {

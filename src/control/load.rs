@@ -34,7 +34,7 @@ pub struct LoadedController {
 
 /// The name of a controller file: its stem, or its folder's name when the file is
 /// `controller.toml`.
-pub fn controller_name(path: &Path) -> String {
+pub(super) fn controller_name(path: &Path) -> String {
     let stem = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
     if stem == "controller" {
         if let Some(dir) = path.parent().and_then(|p| p.file_name()) {
@@ -97,7 +97,7 @@ fn load_file(path: &Path, ctx: &DesignContext) -> Result<(LoadedController, Opti
 }
 
 /// The controller types, as named by the `type` key, with their readers.
-pub const TYPES: ControllerTypes = ControllerTypes(&[
+pub(super) const TYPES: ControllerTypes = ControllerTypes(&[
     ("zero", read_zero),
     ("replay", read_replay),
     ("lqr", read_lqr),

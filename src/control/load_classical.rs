@@ -19,7 +19,11 @@ use crate::State;
 
 /// The nominal model: the file named by `model` (relative to the controller file) or the
 /// scenario's.
-pub fn design_model(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Result<ModelParams, ControllerError> {
+pub(super) fn design_model(
+    r: &mut TableReader<'_>,
+    dir: &Path,
+    ctx: &DesignContext,
+) -> Result<ModelParams, ControllerError> {
     match r.opt_str("model")? {
         None => Ok(ctx.model),
         Some(m) => ModelParams::load(&dir.join(m)).map_err(|e| r.error("model", e.to_string()).into()),
@@ -27,7 +31,7 @@ pub fn design_model(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) ->
 }
 
 /// `key = [a, b, c, d]`: four numbers ≥ 0 (a diagonal weight matrix).
-pub fn read_diagonal(r: &mut TableReader<'_>, key: &str) -> Result<Option<[f64; 4]>, ControllerError> {
+pub(super) fn read_diagonal(r: &mut TableReader<'_>, key: &str) -> Result<Option<[f64; 4]>, ControllerError> {
     let Some(v) = r.opt_f64_array(key, Some(4))? else { return Ok(None) };
     if v.iter().any(|x| *x < 0.0) {
         return Err(r.error(key, format!("expected 4 numbers >= 0 (the diagonal), found {v:?}")).into());
@@ -37,7 +41,7 @@ pub fn read_diagonal(r: &mut TableReader<'_>, key: &str) -> Result<Option<[f64; 
 
 /// `key = r`: a number > 0 (the weight `R = r·I₂`).
 #[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
-pub fn read_r(r: &mut TableReader<'_>, key: &str) -> Result<f64, ControllerError> {
+pub(super) fn read_r(r: &mut TableReader<'_>, key: &str) -> Result<f64, ControllerError> {
     let v = r.f64(key)?;
     if !(v > 0.0) {
         return Err(r.error(key, format!("expected a number > 0, found {v}")).into());
@@ -52,7 +56,7 @@ fn read_goal(r: &mut TableReader<'_>) -> Result<State, ControllerError> {
 
 /// LQR weights: `Q` (4 numbers, required), `R` (required), `cost_to_go_cut` (default 15),
 /// `failure_value` (default NaN, the reference's).
-pub fn read_lqr_weights(r: &mut TableReader<'_>) -> Result<LqrWeights, ControllerError> {
+pub(super) fn read_lqr_weights(r: &mut TableReader<'_>) -> Result<LqrWeights, ControllerError> {
     let q = read_diagonal(r, "Q")?.ok_or_else(|| r.error("Q", "missing (expected 4 numbers, the diagonal of Q)"))?;
     let rr = read_r(r, "R")?;
     let cut = r.opt_f64("cost_to_go_cut")?.unwrap_or(DEFAULT_COST_TO_GO_CUT);
@@ -61,7 +65,7 @@ pub fn read_lqr_weights(r: &mut TableReader<'_>) -> Result<LqrWeights, Controlle
 }
 
 /// `type = "lqr"`: keys `model`, `goal`, `Q`, `R`, `cost_to_go_cut`, `failure_value`.
-pub fn read_lqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Result<LqrSpec, ControllerError> {
+pub(super) fn read_lqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Result<LqrSpec, ControllerError> {
     let params = design_model(r, dir, ctx)?;
     let goal = read_goal(r)?;
     let w = read_lqr_weights(r)?;
@@ -71,7 +75,7 @@ pub fn read_lqr(r: &mut TableReader<'_>, dir: &Path, ctx: &DesignContext) -> Res
 /// `type = "combined"`: `[first]`, `[second]` (controller tables), `[to_second]` (required) and
 /// `[to_first]` (optional; absent: one-way), `compute_both` (default false). The children are
 /// read through `types`.
-pub fn read_combined(
+pub(super) fn read_combined(
     r: &mut TableReader<'_>,
     dir: &Path,
     ctx: &DesignContext,
@@ -105,7 +109,7 @@ pub fn read_combined(
 /// (`top`, `diff`, `diff_of_state`, `lqr`; required for region conditions), `goal` (default
 /// upright) and `s_from = "first" | "second"` (whose LQR `S` the cost-to-go uses; default: the
 /// LQR child).
-pub fn read_condition(c: &mut TableReader<'_>, children: [&BuiltSpec; 2]) -> Result<Condition, ControllerError> {
+pub(super) fn read_condition(c: &mut TableReader<'_>, children: [&BuiltSpec; 2]) -> Result<Condition, ControllerError> {
     let kind = c.str("condition")?;
     let wrap = |c: &mut TableReader<'_>| -> Result<ErrorWrap, ControllerError> {
         let w = c.str("wrap")?;
@@ -164,7 +168,7 @@ pub fn read_condition(c: &mut TableReader<'_>, children: [&BuiltSpec; 2]) -> Res
 /// `cost_to_go_cut`, `failure_value`, `goal`, and `switch_box`, required: switch once to the LQR
 /// when `max_i(|wrap_top(x)_i − x*_i| − ε_i) ≤ 0`). Without `[lqr]` the TVLQR holds its final
 /// reference and gains after the trajectory.
-pub fn read_tvlqr(
+pub(super) fn read_tvlqr(
     r: &mut TableReader<'_>,
     dir: &Path,
     ctx: &DesignContext,
@@ -213,7 +217,7 @@ pub fn read_tvlqr(
 
 /// A one-way switch to an LQR stage inside a box around the top, as the reference's TVLQR+LQR
 /// controllers do: `max_i(|wrap_top(x)_i − x*_i| − ε_i) ≤ 0`.
-pub fn switch_to_lqr_in_box(first: Arc<dyn ControllerSpec>, lqr: LqrSpec, eps: [f64; 4]) -> CombinedSpec {
+pub(super) fn switch_to_lqr_in_box(first: Arc<dyn ControllerSpec>, lqr: LqrSpec, eps: [f64; 4]) -> CombinedSpec {
     let region = Region::Box { goal: UPRIGHT, eps, wrap: ErrorWrap::Top };
     CombinedSpec::one_way(first, Arc::new(lqr), Condition::Inside(region))
 }

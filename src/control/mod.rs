@@ -77,7 +77,7 @@ pub(crate) struct Filtered {
 }
 
 impl Filtered {
-    pub fn new(filter: Filter, inner: Box<dyn Controller>) -> Self {
+    pub(crate) fn new(filter: Filter, inner: Box<dyn Controller>) -> Self {
         Filtered { filter, inner, u_prev: Torque::zeros() }
     }
 }

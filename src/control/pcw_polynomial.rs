@@ -22,21 +22,21 @@ struct Piece<const M: usize> {
 
 /// `M` series fitted on the same time grid and groups.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PiecewiseCubic<const M: usize> {
+pub(super) struct PiecewiseCubic<const M: usize> {
     /// Last sample time of each group, increasing.
     ends: Vec<f64>,
     pieces: Vec<Piece<M>>,
 }
 
 /// Group sizes by `numpy.array_split(range(n), groups)`.
-pub fn array_split_sizes(n: usize, groups: usize) -> Vec<usize> {
+pub(super) fn array_split_sizes(n: usize, groups: usize) -> Vec<usize> {
     let (q, r) = (n / groups, n % groups);
     (0..groups).map(|g| q + usize::from(g < r)).filter(|&s| s > 0).collect()
 }
 
 impl<const M: usize> PiecewiseCubic<M> {
     /// Fit `values[i][j]` (sample `i`, series `j`) at times `t[i]` with `num_break` groups.
-    pub fn fit(t: &[f64], values: &[[f64; M]], num_break: usize) -> Self {
+    pub(super) fn fit(t: &[f64], values: &[[f64; M]], num_break: usize) -> Self {
         assert!(!t.is_empty() && t.len() == values.len() && num_break >= 1);
         let mut ends = Vec::new();
         let mut pieces = Vec::new();
@@ -71,13 +71,13 @@ impl<const M: usize> PiecewiseCubic<M> {
 
     /// Index of the piece used at time `tau`.
     #[inline]
-    pub fn piece_index(&self, tau: f64) -> usize {
+    pub(super) fn piece_index(&self, tau: f64) -> usize {
         self.ends.partition_point(|&e| e < tau).min(self.ends.len() - 1)
     }
 
     /// All `M` series at time `tau`.
     #[inline]
-    pub fn eval(&self, tau: f64) -> [f64; M] {
+    pub(super) fn eval(&self, tau: f64) -> [f64; M] {
         let p = &self.pieces[self.piece_index(tau)];
         let s = (tau - p.center) / p.scale;
         let mut out = [0.0; M];

@@ -32,7 +32,7 @@ pub enum TorqueTableError {
 
 /// Times within this tolerance (s) of a grid point count as having reached it, so accumulated
 /// simulator time (which drifts a few ulps below `k·dt`) picks the intended row.
-pub const TIME_TOLERANCE: f64 = 1e-9;
+pub(super) const TIME_TOLERANCE: f64 = 1e-9;
 
 /// Recorded torques on their own time grid, played with a zero-order hold.
 #[derive(Debug, Clone, PartialEq)]

@@ -50,7 +50,7 @@ const NEWTON_MAX_ITER: usize = 20;
 
 /// Solve the CARE for the stabilising `S` (see the module documentation).
 #[allow(clippy::neg_cmp_op_on_partial_ord, reason = "written so that NaN fails the test too")]
-pub fn solve_care(
+pub(super) fn solve_care(
     a: &Matrix4<f64>,
     b: &Matrix4x2<f64>,
     q: &Matrix4<f64>,
@@ -189,7 +189,7 @@ fn symmetrize(s: &Matrix4<f64>) -> Matrix4<f64> {
 }
 
 /// Relative residual of the CARE (see [`CareSolution::relative_residual`]).
-pub fn residual(a: &Matrix4<f64>, g: &Matrix4<f64>, q: &Matrix4<f64>, s: &Matrix4<f64>) -> f64 {
+pub(super) fn residual(a: &Matrix4<f64>, g: &Matrix4<f64>, q: &Matrix4<f64>, s: &Matrix4<f64>) -> f64 {
     let ats = a.transpose() * s;
     let sa = s * a;
     let sgs = s * g * s;
@@ -199,7 +199,7 @@ pub fn residual(a: &Matrix4<f64>, g: &Matrix4<f64>, q: &Matrix4<f64>, s: &Matrix
 
 /// Solve `Aᵀ X + X A = C` for `X` through the Kronecker form
 /// `(I ⊗ Aᵀ + Aᵀ ⊗ I) vec X = vec C` (16×16, LU with partial pivoting).
-pub fn solve_lyapunov(a: &Matrix4<f64>, c: &Matrix4<f64>) -> Option<Matrix4<f64>> {
+pub(super) fn solve_lyapunov(a: &Matrix4<f64>, c: &Matrix4<f64>) -> Option<Matrix4<f64>> {
     let at = a.transpose();
     let mut big = SMatrix::<f64, 16, 16>::zeros();
     // vec is column-major: index (i, j) ↦ i + 4 j.
@@ -220,7 +220,7 @@ pub fn solve_lyapunov(a: &Matrix4<f64>, c: &Matrix4<f64>) -> Option<Matrix4<f64>
 }
 
 /// Largest real part of the eigenvalues of a real 4×4 matrix (Schur decomposition).
-pub fn max_real_eigenvalue(m: &Matrix4<f64>) -> f64 {
+pub(super) fn max_real_eigenvalue(m: &Matrix4<f64>) -> f64 {
     m.complex_eigenvalues().iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max)
 }
 

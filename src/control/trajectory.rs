@@ -48,8 +48,8 @@ pub struct Trajectory {
     pub feedforward: Option<Vec<Torque>>,
 }
 
-pub const STATE_COLUMNS: [&str; 7] = ["time", "pos1", "pos2", "vel1", "vel2", "tau1", "tau2"];
-pub const GAIN_COLUMNS: [&str; 10] = ["K11", "K12", "K13", "K14", "K21", "K22", "K23", "K24", "k1", "k2"];
+pub(super) const STATE_COLUMNS: [&str; 7] = ["time", "pos1", "pos2", "vel1", "vel2", "tau1", "tau2"];
+pub(super) const GAIN_COLUMNS: [&str; 10] = ["K11", "K12", "K13", "K14", "K21", "K22", "K23", "K24", "k1", "k2"];
 
 impl Trajectory {
     pub fn len(&self) -> usize {

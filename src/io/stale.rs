@@ -16,10 +16,10 @@ use std::time::{Duration, SystemTime};
 
 /// How much later than the file's modification time a process may appear to have started and still
 /// count as its writer: the boot time in `/proc/stat` has whole seconds, and clocks are adjusted.
-pub const START_SLACK: Duration = Duration::from_secs(2);
+pub(super) const START_SLACK: Duration = Duration::from_secs(2);
 
 /// The temporary file of an atomic write of `name` by this process.
-pub fn temp_name(name: &str) -> String {
+pub(super) fn temp_name(name: &str) -> String {
     format!(".{name}.tmp-{}-{}", std::process::id(), host())
 }
 
@@ -183,7 +183,7 @@ mod linux {
 
     /// Alive: `/proc/PID` exists, the process is no zombie, and it started no later than `modified`
     /// (+ slack). Only a missing `/proc/PID` or a later start proves the writer gone.
-    pub fn alive(pid: u32, modified: SystemTime) -> bool {
+    pub(super) fn alive(pid: u32, modified: SystemTime) -> bool {
         let stat = match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
             Ok(s) => s,
             Err(e) => return e.kind() != std::io::ErrorKind::NotFound,

@@ -101,7 +101,10 @@ pub fn robustness_bar_chart_svg(scores: &ScoreTable, robot: &str) -> Result<Opti
 /// returns the paths written.
 pub fn write_robustness_bar_charts(dir: &Path, scores: &DataFrame) -> Result<Vec<PathBuf>> {
     let table = ScoreTable::from_frame(scores)?;
-    write_svgs(dir, table.scores.keys().map(|robot| Ok((bar_chart_file(robot), robustness_bar_chart_svg(&table, robot)?))))
+    write_svgs(
+        dir,
+        table.scores.keys().map(|robot| Ok((bar_chart_file(robot), robustness_bar_chart_svg(&table, robot)?))),
+    )
 }
 
 #[cfg(test)]

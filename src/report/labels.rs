@@ -9,17 +9,17 @@ fn def(criterion: &str) -> Option<&'static CriterionDef> {
 }
 
 /// Short legend / axis name of a criterion (the reference's bar-chart names).
-pub fn criterion_short(criterion: &str) -> &str {
+pub(super) fn criterion_short(criterion: &str) -> &str {
     def(criterion).map_or(criterion, |d| d.short)
 }
 
 /// Plot title of a criterion (the reference's per-criterion figure titles).
-pub fn criterion_title(criterion: &str) -> &str {
+pub(super) fn criterion_title(criterion: &str) -> &str {
     def(criterion).map_or(criterion, |d| d.title)
 }
 
 /// x-axis label of a criterion's grid.
-pub fn criterion_axis(criterion: &str) -> &str {
+pub(super) fn criterion_axis(criterion: &str) -> &str {
     def(criterion).map_or(criterion, |d| d.axis)
 }
 

@@ -35,8 +35,8 @@ pub use baseline::{
 };
 pub use comparison::{comparison_csv, comparison_dataframe, render_comparison, write_comparison, COMPARISON_COLUMNS};
 pub use criterion_plot::{criterion_curves, criterion_plot_svg, write_criterion_plots, Curve};
-pub(crate) use error::{write_file, write_svgs};
 pub use error::ReportError;
+pub(crate) use error::{write_file, write_svgs};
 pub use labels::robot_title;
 pub use leaderboard::{
     leaderboard_markdown, leaderboard_markdown_linked, write_leaderboard_md, ControllerInfo, ControllerInfos, Figures,

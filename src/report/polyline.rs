@@ -10,14 +10,14 @@ use plotters::prelude::{Cartesian2d, ChartContext, DrawingBackend};
 /// How far (px) a dropped point may lie from the segment drawn instead of it: a quarter of the
 /// plots' 2-px line width, and half of the up to one pixel by which plotters' rounding to whole
 /// pixels already moves every point.
-pub const TOLERANCE_PX: f64 = 0.5;
+pub(super) const TOLERANCE_PX: f64 = 0.5;
 
 /// Most points one straight segment may replace (bounds the work of the simplification).
 const MAX_RUN: usize = 256;
 
 /// The indices of `px` (points in pixel space, in drawing order) to draw, per run of finite
 /// points: a non-finite coordinate ends a run and is never drawn. A run of 1 point stays 1 point.
-pub fn pixel_runs(px: &[(f64, f64)]) -> Vec<Vec<usize>> {
+pub(super) fn pixel_runs(px: &[(f64, f64)]) -> Vec<Vec<usize>> {
     let mut runs = Vec::new();
     let mut start = 0;
     for i in 0..=px.len() {
@@ -35,7 +35,7 @@ pub fn pixel_runs(px: &[(f64, f64)]) -> Vec<Vec<usize>> {
 /// The data points `(x, y)` of a line worth drawing on `chart`, per run: [`pixel_runs`] of the
 /// pixels plotters draws them at (it rounds every point to a whole backend pixel), so every
 /// dropped point lies within [`TOLERANCE_PX`] of the line drawn without it.
-pub fn chart_runs<DB: DrawingBackend>(
+pub(super) fn chart_runs<DB: DrawingBackend>(
     chart: &ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     points: impl IntoIterator<Item = (f64, f64)>,
 ) -> Vec<Vec<(f64, f64)>> {

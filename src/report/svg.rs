@@ -12,19 +12,19 @@ use crate::schema::ScoreDef;
 type Result<T> = std::result::Result<T, ReportError>;
 
 /// The drawing area plots draw into.
-pub type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+pub(super) type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 
 /// Font family of all text.
-pub const FONT: &str = "sans-serif";
+pub(super) const FONT: &str = "sans-serif";
 
 /// A font of `px` pixels (plotters' SVG backend writes `font-size = size / 1.24`).
-pub fn font(px: f64) -> FontDesc<'static> {
+pub(super) fn font(px: f64) -> FontDesc<'static> {
     (FONT, px * 1.24).into_font()
 }
 
 /// Render a `width × height` px SVG with `draw` and return its text (same-styled shapes grouped,
 /// [`group_shapes`]).
-pub fn render(width: u32, height: u32, draw: impl FnOnce(&Area) -> Result<()>) -> Result<String> {
+pub(super) fn render(width: u32, height: u32, draw: impl FnOnce(&Area) -> Result<()>) -> Result<String> {
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, (width, height)).into_drawing_area();
@@ -37,13 +37,13 @@ pub fn render(width: u32, height: u32, draw: impl FnOnce(&Area) -> Result<()>) -
 
 /// Colour of a score's bar ([`ScoreDef::color`]: the criteria's, the overall score dark grey);
 /// dark grey for an unknown key.
-pub fn criterion_color(score: &str) -> RGBColor {
+pub(super) fn criterion_color(score: &str) -> RGBColor {
     let [r, g, b] = ScoreDef::of(score).map_or([64, 64, 64], |d| d.color);
     RGBColor(r, g, b)
 }
 
 /// Colour of the `i`-th controller (a 10-colour categorical palette, repeating).
-pub fn series_color(i: usize) -> RGBColor {
+pub(super) fn series_color(i: usize) -> RGBColor {
     const PALETTE: [RGBColor; 10] = [
         RGBColor(31, 119, 180),
         RGBColor(255, 127, 14),
@@ -61,7 +61,7 @@ pub fn series_color(i: usize) -> RGBColor {
 
 /// How a legend entry is drawn.
 #[derive(Debug, Clone, Copy)]
-pub enum Mark {
+pub(super) enum Mark {
     /// A filled square (bars).
     Box,
     /// A line with a hollow circle (curves).
@@ -71,12 +71,12 @@ pub enum Mark {
 }
 
 /// Approximate width in px of `text` at `size` px (sans-serif averages about 0.55 em per glyph).
-pub fn text_width(text: &str, size: u32) -> u32 {
+pub(super) fn text_width(text: &str, size: u32) -> u32 {
     (text.chars().count() as f64 * 0.55 * size as f64).ceil() as u32
 }
 
 /// Draw a legend (optional title, then one entry per line) starting at the top left of `area`.
-pub fn legend(area: &Area, title: Option<&str>, entries: &[(String, RGBColor, Mark)]) -> Result<()> {
+pub(super) fn legend(area: &Area, title: Option<&str>, entries: &[(String, RGBColor, Mark)]) -> Result<()> {
     let font = font(13.0);
     let mut y = 40;
     if let Some(t) = title {
@@ -103,14 +103,14 @@ pub fn legend(area: &Area, title: Option<&str>, entries: &[(String, RGBColor, Ma
 }
 
 /// Width in px a legend with these labels needs.
-pub fn legend_width(title: Option<&str>, labels: impl IntoIterator<Item = String>) -> u32 {
+pub(super) fn legend_width(title: Option<&str>, labels: impl IntoIterator<Item = String>) -> u32 {
     let entries = labels.into_iter().map(|l| text_width(&l, 13) + 46).max().unwrap_or(0);
     entries.max(title.map_or(0, |t| text_width(t, 13) + 20)).max(120)
 }
 
 /// The contents of the `<text>` elements of an SVG, trimmed (for tests).
 #[cfg(test)]
-pub fn texts(svg: &str) -> Vec<String> {
+pub(super) fn texts(svg: &str) -> Vec<String> {
     svg.split("<text")
         .skip(1)
         .filter_map(|t| Some(t.split_once('>')?.1.split_once("</text>")?.0.trim().to_string()))

@@ -86,7 +86,7 @@ fn flush(out: &mut String, shapes: &mut Vec<Shape<'_>>) {
 }
 
 /// `svg` with its runs of same-styled shapes grouped (see the module doc); every other line as it was.
-pub fn group_shapes(svg: &str) -> String {
+pub(super) fn group_shapes(svg: &str) -> String {
     let mut out = String::with_capacity(svg.len());
     let mut run: Vec<Shape<'_>> = Vec::new();
     for line in svg.lines() {

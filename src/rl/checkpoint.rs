@@ -89,19 +89,19 @@ impl TensorMap {
         self.tensors.push(Owned { name: name.into(), dtype, shape, data });
     }
 
-    pub fn f32s(&mut self, name: &str, v: &[f32]) {
+    pub(crate) fn f32s(&mut self, name: &str, v: &[f32]) {
         self.push(name, Dtype::F32, v.iter().flat_map(|x| x.to_le_bytes()).collect(), 4);
     }
 
-    pub fn f64s(&mut self, name: &str, v: &[f64]) {
+    pub(crate) fn f64s(&mut self, name: &str, v: &[f64]) {
         self.push(name, Dtype::F64, v.iter().flat_map(|x| x.to_le_bytes()).collect(), 8);
     }
 
-    pub fn u64s(&mut self, name: &str, v: &[u64]) {
+    pub(crate) fn u64s(&mut self, name: &str, v: &[u64]) {
         self.push(name, Dtype::U64, v.iter().flat_map(|x| x.to_le_bytes()).collect(), 8);
     }
 
-    pub fn bytes(&mut self, name: &str, data: Vec<u8>) {
+    pub(crate) fn bytes(&mut self, name: &str, data: Vec<u8>) {
         self.push(name, Dtype::U8, data, 1);
     }
 
@@ -146,20 +146,20 @@ impl Stored<'_> {
         }
     }
 
-    pub fn f32s(&self, name: &str) -> Result<Vec<f32>, TensorError> {
+    pub(crate) fn f32s(&self, name: &str) -> Result<Vec<f32>, TensorError> {
         self.read(name, Dtype::F32, f32::from_le_bytes)
     }
 
-    pub fn f64s(&self, name: &str) -> Result<Vec<f64>, TensorError> {
+    pub(crate) fn f64s(&self, name: &str) -> Result<Vec<f64>, TensorError> {
         self.read(name, Dtype::F64, f64::from_le_bytes)
     }
 
-    pub fn u64s(&self, name: &str) -> Result<Vec<u64>, TensorError> {
+    pub(crate) fn u64s(&self, name: &str) -> Result<Vec<u64>, TensorError> {
         self.read(name, Dtype::U64, u64::from_le_bytes)
     }
 
     /// The raw bytes of a tensor of any type.
-    pub fn bytes(&self, name: &str) -> Result<&[u8], TensorError> {
+    pub(crate) fn bytes(&self, name: &str) -> Result<&[u8], TensorError> {
         let t = self.st.tensor(name).map_err(|error| TensorError::Missing { name: name.into(), error })?;
         Ok(t.data())
     }

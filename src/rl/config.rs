@@ -106,7 +106,7 @@ pub struct TrainConfig {
 }
 
 /// The longest `[env] history` accepted.
-pub const MAX_HISTORY: usize = 16;
+pub(super) const MAX_HISTORY: usize = 16;
 
 fn positive(r: &TableReader<'_>, key: &str, v: f64) -> Result<f64, KeyError> {
     if v > 0.0 {

@@ -53,7 +53,7 @@ pub struct EnvConfig {
 
 /// Width of the policy's observation with `history` past observations and actions: `4 + 5·history`.
 #[inline]
-pub fn obs_dim(history: usize) -> usize {
+pub(super) fn obs_dim(history: usize) -> usize {
     4 + 5 * history
 }
 

@@ -72,7 +72,7 @@ pub(crate) struct TrainEnvEvaluator {
 }
 
 impl TrainEnvEvaluator {
-    pub fn new(cfg: &TrainConfig, actor: &Mlp) -> Self {
+    pub(crate) fn new(cfg: &TrainConfig, actor: &Mlp) -> Self {
         let steps = (cfg.eval.t_final / cfg.env.dt).round() as usize;
         let mut env_cfg = cfg.env.clone();
         env_cfg.episode_steps = usize::MAX;

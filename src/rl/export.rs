@@ -26,7 +26,7 @@ fn bytes(v: &[f32]) -> Vec<u8> {
 }
 
 /// `(name, shape, data)` of every tensor of the actor's SB3 state dict.
-pub fn sb3_actor_tensors(actor: &Mlp) -> Vec<(String, Vec<usize>, Vec<f32>)> {
+pub(super) fn sb3_actor_tensors(actor: &Mlp) -> Vec<(String, Vec<usize>, Vec<f32>)> {
     let sizes = actor.sizes();
     let layers = actor.num_layers();
     assert_eq!(actor.output_size(), 2, "the actor's last layer holds the mu and log_std heads");
@@ -46,7 +46,7 @@ pub fn sb3_actor_tensors(actor: &Mlp) -> Vec<(String, Vec<usize>, Vec<f32>)> {
 }
 
 /// Serialise the actor (with string metadata) to safetensors bytes.
-pub fn sb3_actor_bytes(actor: &Mlp, metadata: HashMap<String, String>) -> Result<Vec<u8>, SafeTensorError> {
+pub(super) fn sb3_actor_bytes(actor: &Mlp, metadata: HashMap<String, String>) -> Result<Vec<u8>, SafeTensorError> {
     let tensors = sb3_actor_tensors(actor);
     let data: Vec<(String, Vec<usize>, Vec<u8>)> = tensors.into_iter().map(|(n, s, d)| (n, s, bytes(&d))).collect();
     let views = data
@@ -58,7 +58,7 @@ pub fn sb3_actor_bytes(actor: &Mlp, metadata: HashMap<String, String>) -> Result
 
 /// A policy file that cannot start a training: the reason, for the `[init] policy` key's error.
 #[derive(Debug, thiserror::Error)]
-pub enum ImportError {
+pub(super) enum ImportError {
     #[error("not a safetensors file: {0}")]
     NotSafetensors(#[from] SafeTensorError),
     #[error("missing tensor `{0}` (expected an SB3 SAC actor with sizes {1:?})")]
@@ -71,7 +71,7 @@ pub enum ImportError {
 
 /// Read an actor of layer sizes `sizes` (`[obs, hidden…, 2]`) from the bytes of an SB3 policy
 /// file — the inverse of [`sb3_actor_bytes`], bit for bit.
-pub fn sb3_actor_from_bytes(bytes: &[u8], sizes: &[usize]) -> Result<Mlp, ImportError> {
+pub(super) fn sb3_actor_from_bytes(bytes: &[u8], sizes: &[usize]) -> Result<Mlp, ImportError> {
     let st = safetensors::SafeTensors::deserialize(bytes)?;
     let layers = sizes.len() - 1;
     let h = sizes[layers - 1];
@@ -103,7 +103,7 @@ pub fn sb3_actor_from_bytes(bytes: &[u8], sizes: &[usize]) -> Result<Mlp, Import
 }
 
 /// Write the actor atomically to `path`.
-pub fn write_sb3_actor(path: &Path, actor: &Mlp, metadata: HashMap<String, String>) -> Result<(), ExportError> {
+pub(super) fn write_sb3_actor(path: &Path, actor: &Mlp, metadata: HashMap<String, String>) -> Result<(), ExportError> {
     Ok(write_atomic(path, &sb3_actor_bytes(actor, metadata)?)?)
 }
 

@@ -10,13 +10,13 @@
 
 use super::mlp::{Mlp, MlpCache};
 
-pub const LOG_STD_MIN: f32 = -20.0;
-pub const LOG_STD_MAX: f32 = 2.0;
+pub(super) const LOG_STD_MIN: f32 = -20.0;
+pub(super) const LOG_STD_MAX: f32 = 2.0;
 const HALF_LOG_2PI: f32 = 0.918_938_5;
 
 /// Per-row quantities of one actor sample, kept for the backward pass.
 #[derive(Debug, Clone)]
-pub struct ActorSample {
+pub(super) struct ActorSample {
     pub mu: Vec<f32>,
     /// `log σ` after clamping.
     pub log_std: Vec<f32>,
@@ -28,7 +28,7 @@ pub struct ActorSample {
 }
 
 impl ActorSample {
-    pub fn new(rows: usize) -> Self {
+    pub(super) fn new(rows: usize) -> Self {
         ActorSample {
             mu: vec![0.0; rows],
             log_std: vec![0.0; rows],
@@ -42,7 +42,7 @@ impl ActorSample {
 
 /// Forward the actor on `rows` observations with the standard-normal draws `xi` (all zeros and
 /// `tanh μ` for the deterministic action), filling `out`.
-pub fn sample(actor: &Mlp, obs: &[f32], rows: usize, xi: &[f32], cache: &mut MlpCache, out: &mut ActorSample) {
+pub(super) fn sample(actor: &Mlp, obs: &[f32], rows: usize, xi: &[f32], cache: &mut MlpCache, out: &mut ActorSample) {
     let y = actor.forward(obs, rows, cache);
     for i in 0..rows {
         let (mu, raw) = (y[2 * i], y[2 * i + 1]);
@@ -61,7 +61,7 @@ pub fn sample(actor: &Mlp, obs: &[f32], rows: usize, xi: &[f32], cache: &mut Mlp
 /// `∂L/∂[μ, ℓ]` per row for a loss with `∂L/∂a_i = d_action[i]` and `∂L/∂log π_i = d_logp[i]`
 /// (reparameterised: `∂u/∂μ = 1`, `∂u/∂ℓ = σξ`, `∂ log π/∂ℓ|_u-path-free = −1`,
 /// `∂ log π/∂u = 2a(1 − a²)/(1 − a² + 10⁻⁶)`), written into `d_out` (`rows × 2`).
-pub fn head_gradient(s: &ActorSample, d_action: &[f32], d_logp: &[f32], d_out: &mut [f32]) {
+pub(super) fn head_gradient(s: &ActorSample, d_action: &[f32], d_logp: &[f32], d_out: &mut [f32]) {
     for i in 0..s.mu.len().min(d_action.len()) {
         let a = s.action[i];
         let one_m = 1.0 - a * a;

@@ -6,7 +6,7 @@ use super::{runs_dataframe, Metrics, RunRow};
 use crate::schema::CriterionKind;
 
 /// Metrics of a run that swung up at `t` s (`f64::INFINITY` = no swing-up).
-pub fn metrics(swingup_time_s: f64) -> Metrics {
+pub(crate) fn metrics(swingup_time_s: f64) -> Metrics {
     Metrics {
         swingup_success: swingup_time_s.is_finite(),
         swingup_time_s,
@@ -21,7 +21,7 @@ pub fn metrics(swingup_time_s: f64) -> Metrics {
 }
 
 /// An acrobot v1 run of scenario `test`.
-pub fn run(
+pub(crate) fn run(
     controller: &str,
     criterion: &str,
     parameter: &str,
@@ -56,7 +56,7 @@ pub fn run(
 
 /// A v3 run of scenario `test`: schedule `repetition` of `robot` and `controller`, `uptime_s` s up
 /// (RealAI v3 = uptime / 60), `swingups` counted swing-ups.
-pub fn v3_run(robot: &str, controller: &str, repetition: u32, uptime_s: f64, swingups: u32) -> RunRow {
+pub(crate) fn v3_run(robot: &str, controller: &str, repetition: u32, uptime_s: f64, swingups: u32) -> RunRow {
     RunRow {
         version: "v3".into(),
         robot: robot.into(),
@@ -71,6 +71,6 @@ pub fn v3_run(robot: &str, controller: &str, repetition: u32, uptime_s: f64, swi
     }
 }
 
-pub fn runs(rows: Vec<RunRow>) -> DataFrame {
+pub(crate) fn runs(rows: Vec<RunRow>) -> DataFrame {
     runs_dataframe(&rows).unwrap()
 }

@@ -70,7 +70,7 @@ impl DrawParams {
 }
 
 /// The most resets a drawn schedule may hold (the draw allocates per reset; v3 draws 15).
-pub const MAX_RESETS: usize = 100_000;
+pub(super) const MAX_RESETS: usize = 100_000;
 
 /// Where a run's reset schedule comes from.
 #[derive(Debug, Clone, PartialEq)]

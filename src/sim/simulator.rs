@@ -134,7 +134,7 @@ pub struct SimOutcome {
 }
 
 /// States beyond this magnitude (rad or rad/s) count as a blow-up and end the run.
-pub const BLOW_UP: f64 = 1e8;
+pub(super) const BLOW_UP: f64 = 1e8;
 
 /// One simulation in the reference's order of operations: per step, [`Episode::measure`], then the
 /// reset controller's torque during a reset ([`Episode::reset_torque`]) or

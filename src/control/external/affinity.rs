@@ -19,7 +19,7 @@ pub fn set_first_cpu(first: usize) {
 /// getting the `(first + i)`-th CPU (modulo their number) that dpbench may run on. Otherwise
 /// `child` may run on every such CPU again: a process started by a pinned worker inherits the
 /// worker's one CPU.
-pub fn place(child: u32, pin: bool) {
+pub(super) fn place(child: u32, pin: bool) {
     #[cfg(target_os = "linux")]
     if let Some(i) = rayon::current_thread_index() {
         let first = FIRST_CPU.load(std::sync::atomic::Ordering::Relaxed);
@@ -52,7 +52,7 @@ mod linux {
 
     /// `Some(worker)`: the worker thread and `child` to the worker's CPU; `None`: `child` to
     /// all of them.
-    pub fn pin(worker: Option<usize>, child: u32) {
+    pub(super) fn pin(worker: Option<usize>, child: u32) {
         let cpus = allowed();
         if cpus.is_empty() {
             return;

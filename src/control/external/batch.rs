@@ -15,7 +15,7 @@ use crate::control::{Ask, Controller, LockstepBatch};
 use crate::{State, Torque};
 
 /// `max(1, n/16)`: how a protocol-1 timeout scales for a message carrying `n` runs.
-pub fn timeout_scale(n: usize) -> f64 {
+pub(super) fn timeout_scale(n: usize) -> f64 {
     (n as f64 / 16.0).max(1.0)
 }
 
@@ -43,7 +43,7 @@ pub(crate) struct Session {
 
 impl Session {
     /// Take a process from the pool (or start one) and send the batch's `reset`.
-    pub fn start(shared: Arc<Shared>, runs: &[(u64, State)]) -> Session {
+    pub(super) fn start(shared: Arc<Shared>, runs: &[(u64, State)]) -> Session {
         let n = runs.len();
         let scale = timeout_scale(n);
         let mut s = Session {
@@ -133,7 +133,7 @@ impl Session {
     }
 
     /// Ask the process for the torques of `asked` at `t`; `out[j]` answers `asked[j]`.
-    pub fn step(&mut self, t: f64, asked: &[Ask], out: &mut Vec<Result<Torque, String>>) {
+    pub(super) fn step(&mut self, t: f64, asked: &[Ask], out: &mut Vec<Result<Torque, String>>) {
         out.clear();
         if self.failure.is_none() {
             if let Err(why) = self.exchange_step(t, asked, out) {
@@ -249,7 +249,7 @@ pub(crate) struct External2 {
 }
 
 impl External2 {
-    pub fn new(shared: Arc<Shared>, seed: u64, x0: State) -> Self {
+    pub(super) fn new(shared: Arc<Shared>, seed: u64, x0: State) -> Self {
         External2 { session: Session::start(shared, &[(seed, x0)]), after_reset: false, failure: None, out: Vec::new() }
     }
 }

@@ -9,7 +9,7 @@ use crate::toml_reader::{KeyError, TableReader};
 
 /// How to start a submission and how long to wait for it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ProcessConfig {
+pub(super) struct ProcessConfig {
     /// The resolved program (absolute, or relative to the current directory as given).
     pub program: PathBuf,
     /// `command` as written in the file, for messages.
@@ -28,10 +28,10 @@ pub struct ProcessConfig {
 }
 
 /// Runs per lockstep batch when a protocol-2 file gives no `batch`.
-pub const DEFAULT_BATCH: usize = 64;
+pub(super) const DEFAULT_BATCH: usize = 64;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Timeouts {
+pub(super) struct Timeouts {
     /// For each reset's `ready`, start-up of a fresh process included.
     pub reset: Duration,
     /// For each step's reply.
@@ -41,15 +41,15 @@ pub struct Timeouts {
 }
 
 impl Timeouts {
-    pub const DEFAULT: Timeouts =
+    pub(super) const DEFAULT: Timeouts =
         Timeouts { reset: Duration::from_secs(30), step: Duration::from_secs(1), run: Duration::from_secs(120) };
 }
 
 /// The longest timeout a controller file may give (s).
-pub const MAX_TIMEOUT_S: f64 = 1e6;
+pub(super) const MAX_TIMEOUT_S: f64 = 1e6;
 
 /// Read the type-specific keys; `dir` is the controller file's folder.
-pub fn read(r: &mut TableReader<'_>, dir: &Path) -> Result<ProcessConfig, KeyError> {
+pub(super) fn read(r: &mut TableReader<'_>, dir: &Path) -> Result<ProcessConfig, KeyError> {
     let command = r.str("command")?.to_string();
     let program =
         resolve_program(&command, dir, std::env::var_os("PATH")).map_err(|e| r.error("command", e.to_string()))?;

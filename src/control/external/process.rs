@@ -12,14 +12,14 @@ use std::time::{Duration, Instant};
 use super::config::ProcessConfig;
 
 /// Replies longer than this are a protocol error (a flood never grows dpbench's memory).
-pub const MAX_LINE: usize = 64 * 1024;
+pub(super) const MAX_LINE: usize = 64 * 1024;
 
 /// How long a process may take to exit once its stdin is closed.
-pub const EXIT_GRACE: Duration = Duration::from_secs(1);
+pub(super) const EXIT_GRACE: Duration = Duration::from_secs(1);
 
 /// Why talking to the process failed.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Fault {
+pub(super) enum Fault {
     /// stdout closed (or stdin broken): the process is gone or going.
     Closed,
     TimedOut,
@@ -29,7 +29,7 @@ pub enum Fault {
 
 /// A running submission process.
 #[derive(Debug)]
-pub struct Process {
+pub(super) struct Process {
     child: Child,
     stdin: Option<ChildStdin>,
     stdout: ChildStdout,
@@ -43,7 +43,7 @@ pub struct Process {
 
 impl Process {
     /// Start the program with `stderr` as its standard error.
-    pub fn spawn(cfg: &ProcessConfig, stderr: Stdio) -> io::Result<Process> {
+    pub(super) fn spawn(cfg: &ProcessConfig, stderr: Stdio) -> io::Result<Process> {
         let mut child = Command::new(&cfg.program)
             .args(&cfg.args)
             .current_dir(&cfg.workdir)
@@ -72,12 +72,12 @@ impl Process {
         })
     }
 
-    pub fn id(&self) -> u32 {
+    pub(super) fn id(&self) -> u32 {
         self.child.id()
     }
 
     /// Write all of `msg` before `deadline`.
-    pub fn send(&mut self, msg: &[u8], deadline: Instant) -> Result<(), Fault> {
+    pub(super) fn send(&mut self, msg: &[u8], deadline: Instant) -> Result<(), Fault> {
         let stdin = self.stdin.as_mut().ok_or(Fault::Closed)?;
         let fd = stdin.as_raw_fd();
         let mut rest = msg;
@@ -111,7 +111,7 @@ impl Process {
     }
 
     /// The next line (without its `\n`), read before `deadline`: its range for [`Process::bytes`].
-    pub fn receive(&mut self, deadline: Instant) -> Result<Range<usize>, Fault> {
+    pub(super) fn receive(&mut self, deadline: Instant) -> Result<Range<usize>, Fault> {
         let mut scanned = self.start;
         loop {
             if let Some(i) = self.buf[scanned..self.filled].iter().position(|&b| b == b'\n') {
@@ -135,7 +135,7 @@ impl Process {
     }
 
     /// Allow lines of up to `max` bytes (protocol 2: replies grow with the batch).
-    pub fn allow_line(&mut self, max: usize) {
+    pub(super) fn allow_line(&mut self, max: usize) {
         self.max_line = max.max(MAX_LINE);
         if self.buf.len() < self.max_line + 1 {
             self.buf.resize(self.max_line + 1, 0);
@@ -143,13 +143,13 @@ impl Process {
     }
 
     /// The next unread byte, without consuming it, read before `deadline`.
-    pub fn peek(&mut self, deadline: Instant) -> Result<u8, Fault> {
+    pub(super) fn peek(&mut self, deadline: Instant) -> Result<u8, Fault> {
         self.fill(1, deadline)?;
         Ok(self.buf[self.start])
     }
 
     /// The next `len` bytes, read before `deadline`: their range for [`Process::bytes`].
-    pub fn receive_exact(&mut self, len: usize, deadline: Instant) -> Result<Range<usize>, Fault> {
+    pub(super) fn receive_exact(&mut self, len: usize, deadline: Instant) -> Result<Range<usize>, Fault> {
         self.fill(len, deadline)?;
         let begin = self.start;
         self.start += len;
@@ -175,19 +175,19 @@ impl Process {
     }
 
     /// The bytes of a line [`Process::receive`] returned (valid until the next `receive`).
-    pub fn bytes(&self, line: Range<usize>) -> &[u8] {
+    pub(super) fn bytes(&self, line: Range<usize>) -> &[u8] {
         &self.buf[line]
     }
 
     /// Close the process's stdin: the protocol's "no more runs".
-    pub fn close_stdin(&mut self) {
+    pub(super) fn close_stdin(&mut self) {
         self.stdin = None;
     }
 
     /// Wait until `deadline` for the process to exit by itself, then kill its whole process group
     /// (helpers it started included) and reap it. Returns its status and whether it exited in
     /// time on its own.
-    pub fn terminate(mut self, deadline: Instant) -> (io::Result<ExitStatus>, bool) {
+    pub(super) fn terminate(mut self, deadline: Instant) -> (io::Result<ExitStatus>, bool) {
         self.stdin = None;
         let on_its_own = loop {
             if self.has_exited() {
@@ -222,7 +222,7 @@ impl Process {
 }
 
 /// `exit status 3`, `killed by signal 9`: how an exit reads in a failure reason.
-pub fn describe_exit(status: &io::Result<ExitStatus>) -> String {
+pub(super) fn describe_exit(status: &io::Result<ExitStatus>) -> String {
     match status {
         Ok(s) => match (s.code(), s.signal()) {
             (Some(code), _) => format!("exit status {code}"),
@@ -270,7 +270,7 @@ fn set_nonblocking(fd: i32) -> io::Result<()> {
 }
 
 /// A `Stdio` writing to `file` (shared by every process of one controller, opened for append).
-pub fn stderr_to(file: Option<&File>) -> io::Result<Stdio> {
+pub(super) fn stderr_to(file: Option<&File>) -> io::Result<Stdio> {
     Ok(match file {
         Some(f) => Stdio::from(f.try_clone()?),
         None => Stdio::inherit(),

@@ -8,11 +8,11 @@ use crate::sim::SimConfig;
 use crate::{State, Torque};
 
 /// The protocol version dpbench speaks.
-pub const PROTOCOL: u64 = 1;
+pub(super) const PROTOCOL: u64 = 1;
 
 /// The run-independent part of a `reset` message: everything but the seed, as JSON members
 /// (`"robot":…,"dt":…,…`), so a reset costs one `format!`.
-pub fn reset_members(robot: Robot, model: &ModelParams, sim: &SimConfig, torque_limit: &Torque) -> String {
+pub(super) fn reset_members(robot: Robot, model: &ModelParams, sim: &SimConfig, torque_limit: &Torque) -> String {
     let mut s = String::new();
     let x0 = &sim.x0;
     write!(
@@ -39,7 +39,7 @@ pub fn reset_members(robot: Robot, model: &ModelParams, sim: &SimConfig, torque_
 }
 
 /// The `reset` line for a run seeded with `seed`.
-pub fn reset_line(members: &str, seed: u64) -> String {
+pub(super) fn reset_line(members: &str, seed: u64) -> String {
     format!("{{\"type\":\"reset\",\"protocol\":{PROTOCOL},\"seed\":{seed},{members}}}\n")
 }
 
@@ -47,7 +47,7 @@ pub fn reset_line(members: &str, seed: u64) -> String {
 /// grown). Floats use Rust's shortest round-trip form, which is valid JSON for finite values. On the
 /// first step after a reset of simulation v3 (`after_reset`) the line ends with `"after_reset":true`;
 /// otherwise the key is absent and the line is the one protocol 1 always had.
-pub fn write_step(line: &mut String, t: f64, x: &State, after_reset: bool) {
+pub(super) fn write_step(line: &mut String, t: f64, x: &State, after_reset: bool) {
     line.clear();
     write!(line, "{{\"type\":\"step\",\"t\":{t:?},\"x\":[{:?},{:?},{:?},{:?}]", x[0], x[1], x[2], x[3])
         .expect("writing to a String");
@@ -96,7 +96,7 @@ pub(super) fn spells_non_finite(line: &[u8]) -> bool {
 /// A reply that fails the run; the text is the run's failure reason. Excerpts are quoted in
 /// backticks (the first 80 bytes of the reply).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ReplyError {
+pub(super) enum ReplyError {
     /// The reply carried `error`.
     #[error("controller reported: {0}")]
     Reported(String),
@@ -116,7 +116,7 @@ pub enum ReplyError {
 }
 
 /// Parse a reply to `step`: the torques, or the reason the run fails.
-pub fn parse_step_reply(line: &[u8]) -> Result<Torque, ReplyError> {
+pub(super) fn parse_step_reply(line: &[u8]) -> Result<Torque, ReplyError> {
     match serde_json::from_slice::<StepReply>(line) {
         Ok(StepReply { error: Some(why), .. }) => Err(ReplyError::Reported(why.into_owned())),
         Ok(StepReply { u: Some(u), .. }) if u.iter().all(|v| v.is_finite()) => Ok(Torque::from(u)),
@@ -128,7 +128,7 @@ pub fn parse_step_reply(line: &[u8]) -> Result<Torque, ReplyError> {
 }
 
 /// Check a reply to `reset`: `{"type":"ready","protocol":1}`.
-pub fn parse_ready(line: &[u8]) -> Result<(), ReplyError> {
+pub(super) fn parse_ready(line: &[u8]) -> Result<(), ReplyError> {
     match serde_json::from_slice::<ReadyReply>(line) {
         Ok(ReadyReply { error: Some(why), .. }) => Err(ReplyError::Reported(why.into_owned())),
         Ok(ReadyReply { kind: Some(k), protocol: Some(p), .. }) if k == "ready" => {

@@ -15,24 +15,24 @@ use crate::sim::SimConfig;
 use crate::{State, Torque};
 
 /// The protocol version of this module.
-pub const PROTOCOL2: u64 = 2;
+pub(super) const PROTOCOL2: u64 = 2;
 /// The first 4 bytes of every binary frame.
-pub const MAGIC: &[u8; 4] = b"DPB2";
+pub(super) const MAGIC: &[u8; 4] = b"DPB2";
 /// Binary frame kinds.
-pub const KIND_STEP: u32 = 1;
-pub const KIND_TORQUES: u32 = 2;
+pub(super) const KIND_STEP: u32 = 1;
+pub(super) const KIND_TORQUES: u32 = 2;
 /// Bytes of a binary reply's header.
-pub const HEADER: usize = 16;
+pub(super) const HEADER: usize = 16;
 
 /// How a batch's steps are written, as the controller chose in `ready`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Framing {
+pub(super) enum Framing {
     Json,
     Binary,
 }
 
 /// The batch-independent members of a `reset` (`"robot":…,"model":{…}`), as JSON.
-pub fn shared_members(robot: Robot, model: &ModelParams, sim: &SimConfig, torque_limit: &Torque) -> String {
+pub(super) fn shared_members(robot: Robot, model: &ModelParams, sim: &SimConfig, torque_limit: &Torque) -> String {
     let mut s = String::new();
     write!(
         s,
@@ -54,7 +54,7 @@ pub fn shared_members(robot: Robot, model: &ModelParams, sim: &SimConfig, torque
 }
 
 /// The `reset` line of a batch of `runs` (controller seed, start state); their ids are their positions.
-pub fn reset_line(members: &str, runs: &[(u64, State)]) -> String {
+pub(super) fn reset_line(members: &str, runs: &[(u64, State)]) -> String {
     let mut s = format!(
         "{{\"type\":\"reset\",\"protocol\":{PROTOCOL2},\"framings\":[\"json\",\"binary\"],{members},\"runs\":["
     );
@@ -68,7 +68,7 @@ pub fn reset_line(members: &str, runs: &[(u64, State)]) -> String {
 }
 
 /// Write a JSON `step` line into `buf` (cleared first).
-pub fn write_step_json(buf: &mut Vec<u8>, t: f64, asked: &[Ask]) {
+pub(super) fn write_step_json(buf: &mut Vec<u8>, t: f64, asked: &[Ask]) {
     buf.clear();
     let _ = write!(buf, "{{\"type\":\"step\",\"t\":{t:?},\"ids\":[");
     for (j, a) in asked.iter().enumerate() {
@@ -97,17 +97,17 @@ fn pad8(n: usize) -> usize {
 }
 
 /// Bytes of a binary step frame for `n` runs.
-pub fn step_frame_len(n: usize) -> usize {
+pub(super) fn step_frame_len(n: usize) -> usize {
     24 + pad8(4 * n) + pad8(n) + 32 * n
 }
 
 /// Bytes after the header of a binary torque frame with `n` pairs.
-pub fn torque_body_len(n: usize) -> usize {
+pub(super) fn torque_body_len(n: usize) -> usize {
     pad8(4 * n) + 16 * n
 }
 
 /// Write a binary step frame into `buf` (cleared first).
-pub fn write_step_binary(buf: &mut Vec<u8>, t: f64, asked: &[Ask]) {
+pub(super) fn write_step_binary(buf: &mut Vec<u8>, t: f64, asked: &[Ask]) {
     buf.clear();
     let n = asked.len();
     buf.extend_from_slice(MAGIC);
@@ -131,14 +131,14 @@ pub fn write_step_binary(buf: &mut Vec<u8>, t: f64, asked: &[Ask]) {
 
 /// A parsed reply to a step, before attribution: (id, torque) pairs and (id, reason) failures.
 #[derive(Debug, Default)]
-pub struct Reply {
+pub(super) struct Reply {
     pub torques: Vec<(u64, [f64; 2])>,
     pub errors: Vec<(u64, String)>,
 }
 
 /// A reply that fails the whole batch; the text is every remaining run's failure reason.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum BatchError {
+pub(super) enum BatchError {
     #[error(transparent)]
     Reply(#[from] ReplyError),
     #[error("reply to step has {torques} torques for {runs} runs")]
@@ -167,7 +167,7 @@ struct ReadyReply<'a> {
 }
 
 /// Check a reply to a batch's `reset`: `{"type":"ready","protocol":2}` and its framing.
-pub fn parse_ready(line: &[u8]) -> Result<Framing, BatchError> {
+pub(super) fn parse_ready(line: &[u8]) -> Result<Framing, BatchError> {
     match serde_json::from_slice::<ReadyReply>(line) {
         Ok(ReadyReply { error: Some(why), .. }) => Err(ReplyError::Reported(why.into_owned()).into()),
         Ok(ReadyReply { kind: Some(k), protocol: Some(p), framing, .. }) if k == "ready" => {
@@ -196,7 +196,7 @@ struct StepReply<'a> {
 
 /// Parse a JSON reply to a step that asked `asked` into `out` (cleared first). `null`, and `NaN` or
 /// `Infinity` as Python writes them, are non-finite torques of their run.
-pub fn parse_json_reply(line: &[u8], asked: &[Ask], out: &mut Reply) -> Result<(), BatchError> {
+pub(super) fn parse_json_reply(line: &[u8], asked: &[Ask], out: &mut Reply) -> Result<(), BatchError> {
     out.torques.clear();
     out.errors.clear();
     let spelled;
@@ -241,7 +241,7 @@ pub fn parse_json_reply(line: &[u8], asked: &[Ask], out: &mut Reply) -> Result<(
 }
 
 /// Check a binary reply's header: the number of torque pairs that follow.
-pub fn parse_binary_header(header: &[u8], asked: usize) -> Result<usize, BatchError> {
+pub(super) fn parse_binary_header(header: &[u8], asked: usize) -> Result<usize, BatchError> {
     let word = |i: usize| u32::from_le_bytes(header[i..i + 4].try_into().expect("4 bytes"));
     if header.len() != HEADER || &header[..4] != MAGIC || word(4) != KIND_TORQUES {
         return Err(ReplyError::Unparseable(excerpt(header)).into());
@@ -254,7 +254,7 @@ pub fn parse_binary_header(header: &[u8], asked: usize) -> Result<usize, BatchEr
 }
 
 /// Read the body of a binary reply with `n` pairs into `out` (cleared first).
-pub fn parse_binary_body(body: &[u8], n: usize, out: &mut Reply) {
+pub(super) fn parse_binary_body(body: &[u8], n: usize, out: &mut Reply) {
     out.torques.clear();
     out.errors.clear();
     let at = pad8(4 * n);

@@ -430,7 +430,13 @@ fn combined_table(robot: &str, scores: &ScoreTable, infos: &ControllerInfos) -> 
             info(infos, robot, k).1,
         ]);
     }
-    Some(Table { kind: TableKind::Combined, controllers: names(&order), columns, rows, notes: vec![Note::CombinedRule] })
+    Some(Table {
+        kind: TableKind::Combined,
+        controllers: names(&order),
+        columns,
+        rows,
+        notes: vec![Note::CombinedRule],
+    })
 }
 
 /// v3: the competition's table (Controller, Short Controller Description, #swingups, Uptime [s],

@@ -194,7 +194,7 @@ fn csv_value(v: AnyValue) -> String {
 }
 
 /// A frame as CSV (header, then one line per row).
-pub fn frame_csv(df: &DataFrame) -> String {
+pub(super) fn frame_csv(df: &DataFrame) -> String {
     let mut out = df.get_column_names().iter().map(|n| n.to_string()).collect::<Vec<_>>().join(",");
     out.push('\n');
     let cols = df.columns();
@@ -207,7 +207,7 @@ pub fn frame_csv(df: &DataFrame) -> String {
 }
 
 /// The rows of one robot and controller.
-pub fn controller_runs(runs: &DataFrame, robot: &str, controller: &str) -> Result<DataFrame> {
+pub(super) fn controller_runs(runs: &DataFrame, robot: &str, controller: &str) -> Result<DataFrame> {
     Ok(runs
         .clone()
         .lazy()
@@ -216,7 +216,7 @@ pub fn controller_runs(runs: &DataFrame, robot: &str, controller: &str) -> Resul
 }
 
 /// Write a controller's runs as CSV and Parquet into `dir` (file names above).
-pub fn write_runs_downloads(dir: &Path, runs: &DataFrame, robot: &str, controller: &str) -> Result<[String; 2]> {
+pub(super) fn write_runs_downloads(dir: &Path, runs: &DataFrame, robot: &str, controller: &str) -> Result<[String; 2]> {
     let mut mine = controller_runs(runs, robot, controller)?;
     let csv = runs_csv_file(robot, controller);
     write_file(&dir.join(&csv), frame_csv(&mine).as_bytes())?;

@@ -199,8 +199,9 @@ impl Site<'_> {
         let mut data_links = Vec::new();
         let best = self.best.iter().find(|(br, bk, _)| br == r && bk == k).map(|(_, _, e)| e.as_str());
         let trace = self.traces.iter().find(|t| t.robot == r && t.controller == k);
-        let animation = trace
-            .map(|t| Animation::of(t, geometry.l1, geometry.l2, geometry.actuated_joint, geometry.torque_limit).to_json());
+        let animation = trace.map(|t| {
+            Animation::of(t, geometry.l1, geometry.l2, geometry.actuated_joint, geometry.torque_limit).to_json()
+        });
         if let Some(t) = trace {
             let file = trajectory_file(r, k);
             self.write(file.clone(), trajectory_csv(t).as_bytes(), files)?;

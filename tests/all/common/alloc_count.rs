@@ -8,7 +8,7 @@ use std::cell::Cell;
 
 /// `System`, counting each allocation (a `realloc` too, through the default `GlobalAlloc::realloc`) on the
 /// calling thread.
-pub struct Counting;
+pub(crate) struct Counting;
 
 thread_local! {
     /// The calling thread's allocations so far (a const `Cell`: no lazy initialisation, nothing allocated).
@@ -27,6 +27,6 @@ unsafe impl GlobalAlloc for Counting {
 }
 
 /// The number of allocations the calling thread has made so far.
-pub fn allocations() -> usize {
+pub(crate) fn allocations() -> usize {
     ALLOCATIONS.with(Cell::get)
 }

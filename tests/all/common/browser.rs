@@ -19,7 +19,7 @@ fn runs(program: &str, arg: &str) -> bool {
 }
 
 /// Path of the Chromium binary, when one runs.
-pub fn chromium() -> Option<PathBuf> {
+pub(crate) fn chromium() -> Option<PathBuf> {
     let candidates: Vec<PathBuf> = std::env::var_os("CHROMIUM")
         .map(PathBuf::from)
         .into_iter()
@@ -44,7 +44,7 @@ fn missing() -> Option<String> {
 
 /// Whether `test` can run in the browser. With something missing: under CI a panic (the test
 /// fails); elsewhere `false` after printing `skipped: <test>: …` on stderr, and the caller returns.
-pub fn browser_or_skip(test: &str) -> bool {
+pub(crate) fn browser_or_skip(test: &str) -> bool {
     let Some(why) = missing() else { return true };
     assert!(!in_ci(), "{test}: {why} (CI is set, so this fails instead of skipping)");
     eprintln!("skipped: {test}: {why}");

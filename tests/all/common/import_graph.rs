@@ -5,10 +5,10 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// Node name (a module or a file) → the nodes it imports.
-pub type Graph = BTreeMap<String, BTreeSet<String>>;
+pub(crate) type Graph = BTreeMap<String, BTreeSet<String>>;
 
 /// Every `.rs` file under `dir`, recursively, sorted.
-pub fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+pub(crate) fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.unwrap_or_else(|e| panic!("{}: {e}", dir.display())).path())
@@ -36,7 +36,7 @@ fn reachable(g: &Graph, from: &str) -> BTreeSet<String> {
 }
 
 /// The groups of two or more nodes that all reach each other, each sorted, in order of their first node.
-pub fn cycles(g: &Graph) -> Vec<Vec<String>> {
+pub(crate) fn cycles(g: &Graph) -> Vec<Vec<String>> {
     let reach: BTreeMap<&str, BTreeSet<String>> = g.keys().map(|m| (m.as_str(), reachable(g, m))).collect();
     let mut done = BTreeSet::new();
     let mut out = Vec::new();
@@ -53,7 +53,7 @@ pub fn cycles(g: &Graph) -> Vec<Vec<String>> {
 }
 
 /// `cycle: a <-> b | edges: a->b, b->a` (the group's edges, in order).
-pub fn describe(g: &Graph, group: &[String]) -> String {
+pub(crate) fn describe(g: &Graph, group: &[String]) -> String {
     let edges: Vec<String> = group
         .iter()
         .flat_map(|a| g[a].iter().filter(|b| group.contains(b)).map(move |b| format!("{a}->{b}")))
@@ -62,14 +62,14 @@ pub fn describe(g: &Graph, group: &[String]) -> String {
 }
 
 /// `NAME: N UNIT, E edges, C cyclic groups (M UNIT in cycles)`, e.g. `modgraph: 18 modules, …`.
-pub fn summary(name: &str, unit: &str, g: &Graph, cycles: &[Vec<String>]) -> String {
+pub(crate) fn summary(name: &str, unit: &str, g: &Graph, cycles: &[Vec<String>]) -> String {
     let edges: usize = g.values().map(BTreeSet::len).sum();
     let in_cycles: usize = cycles.iter().map(Vec::len).sum();
     format!("{name}: {} {unit}, {edges} edges, {} cyclic groups ({in_cycles} {unit} in cycles)", g.len(), cycles.len())
 }
 
 /// A graph from `a->b` edges and lone nodes (every name mentioned becomes a node).
-pub fn graph(edges: &[(&str, &str)], lone: &[&str]) -> Graph {
+pub(crate) fn graph(edges: &[(&str, &str)], lone: &[&str]) -> Graph {
     let mut g = Graph::new();
     for m in lone {
         g.entry(m.to_string()).or_default();
@@ -82,7 +82,7 @@ pub fn graph(edges: &[(&str, &str)], lone: &[&str]) -> Graph {
 }
 
 /// Prints the cycles of `g` and its summary line on stderr, and fails when there is a cycle.
-pub fn assert_acyclic(name: &str, unit: &str, g: &Graph, what: &str) {
+pub(crate) fn assert_acyclic(name: &str, unit: &str, g: &Graph, what: &str) {
     let found = cycles(g);
     let lines: Vec<String> = found.iter().map(|c| describe(g, c)).collect();
     for l in &lines {

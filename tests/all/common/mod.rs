@@ -5,45 +5,45 @@
 //!
 //! The test modules of `tests/all` use them as `crate::common`.
 
-pub mod alloc_count;
-pub mod browser;
-pub mod import_graph;
-pub mod models;
-pub mod python;
-pub mod reference;
-pub mod runs;
-pub mod sb3_files;
+pub(crate) mod alloc_count;
+pub(crate) mod browser;
+pub(crate) mod import_graph;
+pub(crate) mod models;
+pub(crate) mod python;
+pub(crate) mod reference;
+pub(crate) mod runs;
+pub(crate) mod sb3_files;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// The repository (the crate's manifest directory).
-pub fn root() -> PathBuf {
+pub(crate) fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 /// `root()/tests/fixtures/<rel>`.
-pub fn fixture(rel: impl AsRef<Path>) -> PathBuf {
+pub(crate) fn fixture(rel: impl AsRef<Path>) -> PathBuf {
     root().join("tests/fixtures").join(rel)
 }
 
 /// The `dpbench` binary as a command, in the caller's working directory.
-pub fn dpbench_command() -> Command {
+pub(crate) fn dpbench_command() -> Command {
     Command::new(env!("CARGO_BIN_EXE_dpbench"))
 }
 
 /// Runs `dpbench ARGS` in the repository and returns its output.
-pub fn dpbench(args: &[&str]) -> Output {
+pub(crate) fn dpbench(args: &[&str]) -> Output {
     dpbench_command().args(args).current_dir(root()).output().unwrap()
 }
 
 /// The stdout of a command that must have succeeded (else the test fails, showing its stderr).
-pub fn ok(o: &Output) -> String {
+pub(crate) fn ok(o: &Output) -> String {
     assert!(o.status.success(), "stderr: {}", String::from_utf8_lossy(&o.stderr));
     String::from_utf8_lossy(&o.stdout).to_string()
 }
 
 /// A fresh temporary directory, removed when dropped.
-pub fn tempdir() -> tempfile::TempDir {
+pub(crate) fn tempdir() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()
 }

@@ -15,13 +15,13 @@ fn python3_runs() -> bool {
 }
 
 /// Whether the environment says it is CI: `CI` set to anything but empty, `0` or `false`.
-pub fn in_ci() -> bool {
+pub(crate) fn in_ci() -> bool {
     std::env::var("CI").is_ok_and(|v| !matches!(v.trim().to_ascii_lowercase().as_str(), "" | "0" | "false"))
 }
 
 /// Whether `test` can run its Python part. With `python3` missing: under CI a panic (the test fails);
 /// elsewhere `false` after printing `skipped: <test>: …` on stderr, and the caller returns.
-pub fn python3_or_skip(test: &str) -> bool {
+pub(crate) fn python3_or_skip(test: &str) -> bool {
     if python3_runs() {
         return true;
     }

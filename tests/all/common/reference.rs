@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 /// The reference-data folder, or `None` with a visible skip message naming `test`.
-pub fn reference_data(test: &str) -> Option<PathBuf> {
+pub(crate) fn reference_data(test: &str) -> Option<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference-data");
     if dir.is_dir() {
         Some(dir)
@@ -15,7 +15,7 @@ pub fn reference_data(test: &str) -> Option<PathBuf> {
 }
 
 /// `<reference-data>/<name>`, or `None` with a visible skip message when it does not exist.
-pub fn reference_file(name: &str) -> Option<PathBuf> {
+pub(crate) fn reference_file(name: &str) -> Option<PathBuf> {
     let p = super::root().join("../shared/reference-data").join(name);
     if p.exists() {
         Some(p)

@@ -5,7 +5,7 @@ use dpbench::score::{Metrics, RunRow};
 /// A successful nominal run of `controller` on `robot` (value NaN, indices, repetition and seed 0, no
 /// failure) with the given metrics; set the other fields with struct update syntax
 /// (`RunRow { criterion: …, ..run_row(…) }`).
-pub fn run_row(scenario: &str, version: &str, robot: &str, controller: &str, metrics: Metrics) -> RunRow {
+pub(crate) fn run_row(scenario: &str, version: &str, robot: &str, controller: &str, metrics: Metrics) -> RunRow {
     RunRow {
         scenario: scenario.into(),
         version: version.into(),

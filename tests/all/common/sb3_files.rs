@@ -8,25 +8,25 @@ use safetensors::tensor::TensorView;
 use safetensors::Dtype;
 
 /// A tensor to write: name, shape, values (written as `f32` unless `f64` is set).
-pub struct T {
+pub(crate) struct T {
     pub name: String,
     pub shape: Vec<usize>,
     pub values: Vec<f64>,
     pub dtype: Dtype,
 }
 
-pub fn t(name: &str, shape: &[usize], values: &[f64]) -> T {
+pub(crate) fn t(name: &str, shape: &[usize], values: &[f64]) -> T {
     T { name: name.into(), shape: shape.to_vec(), values: values.to_vec(), dtype: Dtype::F32 }
 }
 
 /// A linear layer's two tensors `{prefix}.weight (out, in)` and `{prefix}.bias (out)`.
-pub fn linear(prefix: &str, out: usize, inp: usize, w: &[f64], b: &[f64]) -> Vec<T> {
+pub(crate) fn linear(prefix: &str, out: usize, inp: usize, w: &[f64], b: &[f64]) -> Vec<T> {
     assert_eq!(w.len(), out * inp);
     vec![t(&format!("{prefix}.weight"), &[out, inp], w), t(&format!("{prefix}.bias"), &[out], b)]
 }
 
 /// Deterministic pseudo-random values in [−0.5, 0.5) (a small LCG; exact in f32).
-pub fn values(n: usize, seed: u64) -> Vec<f64> {
+pub(crate) fn values(n: usize, seed: u64) -> Vec<f64> {
     let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
     (0..n)
         .map(|_| {
@@ -36,7 +36,7 @@ pub fn values(n: usize, seed: u64) -> Vec<f64> {
         .collect()
 }
 
-pub fn bytes(tensors: &[T]) -> Vec<u8> {
+pub(crate) fn bytes(tensors: &[T]) -> Vec<u8> {
     let raw: Vec<Vec<u8>> = tensors
         .iter()
         .map(|t| match t.dtype {
@@ -54,6 +54,6 @@ pub fn bytes(tensors: &[T]) -> Vec<u8> {
     safetensors::serialize(views, None).unwrap()
 }
 
-pub fn write(path: &Path, tensors: &[T]) {
+pub(crate) fn write(path: &Path, tensors: &[T]) {
     std::fs::write(path, bytes(tensors)).unwrap();
 }

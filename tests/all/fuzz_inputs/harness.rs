@@ -14,33 +14,33 @@ use super::mutate::{mutate, FileFate, Mutation};
 use crate::common::root;
 
 /// Address-space limit of every case (the binary maps ~100 MB; a case needing more is a failure).
-pub const MEMORY_LIMIT_BYTES: u64 = 3 << 30;
+pub(super) const MEMORY_LIMIT_BYTES: u64 = 3 << 30;
 /// Wall-clock limit of every case (valid cases take well under a second): `DPBENCH_FUZZ_TIMEOUT_S`,
 /// default 30 s. A case reported as a hang on a starved machine (a long run at `nice -n 19` beside
 /// builds) is confirmed by rerunning its seed.
-pub fn timeout() -> Duration {
+pub(super) fn timeout() -> Duration {
     let s = std::env::var("DPBENCH_FUZZ_TIMEOUT_S").ok().and_then(|v| v.parse().ok()).unwrap_or(30.0);
     Duration::from_secs_f64(s)
 }
 
 /// Cases per kind: `DPBENCH_FUZZ_CASES` (default 200, the CI run).
-pub fn cases() -> u64 {
+pub(super) fn cases() -> u64 {
     std::env::var("DPBENCH_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(200)
 }
 
 /// First seed: `DPBENCH_FUZZ_SEED` (default 0); case i has seed `first + i`.
-pub fn first_seed() -> u64 {
+pub(super) fn first_seed() -> u64 {
     std::env::var("DPBENCH_FUZZ_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(0)
 }
 
 /// The binary under test: `DPBENCH_FUZZ_BIN` (a copy, so a long run survives rebuilds), else cargo's.
-pub fn binary() -> PathBuf {
+pub(super) fn binary() -> PathBuf {
     std::env::var_os("DPBENCH_FUZZ_BIN").map(PathBuf::from).unwrap_or_else(|| env!("CARGO_BIN_EXE_dpbench").into())
 }
 
 /// Build `dest` as a mirror of the repository: the ancestors of every target are real folders whose
 /// other entries are symbolic links into the repository, and the targets are copies (to be mutated).
-pub fn mirror(dest: &Path, targets: &[&str]) {
+pub(super) fn mirror(dest: &Path, targets: &[&str]) {
     let root = root();
     let mut real: BTreeSet<PathBuf> = BTreeSet::new();
     for t in targets {
@@ -67,7 +67,7 @@ pub fn mirror(dest: &Path, targets: &[&str]) {
 }
 
 /// Write the mutation over `path` (deleting it, or replacing it by a folder or a link to /dev/zero).
-pub fn apply(path: &Path, m: &Mutation) {
+pub(super) fn apply(path: &Path, m: &Mutation) {
     let _ = std::fs::remove_file(path);
     match m.fate {
         FileFate::Edited => std::fs::write(path, &m.bytes).unwrap(),
@@ -78,7 +78,7 @@ pub fn apply(path: &Path, m: &Mutation) {
 }
 
 /// Mutate the file `path` (already a copy of its base) by `seed`; returns the mutation.
-pub fn mutate_file(path: &Path, seed: u64) -> Mutation {
+pub(super) fn mutate_file(path: &Path, seed: u64) -> Mutation {
     let base = std::fs::read(path).unwrap();
     let m = mutate(&base, seed);
     apply(path, &m);
@@ -87,7 +87,7 @@ pub fn mutate_file(path: &Path, seed: u64) -> Mutation {
 
 /// How a case ended.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Verdict {
+pub(super) enum Verdict {
     /// Exit 0 (or 1 from `check`): the mutated input was accepted.
     Accepted,
     /// Exit 2 with one error line from a reader (TOML, CSV, JSON, Parquet, safetensors, the file itself).
@@ -115,7 +115,7 @@ const READER_WORDS: &[&str] = &[
 ];
 
 /// Run `dpbench ARGS` in `dir` with `env` and judge it. `exit_ok`: the accepted exit codes besides 2.
-pub fn run_case(
+pub(super) fn run_case(
     dir: &Path,
     target: &str,
     args: &[OsString],
@@ -126,7 +126,7 @@ pub fn run_case(
 }
 
 /// [`run_case`] for any program and timeout (the harness's own tests use `sh`).
-pub fn run_program(
+pub(super) fn run_program(
     program: &Path,
     dir: &Path,
     target: &str,
@@ -222,7 +222,7 @@ fn names_a_file(line: &str, target: &str) -> bool {
 
 /// The tally of one kind's cases, and its failures.
 #[derive(Debug, Default)]
-pub struct Tally {
+pub(super) struct Tally {
     pub kind: String,
     pub cases: u64,
     pub accepted: u64,
@@ -232,11 +232,11 @@ pub struct Tally {
 }
 
 impl Tally {
-    pub fn new(kind: &str) -> Self {
+    pub(super) fn new(kind: &str) -> Self {
         Tally { kind: kind.into(), ..Default::default() }
     }
 
-    pub fn record(&mut self, seed: u64, what: &str, m: &Mutation, v: Verdict, tail: &str) {
+    pub(super) fn record(&mut self, seed: u64, what: &str, m: &Mutation, v: Verdict, tail: &str) {
         self.cases += 1;
         match v {
             Verdict::Accepted => self.accepted += 1,
@@ -252,7 +252,7 @@ impl Tally {
     }
 
     /// Print the counts (one line, also appended to `$DPBENCH_FUZZ_LOG` if set) and fail on any failure.
-    pub fn finish(self) {
+    pub(super) fn finish(self) {
         let past = self.accepted + self.by_validation;
         let line = format!(
             "fuzz {}: {} cases, {} accepted, {} rejected by validation, {} by the reader, {} failures; {:.0}% past the parser",

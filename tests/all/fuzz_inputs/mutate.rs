@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 
 /// Numbers a mutation puts in place of a number: non-finite, huge, negative, zero and the integer
 /// edges.
-pub const NUMBERS: &[&str] = &[
+pub(super) const NUMBERS: &[&str] = &[
     "nan",
     "inf",
     "-inf",
@@ -40,7 +40,7 @@ const VALUES: &[&str] =
 
 /// What a case does to the file besides (or instead of) editing its bytes.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum FileFate {
+pub(super) enum FileFate {
     /// Edited bytes.
     Edited,
     /// The file is deleted.
@@ -53,14 +53,14 @@ pub enum FileFate {
 
 /// One mutated file: its bytes (for `Edited`), its fate and a description of the operations.
 #[derive(Debug, Clone)]
-pub struct Mutation {
+pub(super) struct Mutation {
     pub bytes: Vec<u8>,
     pub fate: FileFate,
     pub ops: Vec<String>,
 }
 
 /// Mutate `base` with the operations the seed picks (one, sometimes two or three).
-pub fn mutate(base: &[u8], seed: u64) -> Mutation {
+pub(super) fn mutate(base: &[u8], seed: u64) -> Mutation {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let fate = match rng.random_range(0..100) {
         0..=1 => FileFate::Missing,
