@@ -205,3 +205,29 @@ pub struct PassiveUse {
     /// The rules those runs ran under (`clip`, `reference-v3`), sorted, each once.
     pub rules: Vec<String>,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(kind: TableKind, controllers: &[&str]) -> Section {
+        let controllers = controllers.iter().map(|c| c.to_string()).collect();
+        Section::Table(Table { kind, controllers, columns: vec![], rows: vec![], notes: vec![] })
+    }
+
+    #[test]
+    fn a_robots_controllers_are_its_tables_in_display_order_each_once() {
+        let board = RobotBoard {
+            robot: "acrobot".into(),
+            title: "Acrobot".into(),
+            sections: vec![
+                table(TableKind::Robustness, &["tvlqr", "lqr"]),
+                Section::Gallery(Gallery { image: None, links: vec![], margins: None }),
+                table(TableKind::Performance, &["lqr", "zero", "tvlqr"]),
+                table(TableKind::Combined, &["zero"]),
+            ],
+        };
+        assert_eq!(board.controllers(), ["tvlqr", "lqr", "zero"]);
+        assert!(RobotBoard { sections: vec![], ..board }.controllers().is_empty());
+    }
+}
