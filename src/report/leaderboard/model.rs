@@ -22,6 +22,24 @@ pub struct RobotBoard {
     pub sections: Vec<Section>,
 }
 
+impl RobotBoard {
+    /// The robot's controllers: those of its tables in display order, each where it first appears
+    /// (the first table's rank order, then any the later tables add).
+    pub fn controllers(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for s in &self.sections {
+            if let Section::Table(t) = s {
+                for k in &t.controllers {
+                    if !out.contains(k) {
+                        out.push(k.clone());
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub enum Section {
     Table(Table),
@@ -61,6 +79,9 @@ impl TableKind {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
     pub kind: TableKind,
+    /// The table's controllers in rank order, each once (a seed-spread table has a row per score of
+    /// each).
+    pub controllers: Vec<String>,
     pub columns: Vec<Column>,
     /// In rank order.
     pub rows: Vec<Vec<Cell>>,
@@ -183,4 +204,30 @@ pub struct PassiveUse {
     pub runs: usize,
     /// The rules those runs ran under (`clip`, `reference-v3`), sorted, each once.
     pub rules: Vec<String>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(kind: TableKind, controllers: &[&str]) -> Section {
+        let controllers = controllers.iter().map(|c| c.to_string()).collect();
+        Section::Table(Table { kind, controllers, columns: vec![], rows: vec![], notes: vec![] })
+    }
+
+    #[test]
+    fn a_robots_controllers_are_its_tables_in_display_order_each_once() {
+        let board = RobotBoard {
+            robot: "acrobot".into(),
+            title: "Acrobot".into(),
+            sections: vec![
+                table(TableKind::Robustness, &["tvlqr", "lqr"]),
+                Section::Gallery(Gallery { image: None, links: vec![], margins: None }),
+                table(TableKind::Performance, &["lqr", "zero", "tvlqr"]),
+                table(TableKind::Combined, &["zero"]),
+            ],
+        };
+        assert_eq!(board.controllers(), ["tvlqr", "lqr", "zero"]);
+        assert!(RobotBoard { sections: vec![], ..board }.controllers().is_empty());
+    }
 }
