@@ -66,7 +66,7 @@ impl Integrator {
 /// Whether this CPU runs FMA instructions (std caches the CPUID probe; this is one atomic load).
 #[cfg(target_arch = "x86_64")]
 #[inline]
-pub fn fma_cpu() -> bool {
+pub(crate) fn fma_cpu() -> bool {
     std::arch::is_x86_feature_detected!("fma")
 }
 
