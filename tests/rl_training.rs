@@ -244,11 +244,12 @@ fn train_sac_writes_an_sb3_policy_and_resumes_bit_identically() {
     train_sac(&cfg, 3, &["--resume"], &part);
     let same = |name: &str| std::fs::read(full.join(name)).unwrap() == std::fs::read(part.join(name)).unwrap();
     assert!(same("last_policy.safetensors"), "resumed run differs from the uninterrupted one");
-    // the evaluation history too, except the wall-clock column
+    // the evaluation history too, except the wall-clock and CPU-time columns (wall_s, eval_cpu_s)
     let history = |dir: &Path| -> Vec<String> {
         let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap();
+        assert!(text.starts_with("steps,updates,wall_s,eval_mean_return,eval_success_rate,eval_cpu_s\n"));
         text.lines()
-            .map(|l| l.split(',').enumerate().filter(|(i, _)| *i != 2).map(|(_, c)| c).collect::<Vec<_>>().join(","))
+            .map(|l| l.split(',').enumerate().filter(|(i, _)| ![2, 5].contains(i)).map(|(_, c)| c).collect::<Vec<_>>().join(","))
             .collect()
     };
     assert_eq!(history(&full), history(&part));

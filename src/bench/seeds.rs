@@ -85,7 +85,8 @@ pub fn run_seeds(
     let (all, dependent, others) = seed_plan(s, plan, seeds);
     let mut sweep = run_plan(s, &all, threads)?;
     let runs = all.len();
-    let extra = sweep.rows.split_off(plan.len());
+    let rows = rows_per_seed(s, plan.len(), &dependent, &others, seeds, &sweep.rows);
+    sweep.rows.truncate(plan.len());
     sweep.wall_times_s.truncate(plan.len());
     // traces come in plan order; keep those of the plan (a rerun nominal of a seed-drawing controller adds one)
     let mut kept = 0;
@@ -94,8 +95,22 @@ pub fn run_seeds(
         kept += 1;
         kept <= n_traces
     });
+    Ok(SeedSweep { seeds: seeds.to_vec(), base: sweep, rows, runs, dependent: dependent.len() })
+}
+
+/// Per seed of `seeds` (in its order), the plan's rows, from `rows`: the rows of [`seed_plan`]'s runs in its
+/// order (the `plan_len` rows of the plan, then for each of `others` the block of the `dependent` runs).
+pub fn rows_per_seed(
+    s: &Scenario,
+    plan_len: usize,
+    dependent: &[usize],
+    others: &[u64],
+    seeds: &[u64],
+    rows: &[RunRow],
+) -> Vec<Vec<RunRow>> {
+    let (base, extra) = rows.split_at(plan_len);
     let per_seed = |k: u64| -> Vec<RunRow> {
-        let mut rows = sweep.rows.clone();
+        let mut rows = base.to_vec();
         if k != s.seed {
             let at = others.binary_search(&k).expect("every other seed was run");
             let block = &extra[at * dependent.len()..(at + 1) * dependent.len()];
@@ -105,8 +120,7 @@ pub fn run_seeds(
         }
         rows
     };
-    let rows = seeds.iter().map(|&k| per_seed(k)).collect();
-    Ok(SeedSweep { seeds: seeds.to_vec(), base: sweep, rows, runs, dependent: dependent.len() })
+    seeds.iter().map(|&k| per_seed(k)).collect()
 }
 
 #[cfg(test)]

@@ -6,8 +6,10 @@ use std::process::ExitCode;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use dpbench::rl::evaluate::SimEvaluator;
-use dpbench::rl::train::{checkpoint_key, Progress};
+use dpbench::rl::benchmark_eval::BenchmarkEvaluator;
+use dpbench::rl::evaluate::{Evaluator, SimEvaluator};
+use dpbench::rl::mlp::Mlp;
+use dpbench::rl::train::{checkpoint_key, estimate_toml, Progress};
 use dpbench::rl::{checkpoint, train, OutPaths, TrainConfig, TrainState};
 
 #[derive(clap::Args, Debug)]
@@ -29,6 +31,10 @@ pub struct Args {
     /// continued later with `--resume`.
     #[arg(long)]
     stop_at: Option<u64>,
+    /// Do not train: evaluate this policy file (an SB3 actor of the configuration's sizes) once with the
+    /// configured evaluation, print the result and write it to `<out>/evaluation.toml`.
+    #[arg(long, value_name = "POLICY", conflicts_with_all = ["resume", "stop_at"])]
+    evaluate: Option<PathBuf>,
     /// Refuse a configuration whose replay buffer, networks and batches need more memory than this (MiB).
     #[arg(long, default_value_t = 8192)]
     max_memory_mb: u64,
@@ -52,6 +58,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let out = OutPaths { dir: args.out.clone() };
     super::stale::clear_dirs(&[&out.dir]);
     std::fs::create_dir_all(&out.dir).with_context(|| format!("could not create {}", out.dir.display()))?;
+    if let Some(policy) = &args.evaluate {
+        let actor = cfg.read_actor(policy).map_err(|e| anyhow::anyhow!("--evaluate: {e}"))?;
+        return evaluate_once(&cfg, &actor, &out, policy);
+    }
     let mut state = TrainState::new(&cfg, seed);
     if args.resume {
         checkpoint::load(&out.checkpoint(), &mut state, &checkpoint_key(&cfg, seed))?;
@@ -59,7 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else if out.checkpoint().exists() {
         anyhow::bail!("{} exists: pass --resume to continue it, or choose another --out", out.checkpoint().display());
     }
-    let mut evaluator = SimEvaluator::new(&cfg, &state.sac.actor, &out.dir)?;
+    let mut evaluator = evaluator(&cfg, &state.sac.actor, &out)?;
     let bar = ProgressBar::new(cfg.total_steps);
     bar.set_style(ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} steps  {msg}").unwrap());
     bar.set_position(state.steps);
@@ -80,8 +90,43 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         });
     };
     let mut tick = |steps: u64| bar.set_position(steps);
-    train(&cfg, seed, args.stop_at, &mut state, &mut evaluator, &out, &mut report, &mut tick)?;
+    train(&cfg, seed, args.stop_at, &mut state, evaluator.as_mut(), &out, &mut report, &mut tick)?;
     bar.finish();
     eprintln!("wrote {} and {}", out.policy().display(), out.provenance().display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The configured evaluation: with `[eval.benchmark]` the benchmark estimate, else the simulator's.
+fn evaluator(cfg: &TrainConfig, actor: &Mlp, out: &OutPaths) -> anyhow::Result<Box<dyn Evaluator>> {
+    Ok(match &cfg.eval.benchmark {
+        Some(b) => Box::new(BenchmarkEvaluator::new(cfg, b, actor, &out.dir)?),
+        None => Box::new(SimEvaluator::new(cfg, actor, &out.dir)?),
+    })
+}
+
+/// `--evaluate`: one evaluation of `actor` (read from `policy`), printed and written to `evaluation.toml`
+/// with the CPU time it took.
+fn evaluate_once(cfg: &TrainConfig, actor: &Mlp, out: &OutPaths, policy: &std::path::Path) -> anyhow::Result<ExitCode> {
+    let mut evaluator = evaluator(cfg, actor, out)?;
+    let before = dpbench::rl::train::user_cpu_s();
+    let r = evaluator.evaluate(actor)?;
+    let cpu = dpbench::rl::train::user_cpu_s() - before;
+    let mut text = format!(
+        "# `dpbench train-sac --config {} --evaluate {}`\npolicy = {}\nevaluation = {}\ncpu_time_s = {cpu:.3}\n\
+         mean_return = {}\nsuccess_rate = {}\nepisodes = {}\n",
+        cfg.path.display(),
+        policy.display(),
+        toml::Value::String(policy.display().to_string()),
+        toml::Value::String(evaluator.description()),
+        r.mean_return,
+        r.success_rate,
+        r.episodes
+    );
+    if let Some(e) = &r.estimate {
+        text.push_str(&format!("\n[estimate]\n{}", estimate_toml(e)));
+    }
+    let path = out.dir.join("evaluation.toml");
+    dpbench::io::write_atomic(&path, text.as_bytes()).with_context(|| format!("could not write {}", path.display()))?;
+    print!("{text}");
     Ok(ExitCode::SUCCESS)
 }

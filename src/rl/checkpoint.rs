@@ -20,7 +20,7 @@ use super::adam::Adam;
 use super::mlp::Mlp;
 use super::replay::ReplayBuffer;
 use super::sac::Sac;
-use super::state::{EvalRecord, Rngs, TrainState};
+use super::state::{Estimate, EvalRecord, Rngs, TrainState};
 use super::vec_env::VecEnv;
 use crate::io::{write_atomic, AtomicWriteError};
 
@@ -409,7 +409,8 @@ impl Checkpointed for Rngs {
 
 /// The whole state: the agent (no prefix), `buffer.*`, `env.*`, `counters` (`[steps,
 /// vector_steps, updates, episodes]`), `wall_s`, `cpu_s`, `history` (5 numbers per evaluation),
-/// `best_index` (index + 1, 0: none) and `rng.*`.
+/// `history_estimates` ([`ESTIMATE_VALUES`] per evaluation: its CPU time and the benchmark estimate, NaN
+/// for none; absent in checkpoints from before it existed), `best_index` (index + 1, 0: none) and `rng.*`.
 impl Checkpointed for TrainState {
     fn save(&self, out: &mut TensorMap, prefix: &str) {
         self.sac.save(out, prefix);
@@ -424,6 +425,8 @@ impl Checkpointed for TrainState {
             .flat_map(|r| [r.steps as f64, r.updates as f64, r.wall_s, r.mean_return, r.success_rate])
             .collect();
         out.f64s(&join(prefix, "history"), &h);
+        let e: Vec<f64> = self.history.iter().flat_map(estimate_values).collect();
+        out.f64s(&join(prefix, "history_estimates"), &e);
         out.u64s(&join(prefix, "best_index"), &[self.best.map(|i| i as u64 + 1).unwrap_or(0)]);
         self.rngs.save(out, &join(prefix, "rng"));
     }
@@ -450,14 +453,27 @@ impl Checkpointed for TrainState {
                 problem: format!("expected 5 values per evaluation, found {}", h.len()),
             });
         }
+        let n = h.len() / 5;
+        let key = join(prefix, "history_estimates");
+        let e = map.f64s_or(&key, n * ESTIMATE_VALUES, f64::NAN)?;
         let history: Vec<EvalRecord> = h
             .chunks_exact(5)
-            .map(|r| EvalRecord {
+            .zip(e.chunks_exact(ESTIMATE_VALUES))
+            .map(|(r, e)| EvalRecord {
                 steps: r[0] as u64,
                 updates: r[1] as u64,
                 wall_s: r[2],
                 mean_return: r[3],
                 success_rate: r[4],
+                cpu_s: e[0],
+                estimate: (!e[1].is_nan()).then(|| Estimate {
+                    robustness: e[1],
+                    realai: e[2],
+                    combined: e[3],
+                    selection: e[4],
+                    runs: e[5] as usize,
+                    criteria: std::array::from_fn(|i| e[6 + i]),
+                }),
             })
             .collect();
         let key = join(prefix, "best_index");
@@ -472,6 +488,21 @@ impl Checkpointed for TrainState {
         self.best = if best == 0 { None } else { Some(best as usize - 1) };
         self.rngs.load(map, &join(prefix, "rng"))
     }
+}
+
+/// Numbers per evaluation in `history_estimates`: CPU time, robustness (NaN: no estimate), RealAI,
+/// combined, selection score, runs, and the per-criterion robustness.
+const ESTIMATE_VALUES: usize = 6 + crate::score::CRITERIA.len();
+
+/// An evaluation's `history_estimates` numbers.
+fn estimate_values(r: &EvalRecord) -> [f64; ESTIMATE_VALUES] {
+    let mut v = [f64::NAN; ESTIMATE_VALUES];
+    v[0] = r.cpu_s;
+    if let Some(e) = &r.estimate {
+        v[1..6].copy_from_slice(&[e.robustness, e.realai, e.combined, e.selection, e.runs as f64]);
+        v[6..].copy_from_slice(&e.criteria);
+    }
+    v
 }
 
 /// The checkpoint file's bytes for `state` (with the training config text).
@@ -541,7 +572,24 @@ mod tests {
         }
         s.steps = 3 * cfg.n_envs as u64;
         s.vector_steps = 3;
-        s.history.push(EvalRecord { steps: 48, updates: 0, wall_s: 0.5, mean_return: -3.0, success_rate: 0.25 });
+        s.history.push(EvalRecord {
+            steps: 48,
+            updates: 0,
+            wall_s: 0.5,
+            mean_return: -3.0,
+            success_rate: 0.25,
+            cpu_s: 0.1,
+            estimate: None,
+        });
+        let estimate = Estimate {
+            robustness: 0.8,
+            realai: 0.85,
+            combined: 0.825,
+            selection: 0.825,
+            criteria: [0.5, 0.75, 1.0, 1.0, 0.75, f64::NAN],
+            runs: 672,
+        };
+        s.history.push(EvalRecord { steps: 96, cpu_s: 1.5, estimate: Some(estimate), ..s.history[0] });
         s.best = Some(0);
         (cfg, s)
     }
@@ -554,6 +602,10 @@ mod tests {
         from_bytes(&bytes, &mut fresh, "key").unwrap();
         assert_eq!(to_bytes(&fresh, "key").unwrap(), bytes);
         assert_eq!((fresh.steps, fresh.buffer.len, fresh.best), (s.steps, s.buffer.len, s.best));
+        assert!(fresh.history[0].estimate.is_none() && fresh.history[0].cpu_s == 0.1);
+        let e = fresh.history[1].estimate.expect("the estimate is restored");
+        assert_eq!((e.robustness, e.combined, e.runs, e.criteria[4]), (0.8, 0.825, 672, 0.75));
+        assert!(e.criteria[5].is_nan() && fresh.history[1].cpu_s == 1.5);
         assert!(matches!(from_bytes(&bytes, &mut fresh, "other"), Err(TensorError::OtherConfiguration)));
     }
 
@@ -591,7 +643,7 @@ mod tests {
         let (cfg, mut s) = state();
         s.envs.envs[0].prev_action = 0.5;
         let mut bytes = to_bytes(&s, "key").unwrap();
-        for name in ["rng.randomise", "env.prev_action", "cpu_s"] {
+        for name in ["rng.randomise", "env.prev_action", "cpu_s", "history_estimates"] {
             bytes = rewrite(&bytes, name, None);
         }
         let mut fresh = TrainState::new(&cfg, 7);
@@ -602,6 +654,8 @@ mod tests {
         assert_eq!(fresh.rngs.randomise, ChaCha8Rng::seed_from_u64(99));
         assert_eq!(fresh.envs.envs[0].prev_action, 0.0);
         assert_eq!(fresh.rngs.reset, s.rngs.reset);
+        // evaluations from before the estimates: none, CPU time unknown
+        assert!(fresh.history.iter().all(|r| r.estimate.is_none() && r.cpu_s.is_nan()) && fresh.history.len() == 2);
         // present, both are restored
         let mut again = TrainState::new(&cfg, 7);
         from_bytes(&to_bytes(&s, "key").unwrap(), &mut again, "key").unwrap();

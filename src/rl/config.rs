@@ -21,6 +21,10 @@
 //!           roa_s (16 numbers, row-major), roa_rho, roa_error, velocity_penalty
 //! [eval]    episodes, t_final, controller (the SAC+LQR file, relative to this file),
 //!           robust_episodes (optional, default 0: randomised episodes from rest, needs [randomise])
+//! [eval.benchmark]  (optional: the benchmark's own estimate, `docs/training.md`, "Selection by the benchmark")
+//!   scenario = "../../../scenarios/robustness.toml"   # relative to this file: a v1/v2 robustness scenario
+//!   seeds = 4             # optional (default 1): the noise criteria under this many seeds of the training's own
+//!   select = "combined"   # optional (default): keep the highest ½(RealAI + robustness); or "robustness"
 //! [randomise]  (optional: domain randomisation, `docs/training.md`)
 //!   measurement_noise = { probability = 0.3, range = [0.0, 0.5], components = "vel" }   # σ
 //!   torque_noise = { probability = 0.3, range = [0.0, 1.1] }                          # σ, N·m
@@ -64,7 +68,32 @@ pub struct EvalConfig {
     pub controller: PathBuf,
     /// Extra episodes from rest under randomisation drawn from the whole `[randomise]` ranges (0: none).
     pub robust_episodes: usize,
+    /// `[eval.benchmark]`: estimate the benchmark's scores at every evaluation and keep the policy by them.
+    pub benchmark: Option<BenchmarkEvalConfig>,
 }
+
+/// Which estimated score keeps a policy (`[eval.benchmark] select`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Select {
+    /// The combined score `½ (RealAI + overall robustness)`: robustness and, through RealAI, swing-up time.
+    Combined,
+    /// The overall robustness alone.
+    Robustness,
+}
+
+/// `[eval.benchmark]`: the scenario whose criteria, grids, simulation, success test and weights the
+/// estimate uses, and how many noise seeds it averages.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchmarkEvalConfig {
+    /// The scenario file (resolved against the configuration's directory).
+    pub scenario: PathBuf,
+    /// Seeds of the noise criteria (the scenario's own seed is never one of them).
+    pub seeds: usize,
+    pub select: Select,
+}
+
+/// The most noise seeds `[eval.benchmark] seeds` accepts.
+pub const MAX_BENCHMARK_SEEDS: usize = 100;
 
 /// A warm start: the actor to start from, and how the fresh critics catch up with it.
 #[derive(Debug, Clone, PartialEq)]
@@ -142,6 +171,11 @@ impl TrainConfig {
         let widest = self.sac.hidden.iter().copied().max().unwrap_or(0) as f64;
         let activations = self.sac.batch_size as f64 * widest * (self.sac.hidden.len() as f64 + 2.0) * 3.0 * 4.0 * 4.0;
         buffer + params * 4.0 * 4.0 + activations + self.n_envs as f64 * 1024.0
+    }
+
+    /// The SB3 actor in `path` (a policy file), which must have this configuration's network sizes.
+    pub fn read_actor(&self, path: &Path) -> Result<Mlp, String> {
+        read_actor(path, self.env.obs_dim(), &self.sac)
     }
 
     /// Read `path` (relative paths in it are relative to its folder).
@@ -359,6 +393,10 @@ fn read_eval(mut v: TableReader<'_>, dir: &Path, has_randomise: bool) -> Result<
         t_final: positive_f64(&mut v, "t_final")?,
         controller: dir.join(v.str("controller")?),
         robust_episodes: v.opt_u64("robust_episodes")?.unwrap_or(0) as usize,
+        benchmark: match v.opt_table("benchmark")? {
+            None => None,
+            Some(b) => Some(read_benchmark_eval(b, dir)?),
+        },
     };
     // the evaluation allocates its starts and runs each for t_final at the simulator's 2 ms
     if eval.robust_episodes > 0 && !has_randomise {
@@ -374,17 +412,45 @@ fn read_eval(mut v: TableReader<'_>, dir: &Path, has_randomise: bool) -> Result<
     Ok(eval)
 }
 
+/// The `[eval.benchmark]` table (`scenario` relative to `dir`; the scenario itself is read by the evaluator).
+fn read_benchmark_eval(mut b: TableReader<'_>, dir: &Path) -> Result<BenchmarkEvalConfig, KeyError> {
+    let scenario = dir.join(b.str("scenario")?);
+    if !scenario.is_file() {
+        return Err(b.error("scenario", format!("file `{}` not found", scenario.display())));
+    }
+    let seeds = match b.opt_u64("seeds")? {
+        None => 1,
+        Some(n) if (1..=MAX_BENCHMARK_SEEDS as u64).contains(&n) => n as usize,
+        Some(n) => {
+            return Err(b.error("seeds", format!("expected an integer in 1..={MAX_BENCHMARK_SEEDS}, found {n}")))
+        }
+    };
+    let select = match b.opt_str("select")? {
+        None | Some("combined") => Select::Combined,
+        Some("robustness") => Select::Robustness,
+        Some(other) => {
+            return Err(b.error("select", format!("expected `combined` or `robustness`, found `{other}`")))
+        }
+    };
+    b.finish()?;
+    Ok(BenchmarkEvalConfig { scenario, seeds, select })
+}
+
+/// The SB3 actor in `path` with the `[sac]` sizes for `obs_dim` observations (an error naming the file and,
+/// for a file of other sizes, the tensor).
+fn read_actor(path: &Path, obs_dim: usize, sac: &SacConfig) -> Result<Mlp, String> {
+    let mut sizes = vec![obs_dim];
+    sizes.extend(&sac.hidden);
+    sizes.push(2 * ACT_DIM);
+    let bytes = crate::io::read_input(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    sb3_actor_from_bytes(&bytes, &sizes).map_err(|e| format!("{}: {e}", path.display()))
+}
+
 /// The `[init]` table: the actor (read now, so a bad file is an error of this key) and the
 /// initial α (into `sac`).
 fn read_init(mut t: TableReader<'_>, dir: &Path, obs_dim: usize, sac: &mut SacConfig) -> Result<InitConfig, KeyError> {
     let policy = dir.join(t.str("policy")?);
-    let mut sizes = vec![obs_dim];
-    sizes.extend(&sac.hidden);
-    sizes.push(2 * ACT_DIM);
-    let bytes = crate::io::read_input(&policy)
-        .map_err(|e| t.error("policy", format!("cannot read {}: {e}", policy.display())))?;
-    let actor =
-        sb3_actor_from_bytes(&bytes, &sizes).map_err(|e| t.error("policy", format!("{}: {e}", policy.display())))?;
+    let actor = read_actor(&policy, obs_dim, sac).map_err(|e| t.error("policy", e))?;
     let critic_warmup = t.opt_u64("critic_warmup")?.unwrap_or(0);
     let anchor = match t.opt_f64("anchor")? {
         Some(v) if !(v >= 0.0 && v.is_finite()) => {

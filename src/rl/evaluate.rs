@@ -27,6 +27,8 @@ pub struct EvalResult {
     /// Fraction of successful episodes (see the evaluator).
     pub success_rate: f64,
     pub episodes: usize,
+    /// The benchmark's scores as estimated by [`super::benchmark_eval::BenchmarkEvaluator`].
+    pub estimate: Option<super::state::Estimate>,
 }
 
 /// Why an evaluation (or setting one up) failed.
@@ -46,6 +48,15 @@ pub enum EvalError {
     Write(#[from] AtomicWriteError),
     #[error(transparent)]
     Controller(#[from] ControllerError),
+    #[error(transparent)]
+    Scenario(#[from] crate::bench::ScenarioError),
+    #[error(transparent)]
+    Score(#[from] crate::score::ScoreError),
+    #[error(transparent)]
+    Polars(#[from] polars::prelude::PolarsError),
+    /// A `[eval.benchmark]` scenario that cannot estimate the benchmark (the file, the key and why).
+    #[error("{0}")]
+    Benchmark(String),
 }
 
 /// Evaluates an actor.
@@ -120,7 +131,7 @@ impl Evaluator for TrainEnvEvaluator {
             ok += entered as usize;
         }
         let n = self.episodes.max(1) as f64;
-        Ok(EvalResult { mean_return: total / n, success_rate: ok as f64 / n, episodes: self.episodes })
+        Ok(EvalResult { mean_return: total / n, success_rate: ok as f64 / n, episodes: self.episodes, estimate: None })
     }
 }
 
@@ -248,19 +259,7 @@ impl Evaluator for SimEvaluator {
 
     fn evaluate(&mut self, actor: &Mlp) -> Result<EvalResult, EvalError> {
         let mut res = self.returns.evaluate(actor)?;
-        write_sb3_actor(&self.policy_path, actor, Default::default())?;
-        let mut table = self.controller.clone();
-        table.insert(
-            "policy".into(),
-            toml::Value::String(std::fs::canonicalize(&self.policy_path)?.display().to_string()),
-        );
-        if self.history.0 > 0 {
-            // the training's history, so the controller gives the actor what it was trained on
-            table.insert("history".into(), toml::Value::Integer(self.history.0 as i64));
-            table.insert("history_dt".into(), toml::Value::Float(self.history.1));
-        }
-        crate::io::write_atomic(&self.controller_file, toml::to_string(&table)?.as_bytes())?;
-        let loaded = load_controller(&self.controller_file, &self.ctx)?;
+        let loaded = load_controller(&self.write_controller(actor)?, &self.ctx)?;
         let mut ok = 0usize;
         let nominal = self.starts.iter().enumerate().map(|(k, x0)| {
             let cfg = SimConfig { x0: *x0, ..self.sim.clone() };
@@ -276,5 +275,25 @@ impl Evaluator for SimEvaluator {
         res.episodes = self.starts.len() + self.robust.len();
         res.success_rate = ok as f64 / res.episodes.max(1) as f64;
         Ok(res)
+    }
+}
+
+impl SimEvaluator {
+    /// Write `actor` to `<out>/eval_policy.safetensors` and the `[eval] controller` file with its `policy`
+    /// replaced by it (and the training's history) to `<out>/eval_controller.toml`; returns the latter's path.
+    pub fn write_controller(&self, actor: &Mlp) -> Result<PathBuf, EvalError> {
+        write_sb3_actor(&self.policy_path, actor, Default::default())?;
+        let mut table = self.controller.clone();
+        table.insert(
+            "policy".into(),
+            toml::Value::String(std::fs::canonicalize(&self.policy_path)?.display().to_string()),
+        );
+        if self.history.0 > 0 {
+            // the training's history, so the controller gives the actor what it was trained on
+            table.insert("history".into(), toml::Value::Integer(self.history.0 as i64));
+            table.insert("history_dt".into(), toml::Value::Float(self.history.1));
+        }
+        crate::io::write_atomic(&self.controller_file, toml::to_string(&table)?.as_bytes())?;
+        Ok(self.controller_file.clone())
     }
 }

@@ -44,6 +44,23 @@ impl Rngs {
     }
 }
 
+/// The benchmark's scores of one actor as `[eval.benchmark]` estimates them (means over its noise seeds).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// Overall robustness.
+    pub robustness: f64,
+    /// RealAI of the nominal run.
+    pub realai: f64,
+    /// `½ (RealAI + robustness)`.
+    pub combined: f64,
+    /// The score that keeps a policy (`select`): `combined` or `robustness`.
+    pub selection: f64,
+    /// Per-criterion robustness in [`crate::score::CRITERIA`] order, NaN for a criterion not run.
+    pub criteria: [f64; crate::score::CRITERIA.len()],
+    /// Runs simulated for the estimate.
+    pub runs: usize,
+}
+
 /// One periodic evaluation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EvalRecord {
@@ -52,6 +69,23 @@ pub struct EvalRecord {
     pub wall_s: f64,
     pub mean_return: f64,
     pub success_rate: f64,
+    /// User CPU time of the evaluation (s); NaN in checkpoints from before it was recorded.
+    pub cpu_s: f64,
+    /// The benchmark estimate (`[eval.benchmark]`).
+    pub estimate: Option<Estimate>,
+}
+
+impl EvalRecord {
+    /// Whether this evaluation keeps its policy over `best`: by the estimate's selection score (then the
+    /// success rate, then the return) when both have one, else by the success rate, then the return.
+    pub fn better_than(&self, best: &EvalRecord) -> bool {
+        match (self.estimate, best.estimate) {
+            (Some(a), Some(b)) => {
+                (a.selection, self.success_rate, self.mean_return) > (b.selection, best.success_rate, best.mean_return)
+            }
+            _ => (self.success_rate, self.mean_return) > (best.success_rate, best.mean_return),
+        }
+    }
 }
 
 /// Everything a checkpoint holds.
@@ -68,7 +102,7 @@ pub struct TrainState {
     /// User CPU time of the training process so far (s, evaluations included), summed over resumed runs.
     pub cpu_s: f64,
     pub history: Vec<EvalRecord>,
-    /// Index into `history` of the best evaluation (highest success rate, then return).
+    /// Index into `history` of the best evaluation ([`EvalRecord::better_than`]).
     pub best: Option<usize>,
 }
 
@@ -105,5 +139,43 @@ impl TrainState {
             history: Vec::new(),
             best: None,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(success_rate: f64, mean_return: f64, selection: Option<f64>) -> EvalRecord {
+        EvalRecord {
+            steps: 0,
+            updates: 0,
+            wall_s: 0.0,
+            mean_return,
+            success_rate,
+            cpu_s: 0.0,
+            estimate: selection.map(|s| Estimate {
+                robustness: s,
+                realai: 0.0,
+                combined: s,
+                selection: s,
+                criteria: [f64::NAN; crate::score::CRITERIA.len()],
+                runs: 1,
+            }),
+        }
+    }
+
+    #[test]
+    fn the_estimate_decides_before_success_rate_and_return() {
+        // a higher estimate wins over a higher success rate and return
+        assert!(record(0.1, -5.0, Some(0.8)).better_than(&record(0.9, 9.0, Some(0.7))));
+        assert!(!record(0.9, 9.0, Some(0.7)).better_than(&record(0.1, -5.0, Some(0.8))));
+        // equal estimates: the success rate, then the return; an equal record is not better
+        assert!(record(0.5, 0.0, Some(0.8)).better_than(&record(0.4, 9.0, Some(0.8))));
+        assert!(record(0.5, 1.0, Some(0.8)).better_than(&record(0.5, 0.0, Some(0.8))));
+        assert!(!record(0.5, 1.0, Some(0.8)).better_than(&record(0.5, 1.0, Some(0.8))));
+        // without estimates (or only one side with one): success rate, then return, as before
+        assert!(record(0.5, 0.0, None).better_than(&record(0.4, 9.0, Some(0.9))));
+        assert!(!record(0.4, 9.0, None).better_than(&record(0.5, 0.0, None)));
     }
 }

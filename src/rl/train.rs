@@ -19,7 +19,7 @@ use super::evaluate::{EvalError, EvalResult, Evaluator};
 use super::export::{write_sb3_actor, ExportError};
 use super::replay::Batch;
 use super::sac::{UpdateStats, ACT_DIM};
-use super::state::{EvalRecord, TrainState};
+use super::state::{Estimate, EvalRecord, TrainState};
 use super::vec_env::{Collect, VecEnv};
 use crate::io::{write_atomic, AtomicWriteError};
 
@@ -134,22 +134,23 @@ pub fn train(
             }
             let now = Instant::now();
             state.wall_s += now.duration_since(session_start).as_secs_f64();
+            let before = user_cpu_s();
+            let eval = evaluator.evaluate(&state.sac.actor)?;
             let cpu = user_cpu_s();
+            // the evaluations count towards the CPU time (the budget), and are recorded on their own
             state.cpu_s += cpu - cpu_mark;
             cpu_mark = cpu;
-            let eval = evaluator.evaluate(&state.sac.actor)?;
             let rec = EvalRecord {
                 steps: state.steps,
                 updates: state.sac.updates,
                 wall_s: state.wall_s,
                 mean_return: eval.mean_return,
                 success_rate: eval.success_rate,
+                cpu_s: cpu - before,
+                estimate: eval.estimate,
             };
             state.history.push(rec);
-            let better = match state.best.map(|i| state.history[i]) {
-                None => true,
-                Some(b) => (rec.success_rate, rec.mean_return) > (b.success_rate, b.mean_return),
-            };
+            let better = state.best.map(|i| rec.better_than(&state.history[i])).unwrap_or(true);
             if better {
                 state.best = Some(state.history.len() - 1);
                 write_sb3_actor(&out.policy(), &state.sac.actor, policy_metadata(cfg, seed_value, &rec))?;
@@ -189,8 +190,8 @@ fn split<'a>(s: &'a mut TrainState, cfg: &'a TrainConfig, random: bool) -> (&'a 
     (&mut s.envs, c)
 }
 
-/// User CPU time of this process (s), 0 where `getrusage` fails.
-fn user_cpu_s() -> f64 {
+/// User CPU time of this process (s, all its threads), 0 where `getrusage` fails.
+pub fn user_cpu_s() -> f64 {
     // SAFETY: getrusage only writes the struct it is given
     let mut u: libc::rusage = unsafe { std::mem::zeroed() };
     if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
@@ -231,12 +232,51 @@ fn policy_metadata(cfg: &TrainConfig, seed_value: u64, rec: &EvalRecord) -> Hash
     HashMap::from([("dpbench".to_string(), text)])
 }
 
+/// `progress.csv`: per evaluation the counters, wall time, return, success rate and CPU time, and with
+/// `[eval.benchmark]` the estimate (overall robustness, RealAI, combined, selection score, the criteria; empty
+/// where not estimated).
 fn write_progress(path: &Path, history: &[EvalRecord]) -> Result<(), AtomicWriteError> {
-    let mut s = String::from("steps,updates,wall_s,eval_mean_return,eval_success_rate\n");
+    let estimated = history.iter().any(|r| r.estimate.is_some());
+    let mut s = String::from("steps,updates,wall_s,eval_mean_return,eval_success_rate,eval_cpu_s");
+    if estimated {
+        s.push_str(",est_robustness,est_realai,est_combined,est_selection");
+        for c in crate::score::CRITERIA {
+            s.push_str(&format!(",est_{c}"));
+        }
+    }
+    s.push('\n');
     for r in history {
-        s.push_str(&format!("{},{},{:.3},{:.6e},{}\n", r.steps, r.updates, r.wall_s, r.mean_return, r.success_rate));
+        s.push_str(&format!(
+            "{},{},{:.3},{:.6e},{},{:.3}",
+            r.steps, r.updates, r.wall_s, r.mean_return, r.success_rate, r.cpu_s
+        ));
+        if estimated {
+            let values = match &r.estimate {
+                Some(e) => [e.robustness, e.realai, e.combined, e.selection].into_iter().chain(e.criteria).collect(),
+                None => vec![f64::NAN; 4 + crate::score::CRITERIA.len()],
+            };
+            // a criterion the scenario does not run (or an evaluation without an estimate): empty
+            for v in values {
+                s.push_str(&if v.is_nan() { ",".to_string() } else { format!(",{v}") });
+            }
+        }
+        s.push('\n');
     }
     write_atomic(path, s.as_bytes())
+}
+
+/// An estimate as TOML lines (`key = value`), for the provenance and `train-sac --evaluate`.
+pub fn estimate_toml(e: &Estimate) -> String {
+    let mut s = format!(
+        "robustness = {}\nrealai = {}\ncombined = {}\nselection = {}\nruns = {}\n",
+        e.robustness, e.realai, e.combined, e.selection, e.runs
+    );
+    for (c, v) in crate::score::CRITERIA.iter().zip(&e.criteria) {
+        if !v.is_nan() {
+            s.push_str(&format!("{c} = {v}\n"));
+        }
+    }
+    s
 }
 
 fn toml_str(s: &str) -> String {
@@ -271,15 +311,28 @@ fn write_provenance(
         s.push_str(&format!("init_policy = {}\n", toml_str(&init.policy.display().to_string())));
     }
     s.push_str(&format!("evaluation = {}\n", toml_str(&evaluator.description())));
+    // CPU time of the evaluations (part of cpu_time_s); unknown for those from before it was recorded
+    let timed: Vec<f64> = state.history.iter().map(|r| r.cpu_s).filter(|c| !c.is_nan()).collect();
+    s.push_str(&format!(
+        "evaluations = {}\nevaluation_cpu_time_s = {:.3}\n",
+        state.history.len(),
+        timed.iter().sum::<f64>()
+    ));
     s.push_str(&format!(
         "\n[last_evaluation]\nsteps = {}\nmean_return = {}\nsuccess_rate = {}\nepisodes = {}\n",
         state.steps, last.mean_return, last.success_rate, last.episodes
     ));
+    if let Some(e) = &last.estimate {
+        s.push_str(&format!("\n[last_evaluation.estimate]\n{}", estimate_toml(e)));
+    }
     if let Some(b) = best {
         s.push_str(&format!(
             "\n# policy.safetensors is the actor of this evaluation; last_policy.safetensors the last one.\n[best_evaluation]\nsteps = {}\nupdates = {}\nwall_time_s = {:.1}\nmean_return = {}\nsuccess_rate = {}\n",
             b.steps, b.updates, b.wall_s, b.mean_return, b.success_rate
         ));
+        if let Some(e) = &b.estimate {
+            s.push_str(&format!("\n[best_evaluation.estimate]\n{}", estimate_toml(e)));
+        }
     }
     s.push_str(&format!(
         "\n[config]\npath = {}\ntext = {}\n",
