@@ -33,6 +33,12 @@ fn config(dir: &Path, extra: &str) -> PathBuf {
     path
 }
 
+/// `dpbench train-sac --config CFG --evaluate POLICY --out OUT`.
+fn evaluate(cfg: &Path, policy: &Path, out: &Path) -> std::process::Output {
+    let args = ["train-sac".as_ref(), "--config".as_ref(), cfg.as_os_str(), "--evaluate".as_ref(), policy.as_os_str()];
+    dpbench().args(args).arg("--out").arg(out).output().unwrap()
+}
+
 fn benchmark_table(scenario: &Path, more: &str) -> String {
     format!("[eval.benchmark]\nscenario = {scenario:?}\n{more}")
 }
@@ -42,14 +48,6 @@ fn num(t: &toml::Value, key: &str) -> f64 {
     t[key].as_float().unwrap_or_else(|| panic!("`{key}` in {t}"))
 }
 
-/// The scores of the pendubot's one controller in `dpbench run`'s scores.parquet: (score key, value).
-fn run_scores(dir: &Path) -> Vec<(String, f64)> {
-    let df = dpbench::report::read_parquet(&dir.join("scores.parquet")).unwrap();
-    let keys = df.column("score").unwrap().str().unwrap();
-    let values = df.column("value").unwrap().f64().unwrap();
-    keys.iter().zip(values.iter()).map(|(k, v)| (k.unwrap().to_string(), v.unwrap())).collect()
-}
-
 #[test]
 fn the_estimate_is_the_benchmarks_score_of_the_same_runs() {
     let tmp = tempdir();
@@ -57,27 +55,35 @@ fn the_estimate_is_the_benchmarks_score_of_the_same_runs() {
     let cfg = config(tmp.path(), &benchmark_table(&scenario, "seeds = 2\n"));
     let policy = root().join("controllers/pendubot/sac_lqr/policy.safetensors");
     let out = tmp.path().join("eval");
-    let o = dpbench().args(["train-sac", "--config"]).arg(&cfg).arg("--evaluate").arg(&policy).arg("--out").arg(&out).output();
-    let text = ok(&o.unwrap());
-    let got: toml::Value = text.parse().unwrap();
-    assert_eq!(got, std::fs::read_to_string(out.join("evaluation.toml")).unwrap().parse::<toml::Value>().unwrap());
+    let text = ok(&evaluate(&cfg, &policy, &out));
+    let got = toml::Value::Table(text.parse().unwrap());
+    assert_eq!(text, std::fs::read_to_string(out.join("evaluation.toml")).unwrap());
     let estimate = &got["estimate"];
     assert!(got["cpu_time_s"].as_float().unwrap() > 0.0);
 
-    // the benchmark: `dpbench run` of the same scenario under each of the estimate's two noise seeds (the
-    // training seed 1's stream `eval_benchmark`, then the next of `--seeds`), scored by `dpbench run` itself
-    let seeds = seed_list(dpbench::seed::stream(1, "eval_benchmark"), 2);
+    // the benchmark: `dpbench run --seeds 2` of the same scenario with the estimate's first noise seed (the
+    // training seed 1's stream `eval_benchmark` in 63 bits), scored by `dpbench run` itself
+    let base = dpbench::seed::stream(1, "eval_benchmark") >> 1;
+    assert!(got["evaluation"].as_str().unwrap().contains(&format!("scenario seed {base}")));
     let text = std::fs::read_to_string(&scenario).unwrap();
     assert!(text.contains("seed = 2023\n"));
-    let mut per_seed = Vec::new();
-    for k in &seeds {
-        let copy = scenario.with_file_name(format!("sac_estimate_seed_{k}.toml"));
-        std::fs::write(&copy, text.replace("seed = 2023\n", &format!("seed = {k}\n"))).unwrap();
-        let dir = tmp.path().join(format!("run_{k}"));
-        let o = dpbench().arg("run").arg(&copy).args(["--threads", "1", "--no-journal", "--out"]).arg(&dir).output();
-        std::fs::remove_file(&copy).unwrap();
-        ok(&o.unwrap());
-        per_seed.push(run_scores(&dir));
+    let copy = tmp.path().join("sac_estimate_small.toml");
+    let root_dir = format!("\"{}/", root().display());
+    std::fs::write(&copy, text.replace("seed = 2023\n", &format!("seed = {base}\n")).replace("\"../../../", &root_dir)).unwrap();
+    let dir = tmp.path().join("run");
+    let args = ["--seeds", "2", "--threads", "1", "--no-journal", "--out"];
+    ok(&dpbench().arg("run").arg(&copy).args(args).arg(&dir).output().unwrap());
+    let df = dpbench::report::read_parquet(&dir.join("seeds.parquet")).unwrap();
+    let seed = df.column("seed").unwrap().u64().unwrap();
+    let index = df.column("seed_index").unwrap().u32().unwrap();
+    let keys = df.column("score").unwrap().str().unwrap();
+    let values = df.column("value").unwrap().f64().unwrap();
+    let seeds = seed_list(base, 2);
+    let mut per_seed: Vec<Vec<(String, f64)>> = vec![Vec::new(); 2];
+    for i in 0..df.height() {
+        let k = index.get(i).unwrap() as usize;
+        assert_eq!(seed.get(i), Some(seeds[k]));
+        per_seed[k].push((keys.get(i).unwrap().to_string(), values.get(i).unwrap()));
     }
     let keys = ["robustness", "realai", "combined", "model", "measurement_noise", "u_noise", "u_responsiveness", "delay"];
     for key in keys {
@@ -96,8 +102,8 @@ fn the_estimate_is_the_benchmarks_score_of_the_same_runs() {
     for key in ["model", "u_responsiveness", "delay", "realai"] {
         assert_eq!(of(0, key), of(1, key), "{key} does not depend on the seed");
     }
-    // 25 runs of the plan, and the 11 noise runs at σ > 0 once more for the second seed
-    assert_eq!(estimate["runs"].as_integer(), Some(25 + 11));
+    // the plan's 26 runs, and its 12 noise runs at σ > 0 once more for the second seed
+    assert_eq!(estimate["runs"].as_integer(), Some(26 + 12));
 }
 
 #[test]
@@ -118,8 +124,7 @@ fn a_bad_benchmark_table_is_one_line_naming_file_and_key() {
     ] {
         let cfg = config(tmp.path(), &table);
         let out = tmp.path().join("o");
-        let o = dpbench().args(["train-sac", "--config"]).arg(&cfg).arg("--evaluate").arg(&policy).arg("--out").arg(&out).output();
-        let o = o.unwrap();
+        let o = evaluate(&cfg, &policy, &out);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{table}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{err}");
@@ -128,8 +133,7 @@ fn a_bad_benchmark_table_is_one_line_naming_file_and_key() {
     // --evaluate with a policy of other sizes (a history policy: a wider input) names the file and the tensor
     let cfg = config(tmp.path(), &benchmark_table(&scenario, ""));
     let other = fixture("python_sac_lqr_history/policy.safetensors");
-    let o = dpbench().args(["train-sac", "--config"]).arg(&cfg).arg("--evaluate").arg(&other).arg("--out");
-    let o = o.arg(tmp.path().join("p")).output().unwrap();
+    let o = evaluate(&cfg, &other, &tmp.path().join("p"));
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("--evaluate") && err.contains("policy.safetensors") && err.contains("latent_pi.0"), "{err}");
@@ -155,8 +159,7 @@ fn a_training_selecting_by_the_estimate_resumes_bit_identically() {
     let cfg = tmp.path().join("tiny.toml");
     std::fs::write(&cfg, &text).unwrap();
     let run = |out: &Path, extra: &[&str]| {
-        let o = dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "5"]).args(extra).arg("--out").arg(out).output();
-        ok(&o.unwrap());
+        ok(&dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "5"]).args(extra).arg("--out").arg(out).output().unwrap());
     };
     let (full, part) = (tmp.path().join("full"), tmp.path().join("part"));
     run(&full, &[]);

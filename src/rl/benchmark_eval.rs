@@ -3,8 +3,9 @@
 //! robustness scenario — its criteria one imperfection at a time, its grids, simulator, success test and
 //! weights — by the benchmark's runner ([`crate::bench::run_one`]) and scored by its scorer
 //! ([`crate::score::score_runs`]). Only the seeds differ: the noise criteria run under seeds derived from
-//! the training's seed (stream `eval_benchmark`), never under the scenario's own, and the estimate is
-//! the mean of the scores over those seeds. The runs no seed changes (the grid criteria and the nominal
+//! the training's seed (stream `eval_benchmark`, shifted to 63 bits), not under the scenario's own, and
+//! the estimate is the mean of the scores over those seeds — what `dpbench run` of the scenario with that
+//! `seed` and `--seeds n` measures. The runs no seed changes (the grid criteria and the nominal
 //! run of the deterministic actor) run once, as in `dpbench run --seeds`.
 
 use std::path::{Path, PathBuf};
@@ -49,15 +50,12 @@ impl BenchmarkEvaluator {
             inner,
             source: b.scenario.clone(),
             scenario_file,
-            seed: crate::seed::stream(cfg.seed, "eval_benchmark"),
+            // 63 bits, so that a scenario file can hold it (TOML integers are i64)
+            seed: crate::seed::stream(cfg.seed, "eval_benchmark") >> 1,
             seeds: b.seeds,
             select: b.select,
         };
-        let s = me.scenario()?;
-        if s.criteria.is_empty() || s.version.def().uptime.is_some() {
-            let problem = "expected a robustness scenario (v1 or v2, with [criteria])";
-            return Err(KeyError::new(b.scenario.display().to_string(), "criteria", problem).into());
-        }
+        me.scenario()?;
         Ok(me)
     }
 
@@ -137,9 +135,15 @@ fn score_of(scores: &DataFrame, key: &str) -> Result<Option<f64>, EvalError> {
 }
 
 /// The scenario table of `path` with only `robot`'s entry, its model path made absolute and `controller`
-/// as its only controller (an error naming the file and key when there is no such entry).
+/// as its only controller (an error naming the file and key for a v3 scenario, one without criteria or
+/// without an entry for `robot`).
 fn scenario_for(path: &Path, robot: Robot, controller: &Path) -> Result<toml::Table, KeyError> {
     let mut table = read_table(path)?;
+    let v3 = table.get("version").and_then(toml::Value::as_str) == Some("v3");
+    if v3 || !table.contains_key("criteria") {
+        let problem = "expected a robustness scenario (v1 or v2, with [criteria])";
+        return Err(KeyError::new(path.display().to_string(), "criteria", problem));
+    }
     let dir = std::fs::canonicalize(path.parent().unwrap_or(Path::new(".")))
         .map_err(|e| KeyError::new(path.display().to_string(), "", e.to_string()))?;
     let missing = || KeyError::new(path.display().to_string(), "robots", format!("no [[robots]] entry for the {robot}"));

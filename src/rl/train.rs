@@ -267,13 +267,18 @@ fn write_progress(path: &Path, history: &[EvalRecord]) -> Result<(), AtomicWrite
 
 /// An estimate as TOML lines (`key = value`), for the provenance and `train-sac --evaluate`.
 pub fn estimate_toml(e: &Estimate) -> String {
+    let f = |v: f64| toml::Value::Float(v).to_string();
     let mut s = format!(
         "robustness = {}\nrealai = {}\ncombined = {}\nselection = {}\nruns = {}\n",
-        e.robustness, e.realai, e.combined, e.selection, e.runs
+        f(e.robustness),
+        f(e.realai),
+        f(e.combined),
+        f(e.selection),
+        e.runs
     );
     for (c, v) in crate::score::CRITERIA.iter().zip(&e.criteria) {
         if !v.is_nan() {
-            s.push_str(&format!("{c} = {v}\n"));
+            s.push_str(&format!("{c} = {}\n", f(*v)));
         }
     }
     s
