@@ -24,7 +24,10 @@ fn config(dir: &Path, extra: &str) -> PathBuf {
             &format!("model = {:?}", models::path(models::PENDUBOT_V1)),
         )
         .replace("controller = \"../sac_lqr.toml\"", &format!("controller = {:?}", sac.join("../sac_lqr.toml")))
-        .replace("policy = \"stage1/policy.safetensors\"", &format!("policy = {:?}", sac.join("stage1/policy.safetensors")))
+        .replace(
+            "policy = \"stage1/policy.safetensors\"",
+            &format!("policy = {:?}", sac.join("stage1/policy.safetensors")),
+        )
         .replace("episodes = 4 ", "episodes = 1 ")
         .replace("robust_episodes = 200", "robust_episodes = 0");
     assert!(text.contains("robust_episodes = 0") && text.contains("episodes = 1 "));
@@ -69,7 +72,8 @@ fn the_estimate_is_the_benchmarks_score_of_the_same_runs() {
     assert!(text.contains("seed = 2023\n"));
     let copy = tmp.path().join("sac_estimate_small.toml");
     let root_dir = format!("\"{}/", root().display());
-    std::fs::write(&copy, text.replace("seed = 2023\n", &format!("seed = {base}\n")).replace("\"../../../", &root_dir)).unwrap();
+    std::fs::write(&copy, text.replace("seed = 2023\n", &format!("seed = {base}\n")).replace("\"../../../", &root_dir))
+        .unwrap();
     let dir = tmp.path().join("run");
     let args = ["--seeds", "2", "--threads", "1", "--no-journal", "--out"];
     ok(&dpbench().arg("run").arg(&copy).args(args).arg(&dir).output().unwrap());
@@ -85,7 +89,8 @@ fn the_estimate_is_the_benchmarks_score_of_the_same_runs() {
         assert_eq!(seed.get(i), Some(seeds[k]));
         per_seed[k].push((keys.get(i).unwrap().to_string(), values.get(i).unwrap()));
     }
-    let keys = ["robustness", "realai", "combined", "model", "measurement_noise", "u_noise", "u_responsiveness", "delay"];
+    let keys =
+        ["robustness", "realai", "combined", "model", "measurement_noise", "u_noise", "u_responsiveness", "delay"];
     for key in keys {
         let of = |s: &Vec<(String, f64)>| s.iter().find(|(k, _)| k == key).map(|(_, v)| *v).unwrap();
         let (a, b) = (of(&per_seed[0]), of(&per_seed[1]));
@@ -159,7 +164,15 @@ fn a_training_selecting_by_the_estimate_resumes_bit_identically() {
     let cfg = tmp.path().join("tiny.toml");
     std::fs::write(&cfg, &text).unwrap();
     let run = |out: &Path, extra: &[&str]| {
-        ok(&dpbench().args(["train-sac", "--config"]).arg(&cfg).args(["--seed", "5"]).args(extra).arg("--out").arg(out).output().unwrap());
+        ok(&dpbench()
+            .args(["train-sac", "--config"])
+            .arg(&cfg)
+            .args(["--seed", "5"])
+            .args(extra)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap());
     };
     let (full, part) = (tmp.path().join("full"), tmp.path().join("part"));
     run(&full, &[]);

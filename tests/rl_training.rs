@@ -249,7 +249,14 @@ fn train_sac_writes_an_sb3_policy_and_resumes_bit_identically() {
         let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap();
         assert!(text.starts_with("steps,updates,wall_s,eval_mean_return,eval_success_rate,eval_cpu_s\n"));
         text.lines()
-            .map(|l| l.split(',').enumerate().filter(|(i, _)| ![2, 5].contains(i)).map(|(_, c)| c).collect::<Vec<_>>().join(","))
+            .map(|l| {
+                l.split(',')
+                    .enumerate()
+                    .filter(|(i, _)| ![2, 5].contains(i))
+                    .map(|(_, c)| c)
+                    .collect::<Vec<_>>()
+                    .join(",")
+            })
             .collect()
     };
     assert_eq!(history(&full), history(&part));

@@ -75,14 +75,18 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     bar.set_position(state.steps);
     let mut report = |p: &Progress<'_>| {
         let r = p.state.history.last().unwrap();
+        let estimate = r.estimate.map(|e| {
+            format!(", estimate: robustness {:.3}, RealAI {:.3} ({:.1} s CPU)", e.robustness, e.realai, r.cpu_s)
+        });
         let line = format!(
-            "{:.0} steps/s, {:.0} updates/s, train return {}, eval return {:.4e}, eval success {:.0}%, alpha {:.3e}",
+            "{:.0} steps/s, {:.0} updates/s, train return {}, eval return {:.4e}, eval success {:.0}%, alpha {:.3e}{}",
             p.steps_per_s,
             p.updates_per_s,
             p.train_return.map(|r| format!("{r:.4e}")).unwrap_or_else(|| "-".into()),
             r.mean_return,
             100.0 * r.success_rate,
             p.last.alpha,
+            estimate.unwrap_or_default(),
         );
         bar.set_message(line.clone());
         bar.suspend(|| {

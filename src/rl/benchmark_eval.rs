@@ -146,16 +146,18 @@ fn scenario_for(path: &Path, robot: Robot, controller: &Path) -> Result<toml::Ta
     }
     let dir = std::fs::canonicalize(path.parent().unwrap_or(Path::new(".")))
         .map_err(|e| KeyError::new(path.display().to_string(), "", e.to_string()))?;
-    let missing = || KeyError::new(path.display().to_string(), "robots", format!("no [[robots]] entry for the {robot}"));
+    let missing =
+        || KeyError::new(path.display().to_string(), "robots", format!("no [[robots]] entry for the {robot}"));
     let Some(toml::Value::Array(robots)) = table.get("robots") else { return Err(missing()) };
     let entry = robots
         .iter()
         .filter_map(toml::Value::as_table)
         .find(|t| t.get("robot").and_then(toml::Value::as_str) == Some(robot.name()))
         .ok_or_else(missing)?;
-    let model = entry.get("model").and_then(toml::Value::as_str).ok_or_else(|| {
-        KeyError::new(path.display().to_string(), "robots.model", format!("missing for the {robot}"))
-    })?;
+    let model = entry
+        .get("model")
+        .and_then(toml::Value::as_str)
+        .ok_or_else(|| KeyError::new(path.display().to_string(), "robots.model", format!("missing for the {robot}")))?;
     let mut only = toml::Table::new();
     only.insert("robot".into(), robot.name().into());
     only.insert("model".into(), dir.join(model).display().to_string().into());

@@ -421,16 +421,12 @@ fn read_benchmark_eval(mut b: TableReader<'_>, dir: &Path) -> Result<BenchmarkEv
     let seeds = match b.opt_u64("seeds")? {
         None => 1,
         Some(n) if (1..=MAX_BENCHMARK_SEEDS as u64).contains(&n) => n as usize,
-        Some(n) => {
-            return Err(b.error("seeds", format!("expected an integer in 1..={MAX_BENCHMARK_SEEDS}, found {n}")))
-        }
+        Some(n) => return Err(b.error("seeds", format!("expected an integer in 1..={MAX_BENCHMARK_SEEDS}, found {n}"))),
     };
     let select = match b.opt_str("select")? {
         None | Some("combined") => Select::Combined,
         Some("robustness") => Select::Robustness,
-        Some(other) => {
-            return Err(b.error("select", format!("expected `combined` or `robustness`, found `{other}`")))
-        }
+        Some(other) => return Err(b.error("select", format!("expected `combined` or `robustness`, found `{other}`"))),
     };
     b.finish()?;
     Ok(BenchmarkEvalConfig { scenario, seeds, select })

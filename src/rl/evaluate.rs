@@ -50,13 +50,20 @@ pub enum EvalError {
     Controller(#[from] ControllerError),
     #[error(transparent)]
     Scenario(#[from] crate::bench::ScenarioError),
+    /// Boxed: a scores error names tables, columns and types, and is large.
     #[error(transparent)]
-    Score(#[from] crate::score::ScoreError),
+    Score(Box<crate::score::ScoreError>),
     #[error(transparent)]
     Polars(#[from] polars::prelude::PolarsError),
     /// A `[eval.benchmark]` scenario that cannot estimate the benchmark (the file, the key and why).
     #[error("{0}")]
     Benchmark(String),
+}
+
+impl From<crate::score::ScoreError> for EvalError {
+    fn from(e: crate::score::ScoreError) -> Self {
+        EvalError::Score(Box::new(e))
+    }
 }
 
 /// Evaluates an actor.
