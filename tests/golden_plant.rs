@@ -172,6 +172,7 @@ fn replaying_golden_torques_reproduces_golden_states() {
     }
 }
 
+
 /// The plant has the reference's bits wherever the golden machine's numpy and this one's agree. `C·q̇`
 /// and `q̈2` are bit-identical on all 200 golden samples. `q̈1` is too, except where the golden values'
 /// numpy (2.4.6 on a CPU whose OpenBLAS kernels fuse the multiply-subtract of the inverse's back
@@ -196,12 +197,7 @@ fn plant_terms_have_the_reference_bits() {
                 assert_eq!(a[1].to_bits(), r[col(&format!("ddq2{sel}"))].to_bits(), "{}", what("ddq2"));
                 let golden = r[col(&format!("ddq1{sel}"))];
                 if a[0].to_bits() != golden.to_bits() {
-                    assert_eq!(
-                        fused_back_substitution_ddq1(plant, &x, &u).to_bits(),
-                        golden.to_bits(),
-                        "{}",
-                        what("ddq1")
-                    );
+                    assert_eq!(fused_back_substitution_ddq1(plant, &x, &u).to_bits(), golden.to_bits(), "{}", what("ddq1"));
                     fused_only += 1;
                 }
             }
