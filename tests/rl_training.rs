@@ -321,6 +321,31 @@ fn a_warm_start_begins_from_the_policy_and_its_critic_warmup_freezes_the_actor()
             == std::fs::read(part.join("last_policy.safetensors")).unwrap(),
         "resume differs"
     );
+    // `--init-policy` starts from another file (here the thawed run's last actor): frozen, the actor is that
+    // one; the provenance and the command say so; a resume with another file is refused
+    let other = tmp.path().join("other");
+    let frozen_cfg = tmp.path().join("frozen.toml");
+    let from = full.join("last_policy.safetensors");
+    run(&frozen_cfg, &other, &["--init-policy", from.to_str().unwrap(), "--stop-at", "800"]);
+    assert!(actor_tensors(&other.join("last_policy.safetensors")) == actor_tensors(&from), "not the given actor");
+    let prov: toml::Table = std::fs::read_to_string(other.join("provenance.toml")).unwrap().parse().unwrap();
+    assert_eq!(prov["init_policy"].as_str(), from.to_str());
+    assert!(prov["command"].as_str().unwrap().contains(&format!("--init-policy {}", from.display())));
+    let st = dpbench()
+        .args(["train-sac", "--config"])
+        .arg(&frozen_cfg)
+        .args(["--seed", "2", "--resume", "--out"])
+        .arg(&other)
+        .output()
+        .unwrap();
+    assert!(!st.status.success() && String::from_utf8_lossy(&st.stderr).contains("different train.toml"));
+    run(&frozen_cfg, &other, &["--init-policy", from.to_str().unwrap(), "--resume"]);
+    let y = tmp.path().join("y");
+    let mut cmd = dpbench();
+    let st = cmd.args(["train-sac", "--config"]).arg(&cfg).arg("--init-policy").arg(&from).arg("--out").arg(&y);
+    let st = st.output().unwrap();
+    let err = String::from_utf8_lossy(&st.stderr);
+    assert!(st.status.code() == Some(2) && err.contains("--init-policy") && err.contains("no [init] table"), "{err}");
     // a policy of other sizes is an error of the key, naming the file and the tensor
     let wide = text.replace("hidden = [16, 16]", "hidden = [16, 32]");
     let bad = tmp.path().join("bad.toml");

@@ -31,6 +31,10 @@ pub struct Args {
     /// continued later with `--resume`.
     #[arg(long)]
     stop_at: Option<u64>,
+    /// Start from this policy instead of the configuration's `[init] policy` (each seed's second stage
+    /// from its own first stage); a resume needs the same file.
+    #[arg(long, value_name = "POLICY")]
+    init_policy: Option<PathBuf>,
     /// Do not train: evaluate this policy file (an SB3 actor of the configuration's sizes) once with the
     /// configured evaluation, print the result and write it to `<out>/evaluation.toml`.
     #[arg(long, value_name = "POLICY", conflicts_with_all = ["resume", "stop_at"])]
@@ -41,7 +45,10 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let cfg = TrainConfig::load(&args.config)?;
+    let mut cfg = TrainConfig::load(&args.config)?;
+    if let Some(p) = &args.init_policy {
+        cfg.override_init_policy(p).map_err(|e| anyhow::anyhow!("--init-policy: {e}"))?;
+    }
     let mb = cfg.memory_estimate_bytes() / (1024.0 * 1024.0);
     anyhow::ensure!(
         mb <= args.max_memory_mb as f64,

@@ -106,6 +106,9 @@ pub struct InitConfig {
     pub critic_warmup: u64,
     /// Weight of the anchor term keeping the actor's mean near the initial actor's (0: none).
     pub anchor: f64,
+    /// FNV-1a hash of the policy file's bytes when it was given on the command line (`--init-policy`)
+    /// instead of by `policy`; part of the checkpoint key then.
+    pub cli_hash: Option<u64>,
 }
 
 /// A whole training configuration.
@@ -176,6 +179,20 @@ impl TrainConfig {
     /// The SB3 actor in `path` (a policy file), which must have this configuration's network sizes.
     pub fn read_actor(&self, path: &Path) -> Result<Mlp, String> {
         read_actor(path, self.env.obs_dim(), &self.sac)
+    }
+
+    /// Start from the policy file `path` instead of `[init] policy` (`train-sac --init-policy`: each seed's
+    /// stage 2 from its own stage 1); an error without an `[init]` table or for a file of other sizes.
+    pub fn override_init_policy(&mut self, path: &Path) -> Result<(), String> {
+        let (obs_dim, file) = (self.env.obs_dim(), self.path.display().to_string());
+        let actor = read_actor(path, obs_dim, &self.sac)?;
+        let bytes = crate::io::read_input(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let init = self.init.as_mut().ok_or_else(|| format!("{file} has no [init] table to start from the policy"))?;
+        init.actor = actor;
+        init.policy = path.to_path_buf();
+        init.cli_hash =
+            Some(bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x0100_0000_01B3)));
+        Ok(())
     }
 
     /// Read `path` (relative paths in it are relative to its folder).
@@ -459,7 +476,7 @@ fn read_init(mut t: TableReader<'_>, dir: &Path, obs_dim: usize, sac: &mut SacCo
         sac.init_log_alpha = alpha.ln() as f32;
     }
     t.finish()?;
-    Ok(InitConfig { policy, actor, critic_warmup, anchor })
+    Ok(InitConfig { policy, actor, critic_warmup, anchor, cli_hash: None })
 }
 
 /// An entry `{ probability = p, <range_key> = [low, high] }` (its own table `t`), with

@@ -200,9 +200,11 @@ pub fn user_cpu_s() -> f64 {
     u.ru_utime.tv_sec as f64 + u.ru_utime.tv_usec as f64 * 1e-6
 }
 
-/// What a checkpoint must match to be resumed: the configuration text and the seed.
+/// What a checkpoint must match to be resumed: the configuration text and the seed (and the hash of an
+/// `--init-policy` file).
 pub fn checkpoint_key(cfg: &TrainConfig, seed_value: u64) -> String {
-    format!("seed = {seed_value}\n{}", cfg.text)
+    let init = cfg.init.as_ref().and_then(|i| i.cli_hash).map(|h| format!("init_policy = {h:016x}\n"));
+    format!("seed = {seed_value}\n{}{}", init.unwrap_or_default(), cfg.text)
 }
 
 /// The policy file's metadata: one entry (`dpbench`, a TOML text), so the file's bytes are
@@ -297,7 +299,10 @@ fn write_provenance(
     evaluator: &dyn Evaluator,
     last: &EvalResult,
 ) -> Result<(), AtomicWriteError> {
-    let stop = stop_at.map(|s| format!(" --stop-at {s}")).unwrap_or_default();
+    let mut stop = stop_at.map(|s| format!(" --stop-at {s}")).unwrap_or_default();
+    if let Some(init) = cfg.init.as_ref().filter(|i| i.cli_hash.is_some()) {
+        stop.push_str(&format!(" --init-policy {}", init.policy.display()));
+    }
     let best = state.best.map(|i| state.history[i]);
     let mut s = String::new();
     s.push_str("# Provenance of a policy trained by `dpbench train-sac` (written by the trainer).\n");
