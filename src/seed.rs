@@ -12,7 +12,12 @@ pub fn splitmix64(mut z: u64) -> u64 {
 
 /// FNV-1a hash of a string, to turn a name into a seed field.
 pub fn hash_str(s: &str) -> u64 {
-    s.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01B3))
+    hash_bytes(s.as_bytes())
+}
+
+/// FNV-1a hash of bytes (e.g. a file's, to tell two files apart).
+pub fn hash_bytes(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01B3))
 }
 
 /// Chain `fields` into one seed: `s ← splitmix64(s ⊕ field)` for each field in order.

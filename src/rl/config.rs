@@ -190,8 +190,7 @@ impl TrainConfig {
         let init = self.init.as_mut().ok_or_else(|| format!("{file} has no [init] table to start from the policy"))?;
         init.actor = actor;
         init.policy = path.to_path_buf();
-        init.cli_hash =
-            Some(bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x0100_0000_01B3)));
+        init.cli_hash = Some(crate::seed::hash_bytes(&bytes));
         Ok(())
     }
 

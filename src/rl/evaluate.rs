@@ -55,9 +55,6 @@ pub enum EvalError {
     Score(Box<crate::score::ScoreError>),
     #[error(transparent)]
     Polars(#[from] polars::prelude::PolarsError),
-    /// A `[eval.benchmark]` scenario that cannot estimate the benchmark (the file, the key and why).
-    #[error("{0}")]
-    Benchmark(String),
 }
 
 impl From<crate::score::ScoreError> for EvalError {
