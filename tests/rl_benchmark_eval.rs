@@ -94,8 +94,8 @@ fn the_estimate_is_the_benchmarks_score_of_the_same_runs() {
     for key in keys {
         let of = |s: &Vec<(String, f64)>| s.iter().find(|(k, _)| k == key).map(|(_, v)| *v).unwrap();
         let (a, b) = (of(&per_seed[0]), of(&per_seed[1]));
-        // the estimate sums the seeds' scores from 0 and divides by their number: exactly this
-        assert_eq!(num(estimate, key), (0.0 + a + b) / 2.0, "{key}: estimate against dpbench run ({a}, {b})");
+        // the estimate is the seeds' mean as a + ((a − a) + (b − a))/2 (equal values give that value exactly)
+        assert_eq!(num(estimate, key), a + (0.0 + (b - a)) / 2.0, "{key}: estimate against dpbench run ({a}, {b})");
     }
     // the default selection is the combined score; the seeds matter to the noise criteria only
     assert_eq!(num(estimate, "selection"), num(estimate, "combined"));
@@ -106,6 +106,7 @@ fn the_estimate_is_the_benchmarks_score_of_the_same_runs() {
     );
     for key in ["model", "u_responsiveness", "delay", "realai"] {
         assert_eq!(of(0, key), of(1, key), "{key} does not depend on the seed");
+        assert_eq!(num(estimate, key), of(0, key), "{key}: the estimate is the benchmark's, bit for bit");
     }
     // the plan's 26 runs, and its 12 noise runs at σ > 0 once more for the second seed
     assert_eq!(estimate["runs"].as_integer(), Some(26 + 12));

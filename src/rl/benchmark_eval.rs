@@ -73,16 +73,17 @@ impl BenchmarkEvaluator {
         let seeds = seed_list(s.seed, self.seeds);
         let (all, dependent, others) = seed_plan(&s, &plan, &seeds);
         let rows: Vec<RunRow> = all.iter().map(|spec| run_one(&s, spec, false).0).collect();
-        let mut sum = [0.0; 3 + CRITERIA.len()];
+        // per score key (robustness, RealAI, combined, the criteria), each seed's value
+        let mut values: Vec<Vec<f64>> = vec![Vec::with_capacity(seeds.len()); 3 + CRITERIA.len()];
         for rows in rows_per_seed(&s, plan.len(), &dependent, &others, &seeds, &rows) {
             let scores = score_runs(&runs_dataframe(&rows)?, &s.weights)?;
             let keys = [ROBUSTNESS.key, REALAI.key, COMBINED.key].into_iter().chain(CRITERIA);
-            for (total, key) in sum.iter_mut().zip(keys) {
-                *total += score_of(&scores, key)?.unwrap_or(f64::NAN);
+            for (v, key) in values.iter_mut().zip(keys) {
+                v.push(score_of(&scores, key)?.unwrap_or(f64::NAN));
             }
         }
-        let n = seeds.len() as f64;
-        let [robustness, realai, combined] = [sum[0] / n, sum[1] / n, sum[2] / n];
+        let mean = values.iter().map(|v| mean_from_first(v)).collect::<Vec<f64>>();
+        let [robustness, realai, combined] = [mean[0], mean[1], mean[2]];
         if !(robustness.is_finite() && realai.is_finite()) {
             let problem = "expected a scenario with a nominal run and weighted robustness criteria";
             return Err(KeyError::new(self.source.display().to_string(), "criteria", problem).into());
@@ -95,7 +96,7 @@ impl BenchmarkEvaluator {
                 Select::Combined => combined,
                 Select::Robustness => robustness,
             },
-            criteria: std::array::from_fn(|i| sum[3 + i] / n),
+            criteria: std::array::from_fn(|i| mean[3 + i]),
             runs: all.len(),
         })
     }
@@ -125,6 +126,13 @@ impl Evaluator for BenchmarkEvaluator {
         res.estimate = Some(self.estimate()?);
         Ok(res)
     }
+}
+
+/// The mean of `v` as `v₀ + Σ (vᵢ − v₀) / n`, so that equal values (a score no seed changes) give that
+/// value to the last bit.
+fn mean_from_first(v: &[f64]) -> f64 {
+    let first = v[0];
+    first + v.iter().map(|x| x - first).sum::<f64>() / v.len() as f64
 }
 
 /// The value of score `key` in a scores table of one robot and controller (`None`: not scored).
