@@ -41,6 +41,7 @@ mod policy_no_alloc;
 mod policy_sb3;
 mod python_client;
 mod reset_schedule;
+mod rl_benchmark_eval;
 mod rl_training;
 mod sac_lqr;
 mod sac_lqr_shipped;
