@@ -93,7 +93,7 @@ pub struct BenchmarkEvalConfig {
 }
 
 /// The most noise seeds `[eval.benchmark] seeds` accepts.
-pub const MAX_BENCHMARK_SEEDS: usize = 100;
+pub(crate) const MAX_BENCHMARK_SEEDS: usize = 100;
 
 /// A warm start: the actor to start from, and how the fresh critics catch up with it.
 #[derive(Debug, Clone, PartialEq)]
