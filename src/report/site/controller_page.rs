@@ -101,10 +101,14 @@ fn fmt_value(x: f64) -> String {
 
 /// The animation block: the pendulum drawing and its controls.
 fn animation_html(json: &str, resets: bool, title: Option<&str>) -> String {
-    let mut s =
-        format!("<section id=\"animation\">\n<h2>{}</h2>\n<div class=\"anim\">\n", esc(title.unwrap_or("Nominal run")));
+    let title = title.unwrap_or("Nominal run");
+    let mut s = format!("<section id=\"animation\">\n<h2>{}</h2>\n<div class=\"anim\">\n", esc(title));
+    let _ = write!(
+        s,
+        "<svg id=\"pendulum\" viewBox=\"0 0 300 300\" role=\"img\" aria-label=\"the double pendulum: {}\">",
+        esc(&title.to_lowercase())
+    );
     s.push_str(concat!(
-        "<svg id=\"pendulum\" viewBox=\"0 0 300 300\" role=\"img\" aria-label=\"the double pendulum of the nominal run\">",
         "<circle cx=\"150\" cy=\"150\" r=\"130\" fill=\"none\" stroke=\"#eee\"/>",
         "<circle id=\"goal\" cx=\"150\" cy=\"20\" r=\"7\" fill=\"none\" stroke=\"#2ca02c\" stroke-width=\"2\" stroke-dasharray=\"3 2\"><title>goal: upright</title></circle>",
         "<line x1=\"150\" y1=\"150\" x2=\"150\" y2=\"20\" stroke=\"#2ca02c\" stroke-width=\"1\" stroke-dasharray=\"4 4\"/>",
@@ -186,8 +190,9 @@ pub fn render_controller_page(board: &Leaderboard, page: &ControllerPage) -> Str
     if let Some(ts) = &page.timeseries {
         let _ = writeln!(
             out,
-            "<section id=\"timeseries\"><h2>Time series</h2><figure><img src=\"{}\" alt=\"time series of the nominal run\"></figure></section>",
-            esc(&href(ts))
+            "<section id=\"timeseries\"><h2>Time series</h2><figure><img src=\"{}\" alt=\"time series: {}\"></figure></section>",
+            esc(&href(ts)),
+            esc(&page.animation_title.as_deref().unwrap_or("Nominal run").to_lowercase())
         );
     }
     if !page.curves.is_empty() {
