@@ -28,6 +28,13 @@ pub struct ControllerPage {
     pub downloads: Vec<(String, String)>,
 }
 
+impl ControllerPage {
+    /// What the animation and the time series show: [`ControllerPage::animation_title`], else "Nominal run".
+    fn shown_run(&self) -> &str {
+        self.animation_title.as_deref().unwrap_or("Nominal run")
+    }
+}
+
 /// A small success-against-value plot of one curve as inline SVG.
 fn curve_svg(title: &str, c: &Curve) -> String {
     let (w, h, l, r, t, b) = (300.0, 170.0, 40.0, 12.0, 12.0, 34.0);
@@ -100,8 +107,7 @@ fn fmt_value(x: f64) -> String {
 }
 
 /// The animation block: the pendulum drawing and its controls.
-fn animation_html(json: &str, resets: bool, title: Option<&str>) -> String {
-    let title = title.unwrap_or("Nominal run");
+fn animation_html(json: &str, resets: bool, title: &str) -> String {
     let mut s = format!("<section id=\"animation\">\n<h2>{}</h2>\n<div class=\"anim\">\n", esc(title));
     let _ = write!(
         s,
@@ -185,14 +191,14 @@ pub fn render_controller_page(board: &Leaderboard, page: &ControllerPage) -> Str
     }
     out.push_str("</section>\n");
     if let Some(json) = &page.animation {
-        out.push_str(&animation_html(json, page.has_resets, page.animation_title.as_deref()));
+        out.push_str(&animation_html(json, page.has_resets, page.shown_run()));
     }
     if let Some(ts) = &page.timeseries {
         let _ = writeln!(
             out,
             "<section id=\"timeseries\"><h2>Time series</h2><figure><img src=\"{}\" alt=\"time series: {}\"></figure></section>",
             esc(&href(ts)),
-            esc(&page.animation_title.as_deref().unwrap_or("Nominal run").to_lowercase())
+            esc(&page.shown_run().to_lowercase())
         );
     }
     if !page.curves.is_empty() {
