@@ -9,7 +9,11 @@ use crate::{State, Torque};
 /// Continuous-time linearisation `ẋ ≈ A (x − x0) + B (u − u0)` of `f(x, u) = [q̇; q̈]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Linearization {
+    /// State Jacobian `A = ∂f/∂x` (4×4, state order `[q1, q2, q̇1, q̇2]`); its upper rows are
+    /// `[0 I]`.
     pub a: Matrix4<f64>,
+    /// Input Jacobian `B = ∂f/∂u` (4×2): `[0; M⁻¹ B_act]` with the plant's actuation matrix
+    /// `B_act`, so column `j` is the effect of the torque on joint `j + 1` (zero for a passive joint).
     pub b: Matrix4x2<f64>,
 }
 

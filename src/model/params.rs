@@ -9,12 +9,33 @@ pub const PARAM_KEYS: [&str; 17] =
 /// Error loading or validating a model parameter file. Displays as one line naming the file and key.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
+    /// The file could not be read: missing, not a regular file, unreadable, or not UTF-8.
     #[error("{file}: cannot read: {source}")]
-    Io { file: String, source: std::io::Error },
+    Io {
+        /// The file, as given.
+        file: String,
+        /// The underlying I/O error.
+        source: std::io::Error,
+    },
+    /// The text does not parse as TOML.
     #[error("{file}: not valid TOML: {message}")]
-    Syntax { file: String, message: String },
+    Syntax {
+        /// The file (or the name the text was given under).
+        file: String,
+        /// The TOML parser's message.
+        message: String,
+    },
+    /// A key is unknown, missing, not a number, not finite, or outside its range (`m`, `l`, `r`,
+    /// `I`, `g`, `gr` must be > 0; `Ir`, `tl1`, `tl2` ≥ 0; `b`, `cf` may be negative).
     #[error("{file}: key `{key}`: {problem}")]
-    Key { file: String, key: String, problem: String },
+    Key {
+        /// The file (or the name the table was given under).
+        file: String,
+        /// The offending key.
+        key: String,
+        /// What is wrong and what was expected.
+        problem: String,
+    },
 }
 
 /// Physical parameters of the double pendulum (SI units), with the reference's names.
@@ -25,22 +46,39 @@ pub enum ModelError {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[allow(non_snake_case)]
 pub struct ModelParams {
+    /// Mass of link 1 (kg).
     pub m1: f64,
+    /// Mass of link 2 (kg).
     pub m2: f64,
+    /// Length of link 1, shoulder to elbow (m).
     pub l1: f64,
+    /// Length of link 2, elbow to tip (m).
     pub l2: f64,
+    /// Distance from the shoulder to link 1's centre of mass (m).
     pub r1: f64,
+    /// Distance from the elbow to link 2's centre of mass (m).
     pub r2: f64,
+    /// Inertia of link 1 about the shoulder axis, not about its centre of mass (kg·m²).
     pub I1: f64,
+    /// Inertia of link 2 about the elbow axis, not about its centre of mass (kg·m²).
     pub I2: f64,
+    /// Viscous damping of joint 1 (N·m·s/rad); may be negative in a robustness sweep.
     pub b1: f64,
+    /// Viscous damping of joint 2 (N·m·s/rad); may be negative in a robustness sweep.
     pub b2: f64,
+    /// Coulomb friction of joint 1 (N·m), smoothed as `cf1·atan(100 q̇1)`; may be negative.
     pub cf1: f64,
+    /// Coulomb friction of joint 2 (N·m), smoothed as `cf2·atan(100 q̇2)`; may be negative.
     pub cf2: f64,
+    /// Motor rotor inertia, one value for both motors (kg·m²).
     pub Ir: f64,
+    /// Gear ratio of the motors (dimensionless; 6 in all reference data).
     pub gr: f64,
+    /// Gravitational acceleration (m/s²).
     pub g: f64,
+    /// Torque limit of joint 1, `|u1| ≤ tl1` (N·m), as written in the file.
     pub tl1: f64,
+    /// Torque limit of joint 2, `|u2| ≤ tl2` (N·m), as written in the file.
     pub tl2: f64,
 }
 

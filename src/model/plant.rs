@@ -13,6 +13,8 @@ use crate::{State, Torque};
 /// change a bit. Friction terms are skipped when all of `b`, `cf` are zero (same bits: `F = 0`).
 #[derive(Debug, Clone)]
 pub struct Plant {
+    /// The physical parameters the constants below were folded from (change them only through
+    /// [`Plant::new`], or the folded constants go stale).
     pub params: ModelParams,
     /// Actuation matrix `B` (2×2, diagonal 0/1 in every use of the reference).
     pub b: Matrix2<f64>,
@@ -127,6 +129,8 @@ impl Plant {
         -self.m1gr1 * c1 - self.m2g * (self.params.l1 * c1 + self.params.r2 * c12)
     }
 
+    /// Total mechanical energy `E = T + V` (J): [`kinetic_energy`](Self::kinetic_energy) plus
+    /// [`potential_energy`](Self::potential_energy).
     pub fn total_energy(&self, x: &State) -> f64 {
         self.kinetic_energy(x) + self.potential_energy(x)
     }

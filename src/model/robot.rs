@@ -18,6 +18,7 @@ pub enum Robot {
 }
 
 impl Robot {
+    /// Both robots, acrobot first.
     pub const ALL: [Robot; 2] = [Robot::Acrobot, Robot::Pendubot];
 
     /// Index (0 or 1) of the actuated joint.
@@ -36,6 +37,8 @@ impl Robot {
         }
     }
 
+    /// The lower-case name used in files, columns and on the command line: `acrobot` or
+    /// `pendubot` (what [`FromStr`] accepts and `Display` prints).
     pub fn name(self) -> &'static str {
         match self {
             Robot::Acrobot => "acrobot",
