@@ -16,9 +16,13 @@ use crate::{seed, State, Torque};
 /// A loaded configuration.
 #[derive(Debug, Clone)]
 pub struct TrajoptConfig {
+    /// The robot (`robot` key); decides the actuated joint.
     pub robot: Robot,
+    /// The model parameters loaded from the `model` file.
     pub model: ModelParams,
+    /// The problem: plant, integrator, `dt`, `N`, start, goal, torque limit and cost weights.
     pub problem: IlqrProblem,
+    /// The solver settings (`max_iter`, regularisation, `break_cost_redu`, `line_search_steps`).
     pub options: IlqrOptions,
     /// Initial controls are uniform in `[0, init_torque_amplitude]` (the reference: 1e-4), drawn
     /// from the run's seed.

@@ -44,26 +44,36 @@ pub struct IlqrCost {
 pub struct IlqrProblem {
     /// The plant with the robot's actuation.
     pub plant: Plant,
+    /// The integrator of one step `F` (the simulator's RK4 or Euler step).
     pub integrator: Integrator,
+    /// Step length (s); the horizon is `(N − 1)·dt`.
     pub dt: f64,
     /// Number of states `N` (`N − 1` controls).
     pub n: usize,
+    /// The start state `x_0` (rad, rad/s).
     pub x0: State,
+    /// The goal `x*` of the cost's error `x − x*`, not wrapped (rad, rad/s).
     pub goal: State,
     /// Index of the actuated joint.
     pub joint: usize,
     /// `|u| ≤ u_max` on the actuated joint.
     pub u_max: f64,
+    /// The cost weights.
     pub cost: IlqrCost,
 }
 
 /// Solver settings (the reference's names and meaning; `docs/controllers.md`, "Trajectory optimisation").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IlqrOptions {
+    /// Most iterations (one backward pass and line search each).
     pub max_iter: usize,
+    /// Initial regularisation `μ` added to `Q_uu`.
     pub regu_init: f64,
+    /// Lower bound of `μ` (after a successful step `μ ← max(0.7 μ, min_regu)`).
     pub min_regu: f64,
+    /// The solver stops when a failure doubles `μ` beyond this.
     pub max_regu: f64,
+    /// Converged when the expected reduction of a full step is below this (cost units).
     pub break_cost_redu: f64,
     /// Line-search steps `α = 2^{−j}`, `j = 0 … line_search_steps − 1`.
     pub line_search_steps: usize,
@@ -85,12 +95,15 @@ impl Default for IlqrOptions {
 /// One iteration, for progress reports.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IterationInfo {
+    /// The iteration's number, from 1.
     pub iteration: usize,
+    /// The cost `J` after the iteration (unchanged when no step was accepted).
     pub cost: f64,
+    /// The regularisation `μ` after the iteration's update.
     pub mu: f64,
     /// The accepted step length (`None`: rejected, μ increased).
     pub alpha: Option<f64>,
-    /// Expected reduction of a full step.
+    /// Expected reduction of a full step (NaN when the backward pass failed).
     pub expected_reduction: f64,
 }
 
@@ -99,6 +112,7 @@ pub struct IterationInfo {
 pub enum StopReason {
     /// Expected reduction below `break_cost_redu`.
     Converged,
+    /// `max_iter` iterations done without converging.
     MaxIterations,
     /// No step accepted with `μ` at its maximum.
     RegularisationLimit,
@@ -107,14 +121,20 @@ pub enum StopReason {
 /// The optimised trajectory.
 #[derive(Debug, Clone)]
 pub struct IlqrSolution {
+    /// States `x_0 … x_{N−1}`, the exact rollout of `u` from `x0`.
     pub x: Vec<State>,
     /// Active-joint torques `u_0 … u_{N−2}` (within the limit).
     pub u: Vec<f64>,
     /// Feedback gains at the solution (`u = u_ref + k + K (x − x_ref)`), one per control.
     pub gains: Vec<RowVector4<f64>>,
+    /// Feed-forward corrections `k_i` (N·m) of the last backward pass, one per control (all 0
+    /// when that pass failed, as are then the gains).
     pub feedforward: Vec<f64>,
+    /// The cost `J` of the solution.
     pub cost: f64,
+    /// Iterations run.
     pub iterations: usize,
+    /// Why the solver stopped.
     pub stop: StopReason,
 }
 
