@@ -34,6 +34,8 @@ pub enum ErrorWrap {
 }
 
 impl ErrorWrap {
+    /// The error vector `e` of state `x` to `goal` by this wrapping (angles in rad, velocities in
+    /// rad/s).
     #[inline]
     pub fn error(self, x: &State, goal: &State) -> State {
         match self {
@@ -77,9 +79,25 @@ impl std::str::FromStr for ErrorWrap {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Region {
     /// The sublevel set `eᵀ S e < level`.
-    CostToGo { s: Matrix4<f64>, goal: State, level: f64, wrap: ErrorWrap },
+    CostToGo {
+        /// The cost-to-go matrix `S` (4×4, symmetric), usually an LQR's Riccati solution.
+        s: Matrix4<f64>,
+        /// The goal `x*` the error is taken to.
+        goal: State,
+        /// The level `ρ` of the set (units of `eᵀ S e`).
+        level: f64,
+        /// How `e` is formed from the state and `goal`.
+        wrap: ErrorWrap,
+    },
     /// The box `|e_i| ≤ ε_i` for all `i`, tested as `max_i(|e_i| − ε_i) ≤ 0`.
-    Box { goal: State, eps: [f64; 4], wrap: ErrorWrap },
+    Box {
+        /// The goal `x*` the error is taken to.
+        goal: State,
+        /// Half-widths `ε` of the box per state component (rad, rad, rad/s, rad/s).
+        eps: [f64; 4],
+        /// How `e` is formed from the state and `goal`.
+        wrap: ErrorWrap,
+    },
 }
 
 impl Region {
@@ -95,6 +113,8 @@ impl Region {
         }
     }
 
+    /// Whether `x` is in the region: `eᵀ S e < level` (strict) for a level set, `|e_i| ≤ ε_i` for
+    /// all `i` (edges included) for a box.
     #[inline]
     pub fn contains(&self, x: &State) -> bool {
         match self {
@@ -135,6 +155,7 @@ pub enum Condition {
 }
 
 impl Condition {
+    /// Whether the condition fires at time `t` (s) and state `x`.
     #[inline]
     pub fn holds(&self, t: f64, x: &State) -> bool {
         match self {
@@ -162,7 +183,9 @@ impl std::fmt::Debug for Condition {
 /// Two controller specs and the conditions that make each active.
 #[derive(Debug, Clone)]
 pub struct CombinedSpec {
+    /// Child 0, active at the start of every run.
     pub first: Arc<dyn ControllerSpec>,
+    /// Child 1, active from the call at which `to_second` holds (until `to_first` does).
     pub second: Arc<dyn ControllerSpec>,
     /// Makes the second child active while the first is.
     pub to_second: Condition,

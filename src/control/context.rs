@@ -18,8 +18,13 @@ use crate::toml_reader::TableReader;
 /// step, start state; without imperfections).
 #[derive(Debug, Clone)]
 pub struct DesignContext {
+    /// The nominal model a controller designs on when its file has no `model` key (also the
+    /// model an external controller is told about).
     pub model: ModelParams,
+    /// The robot the controller drives; a file whose `robots` list lacks it is refused.
     pub robot: Robot,
+    /// The runs' simulation settings: its `dt` (s) is the control step, `t0` (s) the start time
+    /// a replayed table must cover, `x0` the start state.
     pub sim: SimConfig,
     /// Where external controllers' stderr logs go (`None`: dpbench's own stderr).
     pub log_dir: Option<PathBuf>,

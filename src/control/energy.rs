@@ -56,6 +56,7 @@ pub struct EnergyGains {
 pub struct EnergySwingUp {
     plant: Plant,
     robot: Robot,
+    /// The gains of the outer loop.
     pub gains: EnergyGains,
     /// Total energy at the upright goal, `E(x*)` (J).
     pub e_top: f64,
@@ -135,7 +136,9 @@ impl ControllerSpec for EnergySwingUp {
 /// A designed `energy_lqr` controller: the swing-up, the LQR and the two-way switch between them.
 #[derive(Debug, Clone)]
 pub struct EnergyLqrSpec {
+    /// The swing-up stage, active at the start of a run and whenever the LQR hands back.
     pub swingup: EnergySwingUp,
+    /// The balancing LQR at the upright goal; its `S` also defines the handover levels.
     pub lqr: LqrSpec,
     /// To the LQR when `eᵀ S e < enter_level`.
     pub enter_level: f64,

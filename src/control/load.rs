@@ -21,7 +21,9 @@ use crate::toml_reader::{read_table, KeyError, TableReader};
 pub struct LoadedController {
     /// File stem, or the folder name for `controllers/submissions/<name>/controller.toml`.
     pub name: String,
+    /// The controller file, as given.
     pub path: PathBuf,
+    /// The file's `type` key (`zero`, `lqr`, `tvlqr`, `sac`, `external`, …).
     pub kind: String,
     /// Robots the controller supports (`None`: not restricted).
     pub robots: Option<Vec<Robot>>,
@@ -29,6 +31,7 @@ pub struct LoadedController {
     pub username: String,
     /// The leaderboard's "Short Controller Description" column.
     pub description: String,
+    /// Builds a fresh controller per run (behind the file's `[filter]`, if it has one).
     pub spec: Arc<dyn ControllerSpec>,
 }
 

@@ -27,7 +27,9 @@ pub(crate) const DEFAULT_COST_TO_GO_CUT: f64 = 15.0;
 /// Weights and settings of an LQR design.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LqrWeights {
+    /// State weight `Q` (4×4, symmetric positive semi-definite).
     pub q: Matrix4<f64>,
+    /// Torque weight `R` (2×2, symmetric positive definite).
     pub r: Matrix2<f64>,
     /// Above this cost-to-go the output is `failure_value`.
     pub cost_to_go_cut: f64,
@@ -52,9 +54,14 @@ impl LqrWeights {
 pub struct LqrSpec {
     /// The goal as stored by the reference: `[q1* mod 2π, wrap_pm_pi(q2*), q̇1*, q̇2*]`.
     pub goal: State,
+    /// The stabilising CARE solution `S` (4×4, symmetric); the cost-to-go is `eᵀ S e`.
     pub s: Matrix4<f64>,
+    /// The gain `K = R⁻¹ Bᵀ S` (2×4) of `u = −K e`; with a diagonal `R` the passive joint's row
+    /// is zero.
     pub k: Matrix2x4<f64>,
+    /// Above this cost-to-go `eᵀ S e` both torques are `failure_value` (step 3 of the law).
     pub cost_to_go_cut: f64,
+    /// Torque (N·m) output on both joints beyond the cut, before clipping (NaN stays NaN).
     pub failure_value: f64,
     /// `|u_i| ≤ torque_limit_i`; the passive joint's limit is 0.
     pub torque_limit: Torque,

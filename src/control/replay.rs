@@ -10,24 +10,82 @@ use crate::{State, Torque};
 /// A torque table that cannot be used; names the file (and the row and column).
 #[derive(Debug, thiserror::Error)]
 pub enum TorqueTableError {
+    /// The file cannot be opened or its header row read.
     #[error(transparent)]
     Open(#[from] CsvOpenError),
+    /// The header has neither a `t` nor a `time` column.
     #[error("{file}: no `t` or `time` column")]
-    NoTime { file: String },
+    NoTime {
+        /// The CSV file, as given.
+        file: String,
+    },
+    /// The header has none of the torque column pairs.
     #[error("{file}: no torque columns (`u1_cmd,u2_cmd`, `u1,u2` or `tau1,tau2`)")]
-    NoTorques { file: String },
+    NoTorques {
+        /// The CSV file, as given.
+        file: String,
+    },
+    /// A record cannot be read (malformed CSV, wrong field count, not UTF-8).
     #[error("{file}: row {row}: {error}")]
-    Record { file: String, row: usize, error: csv::Error },
+    Record {
+        /// The CSV file, as given.
+        file: String,
+        /// The row number, counting the header as row 1.
+        row: usize,
+        /// The CSV reader's error.
+        error: csv::Error,
+    },
+    /// A time or torque field does not parse as a number (`nan` parses; an empty field does not).
     #[error("{file}: row {row}, column `{column}`: expected a number, found `{found}`")]
-    NotANumber { file: String, row: usize, column: String, found: String },
+    NotANumber {
+        /// The CSV file, as given.
+        file: String,
+        /// The row number, counting the header as row 1.
+        row: usize,
+        /// The column's header name.
+        column: String,
+        /// The field's text.
+        found: String,
+    },
+    /// A row with torques has a NaN or infinite time.
     #[error("{file}: row {row}: time `{time}` is not finite")]
-    TimeNotFinite { file: String, row: usize, time: f64 },
+    TimeNotFinite {
+        /// The CSV file, as given.
+        file: String,
+        /// The row number, counting the header as row 1.
+        row: usize,
+        /// The time read (s).
+        time: f64,
+    },
+    /// A row's time is not strictly greater than the previous kept row's.
     #[error("{file}: row {row}: time {time} does not increase (previous {previous})")]
-    TimeNotIncreasing { file: String, row: usize, time: f64, previous: f64 },
+    TimeNotIncreasing {
+        /// The CSV file, as given.
+        file: String,
+        /// The row number, counting the header as row 1.
+        row: usize,
+        /// The row's time (s).
+        time: f64,
+        /// The previous kept row's time (s).
+        previous: f64,
+    },
+    /// Every row has a NaN torque, or there are no rows.
     #[error("{file}: no rows with torques")]
-    Empty { file: String },
+    Empty {
+        /// The CSV file, as given.
+        file: String,
+    },
+    /// The first torque comes after the run's start (by more than 1e-9 s): the table does not
+    /// say what to apply before its first row.
     #[error("{file}: first torque at t = {first} s, after the run's start t = {t0} s")]
-    LateStart { file: String, first: f64, t0: f64 },
+    LateStart {
+        /// The CSV file, as given.
+        file: String,
+        /// Time of the first torque row (s).
+        first: f64,
+        /// The run's start time (s).
+        t0: f64,
+    },
 }
 
 /// Times within this tolerance (s) of a grid point count as having reached it, so accumulated
@@ -37,7 +95,9 @@ pub(super) const TIME_TOLERANCE: f64 = 1e-9;
 /// Recorded torques on their own time grid, played with a zero-order hold.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TorqueTable {
+    /// Sample times (s), strictly increasing, not empty when loaded.
     pub t: Vec<f64>,
+    /// Torques `[u1, u2]` (N·m), `u[i]` held from `t[i]` until `t[i + 1]`.
     pub u: Vec<Torque>,
 }
 
@@ -102,6 +162,7 @@ impl TorqueTable {
 /// the end of the run.
 #[derive(Debug, Clone)]
 pub struct ReplaySpec {
+    /// The table played, shared by all runs.
     pub table: std::sync::Arc<TorqueTable>,
 }
 

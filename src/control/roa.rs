@@ -27,11 +27,15 @@ pub const CONVERGED: f64 = 1e-3;
 /// Settings of the estimate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RoaSettings {
+    /// Number of sampled starts on levels in `(0, ρ_hi]` (the main batch).
     pub samples: usize,
     /// Runs per pilot level while searching `ρ_hi`.
     pub pilot_samples: usize,
+    /// Length of each closed-loop run (s); its final error decides success.
     pub t_final: f64,
+    /// RK4 time step of the runs (s).
     pub dt: f64,
+    /// Seed of the sampled levels and directions (stream `roa`).
     pub seed: u64,
 }
 
@@ -44,12 +48,15 @@ impl Default for RoaSettings {
 /// The estimate and what it rests on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RoaEstimate {
+    /// The estimated level `ρ`: the lowest level of a failed run, or `ρ_hi` if none failed.
     pub rho: f64,
     /// Upper end of the sampled levels.
     pub rho_hi: f64,
     /// `(π²/2) ρ² / √det S`, the volume of the sublevel set.
     pub volume: f64,
+    /// Number of runs in the main batch (the pilot runs not counted).
     pub samples: usize,
+    /// Number of those runs that did not converge.
     pub failures: usize,
 }
 

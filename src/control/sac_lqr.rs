@@ -67,9 +67,21 @@ pub(crate) fn reference_rho(robot: Robot) -> (f64, Matrix4<f64>) {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Switching {
     /// Into LQR when `V < enter·ρ`; never back.
-    OneWay { enter: f64, wrap: ErrorWrap },
+    OneWay {
+        /// Entry level as a multiple of `ρ`.
+        enter: f64,
+        /// How the error `e` of `V = eᵀ S e` is formed.
+        wrap: ErrorWrap,
+    },
     /// Into LQR when `V < enter·ρ`, back to SAC when `V > leave·ρ`.
-    Hysteresis { enter: f64, leave: f64, wrap: ErrorWrap },
+    Hysteresis {
+        /// Entry level as a multiple of `ρ`.
+        enter: f64,
+        /// Exit level as a multiple of `ρ` (above `enter`: the hysteresis band).
+        leave: f64,
+        /// How the error `e` of `V = eᵀ S e` is formed.
+        wrap: ErrorWrap,
+    },
 }
 
 impl Switching {
@@ -85,11 +97,15 @@ impl Switching {
 /// A loaded SAC+LQR controller.
 #[derive(Debug, Clone)]
 pub struct SacLqrSpec {
+    /// The swing-up policy (child 0, active at the start).
     pub policy: SacPolicySpec,
+    /// The balancing LQR (child 1); its `S` and goal define `V`.
     pub lqr: LqrSpec,
+    /// The region-of-attraction level `ρ` the switching levels are multiples of.
     pub rho: f64,
     /// Where `rho` comes from (recorded with the controller).
     pub rho_source: String,
+    /// The robot's switching rule ([`Switching::for_robot`] of the policy's robot).
     pub switching: Switching,
     combined: CombinedSpec,
 }
@@ -196,18 +212,45 @@ fn same_s(a: &Matrix4<f64>, b: &Matrix4<f64>) -> bool {
 /// A `rho_file` that cannot give the level; names the file and the key.
 #[derive(Debug, thiserror::Error)]
 pub enum RhoFileError {
+    /// The file cannot be read or is not valid TOML.
     #[error(transparent)]
     Read(#[from] crate::toml_reader::KeyError),
+    /// No `rho` key, or one that is not a float (an integer such as `1` is not accepted).
     #[error("{file}: key `rho`: missing (expected a number)")]
-    MissingRho { file: String },
+    MissingRho {
+        /// The `rho_file`, as given.
+        file: String,
+    },
+    /// `rho` is not a finite number > 0.
     #[error("{file}: key `rho`: expected a number > 0, found {rho}")]
-    BadRho { file: String, rho: f64 },
+    BadRho {
+        /// The `rho_file`, as given.
+        file: String,
+        /// The value read.
+        rho: f64,
+    },
+    /// No `command` string (the command that produced the file, recorded as the level's source).
     #[error("{file}: key `command`: missing (expected a string)")]
-    MissingCommand { file: String },
+    MissingCommand {
+        /// The `rho_file`, as given.
+        file: String,
+    },
+    /// `S` is missing or not 4 arrays of 4 numbers.
     #[error("{file}: key `S`: missing or not 4 rows of 4 numbers")]
-    BadS { file: String },
+    BadS {
+        /// The `rho_file`, as given.
+        file: String,
+    },
+    /// The file's `S` differs from the `[lqr]` stage's by more than 1e-6 relative in some entry.
     #[error("{file}: its S (S11 = {file_s11:.6}) is not the [lqr] stage's (S11 = {s11:.6}): the level belongs to another LQR design")]
-    OtherS { file: String, file_s11: f64, s11: f64 },
+    OtherS {
+        /// The `rho_file`, as given.
+        file: String,
+        /// `S11` of the file's `S`.
+        file_s11: f64,
+        /// `S11` of the `[lqr]` stage's `S`.
+        s11: f64,
+    },
 }
 
 impl From<RhoFileError> for String {

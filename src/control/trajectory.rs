@@ -15,18 +15,59 @@ use crate::{State, Torque};
 /// A trajectory file that cannot be used; names the file (and the row and column).
 #[derive(Debug, thiserror::Error)]
 pub enum TrajectoryError {
+    /// The file cannot be opened or its header row read.
     #[error(transparent)]
     Open(#[from] CsvOpenError),
+    /// The header lacks one of the state and torque columns (names match exactly).
     #[error("{file}: no `{column}` column (expected {})", STATE_COLUMNS.join(","))]
-    MissingColumn { file: String, column: &'static str },
+    MissingColumn {
+        /// The trajectory file, as given.
+        file: String,
+        /// The first required column not found.
+        column: &'static str,
+    },
+    /// A record cannot be read (malformed CSV, wrong field count, not UTF-8).
     #[error("{file}: row {row}: {error}")]
-    Record { file: String, row: usize, error: csv::Error },
+    Record {
+        /// The trajectory file, as given.
+        file: String,
+        /// The row number, counting the header as row 1.
+        row: usize,
+        /// The CSV reader's error.
+        error: csv::Error,
+    },
+    /// A field of a used column is not a number, or is NaN or infinite.
     #[error("{file}: row {row}, column `{column}`: expected a finite number, found `{found}`")]
-    NotFinite { file: String, row: usize, column: String, found: String },
+    NotFinite {
+        /// The trajectory file, as given.
+        file: String,
+        /// The row number, counting the header as row 1.
+        row: usize,
+        /// The column's header name.
+        column: String,
+        /// The field's text.
+        found: String,
+    },
+    /// A row's `time` is not strictly greater than the previous row's.
     #[error("{file}: row {row}: time {time} does not increase (previous {previous})")]
-    TimeNotIncreasing { file: String, row: usize, time: f64, previous: f64 },
+    TimeNotIncreasing {
+        /// The trajectory file, as given.
+        file: String,
+        /// The row number, counting the header as row 1.
+        row: usize,
+        /// The row's time (s).
+        time: f64,
+        /// The previous row's time (s).
+        previous: f64,
+    },
+    /// Fewer than 2 data rows.
     #[error("{file}: expected at least 2 rows, found {rows}")]
-    TooShort { file: String, rows: usize },
+    TooShort {
+        /// The trajectory file, as given.
+        file: String,
+        /// Number of data rows read.
+        rows: usize,
+    },
 }
 
 /// For readers that report a key's problem as text.
@@ -39,8 +80,11 @@ impl From<TrajectoryError> for String {
 /// A state and torque trajectory on a time grid. `u[i]` acts over `[t_i, t_{i+1}]`.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Trajectory {
+    /// Sample times `t_i` (s), strictly increasing (column `time`).
     pub t: Vec<f64>,
+    /// Reference states `[q1, q2, q̇1, q̇2]` (rad, rad/s) at `t_i` (columns `pos1 … vel2`).
     pub x: Vec<State>,
+    /// Reference torques `[u1, u2]` (N·m) (columns `tau1`, `tau2`).
     pub u: Vec<Torque>,
     /// Feedback gains `K_i` (2×4), when the file has them.
     pub gains: Option<Vec<Matrix2x4<f64>>>,
@@ -52,10 +96,12 @@ pub(super) const STATE_COLUMNS: [&str; 7] = ["time", "pos1", "pos2", "vel1", "ve
 pub(super) const GAIN_COLUMNS: [&str; 10] = ["K11", "K12", "K13", "K14", "K21", "K22", "K23", "K24", "k1", "k2"];
 
 impl Trajectory {
+    /// Number of samples.
     pub fn len(&self) -> usize {
         self.t.len()
     }
 
+    /// Whether there are no samples.
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }

@@ -33,18 +33,34 @@ pub(crate) const NUM_BREAK: usize = 40;
 /// Per-step weights of the discrete Riccati recursion.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TvlqrWeights {
+    /// State weight `Q` of every step (4×4), not scaled by the step length.
     pub q: Matrix4<f64>,
+    /// Torque weight `R` of every step (2×2), not scaled by the step length.
     pub r: Matrix2<f64>,
+    /// Final weight `Q_f = P_{N−1}` (4×4), where the recursion starts.
     pub qf: Matrix4<f64>,
 }
 
 /// The time-varying Riccati recursion failed at sample `sample` (time `t`, s).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RiccatiError {
+    /// `R + B_dᵀ P_{i+1} B_d` cannot be inverted at this sample.
     #[error("R + BᵀPB is singular at sample {sample} (t = {t})")]
-    Singular { sample: usize, t: f64 },
+    Singular {
+        /// Index `i` of the trajectory sample, from 0.
+        sample: usize,
+        /// The sample's time `t_i` (s).
+        t: f64,
+    },
+    /// The gain `K_i` has a NaN or infinite entry (the recursion overflowed, or the trajectory
+    /// holds a state where the plant's Jacobians are not finite).
     #[error("the Riccati recursion diverged at sample {sample} (t = {t})")]
-    Diverged { sample: usize, t: f64 },
+    Diverged {
+        /// Index `i` of the trajectory sample, from 0.
+        sample: usize,
+        /// The sample's time `t_i` (s).
+        t: f64,
+    },
 }
 
 /// For readers that report a key's problem as text.
@@ -54,7 +70,7 @@ impl From<RiccatiError> for String {
     }
 }
 
-/// The raw gains `K_0 … K_{N−1}` of the recursion (`K_{N−1} = 0`).
+/// The raw gains `K_0 … K_{N−1}` of the recursion (`K_{N−1} = 0`). Panics if `traj` is empty.
 pub fn riccati_gains(plant: &Plant, traj: &Trajectory, w: &TvlqrWeights) -> Result<Vec<Matrix2x4<f64>>, RiccatiError> {
     let n = traj.len();
     let mut gains = vec![Matrix2x4::zeros(); n];
@@ -81,12 +97,15 @@ pub fn riccati_gains(plant: &Plant, traj: &Trajectory, w: &TvlqrWeights) -> Resu
 pub struct TvlqrSpec {
     /// Series `[x_ref (4), u_ref (2), K row-major (8)]`.
     fit: Arc<PiecewiseCubic<14>>,
+    /// The trajectory's last sample time (s); the references and gains stay frozen after it.
     pub t_end: f64,
+    /// `|u_i| ≤ torque_limit_i` (N·m); the passive joint's limit is 0.
     pub torque_limit: Torque,
 }
 
 impl TvlqrSpec {
-    /// Design on `params` for `robot` along `traj` with `num_break` fit pieces.
+    /// Design on `params` for `robot` along `traj` with `num_break` fit pieces. Panics if `traj`
+    /// is empty or `num_break` is 0 (the file reader refuses both).
     pub fn design(
         params: &ModelParams,
         robot: Robot,

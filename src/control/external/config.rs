@@ -106,13 +106,16 @@ pub(super) fn read(r: &mut TableReader<'_>, dir: &Path) -> Result<ProcessConfig,
 /// on key `command`).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum ProgramError {
+    /// `command` is the empty string.
     #[error("empty command")]
     Empty,
     /// A path (the command has a `/`), joined to the controller file's folder.
     #[error("`{}` is not an executable file", .0.display())]
     NotExecutable(PathBuf),
+    /// A bare name (no `/`) and no `PATH` to look it up on.
     #[error("`{0}`: PATH is not set, so the command cannot be found")]
     NoPath(String),
+    /// A bare name that is an executable file in none of the `PATH` folders.
     #[error("`{0}` not found on PATH")]
     NotFound(String),
 }

@@ -8,8 +8,9 @@
 //! test vectors, which were computed the same way. (PyTorch evaluates the same network in `f32`;
 //! the two differ by ~1e-6 relative, far below anything the closed loop can resolve.)
 
-/// SB3's clamp of the `log_std` head, `log σ ∈ [−20, 2]`.
+/// SB3's clamp of the `log_std` head, `log σ ∈ [−20, 2]`: the lower end.
 pub const LOG_STD_MIN: f64 = -20.0;
+/// The upper end of SB3's clamp of `log σ`.
 pub const LOG_STD_MAX: f64 = 2.0;
 
 /// A dense layer `y = W x + b`, `W` of shape `(out, in)`.
@@ -54,18 +55,58 @@ impl Weights {
 /// A layer or a chain of layers that does not form a network.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum NetworkError {
+    /// A layer with no outputs or no inputs.
     #[error("empty layer ({out_dim}×{in_dim})")]
-    EmptyLayer { out_dim: usize, in_dim: usize },
+    EmptyLayer {
+        /// Number of outputs given.
+        out_dim: usize,
+        /// Number of inputs given.
+        in_dim: usize,
+    },
+    /// The weight and bias lengths are not `out·in` and `out`.
     #[error("weight has {weights} values and bias {biases}, expected {} and {out_dim} for a {out_dim}×{in_dim} layer", out_dim * in_dim)]
-    LayerSize { weights: usize, biases: usize, out_dim: usize, in_dim: usize },
+    LayerSize {
+        /// Number of weight values given.
+        weights: usize,
+        /// Number of bias values given.
+        biases: usize,
+        /// The layer's number of outputs.
+        out_dim: usize,
+        /// The layer's number of inputs.
+        in_dim: usize,
+    },
+    /// A weight or bias is NaN or infinite (the value).
     #[error("non-finite parameter {0}")]
     NonFinite(f64),
+    /// A hidden layer's input width differs from the previous hidden layer's output width.
     #[error("hidden layer {layer} takes {inputs} inputs, the previous layer gives {width}")]
-    HiddenInputs { layer: usize, inputs: usize, width: usize },
+    HiddenInputs {
+        /// Index of the hidden layer, from 0.
+        layer: usize,
+        /// Its input width.
+        inputs: usize,
+        /// The width it is given.
+        width: usize,
+    },
+    /// A head's input width differs from the last hidden layer's output width (without hidden
+    /// layers: from the `mu` head's input width, the observation width).
     #[error("the {head} head takes {inputs} inputs, the last hidden layer gives {width}")]
-    HeadInputs { head: &'static str, inputs: usize, width: usize },
+    HeadInputs {
+        /// `mu` or `log_std`.
+        head: &'static str,
+        /// The head's input width.
+        inputs: usize,
+        /// The width it is given.
+        width: usize,
+    },
+    /// The `mu` and `log_std` heads have different numbers of outputs.
     #[error("mu has {mu} outputs but log_std {log_std}")]
-    HeadOutputs { mu: usize, log_std: usize },
+    HeadOutputs {
+        /// Outputs of the `mu` head.
+        mu: usize,
+        /// Outputs of the `log_std` head.
+        log_std: usize,
+    },
 }
 
 impl Dense {
@@ -89,10 +130,12 @@ impl Dense {
         Ok(Dense { in_dim, out_dim, w_t: Weights::new(w_t), b: b.to_vec() })
     }
 
+    /// Number of inputs (columns of `W`).
     pub fn in_dim(&self) -> usize {
         self.in_dim
     }
 
+    /// Number of outputs (rows of `W`).
     pub fn out_dim(&self) -> usize {
         self.out_dim
     }
@@ -200,6 +243,7 @@ pub struct Scratch {
 }
 
 impl Scratch {
+    /// Buffers for layers of up to `width` inputs.
     pub fn new(width: usize) -> Self {
         Scratch { idx: vec![0; width], val: vec![0.0; width] }
     }
@@ -232,6 +276,7 @@ pub struct SacActor {
 /// The actor's raw outputs for one observation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ActorOutput<'a> {
+    /// The mean `μ(o)` of the action Gaussian, before the `tanh` squashing (one per action).
     pub mu: &'a [f64],
     /// Before the clamp to `[LOG_STD_MIN, LOG_STD_MAX]`.
     pub log_std: &'a [f64],
@@ -269,10 +314,12 @@ impl SacActor {
         Ok(SacActor { heads: mu.stacked(&log_std), hidden, obs_dim, act_dim })
     }
 
+    /// Width of the observation the actor takes (the first layer's inputs).
     pub fn obs_dim(&self) -> usize {
         self.obs_dim
     }
 
+    /// Number of actions (outputs of each head).
     pub fn act_dim(&self) -> usize {
         self.act_dim
     }

@@ -44,10 +44,15 @@ pub enum ActionMode {
 /// history it reads.
 #[derive(Debug, Clone)]
 pub struct SacPolicySpec {
+    /// The network, shared by all instances (each has its own workspace).
     pub actor: Arc<SacActor>,
+    /// The robot whose actuated joint receives the torque `τ_max·a`.
     pub robot: Robot,
+    /// Deterministic `tanh(μ)` or seeded sampling.
     pub mode: ActionMode,
+    /// Observation normalisation and the torque of `a = 1`.
     pub scaling: Scaling,
+    /// The past observations and actions the actor reads (none by default).
     pub history: History,
 }
 
@@ -55,7 +60,9 @@ pub struct SacPolicySpec {
 /// (`k = 0`: none).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct History {
+    /// Number of past observations (and of past actions) in the input; 0 for none.
     pub k: usize,
+    /// Control steps between two past entries (≥ 1 when `k > 0`).
     pub stride: usize,
     /// The controller's step `dt` (s), which tells a missed call from the next one.
     dt_bits: u64,
@@ -83,9 +90,13 @@ impl History {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("the actor maps {obs} observations to {act} actions; the double pendulum needs {want} → 1{}", shape_hint(*.obs, *.history))]
 pub struct ActorShapeError {
+    /// The actor's observation width.
     pub obs: usize,
+    /// The actor's number of actions (must be 1).
     pub act: usize,
+    /// The observation width the history needs, `4 + 5k`.
     pub want: usize,
+    /// The history length `k` asked for.
     pub history: usize,
 }
 

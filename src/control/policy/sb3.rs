@@ -19,28 +19,106 @@ use super::actor::{Dense, NetworkError, SacActor};
 /// A policy file that does not hold a usable SB3 SAC actor; names the file and the tensor.
 #[derive(Debug, thiserror::Error)]
 pub enum PolicyFileError {
+    /// The file could not be read (missing, not a regular file, unreadable).
     #[error("{file}: cannot read the policy: {error}")]
-    Read { file: String, error: std::io::Error },
+    Read {
+        /// The policy file, as given.
+        file: String,
+        /// The underlying I/O error.
+        error: std::io::Error,
+    },
+    /// The bytes are not a safetensors file (bad header or layout).
     #[error("{file}: not a safetensors file: {error}")]
-    NotSafetensors { file: String, error: safetensors::SafeTensorError },
+    NotSafetensors {
+        /// The policy file, as given.
+        file: String,
+        /// The safetensors parser's error.
+        error: safetensors::SafeTensorError,
+    },
+    /// No tensor name starts with `actor.`: not an SB3 SAC policy state dict.
     #[error("{file}: no `actor.*` tensors; expected an SB3 SAC policy state dict{hint}")]
-    NoActor { file: String, hint: &'static str },
+    NoActor {
+        /// The policy file, as given.
+        file: String,
+        /// A hint when the names look like an actor saved without the `actor.` prefix, else empty.
+        hint: &'static str,
+    },
+    /// An `actor.latent_pi.*` tensor beyond the contiguous layers `0, 2, 4, …` that were read.
     #[error("{file}: unexpected tensor `{tensor}`: a latent_pi layer out of sequence ({found}; SB3 numbers its Linear layers 0, 2, 4, … without gaps)")]
-    LayerOutOfSequence { file: String, tensor: String, found: String },
+    LayerOutOfSequence {
+        /// The policy file, as given.
+        file: String,
+        /// The tensor's name in the file.
+        tensor: String,
+        /// Which layers were read (`no layer 0`, or `layers 0 to n read`).
+        found: String,
+    },
+    /// The file has the bare `actor.log_std` parameter of gSDE (`use_sde=True`), not a `log_std`
+    /// layer.
     #[error("{file}: tensor `actor.log_std` is a gSDE parameter (use_sde=True), which is not supported")]
-    Gsde { file: String },
+    Gsde {
+        /// The policy file, as given.
+        file: String,
+    },
+    /// An `actor.*` tensor outside `latent_pi`, `mu` and `log_std` (e.g. a feature extractor with
+    /// parameters).
     #[error("{file}: unexpected tensor `{tensor}`: a part of the actor this reader does not evaluate (only latent_pi, mu and log_std are)")]
-    UnexpectedTensor { file: String, tensor: String },
+    UnexpectedTensor {
+        /// The policy file, as given.
+        file: String,
+        /// The tensor's name in the file.
+        tensor: String,
+    },
+    /// The layers read do not chain into an actor (widths of consecutive layers or of the two
+    /// heads disagree).
     #[error("{file}: {error}")]
-    Network { file: String, error: NetworkError },
+    Network {
+        /// The policy file, as given.
+        file: String,
+        /// How the layers disagree.
+        error: NetworkError,
+    },
+    /// A weight is not 2-dimensional or has the wrong width, or a bias is not `[out]`.
     #[error("{file}: tensor `{tensor}`: expected shape {expected}, found {found:?}")]
-    Shape { file: String, tensor: String, expected: String, found: Vec<usize> },
+    Shape {
+        /// The policy file, as given.
+        file: String,
+        /// The tensor's name in the file.
+        tensor: String,
+        /// The expected shape, e.g. `[out, 256]`.
+        expected: String,
+        /// The tensor's shape in the file.
+        found: Vec<usize>,
+    },
+    /// A layer's values are unusable (empty, or a non-finite weight or bias).
     #[error("{file}: tensor `{prefix}.*`: {error}")]
-    Layer { file: String, prefix: String, error: NetworkError },
+    Layer {
+        /// The policy file, as given.
+        file: String,
+        /// The layer's name prefix, e.g. `actor.latent_pi.0`.
+        prefix: String,
+        /// What is wrong with the layer.
+        error: NetworkError,
+    },
+    /// A tensor the actor needs (a `weight` or `bias` of `mu`, `log_std` or a hidden layer) is
+    /// absent.
     #[error("{file}: missing tensor `{tensor}`")]
-    Missing { file: String, tensor: String },
+    Missing {
+        /// The policy file, as given.
+        file: String,
+        /// The name of the missing tensor.
+        tensor: String,
+    },
+    /// A tensor of a dtype other than `F32` or `F64`.
     #[error("{file}: tensor `{tensor}`: dtype {dtype:?}, expected F32 or F64")]
-    Dtype { file: String, tensor: String, dtype: Dtype },
+    Dtype {
+        /// The policy file, as given.
+        file: String,
+        /// The tensor's name in the file.
+        tensor: String,
+        /// The tensor's dtype.
+        dtype: Dtype,
+    },
 }
 
 /// For readers that report a key's problem as text.
