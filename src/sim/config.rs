@@ -40,6 +40,7 @@ pub struct Imperfections {
     pub meas_noise_sigma: [f64; 4],
     /// Measurement delay (s); rounded down to whole steps, `trunc(delay/dt)`.
     pub delay_s: f64,
+    /// Which components of the measurement are delayed; [`DelayMode::None`] disables the delay whatever `delay_s`.
     pub delay_mode: DelayMode,
     /// Standard deviation of Gaussian torque noise per joint (added before clipping).
     pub torque_noise_sigma: [f64; 2],
@@ -68,13 +69,17 @@ impl Default for Imperfections {
 /// Settings of one simulation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimConfig {
+    /// Fixed-step scheme advancing the plant by `dt` per step, the applied torque held over the step.
     pub integrator: Integrator,
     /// Step (s).
     pub dt: f64,
     /// Start time (s); the loop runs while the accumulated time is below `t_final`.
     pub t0: f64,
+    /// End time (s): no step starts once the time accumulated from `t0` has reached it (`sim::step_count`).
     pub t_final: f64,
+    /// True start state `x_0 = [q1, q2, q̇1, q̇2]` (rad, rad/s); zeros is hanging down at rest.
     pub x0: State,
+    /// Noise, delay, torque responsiveness, perturbations and resets of the run (default: none).
     pub imperfections: Imperfections,
 }
 

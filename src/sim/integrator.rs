@@ -55,6 +55,7 @@ impl Integrator {
         }
     }
 
+    /// The name in scenario files and outputs, `"euler"` or `"rk4"` (parsed back by `from_str`).
     pub fn name(self) -> &'static str {
         match self {
             Integrator::Euler => "euler",

@@ -6,6 +6,7 @@ use rand::Rng;
 /// One Gaussian torque pulse `A·exp(−(t − μ)² / (2σ²))` on one joint.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Pulse {
+    /// Joint the pulse acts on: 0 the shoulder (`u1`), 1 the elbow (`u2`).
     pub joint: usize,
     /// Centre μ (s).
     pub mu: f64,
@@ -19,7 +20,9 @@ pub struct Pulse {
 /// (`docs/simulator.md`, "One step"). The simulator adds row `j` at index `trunc(t_k/dt)` after clipping.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Perturbation {
+    /// The pulses the rows are the sum of.
     pub pulses: Vec<Pulse>,
+    /// Per joint, the summed pulse torque (N·m) at grid times `t_i = i·dt`, `ceil(tmax/dt)` samples.
     pub rows: [Vec<f64>; 2],
 }
 

@@ -21,7 +21,9 @@ use numpy_random::LegacyRandomState;
 /// towards `target` (q1, q2; the target velocities are zero).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reset {
+    /// Start time (s).
     pub t_start: f64,
+    /// Target positions `[q1, q2]` (rad), not wrapped: the reset PID's error is `target − q` as it is.
     pub target: [f64; 2],
 }
 
@@ -38,8 +40,12 @@ pub struct ResetSchedule {
 /// and `t_final` (its `n_disturbances` and `t_max`); their jitter is fixed at 1 s.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DrawParams {
+    /// Number of resets (1 ..= 100 000).
     pub count: usize,
+    /// Run duration (s) the base times are spread over; finite and positive.
     pub t_final: f64,
+    /// Half-width (s) of the uniform shift of each base time: exactly 1 for the NumPy draws, below half
+    /// the gap for dpbench's own.
     pub jitter: f64,
 }
 
@@ -91,45 +97,117 @@ pub enum ResetSource {
 /// Why a reset source string cannot be parsed.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum ResetSourceError {
+    /// The source string is empty.
     #[error("empty reset source (expected `numpy-seed:S`, `numpy-seed-icra2025:S` or a CSV file `t,q1,q2`)")]
     Empty,
     #[error("reset source `{text}`: the seed `{seed}` is not an integer")]
-    SeedNotInteger { text: String, seed: String },
+    /// The text after `numpy-seed:` or `numpy-seed-icra2025:` is not a decimal integer (an optional sign,
+    /// then digits only).
+    SeedNotInteger {
+        /// The whole source string.
+        text: String,
+        /// The text after the prefix.
+        seed: String,
+    },
+    /// The seed is an integer outside `0 ..= 2³² − 1`, which NumPy's legacy seeding refuses.
     #[error(
         "reset source `{text}`: the seed {seed} is outside 0 ..= 4294967295 (NumPy's `np.random.seed` refuses it)"
     )]
-    SeedOutOfRange { text: String, seed: String },
+    SeedOutOfRange {
+        /// The whole source string.
+        text: String,
+        /// The text after the prefix.
+        seed: String,
+    },
 }
 
 /// Why a reset schedule cannot be obtained.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ResetScheduleError {
+    /// The source's CSV file cannot be used.
     #[error(transparent)]
     Csv(#[from] ResetCsvError),
+    /// A draw was asked for 0 resets.
     #[error("reset draw: the number of resets must be at least 1")]
     ZeroCount,
+    /// A draw was asked for more than 100 000 resets.
     #[error("reset draw: {count} resets is more than the {MAX_RESETS} a schedule may hold")]
-    TooMany { count: usize },
+    TooMany {
+        /// The number asked for.
+        count: usize,
+    },
+    /// A draw's run duration is not finite or not positive.
     #[error("reset draw: t_final {t_final} s must be finite and positive")]
-    Duration { t_final: f64 },
+    Duration {
+        /// The duration asked for (s).
+        t_final: f64,
+    },
+    /// dpbench's seeded draw was given a jitter that is negative, not finite, or not below half the gap
+    /// between base times, so that two resets could change order.
     #[error(
         "reset draw: jitter {jitter} s must be finite, ≥ 0 and below half the gap between resets ({half_gap} s) \
          so that the resets stay in order"
     )]
-    Jitter { jitter: f64, half_gap: f64 },
+    Jitter {
+        /// The jitter asked for (s).
+        jitter: f64,
+        /// Half the gap `t_final/(count + 1)` (s), the exclusive upper bound.
+        half_gap: f64,
+    },
+    /// A NumPy source was asked for a jitter other than the reference's fixed 1 s.
     #[error("reset source `{source_text}`: the reference's draw moves each reset by up to ±1 s; jitter {jitter} s is not available")]
-    NumpyJitter { source_text: String, jitter: f64 },
+    NumpyJitter {
+        /// The source as written (`numpy-seed:S` or `numpy-seed-icra2025:S`).
+        source_text: String,
+        /// The jitter asked for (s).
+        jitter: f64,
+    },
+    /// The ICRA 2025 draw's `arange(g, t_final, g)` does not give `count` base times (e.g. 10 resets over
+    /// 60 s give 11), where the reference's draw fails too.
     #[error(
         "reset source `{source_text}`: the reference's `arange` gives {got} start times for {count} resets over {t_final} s \
          (its draw fails there too)"
     )]
-    ArangeLength { source_text: String, got: usize, count: usize, t_final: f64 },
+    ArangeLength {
+        /// The source as written (`numpy-seed-icra2025:S`).
+        source_text: String,
+        /// Number of base times `arange` gives.
+        got: usize,
+        /// Number of resets asked for.
+        count: usize,
+        /// Run duration (s).
+        t_final: f64,
+    },
+    /// A reset given to [`ResetSchedule::new`] has a non-finite start time or target.
     #[error("reset {index}: start time {t} or target ({q1}, {q2}) is not finite")]
-    NotFinite { index: usize, t: f64, q1: f64, q2: f64 },
+    NotFinite {
+        /// Position of the reset in the list, from 0.
+        index: usize,
+        /// Its start time (s).
+        t: f64,
+        /// Its target q1 (rad).
+        q1: f64,
+        /// Its target q2 (rad).
+        q2: f64,
+    },
+    /// A reset given to [`ResetSchedule::new`] starts before `t = 0`.
     #[error("reset {index}: start time {t} is negative")]
-    NegativeTime { index: usize, t: f64 },
+    NegativeTime {
+        /// Position of the reset in the list, from 0.
+        index: usize,
+        /// Its start time (s).
+        t: f64,
+    },
+    /// A reset given to [`ResetSchedule::new`] does not start strictly after the one before it.
     #[error("reset {index}: start time {t} does not increase (previous {prev})")]
-    Unsorted { index: usize, t: f64, prev: f64 },
+    Unsorted {
+        /// Position of the reset in the list, from 0.
+        index: usize,
+        /// Its start time (s).
+        t: f64,
+        /// The previous reset's start time (s).
+        prev: f64,
+    },
 }
 
 impl ResetSchedule {
@@ -157,10 +235,12 @@ impl ResetSchedule {
         &self.resets
     }
 
+    /// Number of resets.
     pub fn len(&self) -> usize {
         self.resets.len()
     }
 
+    /// True for a schedule without resets.
     pub fn is_empty(&self) -> bool {
         self.resets.is_empty()
     }

@@ -11,8 +11,11 @@ use crate::{State, Torque};
 /// Gains and timing of the reset controller. The defaults are the reference's v3 values.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ResetParams {
+    /// Proportional gain (N·m/rad) on the position error `target − q`.
     pub kp: f64,
+    /// Integral gain (N·m/(rad·s)) on `Σ e · pid_dt` over every PID call of the run.
     pub ki: f64,
+    /// Derivative gain (N·m·s/rad) on `(e_k − e_{k−1}) / pid_dt`.
     pub kd: f64,
     /// The PID's own step (s) for its integral and derivative: 0.001 in the reference, which calls it
     /// every 0.002 s.
@@ -34,8 +37,12 @@ impl Default for ResetParams {
 /// gravity the controller compensates (the nominal model).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Resets {
+    /// Start times and target positions of the run's resets.
     pub schedule: ResetSchedule,
+    /// Gains, timing and torque limit of the reset controller.
     pub params: ResetParams,
+    /// The model whose gravity torque the reset controller cancels: the nominal one, not the simulated
+    /// model with its parameter errors.
     pub gravity_model: ModelParams,
 }
 

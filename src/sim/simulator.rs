@@ -47,6 +47,8 @@ impl PassiveJoint {
 /// robot's passive one.
 #[derive(Debug, Clone)]
 pub struct System {
+    /// The dynamics integrated each step, with the actuation matrix `B` of the rule (the robot's reduced
+    /// `B`, or `I`).
     pub plant: Plant,
     /// Symmetric limits `|u_i| ≤ torque_limit_i`; the passive joint's is 0 under [`PassiveJoint::Clip`].
     pub torque_limit: Torque,
@@ -86,7 +88,10 @@ impl System {
 /// controller, true state x_k, commanded torque, applied torque ν_k)`; `finish` gets the last
 /// time and true state, which have no torque.
 pub trait Observer {
+    /// Row `k`, before the step is integrated: time `t_k` (s), the measurement the controller was given,
+    /// the true state `x_k`, the commanded torque and the applied torque `ν_k` (N·m).
     fn step(&mut self, t: f64, x_meas: &State, x: &State, u_cmd: &Torque, u: &Torque);
+    /// Once, when the run ends (at `t_final` or early): the last time (s) and true state.
     fn finish(&mut self, t: f64, x: &State);
     /// In runs with resets only: called before each `step`, true when that row's torque came from the
     /// reset controller.
@@ -102,7 +107,11 @@ impl Observer for () {
 /// Why a run stopped early.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Divergence {
+    /// Time (s) of the end: `t_k` of the step whose torque was non-finite, `t_{k+1}` after a step whose
+    /// state is non-finite or blown up.
     pub t: f64,
+    /// What happened: the non-finite torque (with the commanded one), "non-finite state", the blow-up, or
+    /// the controller's own reason when it failed.
     pub reason: String,
     /// The controller failed (e.g. an external process died), rather than the simulation
     /// diverging.
@@ -123,7 +132,9 @@ impl Divergence {
 pub struct SimOutcome {
     /// Integration steps taken.
     pub steps: usize,
+    /// Accumulated time (s) when the run ended.
     pub t_end: f64,
+    /// True state at `t_end`.
     pub x_end: State,
     /// `Some` if the run ended early on a non-finite torque or state, or a blow-up.
     pub divergence: Option<Divergence>,

@@ -25,15 +25,20 @@ pub enum Check {
 /// A goal-box success test.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SuccessTest {
+    /// Goal state `[q1, q2, q̇1, q̇2]` (rad, rad/s), wrapped like the tested states.
     pub goal: State,
+    /// Half-widths of the goal box per component (rad, rad, rad/s, rad/s); the bounds are strict.
     pub eps: [f64; 4],
+    /// Which recorded states are tested.
     pub check: Check,
 }
 
 impl SuccessTest {
+    /// Leaderboard v1: any recorded true state within [`EPS_V1`] of [`GOAL`].
     pub fn v1() -> Self {
         SuccessTest { goal: State::from(GOAL), eps: EPS_V1, check: Check::AnyState }
     }
+    /// Leaderboard v2: the final true state within [`EPS_V2`] of [`GOAL`].
     pub fn v2() -> Self {
         SuccessTest { goal: State::from(GOAL), eps: EPS_V2, check: Check::FinalState }
     }
@@ -70,6 +75,7 @@ pub struct GoalTracker {
 }
 
 impl GoalTracker {
+    /// The test's verdict on the samples seen so far (for [`Check::FinalState`], decided by `finish`).
     pub fn success(&self) -> bool {
         match self.test.check {
             Check::AnyState => self.any,

@@ -7,10 +7,15 @@ use crate::{State, Torque};
 /// the final time and true state, which have no measurement and no torque.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Trace {
+    /// Times `t_0 … t_N` (s), accumulated step by step.
     pub t: Vec<f64>,
+    /// Per step, the measurement the controller was given (with the run's delay and noise).
     pub x_meas: Vec<State>,
+    /// True states `x_0 … x_N` (rad, rad/s).
     pub x: Vec<State>,
+    /// Per step, the commanded torque `[u1, u2]` (N·m), as the controller (or the reset controller) gave it.
     pub u_cmd: Vec<Torque>,
+    /// Per step, the applied torque `ν_k` (N·m): after responsiveness, noise, clipping and perturbation.
     pub u: Vec<Torque>,
     /// Runs with resets only (else empty): per row with a torque, whether the reset controller gave it.
     pub reset: Vec<bool>,

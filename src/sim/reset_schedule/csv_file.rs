@@ -18,19 +18,64 @@ pub enum ResetCsvError {
     /// The file or its header cannot be read (the message names the file).
     #[error("{0}")]
     Open(String),
+    /// The header lacks one of the columns `t`, `q1`, `q2`.
     #[error("{file}: no `{column}` column (expected the header `t,q1,q2`)")]
-    MissingColumn { file: String, column: &'static str },
+    MissingColumn {
+        /// The file, as given.
+        file: String,
+        /// The missing column.
+        column: &'static str,
+    },
     /// A malformed record (e.g. a different number of fields than the header).
     #[error("{file}: row {row}: {message}")]
-    Record { file: String, row: usize, message: String },
+    Record {
+        /// The file, as given.
+        file: String,
+        /// The row, counted like the file's lines (the header is row 1).
+        row: usize,
+        /// The CSV reader's description of the problem.
+        message: String,
+    },
+    /// A `t`, `q1` or `q2` cell is not a finite number.
     #[error("{file}: row {row}, column `{column}`: expected a finite number, found `{found}`")]
-    NotFinite { file: String, row: usize, column: &'static str, found: String },
+    NotFinite {
+        /// The file, as given.
+        file: String,
+        /// The row, counted like the file's lines (the header is row 1).
+        row: usize,
+        /// The cell's column.
+        column: &'static str,
+        /// The cell's text.
+        found: String,
+    },
+    /// A start time is below 0.
     #[error("{file}: row {row}: start time {t} is negative")]
-    NegativeTime { file: String, row: usize, t: f64 },
+    NegativeTime {
+        /// The file, as given.
+        file: String,
+        /// The row, counted like the file's lines (the header is row 1).
+        row: usize,
+        /// The start time (s).
+        t: f64,
+    },
+    /// A start time is not strictly greater than the previous row's.
     #[error("{file}: row {row}: start time {t} does not increase (previous {prev}); rows must be sorted by time")]
-    Unsorted { file: String, row: usize, t: f64, prev: f64 },
+    Unsorted {
+        /// The file, as given.
+        file: String,
+        /// The row, counted like the file's lines (the header is row 1).
+        row: usize,
+        /// The start time (s).
+        t: f64,
+        /// The previous row's start time (s).
+        prev: f64,
+    },
+    /// The file has a header but no data rows.
     #[error("{file}: no resets (expected one row `t,q1,q2` per reset after the header)")]
-    Empty { file: String },
+    Empty {
+        /// The file, as given.
+        file: String,
+    },
 }
 
 impl ResetSchedule {
