@@ -46,9 +46,11 @@ fn default_model(robot: Robot) -> &'static str {
 /// Everything an environment's episodes are drawn and stepped with.
 #[derive(Debug, Clone)]
 pub struct GymConfig {
+    /// Pendubot (shoulder actuated) or acrobot (elbow actuated): which joint the action drives.
     pub robot: Robot,
     /// The nominal model (randomisation varies it per episode).
     pub params: ModelParams,
+    /// Fixed-step scheme of the plant (`integrator`, default RK4).
     pub integrator: Integrator,
     /// Step (s).
     pub dt: f64,
@@ -61,8 +63,12 @@ pub struct GymConfig {
     /// The training environment's start `[reset_noise, reset_velocity_offset]` (normalised units,
     /// [`crate::rl::near_rest_start`]).
     pub start_noise: Option<[f64; 2]>,
+    /// Model errors and imperfections drawn per episode (`randomise`; the default draws nothing).
     pub randomise: Randomisation,
+    /// The random resets of simulation v3 (`resets`, a scenario's `[resets]` table), a schedule drawn per
+    /// episode over its length; `None`: no resets.
     pub resets: Option<ScenarioResets>,
+    /// The shipped recipe's `[reward]` with the `reward` keys replacing its own.
     pub reward: RewardConfig,
     /// Factor on every step's reward: `dt / dt_train` (1 at the training step).
     pub reward_scale: f64,

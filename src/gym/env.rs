@@ -24,8 +24,11 @@ self_cell::self_cell!(
 /// What one step gives.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOut {
-    /// The next observation: the measured state `[q1, q2, q̇1, q̇2]` (the true state without noise or delay).
+    /// The next observation: the measured state `[q1, q2, q̇1, q̇2]` (rad, rad/s; the true state when
+    /// neither noise nor delay is on); after a divergence, the last measurement before it.
     pub obs: State,
+    /// The shipped recipe's reward of the true state reached and the action, plus its action-rate term,
+    /// times `reward_scale`; 0 on the step that diverged.
     pub reward: f64,
     /// The episode ended by divergence (non-finite or blown-up state): [`GymEnv::failure`] says why.
     pub terminated: bool,
@@ -36,8 +39,13 @@ pub struct StepOut {
 /// An action the environment cannot take.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StepError {
+    /// The action is NaN or infinite (a finite torque outside the limit is clipped instead).
     #[error("action {value}: expected a finite torque (N·m)")]
-    NotFinite { value: f64 },
+    NotFinite {
+        /// The action given (N·m).
+        value: f64,
+    },
+    /// A step after the episode was terminated or truncated, before a reset.
     #[error("the episode has ended (terminated or truncated): call reset() first")]
     Ended,
 }

@@ -18,12 +18,29 @@ const MIN_PER_TASK: usize = 64;
 /// A vector environment that cannot be made or stepped.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum VecError {
+    /// The number of environments asked for is 0 or above [`MAX_ENVS`].
     #[error("num_envs = {0}: expected an integer in 1..={MAX_ENVS}")]
     NumEnvs(usize),
+    /// A caller's array has the wrong length for the number of environments.
     #[error("{what}: expected {expected} values (num_envs = {n}), found {found}")]
-    Shape { what: &'static str, expected: usize, n: usize, found: usize },
+    Shape {
+        /// Which array: `actions`, `observations`, `rewards`, `terminated`, `truncated` or `x0`.
+        what: &'static str,
+        /// The length it must have (`n` or `4n`; `x0` may also have 4).
+        expected: usize,
+        /// Number of environments.
+        n: usize,
+        /// The length it has.
+        found: usize,
+    },
+    /// An environment's action cannot be taken (checked before any environment steps).
     #[error("actions[{index}]: {error}")]
-    Action { index: usize, error: StepError },
+    Action {
+        /// The environment, from 0.
+        index: usize,
+        /// Why its action was refused.
+        error: StepError,
+    },
 }
 
 /// `n` environments.
@@ -42,10 +59,12 @@ impl GymVec {
         Ok(GymVec { envs: (0..n).map(|i| GymEnv::new(cfg.clone(), seed.wrapping_add(i as u64))).collect() })
     }
 
+    /// Number of environments (`num_envs`).
     pub fn len(&self) -> usize {
         self.envs.len()
     }
 
+    /// Always false: a vector environment holds at least one environment.
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
     }
