@@ -7,13 +7,19 @@
 /// Optimiser state for one flat parameter vector.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Adam {
+    /// Learning rate `lr`.
     pub lr: f32,
+    /// Decay `β1` of the first-moment average `m` (PyTorch's 0.9).
     pub beta1: f32,
+    /// Decay `β2` of the second-moment average `v` (PyTorch's 0.999).
     pub beta2: f32,
+    /// `ε` added to the bias-corrected `√v` in the denominator (PyTorch's 1e−8).
     pub eps: f32,
     /// Steps taken.
     pub t: u64,
+    /// First-moment average `m` per parameter (not bias-corrected).
     pub m: Vec<f32>,
+    /// Second-moment average `v` of the squared gradient per parameter (not bias-corrected).
     pub v: Vec<f32>,
 }
 

@@ -29,21 +29,28 @@ const FORMAT: &str = "dpbench-sac-checkpoint-1";
 /// Saving or resuming a checkpoint failed.
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
+    /// The checkpoint file to resume from cannot be read.
     #[error("could not read {}", path.display())]
     Read {
+        /// The checkpoint file.
         path: PathBuf,
+        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
     /// The file is not a checkpoint of this configuration, or one of its tensors is unusable.
     #[error("{}: cannot resume", path.display())]
     Resume {
+        /// The checkpoint file.
         path: PathBuf,
+        /// What is wrong with its content.
         #[source]
         source: TensorError,
     },
+    /// The state could not be serialised to safetensors.
     #[error(transparent)]
     Serialize(#[from] SafeTensorError),
+    /// Writing the checkpoint (temporary file, then rename) failed.
     #[error(transparent)]
     Write(#[from] AtomicWriteError),
 }
@@ -51,19 +58,41 @@ pub enum CheckpointError {
 /// What is wrong with a checkpoint's content.
 #[derive(Debug, thiserror::Error)]
 pub enum TensorError {
+    /// The bytes are not a safetensors file (or its header is malformed).
     #[error(transparent)]
     Format(#[from] SafeTensorError),
+    /// The file has no `dpbench-sac-checkpoint-1` metadata entry.
     #[error("not a {FORMAT} file")]
     NotACheckpoint,
+    /// The stored checkpoint key (seed, `--init-policy` hash and configuration text) is not this run's.
     #[error("the checkpoint was written with a different train.toml; resume with the same configuration")]
     OtherConfiguration,
+    /// A tensor the state needs is absent.
     #[error("tensor `{name}`: {error}")]
-    Missing { name: String, error: SafeTensorError },
+    Missing {
+        /// The tensor's name.
+        name: String,
+        /// safetensors' error on looking it up.
+        error: SafeTensorError,
+    },
+    /// A tensor has another element type than the one its component writes.
     #[error("tensor `{name}`: expected {expected:?}, found {found:?}")]
-    Dtype { name: String, expected: Dtype, found: Dtype },
+    Dtype {
+        /// The tensor's name.
+        name: String,
+        /// The element type the component writes.
+        expected: Dtype,
+        /// The element type in the file.
+        found: Dtype,
+    },
     /// A tensor of the wrong size for the configured state (`problem` says what was expected).
     #[error("tensor `{name}`: {problem}")]
-    Size { name: String, problem: String },
+    Size {
+        /// The tensor's name (or the prefix of a component's tensors).
+        name: String,
+        /// The expected and the found size.
+        problem: String,
+    },
     /// The state as a whole does not fit the configuration.
     #[error("{0}")]
     Mismatch(&'static str),

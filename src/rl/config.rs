@@ -89,6 +89,7 @@ pub struct BenchmarkEvalConfig {
     pub scenario: PathBuf,
     /// Seeds of the noise criteria (the scenario's own seed is never one of them).
     pub seeds: usize,
+    /// Which estimated score keeps a policy (`select`, default combined).
     pub select: Select,
 }
 
@@ -114,22 +115,39 @@ pub struct InitConfig {
 /// A whole training configuration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainConfig {
+    /// The configuration file, as given.
     pub path: PathBuf,
     /// The file's text, stored in checkpoints and provenance.
     pub text: String,
+    /// The robot trained (`robot`); the action drives its actuated joint.
     pub robot: Robot,
+    /// The model file (`model`, resolved against the file's folder); training runs it frictionless.
     pub model_path: PathBuf,
+    /// `seed`: the training's streams use it unless `train-sac --seed` overrides it; the evaluations'
+    /// starts, draws and benchmark seeds always derive from this value.
     pub seed: u64,
+    /// Environment steps of the whole training, all environments together.
     pub total_steps: u64,
+    /// Environments stepped together per vector step.
     pub n_envs: usize,
+    /// Environment steps taken with uniform random actions before the actor acts; the updates start once
+    /// more than this many have been collected.
     pub learning_starts: u64,
+    /// SAC updates per vector step once learning has started.
     pub gradient_steps: usize,
+    /// Capacity of the replay buffer (transitions); the oldest are overwritten.
     pub buffer_size: usize,
+    /// Whether a transition at the time limit is stored as terminal (no bootstrapping from `o′`).
     pub time_limit_terminal: bool,
+    /// Vector steps between evaluations (each also writes a checkpoint).
     pub eval_interval: u64,
+    /// The training environment (`[env]`).
     pub env: EnvConfig,
+    /// The algorithm's hyper-parameters (`[sac]`, with `[init] alpha`).
     pub sac: SacConfig,
+    /// The reward (`[reward]`, with the environment's torque and velocity bounds).
     pub reward: RewardConfig,
+    /// The periodic evaluations (`[eval]`).
     pub eval: EvalConfig,
     /// Domain randomisation; `None` without a `[randomise]` table (the reference's environment).
     pub randomise: Option<Randomisation>,

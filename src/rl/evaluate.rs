@@ -26,6 +26,7 @@ pub struct EvalResult {
     pub mean_return: f64,
     /// Fraction of successful episodes (see the evaluator).
     pub success_rate: f64,
+    /// Episodes evaluated (the denominator of `success_rate`).
     pub episodes: usize,
     /// The benchmark's scores as estimated by [`super::benchmark_eval::BenchmarkEvaluator`].
     pub estimate: Option<super::state::Estimate>,
@@ -34,25 +35,35 @@ pub struct EvalResult {
 /// Why an evaluation (or setting one up) failed.
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
+    /// The `[eval] controller` file, the `[eval.benchmark]` scenario, or the estimate's scores have a
+    /// problem at a key.
     #[error(transparent)]
     Key(#[from] KeyError),
+    /// The training's model file cannot be loaded.
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// A path cannot be made absolute (canonicalised).
     #[error(transparent)]
     Io(#[from] std::io::Error),
+    /// The evaluated controller file or scenario cannot be written as TOML.
     #[error(transparent)]
     Toml(#[from] toml::ser::Error),
+    /// The evaluated actor cannot be written as a policy file.
     #[error(transparent)]
     Export(#[from] ExportError),
+    /// Writing the evaluated controller file or scenario failed.
     #[error(transparent)]
     Write(#[from] AtomicWriteError),
+    /// The controller loader refuses the evaluated SAC+LQR controller.
     #[error(transparent)]
     Controller(#[from] ControllerError),
+    /// The benchmark refuses the `[eval.benchmark]` scenario.
     #[error(transparent)]
     Scenario(#[from] crate::bench::ScenarioError),
     /// Boxed: a scores error names tables, columns and types, and is large.
     #[error(transparent)]
     Score(Box<crate::score::ScoreError>),
+    /// Building or reading the estimate's runs and scores tables failed.
     #[error(transparent)]
     Polars(#[from] polars::prelude::PolarsError),
 }
@@ -67,6 +78,7 @@ impl From<crate::score::ScoreError> for EvalError {
 pub trait Evaluator {
     /// What counts as success, for logs and provenance.
     fn description(&self) -> String;
+    /// Evaluate `actor` on the evaluator's episodes (the same starts and seeds at every evaluation).
     fn evaluate(&mut self, actor: &Mlp) -> Result<EvalResult, EvalError>;
 }
 
@@ -166,6 +178,8 @@ pub struct SimEvaluator {
 }
 
 impl SimEvaluator {
+    /// The evaluator of `cfg`, writing its controller and policy files into `out_dir`: reads the
+    /// `[eval] controller` file and the model, and draws the starts and randomised episodes once.
     pub fn new(cfg: &TrainConfig, actor: &Mlp, out_dir: &std::path::Path) -> Result<Self, EvalError> {
         let path = cfg.eval.controller.clone();
         let mut controller = crate::toml_reader::read_table(&path)?;

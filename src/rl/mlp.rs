@@ -19,8 +19,11 @@ use rand::Rng;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("expected {expected} parameters for sizes {sizes:?}, found {found}")]
 pub struct ParamCountError {
+    /// Parameters the sizes need, `Σ (in_l + 1)·out_l`.
     pub expected: usize,
+    /// The layer sizes `[in, hidden…, out]`.
     pub sizes: Vec<usize>,
+    /// Parameters given.
     pub found: usize,
 }
 
@@ -71,18 +74,22 @@ impl Mlp {
         sizes.windows(2).map(|w| w[0] * w[1] + w[1]).sum()
     }
 
+    /// Layer widths `[in, hidden…, out]`.
     pub fn sizes(&self) -> &[usize] {
         &self.sizes
     }
 
+    /// Width of an input row.
     pub fn input_size(&self) -> usize {
         self.sizes[0]
     }
 
+    /// Width of an output row.
     pub fn output_size(&self) -> usize {
         *self.sizes.last().unwrap()
     }
 
+    /// Number of linear layers (hidden ones and the output one).
     pub fn num_layers(&self) -> usize {
         self.sizes.len() - 1
     }

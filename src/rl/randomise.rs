@@ -16,8 +16,11 @@ use crate::{State, Torque};
 /// A uniform range `[low, high]` applied with `probability` (else the nominal value).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Range {
+    /// Chance (0 ..= 1) that an episode draws from the range rather than keeping the nominal value.
     pub probability: f64,
+    /// Lower bound, in the entry's unit (a factor for a relative model entry).
     pub low: f64,
+    /// Upper bound, in the entry's unit.
     pub high: f64,
 }
 
@@ -35,21 +38,27 @@ impl Range {
 /// the number drawn from `range` (through [`variation::vary`], so `m1r1`, `m2r2` change `r`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParamRange {
+    /// The parameter's model-file name (e.g. `m2r2`, `b1`).
     pub name: String,
+    /// The drawn number is a factor on the nominal value (`relative`), else the value itself (`absolute`).
     pub relative: bool,
+    /// The range drawn from and its probability.
     pub range: Range,
 }
 
 /// Which measured components get noise: the velocities (`vel`) or all four (`posvel`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NoiseComponents {
+    /// Noise on `q̇1` and `q̇2` only (the default).
     Vel,
+    /// Noise on all four components, the same σ (rad, rad/s) on each.
     Posvel,
 }
 
 /// The `[randomise]` table.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Randomisation {
+    /// Model-parameter errors, one per `[randomise.model]` entry.
     pub model: Vec<ParamRange>,
     /// σ of Gaussian measurement noise.
     pub measurement_noise: Option<(Range, NoiseComponents)>,
@@ -68,7 +77,10 @@ pub struct Randomisation {
 /// What one episode runs with.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EpisodeDraw {
+    /// The episode's model: the nominal one with the drawn parameter errors.
     pub params: ModelParams,
+    /// The episode's measurement noise, torque noise, responsiveness (per training step) and delay; no
+    /// perturbation, no resets.
     pub imperfections: Imperfections,
     /// Seed of the episode's measurement- and torque-noise streams.
     pub noise_seed: u64,
@@ -138,8 +150,11 @@ impl Randomisation {
 /// An episode ready for [`crate::sim::Episode::new`].
 #[derive(Debug, Clone)]
 pub struct EpisodeSetup {
+    /// The simulated system: the drawn model's plant and the torque limits.
     pub system: System,
+    /// Integrator, step, length, start and imperfections of the episode.
     pub sim: SimConfig,
+    /// Seed of the episode's measurement- and torque-noise streams.
     pub noise_seed: u64,
 }
 

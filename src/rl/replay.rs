@@ -6,16 +6,23 @@ use rand::Rng;
 /// Transition storage; the oldest entries are overwritten once `capacity` is reached.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReplayBuffer {
+    /// Values per observation.
     pub obs_dim: usize,
+    /// Values per action.
     pub act_dim: usize,
+    /// Most transitions held.
     pub capacity: usize,
     /// Next slot to write.
     pub pos: usize,
     /// Number of valid entries (≤ capacity).
     pub len: usize,
+    /// Observations `o`, `capacity × obs_dim` row-major.
     pub obs: Vec<f32>,
+    /// Actions `a` (in `[−1, 1]`), `capacity × act_dim` row-major.
     pub act: Vec<f32>,
+    /// Rewards `r`, one per slot.
     pub rew: Vec<f32>,
+    /// Next observations `o′`, `capacity × obs_dim` row-major.
     pub next_obs: Vec<f32>,
     /// 1 for a terminal transition (no bootstrapping), 0 otherwise.
     pub done: Vec<f32>,
@@ -24,15 +31,22 @@ pub struct ReplayBuffer {
 /// A sampled minibatch, row-major.
 #[derive(Debug, Clone)]
 pub struct Batch {
+    /// Transitions in the batch.
     pub size: usize,
+    /// Observations, `size × obs_dim`.
     pub obs: Vec<f32>,
+    /// Actions, `size × act_dim`.
     pub act: Vec<f32>,
+    /// Rewards, `size`.
     pub rew: Vec<f32>,
+    /// Next observations, `size × obs_dim`.
     pub next_obs: Vec<f32>,
+    /// Terminal flags (1 or 0), `size`.
     pub done: Vec<f32>,
 }
 
 impl Batch {
+    /// A zeroed batch of `size` transitions with observations of `obs_dim` and actions of `act_dim` values.
     pub fn new(size: usize, obs_dim: usize, act_dim: usize) -> Self {
         Batch {
             size,
@@ -46,6 +60,7 @@ impl Batch {
 }
 
 impl ReplayBuffer {
+    /// An empty buffer for `capacity` transitions, allocated in full now; panics for a capacity of 0.
     pub fn new(capacity: usize, obs_dim: usize, act_dim: usize) -> Self {
         assert!(capacity > 0);
         ReplayBuffer {
@@ -62,6 +77,8 @@ impl ReplayBuffer {
         }
     }
 
+    /// Store the transition `(obs, act, rew, next_obs, done)` in the next slot, overwriting the oldest once
+    /// full. Panics if a slice's length is not `obs_dim` or `act_dim`.
     pub fn push(&mut self, obs: &[f32], act: &[f32], rew: f32, next_obs: &[f32], done: bool) {
         let (i, od, ad) = (self.pos, self.obs_dim, self.act_dim);
         self.obs[i * od..(i + 1) * od].copy_from_slice(obs);

@@ -43,8 +43,11 @@ pub struct RewardConfig {
     pub q: [f64; 4],
     /// `R_train`.
     pub r: f64,
+    /// Bonus when the height `h(y)` reaches `h_line`.
     pub r_line: f64,
+    /// Penalty for a joint faster than `v_thresh` (once, or per joint), only above the line.
     pub r_vel: f64,
+    /// Bonus inside the LQR region of attraction, only above the line.
     pub r_lqr: f64,
     /// Joint speed (rad/s) above which `r_vel` applies; 8 in the reference.
     pub v_thresh: f64,
@@ -54,22 +57,29 @@ pub struct RewardConfig {
     pub h_line: f64,
     /// LQR cost-to-go matrix `S` and level `ρ` of the RoA bonus.
     pub roa_s: Matrix4<f64>,
+    /// Level `ρ`: the state is in the RoA when `eᵀ S e < ρ`.
     pub roa_rho: f64,
+    /// How the RoA test measures the error `e` from the goal.
     pub roa_error: RoaError,
+    /// Whether `r_vel` counts once or per fast joint.
     pub velocity_penalty: VelocityPenalty,
     /// Weight of the action-rate term `−action_rate·(u − u_prev)²` (u in N·m, `u_prev` the episode's
     /// previous torque, 0 at its start); 0 in the reference.
     pub action_rate: f64,
     /// Torque per unit action (N·m), to express `u`.
     pub torque_max: f64,
+    /// Velocity normalisation (rad/s), to express `q̇` from the observation.
     pub v_max: f64,
 }
 
 /// Which stages of the reward were reached (for diagnostics and the evaluation's success).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RewardTerms {
+    /// The reward, without the action-rate term.
     pub reward: f64,
+    /// The height `h(y)` reached `h_line`.
     pub above_line: bool,
+    /// The state is in the LQR region of attraction (tested above the line or not).
     pub in_roa: bool,
 }
 

@@ -22,6 +22,7 @@ use super::replay::Batch;
 /// Width of the observation without history (`[env] history = 0`); with history the networks are
 /// wider ([`Sac::with_obs_dim`], `super::env::obs_dim`).
 pub const OBS_DIM: usize = 4;
+/// Width of the action: the torque on the one actuated joint, as a fraction of `torque_max`.
 pub const ACT_DIM: usize = 1;
 
 /// Hyper-parameters of the algorithm.
@@ -29,12 +30,19 @@ pub const ACT_DIM: usize = 1;
 pub struct SacConfig {
     /// Hidden layer widths of actor and critics (SB3 default `[256, 256]`).
     pub hidden: Vec<usize>,
+    /// Adam learning rate of the actor (`actor_learning_rate`, default `learning_rate`).
     pub lr_actor: f32,
+    /// Adam learning rate of both critics (`learning_rate`).
     pub lr_critic: f32,
+    /// Adam learning rate of `log α` (`alpha_learning_rate`, default `learning_rate`; 0 keeps α fixed).
     pub lr_alpha: f32,
+    /// Discount `γ` per training step, in [0, 1).
     pub gamma: f32,
+    /// Polyak coefficient `τ` of the target critics, in (0, 1].
     pub tau: f32,
+    /// Transitions `B` per minibatch.
     pub batch_size: usize,
+    /// Target entropy `H̄` of the α update (SB3's `−dim A` = −1).
     pub target_entropy: f32,
     /// Initial `log α` (SB3: 0, i.e. α = 1).
     pub init_log_alpha: f32,
@@ -43,8 +51,11 @@ pub struct SacConfig {
 /// Losses and α of one update (as SB3 logs them).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct UpdateStats {
+    /// `L_Q = ½ Σ_j mean((Q_j(o, a) − y)²)`, before the critics' step.
     pub critic_loss: f32,
+    /// `L_π` (with the anchor term), 0 while the actor is frozen.
     pub actor_loss: f32,
+    /// `L_α = −log α · mean(log π + H̄)`, with `log α` before its step.
     pub alpha_loss: f32,
     /// α used in this update (before its own Adam step).
     pub alpha: f32,
@@ -53,14 +64,23 @@ pub struct UpdateStats {
 /// The learnable state.
 #[derive(Debug, Clone)]
 pub struct Sac {
+    /// The hyper-parameters the networks and optimisers were built with.
     pub cfg: SacConfig,
+    /// The policy network `o ↦ [μ, ℓ]` (SB3's `mu` and `log_std` heads as its two outputs).
     pub actor: Mlp,
+    /// The twin Q networks `[o, a] ↦ Q`.
     pub critics: [Mlp; 2],
+    /// Polyak-averaged copies of the critics, for the target `y`.
     pub targets: [Mlp; 2],
+    /// `log α` of the entropy coefficient, the parameter its Adam updates.
     pub log_alpha: f32,
+    /// Adam state of the actor.
     pub opt_actor: Adam,
+    /// Adam state of each critic.
     pub opt_critics: [Adam; 2],
+    /// Adam state of `log α`.
     pub opt_alpha: Adam,
+    /// Updates performed so far.
     pub updates: u64,
     /// While set, an update trains the critics only: the actor and α keep their values and the
     /// actor's loss is not computed (a warm start's critic warm-up). Not part of the state: the
@@ -78,12 +98,15 @@ pub struct Sac {
 /// critic's scale (as TD3+BC normalises its Q term).
 #[derive(Debug, Clone)]
 pub struct Anchor {
+    /// The initial actor, whose mean `μ₀(o)` the penalty keeps the actor near.
     pub actor: Mlp,
+    /// Weight `w`, relative to the batch's `mean|Q|`.
     pub weight: f32,
     cache: MlpCache,
 }
 
 impl Anchor {
+    /// The anchor on `actor` with weight `weight`, with buffers for batches of `batch_size` rows.
     pub fn new(actor: Mlp, weight: f32, batch_size: usize) -> Self {
         let cache = MlpCache::new(&actor, batch_size);
         Anchor { actor, weight, cache }
@@ -114,6 +137,7 @@ struct Workspace {
 }
 
 impl Sac {
+    /// Fresh networks (PyTorch's initialisation, drawn from `rng`) for observations without history.
     pub fn new<R: Rng>(cfg: SacConfig, rng: &mut R) -> Self {
         Self::with_obs_dim(cfg, OBS_DIM, rng)
     }
@@ -175,6 +199,7 @@ impl Sac {
         }
     }
 
+    /// The entropy coefficient `α = exp(log α)`.
     pub fn alpha(&self) -> f32 {
         self.log_alpha.exp()
     }

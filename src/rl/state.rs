@@ -64,10 +64,15 @@ pub struct Estimate {
 /// One periodic evaluation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EvalRecord {
+    /// Environment steps when it ran.
     pub steps: u64,
+    /// SAC updates when it ran.
     pub updates: u64,
+    /// Training wall time (s) when it ran, evaluations and writing excluded, summed over resumed runs.
     pub wall_s: f64,
+    /// Mean training-reward return of its deterministic episodes in the training environment.
     pub mean_return: f64,
+    /// Fraction of its episodes that succeeded (by the evaluator's test).
     pub success_rate: f64,
     /// User CPU time of the evaluation (s); NaN in checkpoints from before it was recorded.
     pub cpu_s: f64,
@@ -90,17 +95,23 @@ impl EvalRecord {
 
 /// Everything a checkpoint holds.
 pub struct TrainState {
+    /// The agent: networks, optimisers and α.
     pub sac: Sac,
+    /// The training environments and their episode statistics.
     pub envs: VecEnv,
+    /// The transitions collected so far.
     pub buffer: ReplayBuffer,
+    /// The run's random streams, at their current positions.
     pub rngs: Rngs,
     /// Environment steps so far (all environments).
     pub steps: u64,
+    /// Vector steps so far (each steps every environment once).
     pub vector_steps: u64,
     /// Training wall time so far (s), summed over resumed runs.
     pub wall_s: f64,
     /// User CPU time of the training process so far (s, evaluations included), summed over resumed runs.
     pub cpu_s: f64,
+    /// Every evaluation so far, in order.
     pub history: Vec<EvalRecord>,
     /// Index into `history` of the best evaluation ([`EvalRecord::better_than`]).
     pub best: Option<usize>,

@@ -26,34 +26,44 @@ use crate::io::{write_atomic, AtomicWriteError};
 /// Why a training stopped with an error.
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
+    /// An evaluation failed.
     #[error(transparent)]
     Eval(#[from] EvalError),
+    /// Writing `policy.safetensors` or `last_policy.safetensors` failed.
     #[error(transparent)]
     Export(#[from] ExportError),
+    /// Writing the checkpoint failed.
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
+    /// Writing `progress.csv` or `provenance.toml` failed.
     #[error(transparent)]
     Write(#[from] AtomicWriteError),
 }
 
 /// Where a run writes.
 pub struct OutPaths {
+    /// The output directory (`train-sac --out`).
     pub dir: PathBuf,
 }
 
 impl OutPaths {
+    /// `checkpoint.safetensors`: the whole training state, written at every evaluation.
     pub fn checkpoint(&self) -> PathBuf {
         self.dir.join("checkpoint.safetensors")
     }
+    /// `policy.safetensors`: the actor of the best evaluation so far, as an SB3 policy.
     pub fn policy(&self) -> PathBuf {
         self.dir.join("policy.safetensors")
     }
+    /// `last_policy.safetensors`: the actor of the latest evaluation.
     pub fn last_policy(&self) -> PathBuf {
         self.dir.join("last_policy.safetensors")
     }
+    /// `provenance.toml`: command, counters, times, evaluations and configuration of the run.
     pub fn provenance(&self) -> PathBuf {
         self.dir.join("provenance.toml")
     }
+    /// `progress.csv`: one row per evaluation.
     pub fn progress(&self) -> PathBuf {
         self.dir.join("progress.csv")
     }
@@ -61,11 +71,18 @@ impl OutPaths {
 
 /// What the loop reports after each evaluation.
 pub struct Progress<'a> {
+    /// The training state after the evaluation (its `history` ends with it).
     pub state: &'a TrainState,
+    /// The configuration's `total_steps`.
     pub total_steps: u64,
+    /// Environment steps per second of training since the previous evaluation (evaluations excluded).
     pub steps_per_s: f64,
+    /// SAC updates per second over the same window.
     pub updates_per_s: f64,
+    /// Mean return of the training episodes finished since the previous evaluation (the earlier value
+    /// when none finished; `None` until one has).
     pub train_return: Option<f64>,
+    /// Losses and α of the latest update (zeros before the first).
     pub last: &'a UpdateStats,
 }
 
