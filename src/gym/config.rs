@@ -63,7 +63,7 @@ pub struct GymConfig {
     /// The training environment's start `[reset_noise, reset_velocity_offset]` (normalised units,
     /// [`crate::rl::near_rest_start`]).
     pub start_noise: Option<[f64; 2]>,
-    /// Model errors and imperfections drawn per episode (`randomise`; the default draws nothing).
+    /// Model errors and imperfections drawn per episode (`randomise`; by default none).
     pub randomise: Randomisation,
     /// The random resets of simulation v3 (`resets`, a scenario's `[resets]` table), a schedule drawn per
     /// episode over its length; `None`: no resets.

@@ -121,7 +121,8 @@ pub struct TrainConfig {
     pub text: String,
     /// The robot trained (`robot`); the action drives its actuated joint.
     pub robot: Robot,
-    /// The model file (`model`, resolved against the file's folder); training runs it frictionless.
+    /// The model file (`model`, resolved against the file's folder): made frictionless for the training
+    /// environment, used as written (friction included) by the simulator's evaluations.
     pub model_path: PathBuf,
     /// `seed`: the training's streams use it unless `train-sac --seed` overrides it; the evaluations'
     /// starts, draws and benchmark seeds always derive from this value.

@@ -91,7 +91,8 @@ pub trait Observer {
     /// Row `k`, before the step is integrated: time `t_k` (s), the measurement the controller was given,
     /// the true state `x_k`, the commanded torque and the applied torque `ν_k` (N·m).
     fn step(&mut self, t: f64, x_meas: &State, x: &State, u_cmd: &Torque, u: &Torque);
-    /// Once, when the run ends (at `t_final` or early): the last time (s) and true state.
+    /// Once, when the run is finished ([`Episode::finish`], at `t_final` or early): the last time (s) and
+    /// true state.
     fn finish(&mut self, t: f64, x: &State);
     /// In runs with resets only: called before each `step`, true when that row's torque came from the
     /// reset controller.
