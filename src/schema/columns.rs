@@ -6,17 +6,24 @@ use super::PerformanceMetric;
 /// Type of a column (mapped to the table library's types by the readers and writers).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ColumnType {
+    /// UTF-8 text (polars `String`).
     Str,
+    /// 64-bit float (polars `Float64`).
     F64,
+    /// Unsigned 32-bit integer (polars `UInt32`).
     U32,
+    /// Unsigned 64-bit integer (polars `UInt64`).
     U64,
+    /// Boolean (polars `Boolean`).
     Bool,
 }
 
 /// One column of a table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ColumnDef {
+    /// Column name in the file.
     pub name: &'static str,
+    /// Type the writers write and the readers expect.
     pub ty: ColumnType,
     /// Whether readers require it (present, of this type, without nulls); the others may be
     /// absent (files written before the column existed) or null.
@@ -33,23 +40,42 @@ const fn opt(name: &'static str, ty: ColumnType) -> ColumnDef {
 
 /// Column names of `runs.parquet` (the metric columns are [`PerformanceMetric::column`]).
 pub mod run {
+    /// Scenario file stem (logged experiments: the hardware stage's name).
     pub const SCENARIO: &str = "scenario";
+    /// Score version: `v1`, `v2` or `v3`.
     pub const VERSION: &str = "version";
+    /// `acrobot` or `pendubot`.
     pub const ROBOT: &str = "robot";
+    /// Controller name: the file stem, or the folder name of a `controller.toml`.
     pub const CONTROLLER: &str = "controller";
+    /// Criterion key: `nominal`, a robustness criterion (`model`, …, `perturbation`), `resets` or `hardware`.
     pub const CRITERION: &str = "criterion";
+    /// The varied model parameter (`Ir`, `m1r1`, …) for `model`; otherwise the criterion key.
     pub const PARAMETER: &str = "parameter";
+    /// The varied value in the criterion's unit (model parameter in SI, σ in rad/s or N·m, delay in s,
+    /// response factor); NaN where nothing is varied on a grid (`nominal`, `perturbation`, `resets`, `hardware`).
     pub const VALUE: &str = "value";
+    /// Index of `value` in the criterion's grid (0 where there is no grid).
     pub const VALUE_INDEX: &str = "value_index";
+    /// Repetition index within a level (v3: the reset schedule's index; logged experiments: the index in
+    /// sorted folder order).
     pub const REPETITION: &str = "repetition";
+    /// The run seed its random streams are derived from (`seed::derive`; 0 for logged experiments).
     pub const SEED: &str = "seed";
+    /// The scenario's success test (goal box; v3: at least one counted swing-up); false for a diverged run.
     pub const SUCCESS: &str = "success";
+    /// Height-based swing-up success of the performance leaderboards (end effector above 0.9 (l1 + l2)).
     pub const SWINGUP_SUCCESS: &str = "swingup_success";
+    /// The reference's free cost `J` of the run (quadratic state and torque cost, unwrapped angles); no
+    /// score uses it.
     pub const COST: &str = "cost";
+    /// Why the run ended early (`diverged at t = … s: …`, `controller failed at t = … s: …`); null otherwise.
     pub const FAILURE_REASON: &str = "failure_reason";
     /// Runs with resets (v3): time up (s), counted swing-ups, RealAI v3 of the run.
     pub const UPTIME_S: &str = "uptime_s";
+    /// Runs with resets: counted swing-ups (rising edges of "up" at least 1 s after the last counted one).
     pub const SWINGUPS: &str = "swingups";
+    /// Runs with resets: the run's RealAI v3, `1.0 · uptime_s / 60`.
     pub const REALAI_V3: &str = "realai_v3";
     /// What the controller asked of the passive joint outside resets, `Σ |u_cmd,passive| · dt` (N·m·s).
     pub const PASSIVE_IMPULSE_NMS: &str = "passive_impulse_nms";
@@ -58,15 +84,22 @@ pub mod run {
     /// Logged real-robot experiments (`dpbench score-logs`): the experiment folder, the log's path
     /// relative to the logs folder, the experiment's RealAI under the stage's weights.
     pub const EXPERIMENT: &str = "experiment";
+    /// Logged experiments: the log's path relative to the logs folder.
     pub const SOURCE: &str = "source";
+    /// Logged experiments: the experiment's RealAI under the stage's weights (0 without a swing-up).
     pub const REALAI: &str = "realai";
 }
 
 /// Column names of `scores.parquet` besides the key columns.
 pub mod score {
+    /// Score key: a criterion key or an aggregate (`robustness`, `realai`, `combined`, …).
     pub const SCORE: &str = "score";
+    /// The score; in [0, 1] except v1 RealAI (can be negative), v3's `uptime_s` (s) and `swingups` (a
+    /// count). Higher is better.
     pub const VALUE: &str = "value";
+    /// Lower bound of the 95 % interval of `value` (nullable).
     pub const CI_LOW: &str = "ci_low";
+    /// Upper bound of the 95 % interval of `value` (nullable).
     pub const CI_HIGH: &str = "ci_high";
 }
 
@@ -77,10 +110,15 @@ pub mod spread {
     pub const SEED_INDEX: &str = "seed_index";
     /// The scenario seed the row was scored under.
     pub const SEED: &str = "seed";
+    /// `seed_spread.parquet`: how many seeds the row summarises.
     pub const SEEDS: &str = "seeds";
+    /// `seed_spread.parquet`: mean of `value` over the seeds.
     pub const MEAN: &str = "mean";
+    /// `seed_spread.parquet`: sample standard deviation (n − 1) of `value` over the seeds; 0 for one seed.
     pub const SD: &str = "sd";
+    /// `seed_spread.parquet`: smallest `value` over the seeds.
     pub const MIN: &str = "min";
+    /// `seed_spread.parquet`: largest `value` over the seeds.
     pub const MAX: &str = "max";
 }
 

@@ -6,13 +6,21 @@
 /// experiment.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum CriterionKind {
+    /// The ideal run: nominal model, no imperfection; supplies the performance metrics and time series.
     Nominal,
+    /// One model parameter at a time varied over its grid, the others nominal (pooled over all runs).
     Model,
+    /// Gaussian noise of standard deviation σ on the measured state (velocities only in mode `vel`).
     MeasurementNoise,
+    /// Gaussian noise of standard deviation σ (N·m) on the actuated joint's torque, before clipping.
     UNoise,
+    /// Torque response factor k of `u = u_last + k (u_cmd − u_last)` (k < 1 lags, k > 1 overshoots).
     UResponsiveness,
+    /// Measurement delay (s, rounded down to whole steps).
     Delay,
+    /// Random Gaussian torque pulses, a fresh draw per repetition (robustness v2).
     Perturbation,
+    /// One run per random reset schedule (simulation v3).
     Resets,
     /// One logged real-robot experiment (`dpbench score-logs`).
     Hardware,
@@ -33,7 +41,9 @@ pub enum Pooling {
 /// Everything the code knows about one criterion.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CriterionDef {
+    /// The criterion this entry describes.
     pub kind: CriterionKind,
+    /// Key in scenario files, the `criterion` column and `scores.parquet` (`measurement_noise`).
     pub key: &'static str,
     /// Column label of the published robustness leaderboards (the unit is
     /// [`CRITERION_SCORE`](super::CRITERION_SCORE)'s).
@@ -47,6 +57,7 @@ pub struct CriterionDef {
     pub axis: &'static str,
     /// Bar colour: the reference's (red, blue, green, purple, orange, magenta), slightly muted.
     pub color: [u8; 3],
+    /// How its runs become its robustness score.
     pub pooling: Pooling,
     /// Whether it has a value axis to plot success against (`perturbation` draws random pulse
     /// sets, so it has none).

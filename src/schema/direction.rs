@@ -3,7 +3,9 @@
 /// Which way from nominal a quantity is varied.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Direction {
+    /// Below nominal (smaller values).
     Down,
+    /// Above nominal (larger values).
     Up,
 }
 

@@ -35,6 +35,7 @@ pub const HARDWARE_T_FINAL_S: f64 = 10.0;
 pub struct UnknownStage(pub String);
 
 impl HardwareStage {
+    /// Every stage: `real_hardware_v1`, `real_hardware_v2`, `real_hardware_perturbed_v2`.
     pub const ALL: [HardwareStage; 3] = [HardwareStage::V1, HardwareStage::V2, HardwareStage::PerturbedV2];
 
     /// The reference's folder name, also the `scenario` of the stage's runs.
@@ -66,6 +67,7 @@ impl HardwareStage {
         }
     }
 
+    /// The stage of a folder name (`real_hardware_v2`); the error lists the three names.
     pub fn parse(s: &str) -> Result<Self, UnknownStage> {
         Self::ALL.into_iter().find(|h| h.name() == s).ok_or_else(|| UnknownStage(s.to_string()))
     }

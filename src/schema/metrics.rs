@@ -4,23 +4,35 @@
 /// The seven performance metrics, in the leaderboards' column order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum PerformanceMetric {
+    /// Swing-up time (s): start of the final uninterrupted stretch with the end effector above
+    /// 0.9 (l1 + l2) reaching the second-to-last row; the last time stamp when not up there, +∞ when
+    /// the trace ends before 0.99 t_final.
     SwingupTime,
+    /// Energy (J): `Σ_k |(q1,k+1 − q1,k) u1,k| + |(q2,k+1 − q2,k) u2,k|`.
     Energy,
+    /// Max torque (N·m): the largest `|u|` over all rows and both joints.
     MaxTorque,
+    /// Integrated torque (N·m·s): `Σ_k (|u1,k| + |u2,k|) Δt_k`.
     IntegratedTorque,
+    /// Torque cost (N²·m²·s): `Σ_k Δt_k (u1,k² + u2,k²)` (the leaderboards' label says N²m²).
     TorqueCost,
+    /// Torque smoothness (N·m): `std(Δu1) + std(Δu2)` over the step-to-step torque changes
+    /// (population std).
     TorqueSmoothness,
+    /// Velocity cost (rad²/s): `Σ_k Δt_k (q̇1,k² + q̇2,k²)` (the leaderboards' label says m²/s²).
     VelocityCost,
 }
 
 /// Everything the code knows about one metric.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MetricDef {
+    /// The metric this entry describes.
     pub metric: PerformanceMetric,
     /// Column of `runs.parquet`.
     pub column: &'static str,
     /// Label of the published performance leaderboards, without the unit.
     pub label: &'static str,
+    /// Unit label of the published tables (the reference's: `s`, `J`, `Nm`, `Nms`, `N²m²`, `m²/s²`).
     pub unit: &'static str,
     /// Decimals of the published tables.
     pub decimals: usize,

@@ -7,6 +7,7 @@ use super::CriterionKind;
 /// How one score is shown in the leaderboards: `scale × value` with `decimals` decimals.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScoreDef {
+    /// Key in the `score` column of `scores.parquet` (empty in [`CRITERION_SCORE`]: the criterion's).
     pub key: &'static str,
     /// Column label of the published leaderboards (per-criterion scores: the criterion's label).
     pub label: &'static str,
@@ -14,7 +15,9 @@ pub struct ScoreDef {
     pub short: &'static str,
     /// Unit of the shown value (`%` for the per-criterion scores, none for the aggregates).
     pub unit: &'static str,
+    /// Factor the value is multiplied by for display (100 for the per-criterion scores in %).
     pub scale: f64,
+    /// Decimals of the displayed value.
     pub decimals: usize,
     /// Bar colour of the aggregate (per-criterion scores use the criterion's colour).
     pub color: [u8; 3],

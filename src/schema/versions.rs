@@ -8,22 +8,29 @@ use super::{CriterionKind, PerformanceMetric, COMBINED, REALAI, ROBUSTNESS, SWIN
 /// uptime over random resets).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum ScoreVersion {
+    /// IJCAI 2023: robustness 0.2 on each of five criteria; RealAI v1 (linear, not clamped).
     V1,
+    /// Later rounds: robustness 1/6 on each of six criteria (with perturbation); RealAI v2 (tanh).
     V2,
+    /// ICRA 2025 simulation: RealAI v3 from the uptime over random resets; no robustness criteria.
     V3,
 }
 
 /// The RealAI score of v3: `weight · uptime / norm` (uptime in s).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UptimeWeight {
+    /// Weight of the uptime (1 in v3).
     pub weight: f64,
+    /// Normalisation (s) the uptime is divided by (60 s in v3, the run length).
     pub norm: f64,
 }
 
 /// The weights of one version.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VersionDef {
+    /// The version this entry describes.
     pub version: ScoreVersion,
+    /// Name in scenario files and the `version` column (`v1`).
     pub name: &'static str,
     /// `(criterion, weight)` in canonical order; a criterion absent has weight 0.
     pub robustness: &'static [(CriterionKind, f64)],
@@ -113,12 +120,14 @@ const V12_SCORE_KEYS: [&str; 9] = [
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("unknown score version `{given}`; expected {expected}")]
 pub struct UnknownVersion {
+    /// The name as given.
     pub given: String,
     /// The known names, quoted: `"v1" or "v2"`.
     pub expected: String,
 }
 
 impl ScoreVersion {
+    /// Every version: v1, v2, v3.
     pub const ALL: [ScoreVersion; 3] = [ScoreVersion::V1, ScoreVersion::V2, ScoreVersion::V3];
 
     /// Its entry.
