@@ -14,7 +14,9 @@ pub const LEVEL: f64 = 0.95;
 /// (a scenario's seed).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Bootstrap {
+    /// Bootstrap resamples per interval (0: no intervals).
     pub resamples: usize,
+    /// Seed of the resampling streams (the scenario seed); each draw's stream is named from it.
     pub seed: u64,
 }
 
@@ -84,6 +86,7 @@ pub struct CountResampler<const K: usize> {
 }
 
 impl<const K: usize> CountResampler<K> {
+    /// Tabulate the binomial CDFs of the fixed cell counts `cells` (the items per cell).
     pub fn new(cells: [u32; K]) -> Self {
         let n = cells.iter().sum::<u32>() as usize;
         let mut c_left = n as u32;

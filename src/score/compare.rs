@@ -22,25 +22,65 @@ use crate::schema::{CriterionKind, Pooling};
 /// Why two controllers could not be compared.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CompareError {
+    /// The robot asked for has no runs in the table.
     #[error("unknown robot `{robot}`; the runs have {known}")]
-    UnknownRobot { robot: String, known: String },
+    UnknownRobot {
+        /// The robot asked for.
+        robot: String,
+        /// The runs' robots, quoted and comma-separated (`none` for an empty table).
+        known: String,
+    },
+    /// A controller has no runs on the chosen robot (or, without one, on any robot the other
+    /// controller ran).
     #[error("unknown controller `{controller}`{on}; the runs have {known}")]
-    UnknownController { controller: String, on: String, known: String },
+    UnknownController {
+        /// The controller not found.
+        controller: String,
+        /// Where it was looked for (`` on robot `r` ``, `` on the robots of `x` ``), or empty.
+        on: String,
+        /// The controllers of the robots looked at, quoted and comma-separated.
+        known: String,
+    },
+    /// The runs come from more than one scenario (listed); a comparison needs one.
     #[error("the runs hold several scenarios ({0}); compare controllers within one")]
     SeveralScenarios(String),
+    /// Runs of one controller have no partner run of the other with the same parameter, value
+    /// index, repetition and seed (the two ran different plans or seeds).
     #[error("robot `{robot}`, criterion `{criterion}`: {count} run(s) of `{controller}` have no run of `{other}` with the same level, repetition and seed")]
-    Unpaired { robot: String, criterion: String, controller: String, other: String, count: usize },
+    Unpaired {
+        /// Robot of the runs.
+        robot: String,
+        /// Criterion key of the runs.
+        criterion: String,
+        /// The controller whose runs lack a partner.
+        controller: String,
+        /// The other controller.
+        other: String,
+        /// How many of its runs lack a partner.
+        count: usize,
+    },
+    /// The two controllers ran no robustness criterion in common on the robot.
     #[error("robot `{robot}`: `{a}` and `{b}` have no robustness criterion in common")]
-    NothingInCommon { robot: String, a: String, b: String },
+    NothingInCommon {
+        /// Robot of the runs.
+        robot: String,
+        /// Controller A.
+        a: String,
+        /// Controller B.
+        b: String,
+    },
 }
 
 /// One criterion of a [`Comparison`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct CriterionComparison {
+    /// The compared criterion.
     pub criterion: CriterionKind,
     /// Whether the criterion samples anything (noise, perturbation); grid criteria do not.
     pub sampled: bool,
+    /// A's robustness score of the criterion on the paired runs.
     pub score_a: f64,
+    /// B's robustness score of the criterion on the same runs.
     pub score_b: f64,
     /// `score_a − score_b`.
     pub difference: f64,
@@ -50,6 +90,7 @@ pub struct CriterionComparison {
     pub a_only: u32,
     /// Pairs where B succeeds and A fails.
     pub b_only: u32,
+    /// Paired runs: same parameter, value index, repetition and seed for both controllers.
     pub pairs: u32,
     /// McNemar's exact p-value on the discordant pairs (sampled criteria only).
     pub p_value: Option<f64>,
@@ -58,9 +99,14 @@ pub struct CriterionComparison {
 /// The overall robustness of a [`Comparison`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OverallComparison {
+    /// A's overall robustness over the criteria both ran, under the robustness weights.
     pub score_a: f64,
+    /// B's overall robustness over the same criteria.
     pub score_b: f64,
+    /// `score_a − score_b`.
     pub difference: f64,
+    /// 95 % paired percentile-bootstrap interval of the difference (zero width when no weighted
+    /// criterion is sampled).
     pub interval: (f64, f64),
 }
 
@@ -74,10 +120,15 @@ impl OverallComparison {
 /// Controller A against B on one robot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Comparison {
+    /// Scenario of the runs.
     pub scenario: String,
+    /// Robot the two controllers were compared on.
     pub robot: String,
+    /// Controller A (named first).
     pub a: String,
+    /// Controller B.
     pub b: String,
+    /// The criteria both ran, in canonical order.
     pub criteria: Vec<CriterionComparison>,
     /// Over the criteria both ran; `None` without a weighted one.
     pub overall: Option<OverallComparison>,

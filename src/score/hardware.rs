@@ -22,6 +22,7 @@ pub struct HardwareExperiment {
     pub repetition: u32,
     /// The folder name (`experiment` column; `experimentNN` from the index when null).
     pub experiment: String,
+    /// Swing-up success and metrics of the log, from its own rows and time stamps.
     pub performance: Performance,
     /// A log that could not be read: why (it scores 0).
     pub failure_reason: Option<String>,
@@ -32,10 +33,15 @@ pub struct HardwareExperiment {
 /// The experiments of one (scenario, robot, controller), sorted by `repetition`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HardwareController {
+    /// The hardware stage's name (`real_hardware_v2`).
     pub scenario: String,
+    /// Score version of the stage's formula (`v1` or `v2`).
     pub version: String,
+    /// `acrobot` or `pendubot`.
     pub robot: String,
+    /// Controller name (`name.txt`'s text, or the controller's folder name).
     pub controller: String,
+    /// Its experiments, sorted by `repetition`.
     pub experiments: Vec<HardwareExperiment>,
 }
 

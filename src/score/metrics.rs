@@ -9,6 +9,7 @@ use crate::{State, Torque};
 /// final row: rows `k = 0 … N−1` of `(T_k, x_k, u_k)`, `Δt_k = T_{k+1} − T_k`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Metrics {
+    /// Height-based swing-up success: the swing-up time is before the last row's time.
     pub swingup_success: bool,
     /// Start of the final uninterrupted "up" stretch (rows 1 … N−2), `T_{N−1}` if not up at row
     /// N−2, `+∞` if `T_{N−1} < 0.99·t_final`.
@@ -82,6 +83,8 @@ pub struct MetricsTracker {
 }
 
 impl MetricsTracker {
+    /// For link lengths `l1`, `l2` (m) of the scoring model, `t_final` (s) of the swing-up-time rule
+    /// and the `goal` state of the free cost.
     pub fn new(l1: f64, l2: f64, t_final: f64, goal: State) -> Self {
         MetricsTracker {
             l1,

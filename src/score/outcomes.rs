@@ -13,16 +13,22 @@ use crate::schema::{run, CriterionKind};
 /// One run's identity within its level, and its success.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub struct RunOutcome {
+    /// Repetition index within the level.
     pub repetition: u32,
+    /// The run's seed (pairs runs of two controllers in a comparison).
     pub seed: u64,
+    /// The scenario's success test.
     pub success: bool,
 }
 
 /// The runs of one level of a criterion, sorted by repetition and seed.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Level {
+    /// Varied model parameter for `model`, else the criterion key.
     pub parameter: String,
+    /// Index of the level's value in the criterion's grid.
     pub value_index: u32,
+    /// Its runs, sorted by repetition and seed.
     pub runs: Vec<RunOutcome>,
 }
 

@@ -18,11 +18,14 @@ use crate::schema::{PerformanceMetric, ScoreVersion};
 /// metrics of the nominal run, indexed by [`PerformanceMetric::index`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Performance {
+    /// Height-based swing-up success of the run.
     pub swingup_success: bool,
+    /// The seven metric values, indexed by [`PerformanceMetric::index`] (units of [`PerformanceMetric`]).
     pub values: [f64; PerformanceMetric::COUNT],
 }
 
 impl Performance {
+    /// The value of metric `m`.
     pub fn get(&self, m: PerformanceMetric) -> f64 {
         self.values[m.index()]
     }
@@ -49,8 +52,11 @@ impl From<&Metrics> for Performance {
 /// [`PerformanceMetric::index`], and the formula version.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RealAiWeights {
+    /// Which formula: v1 (linear), v2 (tanh) or v3 (uptime).
     pub version: ScoreVersion,
+    /// Weights `w_i`.
     pub weights: [f64; PerformanceMetric::COUNT],
+    /// Normalisations `n_i`, in the metric's unit.
     pub norms: [f64; PerformanceMetric::COUNT],
 }
 

@@ -9,20 +9,31 @@ use crate::schema::{run, PassiveRule, PerformanceMetric};
 /// One run's result: a row of `runs.parquet`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunRow {
+    /// Scenario file stem (logged experiments: the stage's name).
     pub scenario: String,
+    /// Score version name (`v1`, `v2`, `v3`).
     pub version: String,
+    /// `acrobot` or `pendubot`.
     pub robot: String,
+    /// Controller name.
     pub controller: String,
+    /// Criterion key (`nominal`, `model`, …, `resets`, `hardware`).
     pub criterion: String,
+    /// Varied model parameter for `model`, else the criterion key.
     pub parameter: String,
     /// The varied value; NaN for `nominal` and `perturbation`.
     pub value: f64,
+    /// Index of `value` in the criterion's grid (0 without a grid).
     pub value_index: u32,
+    /// Repetition index (v3: the reset schedule; logged experiments: the index in folder order).
     pub repetition: u32,
+    /// The run seed (0 for logged experiments).
     pub seed: u64,
     /// The scenario's success test.
     pub success: bool,
+    /// Performance metrics and free cost of the run.
     pub metrics: Metrics,
+    /// Why the run ended early (diverged, or the external controller failed); `None` otherwise.
     pub failure_reason: Option<String>,
     /// Runs with resets: uptime and counted swing-ups (`None` otherwise: null columns).
     pub uptime: Option<Uptime>,

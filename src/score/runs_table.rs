@@ -70,10 +70,15 @@ pub(crate) fn bools(df: &DataFrame, name: &str) -> Result<Vec<bool>> {
 /// are computed from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NominalRun {
+    /// Scenario of the run.
     pub scenario: String,
+    /// Score version name of the run.
     pub version: String,
+    /// Robot of the run.
     pub robot: String,
+    /// Controller of the run.
     pub controller: String,
+    /// Swing-up success and the seven metrics of the run.
     pub performance: Performance,
     /// Why the run diverged, if it did (`failure_reason`; absent column = none).
     pub failure_reason: Option<String>,

@@ -182,8 +182,11 @@ fn unique(df: &DataFrame, column: &str) -> Result<Vec<String>> {
 /// A scores table of one scenario, read into maps: robot → controller → score key → value.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ScoreTable {
+    /// The table's scenario (empty for an empty table).
     pub scenario: String,
+    /// The table's score version name (empty for an empty table).
     pub version: String,
+    /// robot → controller → score key → `value`.
     pub scores: BTreeMap<String, BTreeMap<String, BTreeMap<String, f64>>>,
     /// `(robot, controller, score)` → `(ci_low, ci_high)`, for the rows with both bounds.
     pub intervals: BTreeMap<(String, String, String), (f64, f64)>,

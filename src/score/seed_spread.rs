@@ -39,10 +39,13 @@ pub fn seeds_dataframe(per_seed: &[(u64, DataFrame)]) -> Result<DataFrame> {
 pub struct Spread {
     /// Seeds the score was computed under.
     pub seeds: u32,
+    /// Mean of the score over the seeds.
     pub mean: f64,
     /// Sample standard deviation (n − 1; 0 for one seed).
     pub sd: f64,
+    /// Smallest value over the seeds.
     pub min: f64,
+    /// Largest value over the seeds.
     pub max: f64,
 }
 
@@ -114,7 +117,9 @@ pub fn seed_spread(seeds: &DataFrame) -> Result<DataFrame> {
 /// A seed-spread table read back: (robot, controller, score) → spread.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SeedSpread {
+    /// Scenario of the table's first row (empty for an empty table).
     pub scenario: String,
+    /// `(robot, controller, score key)` → its spread.
     pub spreads: BTreeMap<(String, String, String), Spread>,
 }
 

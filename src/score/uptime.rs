@@ -15,6 +15,7 @@ pub const SWINGUP_DEADTIME_S: f64 = 1.0;
 pub struct Uptime {
     /// `Σ_k Δt_k · up_k` over the rows with a torque (s), `Δt = diff(t, prepend = 0)`.
     pub uptime_s: f64,
+    /// Counted swing-ups: rising edges of "up" more than [`SWINGUP_DEADTIME_S`] after the last counted one.
     pub swingups: u32,
 }
 
@@ -68,6 +69,7 @@ impl UptimeTracker {
         self.t_prev = t;
     }
 
+    /// Uptime and swing-ups of the rows fed so far.
     pub fn uptime(&self) -> Uptime {
         Uptime { uptime_s: numpy_sum(&self.up_dts), swingups: self.swingups }
     }

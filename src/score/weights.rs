@@ -11,10 +11,12 @@ use crate::schema::{HardwareStage, ScoreVersion};
 /// All weights a scores table is computed with, and how its intervals are computed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Weights {
+    /// Score version: the formulas and the default weights.
     pub version: ScoreVersion,
     /// `(criterion key, weight)` in the canonical order of [`CRITERIA`]; criteria without a
     /// weight are absent (weight 0).
     robustness: Vec<(&'static str, f64)>,
+    /// RealAI weights and normalisations (of the pendubot for a hardware stage; see [`Weights::realai_for`]).
     pub realai: RealAiWeights,
     /// Resamples and seed of the bootstrap intervals (a scenario's `[statistics]` and seed; the
     /// default: [`super::bootstrap::DEFAULT_RESAMPLES`], seed 0).
