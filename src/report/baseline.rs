@@ -22,9 +22,13 @@ pub const BASELINE_HEADER: [&str; 4] = ["robot", "controller", "score", "value"]
 /// One row of a baseline: a score a change must not lower.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BaselineRow {
+    /// Robot of the score.
     pub robot: String,
+    /// Controller of the score.
     pub controller: String,
+    /// Score key (one of `SCORE_KEYS`).
     pub score: String,
+    /// The baseline value of the score.
     pub value: f64,
 }
 
@@ -123,6 +127,7 @@ pub enum Status {
 }
 
 impl Status {
+    /// The status as the check prints it: the failing ones in capitals (`REGRESSION`, `MISSING`).
     pub fn name(self) -> &'static str {
         match self {
             Status::Regression => "REGRESSION",
@@ -142,11 +147,17 @@ impl Status {
 /// One compared score.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Difference {
+    /// Robot of the score.
     pub robot: String,
+    /// Controller of the score.
     pub controller: String,
+    /// Score key.
     pub score: String,
+    /// The baseline's value; `None` for a score the baseline lacks.
     pub baseline: Option<f64>,
+    /// The scores table's value; `None` for a score missing from it.
     pub current: Option<f64>,
+    /// How the two compare.
     pub status: Status,
 }
 

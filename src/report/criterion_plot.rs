@@ -31,7 +31,9 @@ type Result<T> = std::result::Result<T, ReportError>;
 /// One controller's points `(value, success fraction, repetitions)` for one parameter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Curve {
+    /// The controller.
     pub controller: String,
+    /// One point per level of its grid, sorted by value.
     pub points: Vec<(f64, f64, u32)>,
 }
 

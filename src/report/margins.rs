@@ -21,14 +21,19 @@ type Result<T> = std::result::Result<T, ReportError>;
 /// One margin as the outputs hold it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MarginRow {
+    /// Scenario of the runs.
     pub scenario: String,
+    /// Robot of the search.
     pub robot: String,
+    /// Controller of the search.
     pub controller: String,
     /// Criterion key (`model`, `measurement_noise`, `u_noise`, `u_responsiveness`, `delay`).
     pub criterion: String,
     /// Model parameter for `model`, else the criterion key.
     pub parameter: String,
+    /// Whether the quantity is lowered or raised from nominal.
     pub direction: Direction,
+    /// The nominal value (the model parameter; σ 0; delay 0 s; response factor 1).
     pub nominal: f64,
     /// The end of the scenario's range in this direction.
     pub range_end: f64,
@@ -38,9 +43,11 @@ pub struct MarginRow {
     pub at_least: bool,
     /// Deviation of the failing level that bounds the margin (NaN when `at_least`).
     pub first_failure: f64,
+    /// Whether the nominal run succeeded (else the margin is 0).
     pub nominal_success: bool,
     /// Runs of the search and their summed wall time (s).
     pub runs: u32,
+    /// Summed wall time of the search's runs (s; timing-dependent).
     pub run_time_s: f64,
 }
 

@@ -10,7 +10,9 @@ use super::{write_file, ReportError};
 /// The three quantities of an overlay, each measured and simulated at the log's time stamps.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Overlay {
+    /// Plot title, drawn above the panels.
     pub title: String,
+    /// Time stamps of the log (s).
     pub t: Vec<f64>,
     /// `[q1, q2, actuated torque]` as logged.
     pub measured: [Vec<f64>; 3],

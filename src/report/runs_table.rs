@@ -64,16 +64,28 @@ pub enum ParquetReadError {
     /// Not a regular file, or it could not be opened.
     #[error("{}: cannot open", path.display())]
     Open {
+        /// The file.
         path: PathBuf,
+        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
     /// The decoder refused the file.
     #[error("{}: not a readable Parquet file: {error}", path.display())]
-    Decode { path: PathBuf, error: PolarsError },
+    Decode {
+        /// The file.
+        path: PathBuf,
+        /// The decoder's error.
+        error: PolarsError,
+    },
     /// The decoder panicked on corrupt data (`why`: its message).
     #[error("{}: not a readable Parquet file (corrupt data: {why})", path.display())]
-    Corrupt { path: PathBuf, why: String },
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// The decoder's panic message.
+        why: String,
+    },
 }
 
 /// Read a Parquet file. A corrupt file is an error naming it, also where the Parquet decoder

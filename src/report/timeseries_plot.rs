@@ -17,6 +17,7 @@ use crate::{State, Torque};
 /// What to mark on the plot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TimeseriesOptions {
+    /// Plot title, drawn above the panels.
     pub title: String,
     /// Goal state (dashed lines in the position and velocity panels).
     pub goal: State,
@@ -24,7 +25,9 @@ pub struct TimeseriesOptions {
     pub swingup: Option<(f64, String)>,
     /// Torque limits (dashed lines in the torque panel), if any.
     pub torque_limit: Option<Torque>,
+    /// SVG width (px).
     pub width: u32,
+    /// SVG height (px).
     pub height: u32,
 }
 

@@ -23,7 +23,9 @@ use crate::score::{compare_on, NominalRun, RealAiWeights, RunOutcomes, ScoreTabl
 /// Description columns).
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct ControllerInfo {
+    /// The Username column: who submitted the controller.
     pub username: String,
+    /// The Short Controller Description column.
     pub description: String,
     /// Logged controllers: the description files missing from its folder (a note says so).
     pub missing: Vec<String>,

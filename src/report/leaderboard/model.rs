@@ -5,6 +5,7 @@
 /// A scenario's leaderboard.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Leaderboard {
+    /// Scenario name (of the scores table).
     pub scenario: String,
     /// Score version name (`v1`, `v2`, `v3`).
     pub version: String,
@@ -19,6 +20,7 @@ pub struct RobotBoard {
     pub robot: String,
     /// Display name (`Acrobot`).
     pub title: String,
+    /// Its tables and figures, in display order.
     pub sections: Vec<Section>,
 }
 
@@ -40,17 +42,23 @@ impl RobotBoard {
     }
 }
 
+/// One block of a robot's board.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Section {
+    /// A ranked table and its notes.
     Table(Table),
+    /// The robot's figures.
     Gallery(Gallery),
 }
 
 /// Which table a [`Table`] is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TableKind {
+    /// Per-criterion robustness scores (%) and the overall robustness score, ranked by the overall score.
     Robustness,
+    /// The nominal run's swing-up success, metrics and RealAI score, ranked by RealAI.
     Performance,
+    /// RealAI, overall robustness and their mean (the combined score), ranked by the combined score.
     Combined,
     /// v3: uptime and swing-ups over random resets.
     Uptime,
@@ -78,16 +86,20 @@ impl TableKind {
 /// A ranked table: every row has one cell per column; notes follow the table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
+    /// Which table this is (its title and layout).
     pub kind: TableKind,
     /// The table's controllers in rank order, each once (a seed-spread table has a row per score of
     /// each).
     pub controllers: Vec<String>,
+    /// The header row, in display order.
     pub columns: Vec<Column>,
     /// In rank order.
     pub rows: Vec<Vec<Cell>>,
+    /// Notes shown under the table, in order.
     pub notes: Vec<Note>,
 }
 
+/// A column of a [`Table`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Column {
     /// Machine name: a score key, a metric column, or `rank`, `controller`, `description`,
@@ -95,12 +107,16 @@ pub struct Column {
     pub key: String,
     /// Header as the published leaderboards write it.
     pub label: String,
+    /// Horizontal alignment of the column's cells.
     pub align: Align,
 }
 
+/// Horizontal alignment of a column.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Align {
+    /// Flush left (names and text).
     Left,
+    /// Flush right (ranks and numbers).
     Right,
 }
 
@@ -113,12 +129,16 @@ pub enum Cell {
     RankNotSignificant(usize),
     /// Plain text (names, descriptions); may be empty.
     Text(String),
+    /// A number with its display rounding, unit and interval.
     Number(Number),
     /// `successes` of `runs`.
     Count {
+        /// Experiments or runs that succeeded.
         successes: u32,
+        /// Experiments or runs in all.
         runs: u32,
     },
+    /// A link to a file next to the leaderboard.
     Link(Link),
     /// No value (criterion not run, failed swing-up, diverged run): "—".
     Missing,
@@ -127,7 +147,9 @@ pub enum Cell {
 /// A finite number, shown with `decimals` decimals.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Number {
+    /// The value in display units (already scaled, e.g. `100 × score` for a criterion in %).
     pub value: f64,
+    /// Decimals shown (the interval's bounds use the same).
     pub decimals: usize,
     /// Unit of `value` (`%`, `s`, …; empty for scores).
     pub unit: &'static str,
@@ -148,7 +170,9 @@ impl Cell {
 /// A link to a file next to the leaderboard (name relative to it).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Link {
+    /// Text of the link.
     pub text: String,
+    /// File name relative to the leaderboard.
     pub target: String,
 }
 
@@ -156,8 +180,11 @@ pub struct Link {
 /// per-criterion plots, and the safety-margin chart of `dpbench margins` when it is there.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gallery {
+    /// The robustness bar chart (`robustness_<robot>.svg`), shown as an image.
     pub image: Option<Link>,
+    /// Links to the per-criterion plots (`criterion_<robot>_<criterion>.svg`) present.
     pub links: Vec<Link>,
+    /// The safety-margin chart (`margins_<robot>.svg`) of `dpbench margins`, when present.
     pub margins: Option<Link>,
 }
 
@@ -167,33 +194,64 @@ pub enum Note {
     /// Criteria with a column but no score (keys): not run in this scenario.
     CriteriaNotRun(Vec<String>),
     /// The nominal run failed; its RealAI score is 0.
-    Failed { controller: String, reason: String },
+    Failed {
+        /// The controller.
+        controller: String,
+        /// The run's `failure_reason` (`diverged at t = … s: …`).
+        reason: String,
+    },
     /// The nominal run did not swing up; its RealAI score is 0.
-    NoSwingUp { controller: String },
+    NoSwingUp {
+        /// The controller.
+        controller: String,
+    },
     /// The nominal run started in the upright region.
-    StartsUp { controller: String, swingup_time_s: f64 },
+    StartsUp {
+        /// The controller.
+        controller: String,
+        /// Its swing-up time (s), at most 0.01 s.
+        swingup_time_s: f64,
+    },
     /// How the combined score is computed.
     CombinedRule,
     /// v3: the values are means over reset schedules with percentile-bootstrap intervals.
-    ScheduleMeans { resamples: usize },
+    ScheduleMeans {
+        /// Bootstrap resamples of the intervals.
+        resamples: usize,
+    },
     /// What the brackets of the robustness scores are, and why some scores have none.
-    Intervals { resamples: usize },
+    Intervals {
+        /// Bootstrap resamples of the intervals.
+        resamples: usize,
+    },
     /// The rule of [`Cell::RankNotSignificant`]: the paired-bootstrap interval of the difference
     /// in overall robustness to the next rank contains 0.
-    NotSignificant { resamples: usize },
+    NotSignificant {
+        /// Bootstrap resamples of the paired test.
+        resamples: usize,
+    },
     /// The seed-spread table: how many scenario seeds, and which criteria were rerun per seed.
-    SeedSpread { seeds: u32 },
+    SeedSpread {
+        /// The most seeds any score was computed under.
+        seeds: u32,
+    },
     /// A controller asked torque of the passive joint (`passive_impulse_nms` non-zero in some run).
     PassiveJoint(PassiveUse),
     /// Hardware: how the row is computed from the experiments.
     HardwareRule,
     /// Hardware: a controller folder lacks some of its description files (`name.txt`, …).
-    InfoMissing { controller: String, files: Vec<String> },
+    InfoMissing {
+        /// The controller.
+        controller: String,
+        /// The missing files (`name.txt`, `username.txt`, `short_description.txt`).
+        files: Vec<String>,
+    },
 }
 
 /// What a controller asked of the passive joint over its runs on one robot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PassiveUse {
+    /// The controller.
     pub controller: String,
     /// Σ over the runs of `passive_impulse_nms` (N·m·s).
     pub total_nms: f64,
@@ -201,6 +259,7 @@ pub struct PassiveUse {
     pub max_nms: f64,
     /// Runs with a non-zero value, of `runs`.
     pub nonzero: usize,
+    /// The controller's runs on the robot.
     pub runs: usize,
     /// The rules those runs ran under (`clip`, `reference-v3`), sorted, each once.
     pub rules: Vec<String>,

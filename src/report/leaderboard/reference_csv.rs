@@ -13,6 +13,7 @@ use crate::schema::PerformanceMetric;
 /// Renders one robot's board as the reference site's CSV.
 #[derive(Debug, Clone, Default)]
 pub struct ReferenceCsv {
+    /// The robot whose board is rendered.
     pub robot: String,
     /// Controller → its page (the Controller column links to it), when written.
     pub pages: BTreeMap<String, String>,

@@ -16,24 +16,62 @@ pub const MANIFEST: &str = ".dpbench-site";
 /// Why a site could not be built: one line each.
 #[derive(Debug, thiserror::Error)]
 pub enum SiteError {
+    /// A report path given is not a directory (named).
     #[error("{0}: not a report directory (no such directory)")]
     NotADirectory(String),
+    /// A report directory (named) has no `report.toml`.
     #[error("{0}: not a report directory: no report.toml (written by `dpbench run` and `dpbench score`)")]
     NoReportToml(String),
+    /// A `report.toml` could not be read or parsed.
     #[error(transparent)]
     Meta(#[from] MetaError),
+    /// A file `report.toml` lists is not in the report directory.
     #[error("{dir}: report.toml lists `{file}`, which is missing")]
-    MissingFile { dir: String, file: String },
+    MissingFile {
+        /// The report directory.
+        dir: String,
+        /// The listed file, relative to it.
+        file: String,
+    },
+    /// A file `report.toml` lists, or its scenario name (which becomes a folder of the site), is
+    /// not a plain relative path inside the report (empty, absolute, with a backslash, or with an
+    /// empty, `.` or `..` part).
     #[error("{dir}: report.toml lists `{file}`, which is not a relative path inside the report")]
-    BadFile { dir: String, file: String },
+    BadFile {
+        /// The report directory.
+        dir: String,
+        /// The listed path or scenario name.
+        file: String,
+    },
+    /// Two report directories are of the same scenario (they would share one folder).
     #[error("two reports of scenario `{scenario}`: {first} and {second}")]
-    DuplicateScenario { scenario: String, first: String, second: String },
+    DuplicateScenario {
+        /// The scenario name.
+        scenario: String,
+        /// The first report directory of it.
+        first: String,
+        /// The second report directory of it.
+        second: String,
+    },
+    /// The output folder holds files an earlier `dpbench site` did not write, and `--force` is off.
     #[error("{out}: holds files dpbench did not write (e.g. `{file}`); pass --force to write into it anyway (nothing is deleted)")]
-    ForeignFiles { out: String, file: String },
+    ForeignFiles {
+        /// The output folder.
+        out: String,
+        /// One such file, relative to it.
+        file: String,
+    },
+    /// No report directory was given.
     #[error("no report directory given")]
     NoReports,
+    /// Reading a report's file or writing a site file failed.
     #[error("{path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        /// The file or directory.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
 }
 
 /// What [`build_site`] wrote.
@@ -43,6 +81,7 @@ pub struct SiteSummary {
     pub files: Vec<String>,
     /// Their total size, and that of the downloads among them (`data/`), in bytes.
     pub bytes: u64,
+    /// Total size of the downloads (files under a report's `data/`), in bytes.
     pub download_bytes: u64,
 }
 

@@ -10,9 +10,13 @@ use crate::report::Curve;
 /// Everything a controller page shows besides the leaderboard rows.
 #[derive(Debug, Clone, Default)]
 pub struct ControllerPage {
+    /// Robot key (`acrobot`).
     pub robot: String,
+    /// Controller name.
     pub controller: String,
+    /// Short Controller Description.
     pub description: String,
+    /// Who submitted the controller.
     pub username: String,
     /// The animation's frames as JSON ([`super::data::Animation`]), when a trace exists.
     pub animation: Option<String>,

@@ -24,9 +24,11 @@ const ANIMATION_HZ: f64 = 50.0;
 pub fn runs_csv_file(robot: &str, controller: &str) -> String {
     format!("data/{robot}_{}_runs.csv", file_safe(controller))
 }
+/// `data/<robot>_<controller>_runs.parquet`: the controller's rows of `runs.parquet`.
 pub fn runs_parquet_file(robot: &str, controller: &str) -> String {
     format!("data/{robot}_{}_runs.parquet", file_safe(controller))
 }
+/// `data/<robot>_<controller>_trajectory.csv`: its nominal trace in the reference's trajectory CSV columns.
 pub fn trajectory_file(robot: &str, controller: &str) -> String {
     format!("data/{robot}_{}_trajectory.csv", file_safe(controller))
 }
@@ -34,8 +36,11 @@ pub fn trajectory_file(robot: &str, controller: &str) -> String {
 /// One nominal trace: true state, applied torque, and the optional `reset` flag per row.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct NominalTrace {
+    /// Robot key of the trace.
     pub robot: String,
+    /// Controller of the trace.
     pub controller: String,
+    /// Time of each row (s).
     pub t: Vec<f64>,
     /// `[q1, q2, dq1, dq2]` per row.
     pub x: Vec<[f64; 4]>,
@@ -118,15 +123,20 @@ pub fn trajectory_csv(tr: &NominalTrace) -> String {
 /// The animation's frames: the trace downsampled to about [`ANIMATION_HZ`], the last row kept.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Animation {
+    /// Time of each frame (s).
     pub t: Vec<f64>,
+    /// Shoulder angle q1 (rad) per frame.
     pub q1: Vec<f64>,
+    /// Elbow angle q2 (rad), relative to link 1, per frame.
     pub q2: Vec<f64>,
     /// Torque on the actuated joint.
     pub u: Vec<f64>,
     /// 1 while a reset (simulation v3) moves the pendulum; absent without a `reset` column.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reset: Option<Vec<u8>>,
+    /// Link 1 length (m) as drawn (1 for both links when the model's are unknown).
     pub l1: f64,
+    /// Link 2 length (m) as drawn.
     pub l2: f64,
     /// Torque of a full indicator (N·m).
     pub umax: f64,

@@ -14,7 +14,9 @@ pub const REPORT_TOML: &str = "report.toml";
 /// The contents of `report.toml`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ReportMeta {
+    /// Scenario name (the report's folder on the site).
     pub scenario: String,
+    /// Score version name (`v1`, `v2`, `v3`); the site's index groups boards by it.
     pub version: String,
     /// Scenario file the report was measured with; empty when unknown (`dpbench score` without one).
     #[serde(default)]
@@ -22,6 +24,7 @@ pub struct ReportMeta {
     /// `[name, text]` lines of the rules section, in order.
     #[serde(default)]
     pub rules: Vec<[String; 2]>,
+    /// One entry per robot on the board.
     #[serde(default)]
     pub robots: Vec<RobotMeta>,
     /// Every file dpbench wrote into the report directory (relative, `/`-separated).
@@ -32,6 +35,7 @@ pub struct ReportMeta {
 /// What the site needs of one robot.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct RobotMeta {
+    /// Robot key (`acrobot`).
     pub robot: String,
     /// Display name (`Acrobot`).
     #[serde(default)]
@@ -42,6 +46,7 @@ pub struct RobotMeta {
     /// Link lengths (m); 0 when unknown (the animation then draws equal links).
     #[serde(default)]
     pub l1: f64,
+    /// Link 2 length (m); 0 when unknown.
     #[serde(default)]
     pub l2: f64,
     /// Torque limit of the actuated joint (N·m); 0 when unknown.
@@ -53,6 +58,7 @@ pub struct RobotMeta {
     /// Controllers on the board, and the first-ranked one.
     #[serde(default)]
     pub controllers: usize,
+    /// The first-ranked controller; empty when the board has none.
     #[serde(default)]
     pub leader: String,
 }
@@ -60,10 +66,22 @@ pub struct RobotMeta {
 /// Why `report.toml` could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum MetaError {
+    /// The file could not be read (not a regular file, unreadable).
     #[error("{path}: could not read ({source})")]
-    Read { path: String, source: std::io::Error },
+    Read {
+        /// The `report.toml` path.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The file is not TOML of [`ReportMeta`]'s shape.
     #[error("{path}: not a dpbench report description: {message}")]
-    Parse { path: String, message: String },
+    Parse {
+        /// The `report.toml` path.
+        path: String,
+        /// The TOML parser's message.
+        message: String,
+    },
 }
 
 impl ReportMeta {
