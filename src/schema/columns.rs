@@ -73,7 +73,7 @@ pub mod run {
     pub const FAILURE_REASON: &str = "failure_reason";
     /// Runs with resets (v3): time up (s), counted swing-ups, RealAI v3 of the run.
     pub const UPTIME_S: &str = "uptime_s";
-    /// Runs with resets: counted swing-ups (rising edges of "up" at least 1 s after the last counted one).
+    /// Runs with resets: counted swing-ups (rising edges of "up" more than 1 s after the last counted one).
     pub const SWINGUPS: &str = "swingups";
     /// Runs with resets: the run's RealAI v3, `1.0 · uptime_s / 60`.
     pub const REALAI_V3: &str = "realai_v3";
@@ -86,7 +86,8 @@ pub mod run {
     pub const EXPERIMENT: &str = "experiment";
     /// Logged experiments: the log's path relative to the logs folder.
     pub const SOURCE: &str = "source";
-    /// Logged experiments: the experiment's RealAI under the stage's weights (0 without a swing-up).
+    /// Logged experiments: the experiment's RealAI under the stage's weights (0 without a swing-up or
+    /// for a log that could not be read).
     pub const REALAI: &str = "realai";
 }
 

@@ -16,7 +16,7 @@ pub const LEVEL: f64 = 0.95;
 pub struct Bootstrap {
     /// Bootstrap resamples per interval (0: no intervals).
     pub resamples: usize,
-    /// Seed of the resampling streams (the scenario seed); each draw's stream is named from it.
+    /// Seed of the resampling streams (the scenario seed); each named draw's stream is derived from it.
     pub seed: u64,
 }
 

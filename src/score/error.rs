@@ -103,7 +103,8 @@ pub enum ScoreError {
         /// Controller of the rows.
         controller: String,
     },
-    /// The table library failed (a column of an unexpected type in a query, a failed filter).
+    /// The table library failed (e.g. an optional column a computation needs is absent or of
+    /// another type).
     #[error(transparent)]
     Polars(#[from] PolarsError),
 }

@@ -197,7 +197,7 @@ pub enum Note {
     Failed {
         /// The controller.
         controller: String,
-        /// The run's `failure_reason` (`diverged at t = … s: …`).
+        /// The run's `failure_reason` (e.g. `diverged at t = … s: …`).
         reason: String,
     },
     /// The nominal run did not swing up; its RealAI score is 0.
