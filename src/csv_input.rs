@@ -6,10 +6,22 @@ use std::path::Path;
 /// A CSV file that could not be opened or whose header could not be read; names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum CsvOpenError {
+    /// The path is not a regular file, or it could not be opened.
     #[error("{file}: cannot read: {error}")]
-    Open { file: String, error: csv::Error },
+    Open {
+        /// The path as given, for the message.
+        file: String,
+        /// What opening it reported.
+        error: csv::Error,
+    },
+    /// The file opened but its first row (the header) could not be read, e.g. it is not UTF-8.
     #[error("{file}: cannot read the header: {error}")]
-    Header { file: String, error: csv::Error },
+    Header {
+        /// The path as given, for the message.
+        file: String,
+        /// What reading the header reported.
+        error: csv::Error,
+    },
 }
 
 /// For readers that still report errors as text.

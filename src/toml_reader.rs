@@ -12,8 +12,11 @@ use std::path::Path;
 #[derive(Debug, Clone, thiserror::Error)]
 #[error("{file}: {}{problem}", if key.is_empty() { String::new() } else { format!("key `{key}`: ") })]
 pub struct KeyError {
+    /// The file, as its path was given.
     pub file: String,
+    /// The dotted key at fault (`criteria.delay.values`, `robots[0].model`); empty: the file as a whole.
     pub key: String,
+    /// What is wrong, phrased to follow the key (`expected a number, found string`).
     pub problem: String,
     cause: Option<std::sync::Arc<dyn std::error::Error + Send + Sync>>,
 }
@@ -49,6 +52,7 @@ impl PartialEq for KeyError {
 
 /// Reads one table of a TOML file, remembering which keys were consumed.
 pub struct TableReader<'a> {
+    /// The file the table was read from, named in every error.
     pub file: String,
     /// Dotted prefix of this table inside the file (empty at the top level).
     pub prefix: String,
@@ -65,6 +69,7 @@ pub fn read_table(path: &Path) -> Result<toml::Table, KeyError> {
 }
 
 impl<'a> TableReader<'a> {
+    /// A reader of the top-level `table` of `file`, no key read yet.
     pub fn new(file: impl Into<String>, table: &'a toml::Table) -> Self {
         TableReader { file: file.into(), prefix: String::new(), table, used: BTreeSet::new() }
     }
@@ -78,6 +83,7 @@ impl<'a> TableReader<'a> {
         }
     }
 
+    /// The error `problem` at `key` of this table (named with its full dotted name).
     pub fn error(&self, key: &str, problem: impl Into<String>) -> KeyError {
         KeyError::new(self.file.clone(), self.key_name(key), problem)
     }
@@ -92,6 +98,7 @@ impl<'a> TableReader<'a> {
         self.get(key)
     }
 
+    /// Whether `key` is present, without marking it as read.
     pub fn has(&self, key: &str) -> bool {
         self.table.contains_key(key)
     }
@@ -105,6 +112,8 @@ impl<'a> TableReader<'a> {
         }
     }
 
+    /// The number at `key` (an integer is taken as a float), `None` when absent; an error when it is
+    /// not a number or not finite.
     pub fn opt_f64(&mut self, key: &str) -> Result<Option<f64>, KeyError> {
         match self.get(key) {
             None => Ok(None),
@@ -112,10 +121,12 @@ impl<'a> TableReader<'a> {
         }
     }
 
+    /// [`TableReader::opt_f64`] for a required key: absent is an error too.
     pub fn f64(&mut self, key: &str) -> Result<f64, KeyError> {
         self.opt_f64(key)?.ok_or_else(|| self.error(key, "missing (expected a number)"))
     }
 
+    /// The non-negative integer at `key`, `None` when absent; a float or a negative integer is an error.
     pub fn opt_u64(&mut self, key: &str) -> Result<Option<u64>, KeyError> {
         match self.get(key) {
             None => Ok(None),
@@ -124,6 +135,7 @@ impl<'a> TableReader<'a> {
         }
     }
 
+    /// The string at `key`, `None` when absent; any other type is an error.
     pub fn opt_str(&mut self, key: &str) -> Result<Option<&'a str>, KeyError> {
         match self.get(key) {
             None => Ok(None),
@@ -132,10 +144,12 @@ impl<'a> TableReader<'a> {
         }
     }
 
+    /// [`TableReader::opt_str`] for a required key: absent is an error too.
     pub fn str(&mut self, key: &str) -> Result<&'a str, KeyError> {
         self.opt_str(key)?.ok_or_else(|| self.error(key, "missing (expected a string)"))
     }
 
+    /// The boolean at `key`, `None` when absent; any other type is an error.
     pub fn opt_bool(&mut self, key: &str) -> Result<Option<bool>, KeyError> {
         match self.get(key) {
             None => Ok(None),
@@ -159,6 +173,8 @@ impl<'a> TableReader<'a> {
         Ok(Some(values))
     }
 
+    /// The array of strings at `key`, `None` when absent; an error when it is not an array or an item
+    /// is not a string.
     pub fn opt_str_array(&mut self, key: &str) -> Result<Option<Vec<&'a str>>, KeyError> {
         let Some(v) = self.get(key) else { return Ok(None) };
         let err = || self.error(key, format!("expected an array of strings, found {v}"));
@@ -180,6 +196,7 @@ impl<'a> TableReader<'a> {
         }
     }
 
+    /// The whole table, for callers that iterate over its keys (reading through it marks nothing).
     pub fn table(&self) -> &'a toml::Table {
         self.table
     }

@@ -35,18 +35,51 @@ impl Default for Limits {
 /// A plan beyond a limit; the message gives the numbers and the flag that raises the limit.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanLimitError {
+    /// The scenario's whole plan (before `--only` and `--shard`) has more runs than [`Limits::max_runs`].
     #[error("{file}: the plan has {runs} runs, more than the limit of {max} (raise it with --max-runs)")]
-    Runs { file: String, runs: u128, max: u64 },
+    Runs {
+        /// The scenario file.
+        file: String,
+        /// Runs of the whole plan, counted without expanding it.
+        runs: u128,
+        /// The limit exceeded.
+        max: u64,
+    },
+    /// The runs to do would simulate more steps, summed, than [`Limits::max_steps`].
     #[error(
         "{file}: the plan simulates {runs} runs × {steps_per_run} steps = {total:.3e} steps, more than the limit of \
          {max:.3e} (raise it with --max-steps, or lower [simulation] t_final or raise dt)"
     )]
-    Steps { file: String, runs: usize, steps_per_run: u64, total: f64, max: f64 },
+    Steps {
+        /// The scenario file.
+        file: String,
+        /// Runs to do.
+        runs: usize,
+        /// Steps of one run, from [`steps_estimate`].
+        steps_per_run: u64,
+        /// `runs × steps_per_run`.
+        total: f64,
+        /// The limit exceeded (steps).
+        max: f64,
+    },
+    /// The traces the runs to do keep (nominal runs; v3: schedule 0) would need more memory than
+    /// [`Limits::max_trace_mb`], at [`TRACE_BYTES_PER_STEP`] per step.
     #[error(
         "{file}: the plan keeps {traces} traces of {steps_per_run} steps, {mb:.0} MiB, more than the limit of {max} MiB \
          (raise it with --max-trace-mb, or lower [simulation] t_final)"
     )]
-    TraceMemory { file: String, traces: usize, steps_per_run: u64, mb: f64, max: u64 },
+    TraceMemory {
+        /// The scenario file.
+        file: String,
+        /// Traces kept.
+        traces: usize,
+        /// Steps of one run, from [`steps_estimate`].
+        steps_per_run: u64,
+        /// Their estimated memory (MiB).
+        mb: f64,
+        /// The limit exceeded (MiB).
+        max: u64,
+    },
 }
 
 /// Steps of one run, from the closed form `ceil((t_final − t0)/dt)` (the loop of

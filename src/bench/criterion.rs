@@ -17,9 +17,13 @@ pub enum NoiseMode {
 /// Settings of the perturbation criterion (the v2 random Gaussian pulses).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PulseSettings {
+    /// Pulses per joint in each run (`per_joint`, default 3), ≥ 1.
     pub per_joint: usize,
+    /// Least time between consecutive pulse centres, and before the first (s, `min_t_dist`, default 1).
     pub min_t_dist: f64,
+    /// `[min, max]` of each pulse's Gaussian width σ, drawn uniformly (s, default `[0.05, 0.1]`).
     pub sigma: [f64; 2],
+    /// `[min, max]` of each pulse's peak torque magnitude, its sign drawn too (N·m, default `[0.5, 5]`).
     pub amplitude: [f64; 2],
 }
 
@@ -28,31 +32,48 @@ pub struct PulseSettings {
 pub enum Criterion {
     /// One model parameter at a time; grids may be relative to the nominal value.
     Model {
+        /// `(parameter name, grid)` in the order of `parameters` in the file.
         parameters: Vec<(String, Grid)>,
     },
+    /// Gaussian noise on the measured state.
     MeasurementNoise {
+        /// The σ levels (rad/s on velocities; rad on positions with [`NoiseMode::Posvel`]).
         values: Grid,
+        /// Which state components get the noise.
         mode: NoiseMode,
+        /// Runs per σ, each with its own noise draw.
         repetitions: usize,
     },
+    /// Gaussian noise on the actuated joint's torque.
     UNoise {
+        /// The σ levels (N·m).
         values: Grid,
+        /// Runs per σ, each with its own noise draw.
         repetitions: usize,
     },
+    /// A sluggish motor: `u = u_last + k·(u_cmd − u_last)` each step.
     UResponsiveness {
+        /// The factors `k` (1: ideal response).
         values: Grid,
     },
+    /// A delayed measurement, rounded down to whole time steps.
     Delay {
+        /// The delays (s).
         values: Grid,
+        /// Which state components are delayed.
         mode: DelayMode,
     },
+    /// Random Gaussian torque pulses on both joints (v2), drawn per run from its seed.
     Perturbation {
+        /// Runs, each with its own draw of pulses (default 50).
         repetitions: usize,
+        /// How the pulses are drawn.
         pulses: PulseSettings,
     },
 }
 
 impl Criterion {
+    /// The criterion's key and pooling identity (the column value of `runs.parquet`).
     pub fn kind(&self) -> CriterionKind {
         match self {
             Criterion::Model { .. } => CriterionKind::Model,

@@ -17,6 +17,8 @@ pub fn build_id() -> String {
 /// Component name → value (a hash, or for `dpbench` and `only` the plain text).
 #[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Fingerprint {
+    /// `dpbench`, `only`, `plan`, `scenario NAME`, `model PATH`, `controller ROBOT/NAME` → hex FNV-1a-128
+    /// hash (the first two as text), sorted by name.
     pub components: BTreeMap<String, String>,
 }
 
@@ -24,7 +26,9 @@ pub struct Fingerprint {
 #[derive(Debug, thiserror::Error)]
 #[error("fingerprint: cannot read {}: {source}", path.display())]
 pub struct FingerprintError {
+    /// The file or folder that could not be read.
     pub path: PathBuf,
+    /// Why.
     #[source]
     pub source: std::io::Error,
 }

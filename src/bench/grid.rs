@@ -9,16 +9,24 @@ pub(super) const MAX_GRID_VALUES: usize = 100_000;
 /// A grid as written in a scenario; `Relative` is resolved against a nominal value per robot.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Grid {
+    /// The values as listed (an array in the file), in the criterion's unit.
     Explicit(Vec<f64>),
+    /// `{ linspace = [start, stop, n] }`: NumPy's [`linspace`].
     Linspace {
+        /// First value.
         start: f64,
+        /// Last value (exactly).
         stop: f64,
+        /// Number of values, 1 ≤ n ≤ 100 000.
         n: usize,
     },
     /// `linspace(min_rel, max_rel, n) · nominal`, `n` bumped to `n + 1` when even (`get_par_list`).
     Relative {
+        /// First factor of the nominal value.
         min_rel: f64,
+        /// Last factor of the nominal value.
         max_rel: f64,
+        /// Number of values before the bump to odd, 1 ≤ n ≤ 100 000.
         n: usize,
     },
 }

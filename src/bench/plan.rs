@@ -9,8 +9,11 @@ use crate::seed::{derive, hash_str};
 /// One run of the plan. Indices point into the scenario's robots and their controllers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSpec {
+    /// Index into `Scenario::robots`.
     pub robot: usize,
+    /// Index into that robot's `controllers`.
     pub controller: usize,
+    /// The criterion the run belongs to (`nominal` and v3's `resets` included).
     pub criterion: CriterionKind,
     /// Index into `Scenario::criteria` (`None` for the nominal run and v3's `resets` runs).
     pub criterion_index: Option<usize>,
@@ -18,9 +21,11 @@ pub struct RunSpec {
     pub parameter: Arc<str>,
     /// The varied value; NaN for `nominal`, `perturbation` and `resets`.
     pub value: f64,
+    /// Index of `value` in its grid (0 for the runs without a grid; a lattice level for margin runs).
     pub value_index: usize,
     /// Repetition index; for `resets` the reset schedule's index.
     pub repetition: usize,
+    /// The run seed ([`run_seed`]), from which every random stream of the run is derived.
     pub seed: u64,
 }
 
@@ -125,7 +130,9 @@ pub fn expand(s: &Scenario) -> Vec<RunSpec> {
 /// A `--only key=value` filter: `robot`, `controller` or `criterion`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Only {
+    /// `robot`, `controller` or `criterion`.
     pub key: String,
+    /// The robot name, controller name or criterion key kept.
     pub value: String,
 }
 

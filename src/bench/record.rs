@@ -13,8 +13,11 @@ use crate::{State, Torque};
 pub struct RunRecord {
     /// Index into the whole (filtered) plan.
     pub index: usize,
+    /// The run's row of `runs.parquet` (without the hardware columns, which a simulated run has not).
     pub row: RunRow,
+    /// The run's wall time (s), for `timings.parquet`.
     pub wall_time_s: f64,
+    /// The run's trace, if it keeps one ([`crate::bench::RunSpec::keeps_trace`]).
     pub trace: Option<Trace>,
 }
 
@@ -190,6 +193,7 @@ pub fn encode_record(index: usize, row: &RunRow, wall_time_s: f64, trace: Option
 }
 
 impl RunRecord {
+    /// The record's payload ([`encode_record`]).
     pub fn encode(&self) -> Vec<u8> {
         encode_record(self.index, &self.row, self.wall_time_s, self.trace.as_ref())
     }

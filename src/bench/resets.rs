@@ -15,6 +15,7 @@ pub struct ScenarioResets {
     pub fixed: Option<(ResetSource, ResetSchedule)>,
     /// Count, jitter and run length of the draws.
     pub draw: DrawParams,
+    /// The reset controller's PID gains, step, reset length and torque limit.
     pub params: ResetParams,
 }
 

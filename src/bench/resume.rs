@@ -21,9 +21,13 @@ pub const JOURNAL: &str = "run.journal";
 /// The journal's first record: which sweep it belongs to.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct JournalHeader {
+    /// The scenario's name (its file stem).
     pub scenario: String,
+    /// The shard's K (1 for an unsharded run).
     pub k: usize,
+    /// The shard's N (1 for an unsharded run).
     pub n: usize,
+    /// The plan fingerprint; a resume needs every component equal.
     pub fingerprint: Fingerprint,
 }
 
@@ -48,7 +52,10 @@ pub enum JournalStart {
     /// A leftover journal, discarded because `resume` was not asked for.
     Discarded,
     /// Resumed; `torn` when a torn last record was dropped.
-    Resumed { torn: bool },
+    Resumed {
+        /// Whether the journal's last record was cut short (a crash mid-write) and dropped.
+        torn: bool,
+    },
 }
 
 /// A journaled sweep's result.
@@ -60,22 +67,39 @@ pub struct JournaledSweep {
     pub recorded: usize,
     /// Runs this process ran.
     pub ran: usize,
+    /// What became of a journal found at the start.
     pub start: JournalStart,
 }
 
 /// Why a journaled sweep could not run or resume.
 #[derive(Debug, thiserror::Error)]
 pub enum ResumeError {
+    /// The journal could not be read, created, appended to or synced.
     #[error(transparent)]
     Journal(#[from] JournalError),
+    /// A journaled record does not decode (a journal of another dpbench build).
     #[error(transparent)]
     Record(#[from] RecordError),
+    /// The journal is of another sweep: another scenario, shard or plan fingerprint, or a record of a
+    /// plan index outside this shard.
     #[error("cannot resume from {}: {problem}", path.display())]
-    Mismatch { path: PathBuf, problem: String },
+    Mismatch {
+        /// The journal file.
+        path: PathBuf,
+        /// What differs.
+        problem: String,
+    },
+    /// The worker thread pool could not be built.
     #[error(transparent)]
     ThreadPool(#[from] rayon::ThreadPoolBuildError),
+    /// [`JournalOptions::cancel`] was set before every run had started.
     #[error("interrupted after {finished} of {runs} runs (the finished runs are in the journal: rerun with --resume)")]
-    Cancelled { finished: usize, runs: usize },
+    Cancelled {
+        /// Runs finished (journaled ones included) when the sweep stopped.
+        finished: usize,
+        /// Runs of the slice.
+        runs: usize,
+    },
 }
 
 /// Run the runs of `plan` (the whole filtered plan) at `indices` (the shard's slice, ascending), journaled

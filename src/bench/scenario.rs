@@ -16,9 +16,14 @@ use crate::State;
 /// One robot of a scenario: its nominal model and its controllers (built on that model).
 #[derive(Debug, Clone)]
 pub struct RobotEntry {
+    /// Acrobot or pendubot (`robot`).
     pub robot: Robot,
+    /// The model file (`model`), resolved against the scenario's folder.
     pub model_path: PathBuf,
+    /// The nominal model, which every controller designs on and criteria other than `model` simulate.
     pub model: ModelParams,
+    /// The controllers of `controllers` and `optional_controllers`, in the order listed (the matches
+    /// of a glob pattern sorted by path), each with a name unique for this robot.
     pub controllers: Vec<LoadedController>,
     /// The robot's own fixed reset schedule (`resets_source`), overriding `[resets] source`.
     pub reset_source: Option<(ResetSource, ResetSchedule)>,
@@ -29,15 +34,22 @@ pub struct RobotEntry {
 pub struct Scenario {
     /// File stem.
     pub name: String,
+    /// The scenario file, as given.
     pub path: PathBuf,
+    /// The score version (`version`): what is run and how it is scored.
     pub version: ScoreVersion,
+    /// The scenario seed (`seed`), from which every run seed is derived ([`crate::bench::run_seed`]).
     pub seed: u64,
     /// Simulation settings (no imperfection).
     pub sim: SimConfig,
     /// `[simulation] passive_joint`: what happens to torque on the passive joint outside resets.
     pub passive_joint: PassiveJoint,
+    /// The success test (`[success]` over the version's default; v3 uses only its goal).
     pub success: SuccessTest,
+    /// The `[[robots]]` tables in file order, each robot at most once.
     pub robots: Vec<RobotEntry>,
+    /// The `[criteria]` tables present, in the fixed order model, measurement noise, torque noise,
+    /// responsiveness, delay, perturbation (empty in v3).
     pub criteria: Vec<Criterion>,
     /// The top-level `repetitions` (default 10): of the noise criteria, and v3's number of reset
     /// schedules per robot and controller.
@@ -52,10 +64,15 @@ pub struct Scenario {
 /// Error loading a scenario: one line naming the file and the key.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
+    /// The scenario file (or a controller file's `robots`, read to match glob patterns) is unreadable,
+    /// not TOML, or has a missing, mistyped, invalid or unknown key.
     #[error(transparent)]
     Key(#[from] KeyError),
+    /// A robot's model file could not be loaded.
     #[error(transparent)]
     Model(#[from] crate::model::ModelError),
+    /// A controller file could not be loaded: a bad key (a design that fails on the model included) or a
+    /// `replay` controller's unreadable torque table.
     #[error(transparent)]
     Controller(#[from] crate::control::ControllerError),
 }

@@ -14,7 +14,9 @@ use super::fingerprint::Fingerprint;
 /// Shard `k` of `n` (1 ≤ k ≤ n).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct Shard {
+    /// Which shard, 1-based.
     pub k: usize,
+    /// How many shards the plan is cut into.
     pub n: usize,
 }
 
@@ -77,7 +79,9 @@ impl Shard {
 /// The manifest `shard.toml` of a shard folder.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ShardManifest {
+    /// The shard's K.
     pub k: usize,
+    /// The shard's N.
     pub n: usize,
     /// The slicing rule ([`RULE`]).
     pub rule: String,
@@ -89,6 +93,7 @@ pub struct ShardManifest {
     pub scenario: String,
     /// The `--only` filters, as given (`key=value`).
     pub only: Vec<String>,
+    /// The plan fingerprint; every shard of a merge must have the same.
     pub fingerprint: Fingerprint,
 }
 
@@ -98,15 +103,30 @@ pub const MANIFEST: &str = "shard.toml";
 /// A manifest that could not be read or does not fit with the others.
 #[derive(Debug, thiserror::Error)]
 pub enum ShardError {
+    /// `shard.toml` is missing, unreadable or not a manifest, or its K/N or run count is impossible.
     #[error("shard {}: {problem}", dir.display())]
-    Manifest { dir: PathBuf, problem: String },
+    Manifest {
+        /// The shard folder.
+        dir: PathBuf,
+        /// What is wrong with its manifest.
+        problem: String,
+    },
+    /// The shard is of another split, scenario, plan length or fingerprint than the first shard given,
+    /// or its K was given twice.
     #[error("shard {}: {problem}", dir.display())]
-    Mismatch { dir: PathBuf, problem: String },
+    Mismatch {
+        /// The shard folder.
+        dir: PathBuf,
+        /// What differs, naming the folder it differs from.
+        problem: String,
+    },
+    /// No shard folder was given, or some K of 1..=N is missing (the message lists them).
     #[error("{0}")]
     Coverage(String),
 }
 
 impl ShardManifest {
+    /// The manifest's K/N as a [`Shard`].
     pub fn shard(&self) -> Shard {
         Shard { k: self.k, n: self.n }
     }

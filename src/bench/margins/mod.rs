@@ -26,11 +26,13 @@ pub const WALK_CHUNK: u32 = 20;
 /// One varied quantity of a robot in one direction.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Quantity {
+    /// The criterion varied.
     pub criterion: CriterionKind,
     /// Index into `Scenario::criteria`.
     pub criterion_index: usize,
     /// The model parameter for `model`, else the criterion key.
     pub parameter: String,
+    /// Below nominal (`Down`) or above it (`Up`).
     pub direction: Direction,
     /// The nominal value: the model's parameter, σ = 0, delay 0, torque response factor 1.
     pub nominal: f64,
@@ -115,11 +117,15 @@ pub fn quantities(s: &Scenario, robot: usize) -> Vec<Quantity> {
 /// One margin: robot and controller indices, the quantity, and what the search found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Margin {
+    /// Index into `Scenario::robots`.
     pub robot: usize,
+    /// Index into that robot's controllers.
     pub controller: usize,
+    /// What was varied, and in which direction.
     pub quantity: Quantity,
     /// Whether the nominal run succeeded (if not, every margin of the controller is 0).
     pub nominal_success: bool,
+    /// The search's result, in lattice levels (see [`Quantity::level`]).
     pub found: Found,
     /// Runs of this search (levels × repetitions; the shared nominal run not counted).
     pub runs: usize,

@@ -132,7 +132,9 @@ where
 
 /// Evaluates a round of (search, level) pairs to successes, in order.
 pub trait Evaluate {
+    /// What an evaluation can fail with (it stops the searches).
     type Error;
+    /// Whether each `(search index, lattice level)` of `asks` succeeds, in the order asked.
     fn evaluate(&mut self, asks: &[(usize, u32)]) -> Result<Vec<bool>, Self::Error>;
 }
 
