@@ -12,6 +12,7 @@ const HELPER: &str = include_str!("../../python/dpbench_client/entry_config.py")
 /// What one `con_*.py` file gave.
 #[derive(Debug, Clone, PartialEq)]
 pub enum EntryRead {
+    /// The file's `leaderboard_config`, as far as it could be worked out without running the file.
     Config(EntryConfig),
     /// The file cannot be read, does not parse, or has no `leaderboard_config` dict: why.
     Unusable(String),
@@ -21,10 +22,15 @@ pub enum EntryRead {
 /// string, or its value could not be worked out from the source (`unreadable` says why).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct EntryConfig {
+    /// `name`: the entry's identifier in the reference's leaderboard.
     pub name: Option<String>,
+    /// `simple_name`: the display name, preferred over `name` for the submission's folder.
     pub simple_name: Option<String>,
+    /// `username`: the leaderboard's "Username" column.
     pub username: Option<String>,
+    /// `short_description`: the leaderboard's "Short Controller Description" column.
     pub short_description: Option<String>,
+    /// `readme_path`: the entry's readme, relative to the entries' folder.
     pub readme_path: Option<String>,
     /// Keys whose value could not be worked out, with the reason.
     pub unreadable: Vec<(String, String)>,
@@ -40,12 +46,33 @@ impl EntryConfig {
 /// The helper could not be run or answered something else than its JSON.
 #[derive(Debug, thiserror::Error)]
 pub enum HelperError {
+    /// The interpreter could not be started (not found, not executable).
     #[error("cannot run `{python}` to read the entries' configs: {source}")]
-    Start { python: String, source: std::io::Error },
+    Start {
+        /// The interpreter, as resolved.
+        python: String,
+        /// Why it could not be started.
+        source: std::io::Error,
+    },
+    /// The helper ran but exited with a failure status (e.g. under an interpreter older than the
+    /// Python 3.8 it needs).
     #[error("`{python}` failed to read the entries' configs ({status}): {stderr}")]
-    Failed { python: String, status: String, stderr: String },
+    Failed {
+        /// The interpreter, as resolved.
+        python: String,
+        /// Its exit status.
+        status: String,
+        /// The last non-blank line of its stderr.
+        stderr: String,
+    },
+    /// The helper's stdout is not a JSON list with one object per file given.
     #[error("`{python}` answered the config reader with something that is not its JSON: {why}")]
-    Answer { python: String, why: String },
+    Answer {
+        /// The interpreter, as resolved.
+        python: String,
+        /// What is wrong with the answer.
+        why: String,
+    },
 }
 
 #[derive(serde::Deserialize)]

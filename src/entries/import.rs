@@ -32,6 +32,7 @@ pub struct Imported {
     pub name: String,
     /// The `con_*.py` file name.
     pub file: String,
+    /// The submission folder written, `OUT/<name>/`.
     pub folder: PathBuf,
     /// The readme copied into the folder, if any.
     pub readme: Option<PathBuf>,
@@ -40,32 +41,59 @@ pub struct Imported {
 /// What an import did: the entries imported, and one line per entry skipped or imported with a warning.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ImportReport {
+    /// The robot the entries were imported for (given, or from the path).
     pub robot: Robot,
     /// The reference root whose `src/python` is on the entries' `PYTHONPATH` (`None`: none found).
     pub reference: Option<PathBuf>,
+    /// The entries imported, in file-name order.
     pub imported: Vec<Imported>,
+    /// The `skipped …`, `warning …` and `note …` lines, in the order they arose.
     pub lines: Vec<String>,
 }
 
 /// Why nothing could be imported.
 #[derive(Debug, thiserror::Error)]
 pub enum ImportError {
+    /// The entries' folder could not be made absolute or listed.
     #[error("{}: cannot read the folder: {source}", dir.display())]
-    Dir { dir: PathBuf, source: std::io::Error },
+    Dir {
+        /// The entries' folder.
+        dir: PathBuf,
+        /// Why it could not be read.
+        source: std::io::Error,
+    },
+    /// The entries' folder holds no `con_*.py` file.
     #[error("{}: no con_*.py file (expected a reference leaderboard folder such as leaderboard/acrobot/simulation_v3)", .0.display())]
     NoEntries(PathBuf),
+    /// No robot was given and the folder's path has no `leaderboard/<robot>` part.
     #[error("{}: the robot is not in the path (no leaderboard/acrobot/ or leaderboard/pendubot/ part): give --robot", .0.display())]
     NoRobot(PathBuf),
+    /// The reference root given has no `src/python/double_pendulum` folder.
     #[error("--reference {}: no src/python/double_pendulum in it", .0.display())]
     BadReference(PathBuf),
+    /// The interpreter given is empty, not found on `PATH`, or (a path) not an executable file.
     #[error("--python {python}: {source}")]
-    Python { python: String, source: ProgramError },
+    Python {
+        /// The interpreter, as given.
+        python: String,
+        /// Why it cannot be run.
+        source: ProgramError,
+    },
+    /// dpbench's `python/` folder given has no `dpbench_client` package folder.
     #[error("dpbench's python/ folder {} has no dpbench_client package", .0.display())]
     NoClient(PathBuf),
+    /// The config-reading helper could not be run or gave no usable answer.
     #[error(transparent)]
     Helper(#[from] HelperError),
+    /// An entry's readme exists but could not be read.
     #[error("{}: cannot read the readme: {source}", path.display())]
-    Readme { path: PathBuf, source: std::io::Error },
+    Readme {
+        /// The readme file.
+        path: PathBuf,
+        /// Why it could not be read.
+        source: std::io::Error,
+    },
+    /// A `controller.toml` or readme could not be written into the submission folder.
     #[error(transparent)]
     Write(#[from] AtomicWriteError),
 }
