@@ -18,6 +18,7 @@ use crate::State;
 /// A scored logs folder.
 #[derive(Debug, Clone)]
 pub struct ScoredLogs {
+    /// The folder's controllers as scanned, sorted by folder name.
     pub controllers: Vec<ControllerLogs>,
     /// One row per experiment, controllers and experiments in sorted order.
     pub rows: Vec<RunRow>,

@@ -15,7 +15,9 @@ pub struct ControllerLogs {
     pub folder: String,
     /// `name.txt`'s text (line breaks removed), or the folder name.
     pub name: String,
+    /// `username.txt`'s text (line breaks removed), or empty.
     pub username: String,
+    /// `short_description.txt`'s text (line breaks removed), or empty.
     pub description: String,
     /// Those of [`INFO_FILES`] that are missing.
     pub missing: Vec<String>,
@@ -26,14 +28,40 @@ pub struct ControllerLogs {
 /// A logs folder that cannot be listed, or holds no experiment.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FolderError {
+    /// The logs folder, or one of its controller folders, could not be listed.
     #[error("{dir}: cannot list: {why}")]
-    List { dir: String, why: String },
+    List {
+        /// The folder.
+        dir: String,
+        /// Why it could not be listed.
+        why: String,
+    },
+    /// No subfolder of the logs folder has an `experiment*` subfolder.
     #[error("{dir}: no controller folder with an `experiment*/trajectory.csv` (expected DIR/<controller>/experimentNN/trajectory.csv)")]
-    NoExperiments { dir: String },
+    NoExperiments {
+        /// The logs folder.
+        dir: String,
+    },
+    /// Two controller folders give the same name (from `name.txt`, else the folder name).
     #[error("{dir}: controllers `{a}` and `{b}` have the same name `{name}` (name.txt)")]
-    SameName { dir: String, a: String, b: String, name: String },
+    SameName {
+        /// The logs folder.
+        dir: String,
+        /// The first controller folder with the name.
+        a: String,
+        /// The second.
+        b: String,
+        /// The name they share.
+        name: String,
+    },
+    /// An info file ([`INFO_FILES`]) exists but could not be read (not a regular file, not UTF-8).
     #[error("{file}: cannot read: {why}")]
-    Info { file: String, why: String },
+    Info {
+        /// The info file.
+        file: String,
+        /// Why it could not be read.
+        why: String,
+    },
 }
 
 /// Sorted subfolder names of `dir` (file names that are not UTF-8 are skipped).

@@ -15,9 +15,15 @@ use crate::score::{Metrics, Performance, Weights};
 /// difference (simulated − measured); the RMS rows have only the difference.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GapRow {
+    /// The quantity, as the table shows it (`Swingup Successes`, a metric's header, `RMS q1 [rad]`, …).
     pub label: String,
+    /// Mean over the paired experiments of the logged value (a count for `Swingup Successes`; NaN in
+    /// the RMS rows), in the quantity's unit.
     pub measured: f64,
+    /// Mean of the simulated value over the same experiments (NaN in the RMS rows).
     pub simulated: f64,
+    /// `simulated − measured`; in the RMS rows the mean over experiments of the RMS over time of
+    /// measured − simulated (rad, N·m).
     pub difference: f64,
     /// Experiments both values are finite in.
     pub pairs: usize,
@@ -32,12 +38,18 @@ impl GapRow {
 /// The gap of one simulated controller against one logged controller.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GapTable {
+    /// The robot's name.
     pub robot: String,
+    /// The name of the controller whose logs are compared.
     pub log_controller: String,
+    /// The name of the controller simulated.
     pub sim_controller: String,
+    /// Experiments (logs) compared.
     pub experiments: usize,
     /// Simulations that stopped early (`describe()` of their divergence).
     pub diverged: Vec<String>,
+    /// Swing-up successes, the performance metrics, the mean RealAI score, then the RMS rows of q1,
+    /// q2 and the actuated torque.
     pub rows: Vec<GapRow>,
 }
 

@@ -15,34 +15,119 @@ pub const LOG_COLUMNS: [&str; 7] = ["time", "pos_meas1", "pos_meas2", "vel_meas1
 /// A log as scored: time stamps, measured states, commanded torques, one entry per data row.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Log {
+    /// `time` (s), strictly increasing, as logged (not shifted to start at 0).
     pub t: Vec<f64>,
+    /// Measured state `[pos_meas1, pos_meas2, vel_meas1, vel_meas2]` (rad, rad/s).
     pub x: Vec<State>,
+    /// Commanded torque `[tau_con1, tau_con2]` (N·m).
     pub u: Vec<Torque>,
 }
 
 /// Why a log cannot be scored; every message names the file (and the line, 1 = the header).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LogError {
+    /// The file is missing, not a regular file, unreadable or not UTF-8.
     #[error("{file}: cannot read: {why}")]
-    Read { file: String, why: String },
+    Read {
+        /// The log file.
+        file: String,
+        /// Why it could not be read.
+        why: String,
+    },
+    /// The file is larger than the bound, checked before reading it.
     #[error("{file}: {bytes} bytes, more than the bound of {limit} bytes (raise it with --max-log-mb)")]
-    TooLarge { file: String, bytes: u64, limit: u64 },
+    TooLarge {
+        /// The log file.
+        file: String,
+        /// Its size (bytes).
+        bytes: u64,
+        /// The bound (bytes).
+        limit: u64,
+    },
+    /// The file has no non-blank line.
     #[error("{file}: empty file (expected a header line and at least 2 data rows)")]
-    Empty { file: String },
+    Empty {
+        /// The log file.
+        file: String,
+    },
+    /// A column of [`LOG_COLUMNS`] is not in the header.
     #[error("{file}: line 1: column `{column}` is missing (required: {required}; found: {found})")]
-    MissingColumn { file: String, column: String, required: String, found: String },
+    MissingColumn {
+        /// The log file.
+        file: String,
+        /// The first required column missing.
+        column: String,
+        /// Every required column, comma-separated.
+        required: String,
+        /// The header's columns, comma-separated.
+        found: String,
+    },
+    /// A column of [`LOG_COLUMNS`] is named twice in the header.
     #[error("{file}: line 1: column `{column}` appears twice")]
-    DuplicateColumn { file: String, column: String },
+    DuplicateColumn {
+        /// The log file.
+        file: String,
+        /// The column named twice.
+        column: String,
+    },
+    /// A data row has another number of fields than the header.
     #[error("{file}: line {line}: {fields} fields, the header has {header}")]
-    Ragged { file: String, line: usize, fields: usize, header: usize },
+    Ragged {
+        /// The log file.
+        file: String,
+        /// The row's line number (1: the header).
+        line: usize,
+        /// Fields in the row.
+        fields: usize,
+        /// Fields in the header.
+        header: usize,
+    },
+    /// A required column's cell does not parse as a number.
     #[error("{file}: line {line}: column `{column}`: `{text}` is not a number")]
-    NotNumber { file: String, line: usize, column: String, text: String },
+    NotNumber {
+        /// The log file.
+        file: String,
+        /// The row's line number (1: the header).
+        line: usize,
+        /// The column.
+        column: String,
+        /// The cell's text (its first 40 characters).
+        text: String,
+    },
+    /// A required column's cell is NaN or infinite.
     #[error("{file}: line {line}: column `{column}`: {value} (expected a finite number)")]
-    NotFinite { file: String, line: usize, column: String, value: f64 },
+    NotFinite {
+        /// The log file.
+        file: String,
+        /// The row's line number (1: the header).
+        line: usize,
+        /// The column.
+        column: String,
+        /// The value read.
+        value: f64,
+    },
+    /// A row's `time` is not greater than the previous row's.
     #[error("{file}: line {line}: time {t} s is not after the previous row's {previous} s ({kind} times)")]
-    Time { file: String, line: usize, t: f64, previous: f64, kind: &'static str },
+    Time {
+        /// The log file.
+        file: String,
+        /// The row's line number (1: the header).
+        line: usize,
+        /// The row's time (s).
+        t: f64,
+        /// The previous row's time (s).
+        previous: f64,
+        /// `duplicate` (equal times) or `non-monotone` (an earlier time).
+        kind: &'static str,
+    },
+    /// Fewer than 2 data rows (a log needs a duration).
     #[error("{file}: {rows} data row(s) (expected at least 2)")]
-    TooShort { file: String, rows: usize },
+    TooShort {
+        /// The log file.
+        file: String,
+        /// Data rows found.
+        rows: usize,
+    },
 }
 
 impl Log {

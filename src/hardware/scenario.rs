@@ -13,7 +13,9 @@ use crate::toml_reader::{read_table, KeyError, TableReader};
 /// A loaded hardware scenario.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HardwareScenario {
+    /// The scenario file, as given.
     pub path: PathBuf,
+    /// The real-robot stage (`[hardware] stage`), whose weights and normalisations score the logs.
     pub stage: HardwareStage,
     /// Seed of the intervals' bootstrap (default 0).
     pub seed: u64,
@@ -37,6 +39,8 @@ impl HardwareScenario {
         w
     }
 
+    /// Load and check a hardware scenario: `version` must be the stage's, each robot listed once with
+    /// an existing `logs` folder and no `controllers`; unknown keys are errors naming the file and key.
     pub fn load(path: &Path) -> Result<HardwareScenario, KeyError> {
         let table = read_table(path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
