@@ -16,14 +16,18 @@ pub enum AtomicWriteError {
     /// The target's folder could not be created.
     #[error("could not create {}", dir.display())]
     CreateDir {
+        /// The folder.
         dir: PathBuf,
+        /// Why it could not be created.
         #[source]
         source: std::io::Error,
     },
     /// Creating, filling, syncing or renaming the temporary file failed.
     #[error("could not write {}", path.display())]
     Write {
+        /// The target file (not the temporary one).
         path: PathBuf,
+        /// The I/O error, or the fill function's own error.
         #[source]
         source: FillError,
     },

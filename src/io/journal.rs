@@ -20,23 +20,36 @@ pub const SYNC_INTERVAL: Duration = Duration::from_secs(1);
 /// A journal that could not be read or written; the message names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum JournalError {
+    /// Creating, opening, reading, truncating, writing or syncing the file failed (or it is not a
+    /// regular file).
     #[error("journal {}: {source}", path.display())]
     Io {
+        /// The journal file.
         path: PathBuf,
+        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
+    /// The file does not start with the magic `DPBJRNL1`, or has no intact header record after it.
     #[error("journal {}: not a dpbench journal (bad magic or header)", path.display())]
-    NotAJournal { path: PathBuf },
+    NotAJournal {
+        /// The file read.
+        path: PathBuf,
+    },
 }
 
 /// What [`read_journal`] found: the header, the intact records in file order, and how much of the
 /// file is intact (`torn` when bytes after the last intact record were dropped).
 #[derive(Debug, Clone, PartialEq)]
 pub struct JournalContents {
+    /// The header record's payload.
     pub header: Vec<u8>,
+    /// The payloads of the intact records after the header, in file order.
     pub records: Vec<Vec<u8>>,
+    /// Length (bytes) of the intact prefix of the file: magic, header and `records`, where appending
+    /// continues ([`JournalWriter::append_to`]).
     pub valid_len: u64,
+    /// Whether bytes after the intact prefix (a torn or corrupt record) were dropped.
     pub torn: bool,
 }
 
