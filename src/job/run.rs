@@ -25,11 +25,16 @@ pub struct RunJob<'a> {
     pub out: Option<PathBuf>,
     /// Worker threads (0: all cores).
     pub threads: usize,
+    /// `--only` filters; runs matching every key are kept (filters on one key are alternatives).
     pub only: Vec<Only>,
+    /// `--shard K/N`: run only this shard of the filtered plan and write its folder and manifest,
+    /// without scores or report.
     pub shard: Option<Shard>,
+    /// `--resume`: continue the journal of an interrupted run of the same plan instead of discarding it.
     pub resume: bool,
     /// Journal finished runs (so an interrupted run can be resumed).
     pub journal: bool,
+    /// Limits on the plan's runs, steps and kept-trace memory, checked before any run.
     pub limits: Limits,
     /// Run at most this many runs of the plan, after the limits were checked on all of it (a test
     /// hook, `crate::test_hooks::MAX_RUNS`).
@@ -46,37 +51,63 @@ pub struct RunJob<'a> {
 /// Why a job failed.
 #[derive(Debug, thiserror::Error)]
 pub enum JobError {
+    /// The scenario could not be loaded.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
+    /// The plan is beyond one of [`RunJob::limits`].
     #[error(transparent)]
     Limits(#[from] PlanLimitError),
+    /// The `--only` filters leave no run of the scenario file's plan.
     #[error("{}: no run matches the --only filters", .0.display())]
     NoMatch(PathBuf),
+    /// The shard holds no run: K is larger than the filtered plan's length.
     #[error("--shard {shard}: the plan of {} has only {runs} runs, so this shard is empty (use N <= {runs})", .path.display())]
-    EmptyShard { shard: Shard, path: PathBuf, runs: usize },
+    EmptyShard {
+        /// The shard asked for.
+        shard: Shard,
+        /// The scenario file.
+        path: PathBuf,
+        /// Runs of the filtered plan.
+        runs: usize,
+    },
+    /// `resume` was asked for with journaling off.
     #[error("--resume needs the journal: drop --no-journal")]
     ResumeWithoutJournal,
+    /// A file of the plan fingerprint (scenario, model, controller) could not be read.
     #[error(transparent)]
     Fingerprint(#[from] FingerprintError),
+    /// The journaled sweep failed, could not resume, or was cancelled.
     #[error(transparent)]
     Run(#[from] ResumeError),
+    /// The tables, scores or report could not be made or written.
     #[error(transparent)]
     Tables(#[from] TablesError),
+    /// A shard's `shard.toml` could not be written.
     #[error(transparent)]
     Write(#[from] AtomicWriteError),
+    /// The finished run's journal, or an earlier `--seeds` run's seed-spread table, could not be removed.
     #[error("could not remove {}: {source}", .path.display())]
-    Remove { path: PathBuf, source: std::io::Error },
+    Remove {
+        /// The file.
+        path: PathBuf,
+        /// Why it could not be removed.
+        source: std::io::Error,
+    },
 }
 
 /// The tables a finished job produced (shards have no scores).
 pub struct RunTables {
+    /// The runs, traces and timings tables, as written.
     pub tables: Tables,
+    /// The scores table, as written to `scores.parquet` (`None` for a shard).
     pub scores: Option<DataFrame>,
 }
 
 /// What a job did.
 pub struct RunOutcome {
+    /// The results folder (the tables, journal and logs; a shard's folder).
     pub results: PathBuf,
+    /// The report folder (the same as `results` with `out` or a shard).
     pub report: PathBuf,
     /// `None` when nothing ran (`load_only`, or a resumed shard that was already complete).
     pub tables: Option<RunTables>,

@@ -11,10 +11,13 @@ use crate::score::{runs_dataframe, score_runs, ScoreError};
 /// Why a sweep's tables, scores or report could not be made or written.
 #[derive(Debug, thiserror::Error)]
 pub enum TablesError {
+    /// Building a table's data frame failed.
     #[error(transparent)]
     Polars(#[from] PolarsError),
+    /// A Parquet file or the report could not be written.
     #[error(transparent)]
     Report(#[from] ReportError),
+    /// The runs could not be scored.
     #[error(transparent)]
     Score(#[from] ScoreError),
 }
@@ -29,8 +32,13 @@ pub fn output_dirs(name: &str, out: &Option<PathBuf>) -> (PathBuf, PathBuf) {
 
 /// The run tables of a sweep: runs, traces and timings.
 pub struct Tables {
+    /// One row per run (`runs.parquet`, `docs/formats.md`).
     pub runs: DataFrame,
+    /// The kept traces (nominal runs; v3: the first reset schedule's) stacked, row by row, with their
+    /// robot and controller (`traces.parquet`).
     pub traces: DataFrame,
+    /// Per run its robot, controller, criterion, parameter, value index, repetition and wall time (s)
+    /// (`timings.parquet`).
     pub timings: DataFrame,
 }
 
