@@ -1,6 +1,6 @@
 //! Resumable sweeps (docs/scale.md): [`run_journaled`] runs a slice of the plan around
-//! [`run_plan_with`], appending each finished run to a journal (`crate::io`) in the output folder; with
-//! `resume` it first reads the journal of an interrupted run of the same fingerprint and shard, keeps
+//! [`crate::bench::run_plan_with`], appending each finished run to a journal (`crate::io`) in the output
+//! folder; with `resume` it first reads the journal of an interrupted run of the same fingerprint and shard, keeps
 //! its records and runs only the rest. Rows come out in plan order, equal to an uninterrupted run's.
 
 use std::collections::BTreeMap;

@@ -3,10 +3,11 @@
 //!
 //! A run depends on the scenario seed when its criterion draws (measurement noise and torque noise
 //! with σ ≠ 0, perturbation, v3 resets), when the scenario has `[resets]` (every run's reset schedule is drawn
-//! from its seed), or when its controller draws from its seed ([`ControllerSpec::draws_from_seed`]:
-//! sampled SAC actions, every external submission). Otherwise — the grid criteria `model`,
-//! `u_responsiveness`, `delay` and the nominal run of a deterministic controller — the seed reaches
-//! the run (the noise streams, the controller instance) but changes nothing, so it runs once.
+//! from its seed), or when its controller draws from its seed
+//! ([`crate::control::ControllerSpec::draws_from_seed`]: sampled SAC actions, every external
+//! submission). Otherwise — the grid criteria `model`, `u_responsiveness`, `delay` and the nominal run
+//! of a deterministic controller — the seed reaches the run (the noise streams, the controller
+//! instance) but changes nothing, so it runs once.
 
 use super::{run_plan, run_seed, CriterionKind, RunSpec, Scenario, SweepResult};
 use crate::score::RunRow;

@@ -2,7 +2,7 @@
 //! varied quantity — each model parameter of the `model` criterion in each direction, the delay,
 //! the torque response both ways, each noise σ — the largest deviation from nominal such that
 //! every level up to it succeeds, searched out to the end of the scenario's own range for the
-//! quantity ([`search`]). The runs are ordinary [`RunSpec`]s through the runner ([`run_plan`]),
+//! quantity ([`Search`]). The runs are ordinary [`RunSpec`]s through the runner ([`run_plan`]),
 //! all unfinished searches' levels of a round in one parallel sweep.
 //!
 //! A level of a noise criterion succeeds by the majority rule over the criterion's repetitions,
