@@ -51,7 +51,8 @@ pub enum Criterion {
         /// Runs per σ, each with its own noise draw.
         repetitions: usize,
     },
-    /// A sluggish motor: `u = u_last + k·(u_cmd − u_last)` each step.
+    /// A motor that follows the command only in part: `u = u_last + k·(u_cmd − u_last)` each step
+    /// (k < 1 lags, k > 1 overshoots).
     UResponsiveness {
         /// The factors `k` (1: ideal response).
         values: Grid,
