@@ -10,7 +10,7 @@
 //! with per-step (not dt-scaled) `Q`, `R` and an undivided `Q_f`, as in the reference.
 //!
 //! References, feed-forward torques and gains are 40-piece least-squares cubics of the samples
-//! ([`PiecewiseCubic`]). Control law: `τ = min(t, t_end)`, `e = wrap_diff(x − x_ref(τ))`,
+//! (`PiecewiseCubic`). Control law: `τ = min(t, t_end)`, `e = wrap_diff(x − x_ref(τ))`,
 //! `u = u_ref(τ) − K(τ) e`, clipped to the torque limits; after the trajectory everything stays
 //! frozen at `τ = t_end`.
 

@@ -69,7 +69,7 @@ impl Plant {
     }
 
     /// Coriolis/centrifugal term `C(q, q̇)·q̇ = [−h s2 (2 q̇1 q̇2 + q̇2²), h s2 q̇1²]`, evaluated as the
-    /// reference does: `C` first, then the product as NumPy's `dot` computes it ([`matvec2`]).
+    /// reference does: `C` first, then the product as NumPy's `dot` computes it (`matvec2`).
     #[inline(always)]
     pub fn coriolis_times_qd(&self, x: &State) -> Vector2<f64> {
         let hs2 = self.h * x[1].sin();
@@ -97,8 +97,8 @@ impl Plant {
     }
 
     /// Forward dynamics `q̈ = M⁻¹ (G + B u − C q̇ − F)`, in the reference's floating-point operations:
-    /// the inverse as `np.linalg.inv` computes it ([`inverse_sym_lapack`]), then the product as
-    /// `np.dot` does ([`matvec2`]). `docs/simulator.md`, "Bit for bit".
+    /// the inverse as `np.linalg.inv` computes it (`inverse_sym_lapack`), then the product as
+    /// `np.dot` does (`matvec2`). `docs/simulator.md`, "Bit for bit".
     #[inline(always)]
     pub fn forward_dynamics(&self, x: &State, u: &Torque) -> Vector2<f64> {
         let mut force = self.gravity(x) + self.b * u - self.coriolis_times_qd(x);

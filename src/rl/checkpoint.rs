@@ -2,7 +2,7 @@
 //! moments, entropy coefficient, replay buffer, environment states, every RNG's exact position,
 //! counters and the evaluation history — so a resumed run continues bit-identically.
 //!
-//! Each component saves and restores itself ([`Checkpointed`]) under its tensor names; the
+//! Each component saves and restores itself (`Checkpointed`) under its tensor names; the
 //! composite ones list each field once (`composite!`). Tensor names and the format
 //! (`dpbench-sac-checkpoint-1`, one metadata entry: format → configuration text) are fixed: old
 //! checkpoints load. A missing, mistyped, short or empty tensor is refused with an error naming

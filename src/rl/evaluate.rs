@@ -160,7 +160,7 @@ impl Evaluator for TrainEnvEvaluator {
 /// imperfections drawn once (fixed seed) from the whole `[randomise]` ranges, the controller designed
 /// on the nominal model as in the benchmark. Success: the v1 success test (a state in the goal box)
 /// and the final state still in the goal box, over all episodes. The mean return is
-/// [`TrainEnvEvaluator`]'s.
+/// `TrainEnvEvaluator`'s.
 pub struct SimEvaluator {
     returns: TrainEnvEvaluator,
     controller: toml::Table,

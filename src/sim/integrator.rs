@@ -21,7 +21,7 @@ impl Integrator {
     ///
     /// The plant's fused multiply-adds (`docs/simulator.md`, "Bit for bit") are correctly rounded
     /// whichever way they run; on an x86-64 CPU with FMA the step is compiled with FMA instructions
-    /// ([`fma_cpu`]), elsewhere `f64::mul_add` calls libm's `fma`. Both give the same bits.
+    /// (`fma_cpu`), elsewhere `f64::mul_add` calls libm's `fma`. Both give the same bits.
     #[inline]
     pub fn step(self, plant: &Plant, x: &State, u: &Torque, dt: f64) -> State {
         #[cfg(target_arch = "x86_64")]

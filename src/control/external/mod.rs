@@ -9,7 +9,7 @@
 //! In runs with resets (simulation v3) the process is not asked during a reset, and the first `step`
 //! after one carries `"after_reset":true` ([`Controller::after_reset`]).
 //!
-//! With `protocol = 2` the spec is also a [`Lockstep`] controller: `batch` runs a [`batch::Session`]
+//! With `protocol = 2` the spec is also a [`Lockstep`] controller: `batch` runs a `batch::Session`
 //! per batch of runs over `protocol2`'s messages, from the same pool.
 
 mod affinity;

@@ -120,7 +120,7 @@ pub fn trajectory_csv(tr: &NominalTrace) -> String {
     out
 }
 
-/// The animation's frames: the trace downsampled to about [`ANIMATION_HZ`], the last row kept.
+/// The animation's frames: the trace downsampled to about `ANIMATION_HZ`, the last row kept.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Animation {
     /// Time of each frame (s).
