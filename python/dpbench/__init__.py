@@ -4,6 +4,7 @@ engine as Gymnasium environments (``docs/python.md``).
 ``import dpbench`` registers ``dpbench/Acrobot-v0`` and ``dpbench/Pendubot-v0``.
 """
 
+import operator
 import os
 
 from ._native import MAX_ENVS, SHIPPED_MODELS, DpbenchError, RunResult, Table
@@ -24,14 +25,27 @@ def run(scenario, out=None, threads=0, only=(), resume=False, journal=True):
     """
     if isinstance(only, str):
         only = [only]
-    return _run(
-        os.fspath(scenario),
-        None if out is None else os.fspath(out),
-        int(threads),
-        [str(o) for o in only],
-        bool(resume),
-        bool(journal),
-    )
+    try:
+        threads = None if isinstance(threads, bool) else operator.index(threads)
+    except TypeError:
+        threads = None
+    if threads is None or not 0 <= threads < 2**32:
+        raise ValueError("threads: expected an integer in 0..2**32 (0: all cores)")
+    for name, flag in (("resume", resume), ("journal", journal)):
+        if not isinstance(flag, bool):
+            raise ValueError(f"{name} = {flag!r:.40}: expected True or False")
+    try:
+        only = [str(o) for o in only]
+    except TypeError:
+        raise ValueError(f"only = {only!r:.40}: expected a filter string or a list of them") from None
+    return _run(_path(scenario, "scenario"), None if out is None else _path(out, "out"), threads, only, resume, journal)
+
+
+def _path(value, name):
+    try:
+        return os.fspath(value)
+    except TypeError:
+        raise ValueError(f"{name} = {value!r:.40}: expected a path (str or os.PathLike)") from None
 
 
 def _register():

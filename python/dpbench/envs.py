@@ -4,6 +4,7 @@ the numpy arrays allocated here (``docs/python.md``, "Gymnasium")."""
 
 import json
 import os
+import reprlib
 
 import gymnasium as gym
 import numpy as np
@@ -17,13 +18,21 @@ from . import _native
 _NAMES = {"acrobot": "dpbench/Acrobot-v0", "pendubot": "dpbench/Pendubot-v0"}
 
 
-def _plain(v):
+# keyword arguments nest tables and arrays a few levels deep; deeper is an error, not a RecursionError
+_MAX_DEPTH = 64
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxstring, _SHORT.maxother = 3, 6, 6, 40, 40
+
+
+def _plain(v, depth=0):
+    if depth > _MAX_DEPTH:
+        raise ValueError(f"keyword arguments: nested deeper than {_MAX_DEPTH} levels")
     if isinstance(v, dict):
-        return {str(k): _plain(x) for k, x in v.items() if x is not None}
+        return {str(k): _plain(x, depth + 1) for k, x in v.items() if x is not None}
     if isinstance(v, np.ndarray):
         return v.tolist()
     if isinstance(v, (list, tuple)):
-        return [_plain(x) for x in v]
+        return [_plain(x, depth + 1) for x in v]
     if isinstance(v, np.generic):
         return v.item()
     if isinstance(v, os.PathLike):
@@ -35,18 +44,37 @@ def _options(kwargs):
     """The keyword arguments as the JSON object the engine reads (``None`` means the default)."""
     try:
         return json.dumps(_plain({k: v for k, v in kwargs.items() if v is not None}), allow_nan=True)
-    except TypeError as e:
+    except (TypeError, RecursionError) as e:  # a value JSON has no form for; numpy arrays nested too deep
         raise ValueError(f"keyword arguments: {e}") from None
 
 
-def _x0(options, allowed=("x0",)):
+def _floats(value, what, expected):
+    """``value`` as a float64 array, or ValueError naming ``what`` and the ``expected`` shape."""
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError, RecursionError):
+        raise ValueError(f"{what} {_SHORT.repr(value)}: expected {expected}") from None
+
+
+def _seed(seed, count=1):
+    """``seed`` checked: None or an integer the ``count`` environments' seeds ``seed + i`` fit in 64 bits."""
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= 2**64 - count:
+        raise ValueError(f"seed = {_SHORT.repr(seed)}: expected an integer in 0..={2**64 - count}")
+    return int(seed)
+
+
+def _x0(options, expected, allowed=("x0",)):
     if options is None:
         return None
-    unknown = sorted(set(options) - set(allowed))
+    if not isinstance(options, dict):
+        raise ValueError(f"options {_SHORT.repr(options)}: expected a dict (keys: {', '.join(allowed)})")
+    unknown = sorted(set(map(str, options)) - set(allowed))
     if unknown:
         raise ValueError(f"options: unknown key `{unknown[0]}` (expected one of: {', '.join(allowed)})")
     x0 = options.get("x0")
-    return None if x0 is None else np.asarray(x0, dtype=np.float64)
+    return None if x0 is None else _floats(x0, 'options["x0"]', expected)
 
 
 class DoublePendulumEnv(gym.Env):
@@ -76,8 +104,9 @@ class DoublePendulumEnv(gym.Env):
         self._seeded = False
 
     def reset(self, *, seed=None, options=None):
+        seed = _seed(seed)
+        x0 = _x0(options, "4 numbers [q1, q2, dq1, dq2]")
         super().reset(seed=seed)
-        x0 = _x0(options)
         if seed is not None:
             self._core.seed(seed)
         elif not self._seeded:
@@ -89,12 +118,13 @@ class DoublePendulumEnv(gym.Env):
         return self._obs.copy(), {}
 
     def step(self, action):
-        if type(action) is np.ndarray and action.shape == (1,):
+        expected = "shape (1,), the torque (N·m) on the actuated joint"
+        if type(action) is np.ndarray and action.shape == (1,) and action.dtype == np.float64:
             u = action[0]
         else:
-            a = np.asarray(action, dtype=np.float64)
+            a = _floats(action, "action", expected)
             if a.shape != (1,):
-                raise ValueError(f"action of shape {a.shape}: expected shape (1,), the torque (N·m) on the actuated joint")
+                raise ValueError(f"action of shape {a.shape}: expected {expected}")
             u = a[0]
         if self._reward_fn is None:
             reward, terminated, truncated = self._core.step(u)
@@ -121,8 +151,8 @@ class DoublePendulumVecEnv(VectorEnv):
         if render_mode is not None:
             raise ValueError(f"render_mode {render_mode!r}: the environment does not render")
         self._name = _NAMES.get(robot, robot)
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
-            raise ValueError(f"num_envs = {num_envs!r}: expected an integer in 1..={_native.MAX_ENVS}")
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or not 1 <= num_envs <= _native.MAX_ENVS:
+            raise ValueError(f"num_envs = {_SHORT.repr(num_envs)}: expected an integer in 1..={_native.MAX_ENVS}")
         self._core = _native.VecEnv(robot, _options(kwargs), self._name, int(num_envs), 0)
         n = self.num_envs = int(num_envs)
         self._actions = np.zeros(n)
@@ -147,9 +177,10 @@ class DoublePendulumVecEnv(VectorEnv):
         return a.copy() if self._copy else a
 
     def reset(self, *, seed=None, options=None):
-        x0 = _x0(options)
         if isinstance(seed, (list, tuple)):
             raise ValueError("seed: expected one integer (environment i is seeded seed + i)")
+        seed = _seed(seed, self.num_envs)
+        x0 = _x0(options, f"(4,) or ({self.num_envs}, 4) numbers")
         if seed is not None:
             self._np_random, self._np_random_seed = seeding.np_random(seed)
         elif not self._seeded:
@@ -163,8 +194,8 @@ class DoublePendulumVecEnv(VectorEnv):
         return self._out(self._obs), {}
 
     def step(self, actions):
-        a = np.asarray(actions, dtype=np.float64)
         n = self.num_envs
+        a = _floats(actions, "actions", f"shape ({n}, 1), one torque (N·m) per environment")
         if a.shape not in ((n, 1), (n,)):
             raise ValueError(f"actions of shape {a.shape}: expected ({n}, 1), one torque (N·m) per environment")
         np.copyto(self._actions, a.reshape(n))

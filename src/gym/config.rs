@@ -11,6 +11,10 @@ use crate::sim::Integrator;
 use crate::toml_reader::{KeyError, TableReader};
 use crate::State;
 
+/// The longest episode an environment takes (10⁹ steps, 23 days at dt 0.002 s): time summed step by
+/// step stays exact to far below a step there, and no episode of a benchmark comes near it.
+pub const MAX_EPISODE_STEPS: u64 = 1_000_000_000;
+
 /// The model files shipped in `scenarios/models/`, by file stem.
 pub const SHIPPED_MODELS: [(&str, &str); 7] = [
     ("design_A.0_model_2.0", include_str!("../../scenarios/models/design_A.0_model_2.0.toml")),
@@ -119,7 +123,11 @@ impl GymConfig {
         };
         let episode_steps = match r.opt_u64("episode_steps")? {
             None => 5000,
-            Some(0) => return Err(r.error("episode_steps", "expected an integer >= 1")),
+            Some(n) if n == 0 || n > MAX_EPISODE_STEPS => {
+                return Err(
+                    r.error("episode_steps", format!("expected an integer in 1..={MAX_EPISODE_STEPS}, found {n}"))
+                )
+            }
             Some(n) => n as usize,
         };
         let model_limit = [params.tl1, params.tl2][robot.actuated_joint()];
@@ -204,6 +212,12 @@ mod tests {
             e("model = \"nope\"").contains("key `model`") && e("model = \"nope\"").contains("design_A.0_model_2.0")
         );
         assert!(e("episode_steps = 0").contains("key `episode_steps`"));
+        assert!(e("episode_steps = 1000000001").contains("expected an integer in 1..=1000000000"));
+        // at the maximum, with resets: built at once (the step count is not looped over)
+        let start = std::time::Instant::now();
+        let long = read("episode_steps = 1000000000\n[resets]\n").unwrap();
+        crate::gym::GymEnv::new(std::sync::Arc::new(long), 1);
+        assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
         assert!(e("randomise = { delay = { probability = 2.0, range = [0.0, 0.1] } }")
             .contains("key `randomise.delay.probability`"));
         assert!(e("reward = { qq = 1.0 }").contains("key `reward.qq`: unknown key"));

@@ -7,6 +7,6 @@ mod config;
 mod env;
 mod vec;
 
-pub use config::{shipped_model, GymConfig, SHIPPED_MODELS};
+pub use config::{shipped_model, GymConfig, MAX_EPISODE_STEPS, SHIPPED_MODELS};
 pub use env::{GymEnv, StepError, StepOut};
 pub use vec::{GymVec, VecError, MAX_ENVS};

@@ -7,7 +7,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::resets::ResetState;
 use super::simulator::{Divergence, Observer, SimOutcome, System, BLOW_UP};
-use super::{step_count, DelayMode, SimConfig};
+use super::{DelayMode, SimConfig};
 use crate::{seed, State, Torque};
 
 /// The state of one run between steps. A step `k` is split in two around the controller:
@@ -48,6 +48,12 @@ pub struct Episode<'a> {
     passive_impulse: f64,
 }
 
+/// About the run's step count, capped at 10⁹: a capacity hint, without [`super::step_count`]'s loop over every
+/// step (an environment's episode may be 10⁹ steps long).
+fn approximate_steps(cfg: &SimConfig) -> usize {
+    ((cfg.t_final - cfg.t0) / cfg.dt).ceil().clamp(0.0, 1e9) as usize + 1
+}
+
 impl<'a> Episode<'a> {
     /// A run at `cfg.t0`, `cfg.x0`, with zero previous torque.
     pub fn new(system: &'a System, cfg: &'a SimConfig, noise_seed: u64) -> Self {
@@ -73,10 +79,7 @@ impl<'a> Episode<'a> {
             u_last: Torque::zeros(),
             k: 0,
             divergence: None,
-            resets: imp
-                .resets
-                .as_ref()
-                .map(|r| ResetState::new(r, &system.plant.params, step_count(cfg.t0, cfg.t_final, cfg.dt))),
+            resets: imp.resets.as_ref().map(|r| ResetState::new(r, &system.plant.params, approximate_steps(cfg))),
             reset_step: false,
             passive_impulse: 0.0,
         }

@@ -97,11 +97,17 @@ impl FromStr for Integrator {
 /// Number of steps the reference's loop takes: `t ← t0; while t < tf { step; t ← t + dt }` with
 /// `t` accumulated by repeated floating-point addition. This is not `round((tf − t0)/dt)`:
 /// 5000 steps for dt 0.002 s over 10 s, but 1501 for 3 s and 10001 for dt 0.001 s over 10 s.
+/// Where adding `dt` no longer moves `t` (a `tf` far beyond `t0 + 2⁵³·dt`) the loop would never end:
+/// the count is then `usize::MAX`, which every caller's step limit rejects.
 pub fn step_count(t0: f64, tf: f64, dt: f64) -> usize {
     let mut t = t0;
     let mut n = 0;
     while t < tf {
-        t += dt;
+        let next = t + dt;
+        if !(next > t) {
+            return usize::MAX;
+        }
+        t = next;
         n += 1;
     }
     n
@@ -149,5 +155,9 @@ mod tests {
         assert_eq!(step_count(0.0, 10.0, 0.01), 1001);
         assert_eq!(step_count(0.0, 10.0, 0.1), 101);
         assert_eq!(step_count(0.0, 10.0, 1.0), 10);
+        // time that stops advancing, or a step of zero or NaN: no endless loop
+        assert_eq!(step_count(1e17, 1e18, 0.002), usize::MAX);
+        assert_eq!(step_count(0.0, 1.0, 0.0), usize::MAX);
+        assert_eq!(step_count(0.0, 1.0, f64::NAN), usize::MAX);
     }
 }
