@@ -104,7 +104,7 @@ pub fn step_count(t0: f64, tf: f64, dt: f64) -> usize {
     let mut n = 0;
     while t < tf {
         let next = t + dt;
-        if !(next > t) {
+        if next <= t || next.is_nan() {
             return usize::MAX;
         }
         t = next;
