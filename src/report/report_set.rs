@@ -27,7 +27,7 @@ pub fn write_report(
     written.extend(write_criterion_plots(dir, runs)?);
     // a sweep without nominal runs (`--only criterion=…`) writes an empty traces table
     if let Some(traces) = traces.filter(|t| t.height() > 0) {
-        written.extend(write_timeseries_plots(dir, runs, traces)?);
+        written.extend(write_timeseries_plots(dir, runs, traces, weights)?);
     }
     // last, so it links the figures (and any time series already in `dir`)
     written.insert(0, write_leaderboard_md(dir, scores, runs, weights, infos)?);

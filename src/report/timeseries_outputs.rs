@@ -1,6 +1,7 @@
 //! `timeseries_<robot>_<controller>.svg` for every nominal run (v3: the first reset schedule's run,
-//! its resets shaded), from `traces.parquet` and the run table (for the swing-up time), so
-//! `dpbench score` can redraw them without simulating.
+//! its resets shaded; a hardware stage: each controller's best experiment's log), from
+//! `traces.parquet` and the run table (for the swing-up time), so `dpbench score` can redraw them
+//! without simulating.
 
 use std::path::{Path, PathBuf};
 
@@ -9,7 +10,7 @@ use polars::prelude::*;
 use super::leaderboard::timeseries_file;
 use super::{plot_timeseries, ReportError, TimeseriesOptions};
 use crate::schema::{run, PerformanceMetric, TRACE_COLUMNS, TRACE_RESET};
-use crate::score::nominal_runs;
+use crate::score::{board_runs, Weights};
 
 type Result<T> = std::result::Result<T, ReportError>;
 use crate::sim::Trace;
@@ -50,17 +51,27 @@ pub fn traces_from_dataframe(df: &DataFrame) -> Result<Vec<(String, String, Trac
     Ok(out)
 }
 
-/// Write one time-series SVG per nominal trace of at least two rows into `dir`, marking the swing-up time of the run
-/// table's nominal row when it swung up. Returns the paths.
-pub fn write_timeseries_plots(dir: &Path, runs: &DataFrame, traces: &DataFrame) -> Result<Vec<PathBuf>> {
-    let nominal = nominal_runs(runs)?;
+/// Write one time-series SVG per trace of at least two rows into `dir`, marking the swing-up time of the
+/// run the board shows ([`board_runs`]: the nominal run, or on a hardware stage the best experiment,
+/// whose log the trace is) when it swung up. Returns the paths.
+pub fn write_timeseries_plots(
+    dir: &Path,
+    runs: &DataFrame,
+    traces: &DataFrame,
+    weights: &Weights,
+) -> Result<Vec<PathBuf>> {
+    let shown = board_runs(runs, weights)?;
     let mut written = Vec::new();
     for (robot, controller, trace) in traces_from_dataframe(traces)? {
-        let swingup = nominal
-            .iter()
-            .find(|n| n.robot == robot && n.controller == controller && n.performance.swingup_success)
+        let row = shown.iter().find(|n| n.robot == robot && n.controller == controller);
+        let swingup = row
+            .filter(|n| n.performance.swingup_success)
             .map(|n| (n.performance.get(PerformanceMetric::SwingupTime), "swing-up".to_string()));
-        let run = if trace.with_resets { "reset schedule 0" } else { "nominal run" };
+        let run = match row.and_then(|n| n.experiment.as_deref()) {
+            Some(e) => format!("best experiment ({e}, as logged)"),
+            None if trace.with_resets => "reset schedule 0".to_string(),
+            None => "nominal run".to_string(),
+        };
         let opts =
             TimeseriesOptions { title: format!("{robot} — {controller}, {run}"), swingup, ..Default::default() };
         let path = dir.join(timeseries_file(&robot, &controller));

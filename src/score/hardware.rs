@@ -130,6 +130,7 @@ pub fn hardware_best_runs(runs: &DataFrame, weights: &Weights) -> Result<Vec<Nom
                 controller: c.controller.clone(),
                 performance: best.performance,
                 failure_reason: best.failure_reason.clone(),
+                experiment: Some(best.experiment.clone()),
             }
         })
         .collect())

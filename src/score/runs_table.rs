@@ -82,6 +82,9 @@ pub struct NominalRun {
     pub performance: Performance,
     /// Why the run diverged, if it did (`failure_reason`; absent column = none).
     pub failure_reason: Option<String>,
+    /// On a hardware stage's board, the logged experiment the row shows (its best); `None` for a
+    /// simulated nominal run.
+    pub experiment: Option<String>,
 }
 
 /// The nominal runs, sorted by (scenario, robot, controller). More than one nominal run for a
@@ -106,6 +109,7 @@ pub fn nominal_runs(runs: &DataFrame) -> Result<Vec<NominalRun>> {
             controller: controller[i].clone(),
             performance: Performance { swingup_success: success[i], values: std::array::from_fn(|m| metrics[m][i]) },
             failure_reason: reasons[i].clone(),
+            experiment: None,
         })
         .collect();
     out.sort_by(|a, b| (&a.scenario, &a.robot, &a.controller).cmp(&(&b.scenario, &b.robot, &b.controller)));

@@ -148,6 +148,10 @@ fn score_logs_writes_a_scenarios_outputs_with_the_hardware_columns() {
     // its download says what the file is: the logged experiment, not a simulated nominal run
     assert!(page.contains("best experiment&#39;s log (experiment01, CSV, reference trajectory columns)"), "{page}");
     assert!(!page.contains("nominal trace"), "{page}");
+    // the time series names the logged experiment and marks its swing-up (4.03 s on the board)
+    let svg = std::fs::read_to_string(out.join("timeseries_acrobot_ilqr_tvlqr_lqr.svg")).unwrap();
+    assert!(svg.contains("best experiment (experiment01, as logged)") && !svg.contains("nominal run"), "{svg}");
+    assert!(svg.contains("swing-up"), "{svg}");
     let index = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert!(index.contains("real_hardware_v2") && index.contains("(weight 1, norm 100)"), "{index}");
 }
