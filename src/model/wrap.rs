@@ -17,7 +17,7 @@ pub fn wrap_pm_pi(q: f64) -> f64 {
     (q + PI).rem_euclid(TAU) - PI
 }
 
-/// `q mod 2π`, then subtract 2π while `|q| > π`: result in `[−π, π]` (the reference's
+/// `q mod 2π`, then subtract 2π while `|q| > π`: result in `(−π, π]` (the reference's
 /// `wrap_angles_diff`).
 #[inline]
 pub fn wrap_diff_angle(q: f64) -> f64 {

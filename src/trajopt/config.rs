@@ -24,7 +24,7 @@ pub struct TrajoptConfig {
     pub problem: IlqrProblem,
     /// The solver settings (`max_iter`, regularisation, `break_cost_redu`, `line_search_steps`).
     pub options: IlqrOptions,
-    /// Initial controls are uniform in `[0, init_torque_amplitude]` (the reference: 1e-4), drawn
+    /// Initial controls are uniform in `[0, init_torque_amplitude)` (the reference: 1e-4), drawn
     /// from the run's seed.
     pub init_torque_amplitude: f64,
 }
@@ -94,13 +94,17 @@ impl TrajoptConfig {
         let cost = IlqrCost { stage: [scp[0], scp[1], scv[0], scv[1]], control, fin: [fcp[0], fcp[1], fcv[0], fcv[1]] };
         let d = IlqrOptions::default();
         let max_iter = r.opt_u64("max_iter")?.unwrap_or(d.max_iter as u64) as usize;
+        let line_search_steps = r.opt_u64("line_search_steps")?.unwrap_or(d.line_search_steps as u64);
+        if line_search_steps == 0 {
+            return Err(r.error("line_search_steps", "expected an integer >= 1, found 0"));
+        }
         let options = IlqrOptions {
             max_iter,
             regu_init: positive(&mut r, "regu_init", Some(d.regu_init))?,
             min_regu: positive(&mut r, "min_regu", Some(d.min_regu))?,
             max_regu: positive(&mut r, "max_regu", Some(d.max_regu))?,
             break_cost_redu: positive(&mut r, "break_cost_redu", Some(d.break_cost_redu))?,
-            line_search_steps: r.opt_u64("line_search_steps")?.unwrap_or(d.line_search_steps as u64).max(1) as usize,
+            line_search_steps: line_search_steps as usize,
         };
         let init_torque_amplitude = r.opt_f64("init_torque_amplitude")?.unwrap_or(1e-4);
         if init_torque_amplitude < 0.0 {
@@ -123,7 +127,7 @@ impl TrajoptConfig {
         Ok(TrajoptConfig { robot, model, problem, options, init_torque_amplitude })
     }
 
-    /// The seeded initial controls, uniform in `[0, init_torque_amplitude]`.
+    /// The seeded initial controls, uniform in `[0, init_torque_amplitude)`.
     pub fn initial_controls(&self, run_seed: u64) -> Vec<f64> {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed::stream(run_seed, "ilqr_init"));
         (0..self.problem.n - 1).map(|_| rng.random::<f64>() * self.init_torque_amplitude).collect()
@@ -157,4 +161,28 @@ pub fn to_trajectory(p: &IlqrProblem, sol: &IlqrSolution) -> Trajectory {
         ff.push(k);
     }
     tr
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(extra: &str) -> Result<TrajoptConfig, KeyError> {
+        let dir = tempfile::tempdir().unwrap();
+        let model = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/models/design_A.0_model_2.0_leaderboard.toml");
+        let path = dir.path().join("cfg.toml");
+        let text = format!(
+            "robot = \"pendubot\"\nmodel = \"{model}\"\ndt = 0.01\nN = 11\nsCu = 0.1\nsCp = [1.0, 1.0]\n\
+             sCv = [0.1, 0.1]\nfCp = [10.0, 10.0]\nfCv = [1.0, 1.0]\n{extra}"
+        );
+        std::fs::write(&path, text).unwrap();
+        TrajoptConfig::load(&path)
+    }
+
+    #[test]
+    fn line_search_steps_must_be_at_least_one() {
+        assert_eq!(load("line_search_steps = 3").unwrap().options.line_search_steps, 3);
+        let err = load("line_search_steps = 0").unwrap_err().to_string();
+        assert!(err.contains("cfg.toml") && err.contains("`line_search_steps`") && err.contains(">= 1"), "{err}");
+    }
 }

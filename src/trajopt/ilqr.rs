@@ -447,8 +447,8 @@ mod tests {
         }
     }
 
-    /// A short pendubot problem: 1.5 s at dt 0.01 towards the top; the optimiser must lower the
-    /// cost monotonically, respect the limit and reach the goal closely.
+    /// A short pendubot problem: 3.0 s (N = 301 states) at dt 0.01 towards the top; the optimiser
+    /// must lower the cost monotonically, respect the limit and reach the goal closely.
     #[test]
     fn short_swing_up_converges() {
         let p = IlqrProblem {
