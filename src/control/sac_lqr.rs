@@ -215,8 +215,8 @@ pub enum RhoFileError {
     /// The file cannot be read or is not valid TOML.
     #[error(transparent)]
     Read(#[from] crate::toml_reader::KeyError),
-    /// No `rho` key, or one that is not a float (an integer such as `1` is not accepted).
-    #[error("{file}: key `rho`: missing (expected a number)")]
+    /// No `rho` key, or one that is not a number (an integer such as `1` is taken as a float).
+    #[error("{file}: key `rho`: missing or not a number")]
     MissingRho {
         /// The `rho_file`, as given.
         file: String,
@@ -265,7 +265,10 @@ fn read_rho_file(path: &Path, s: &Matrix4<f64>) -> Result<(f64, String), RhoFile
     let name = path.display();
     let file = || name.to_string();
     let table = crate::toml_reader::read_table(path)?;
-    let rho = table.get("rho").and_then(|v| v.as_float()).ok_or_else(|| RhoFileError::MissingRho { file: file() })?;
+    let rho = table
+        .get("rho")
+        .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|k| k as f64)))
+        .ok_or_else(|| RhoFileError::MissingRho { file: file() })?;
     if !(rho > 0.0 && rho.is_finite()) {
         return Err(RhoFileError::BadRho { file: file(), rho });
     }

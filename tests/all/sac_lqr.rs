@@ -394,6 +394,33 @@ fn rho_from_a_dpbench_roa_file() {
     assert!(synthetic(Robot::Pendubot, &missing).1.unwrap_err().contains("cannot read"));
 }
 
+/// A `rho_file`'s `rho` may be an integer (taken as a float); a non-number is refused, as is a
+/// non-finite `rho` in the controller file itself.
+#[test]
+fn rho_file_accepts_an_integer_and_rho_must_be_finite() {
+    let lqr = lqr_table(Robot::Pendubot);
+    let s = synthetic(Robot::Pendubot, lqr).1.unwrap().lqr.s;
+    let rows: Vec<String> =
+        (0..4).map(|i| format!("[{:?}, {:?}, {:?}, {:?}]", s[(i, 0)], s[(i, 1)], s[(i, 2)], s[(i, 3)])).collect();
+    let dir = tempdir();
+    let roa = dir.path().join("roa.toml");
+    for (value, expect) in [("1", Ok(1.0)), ("0.5", Ok(0.5)), ("\"one\"", Err("key `rho`: missing or not a number"))] {
+        std::fs::write(&roa, format!("rho = {value}\ncommand = \"by hand\"\nS = [{}]\n", rows.join(", "))).unwrap();
+        let spec = synthetic(Robot::Pendubot, &format!("rho_file = {:?}\n{lqr}", roa.display().to_string())).1;
+        match expect {
+            Ok(rho) => assert_eq!(spec.unwrap().rho, rho),
+            Err(e) => {
+                let err = spec.unwrap_err();
+                assert!(err.contains(e) && err.contains("roa.toml"), "{err}");
+            }
+        }
+    }
+    for rho in ["inf", "nan", "0"] {
+        let e = synthetic(Robot::Pendubot, &format!("rho = {rho}\nrho_source = \"x\"\n{lqr}")).1.unwrap_err();
+        assert!(e.contains("sac_lqr.toml: key `rho`: expected a"), "rho = {rho}: {e}");
+    }
+}
+
 /// End to end through `dpbench simulate`: the README's "For SB3 users" file shape, pointing at the
 /// reference's pendubot policy, swings up (printed v1 success and swing-up time 0.65 ± 0.02 s).
 #[test]
