@@ -438,7 +438,15 @@ fn read_eval(mut v: TableReader<'_>, dir: &Path, has_randomise: bool) -> Result<
         return Err(v.error("robust_episodes", "needs a [randomise] table to draw the episodes from"));
     }
     if eval.episodes + eval.robust_episodes > 10_000 {
-        return Err(v.error("episodes", format!("expected at most 10000 episodes, found {}", eval.episodes)));
+        return Err(v.error(
+            "episodes",
+            format!(
+                "expected at most 10000 episodes with robust_episodes, found {} + {} = {}",
+                eval.episodes,
+                eval.robust_episodes,
+                eval.episodes + eval.robust_episodes
+            ),
+        ));
     }
     if eval.t_final / crate::sim::SimConfig::leaderboard().dt > 1e9 {
         return Err(v.error("t_final", format!("{} s is more than 10⁹ steps of 2 ms per episode", eval.t_final)));

@@ -378,6 +378,9 @@ fn bad_config_is_one_line_naming_file_and_key() {
         ("learning_rate = 0.003", "learning_rate = 0.003\nalpha_learning_rate = -1", "sac.alpha_learning_rate"),
         ("learning_rate = 0.003", "learning_rate = 0.003\nactor_learning_rate = 0", "sac.actor_learning_rate"),
         ("[eval]", "[init]\npolicy = \"missing.safetensors\"\n[eval]", "init.policy"),
+        ("dt = 0.01", "dt = inf", "env.dt"),
+        ("v_max = 20.0", "v_max = +inf", "env.v_max"),
+        ("episodes = 4 ", "episodes = 9990 ", "eval.episodes"),
     ] {
         std::fs::write(&cfg, text.replace(from, to)).unwrap();
         let out = dpbench()
@@ -391,6 +394,9 @@ fn bad_config_is_one_line_naming_file_and_key() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(err.trim().lines().count(), 1, "{err}");
         assert!(err.contains("train.toml") && err.contains(&format!("`{key}`")), "{err}");
+        if key == "eval.episodes" {
+            assert!(err.contains("found 9990 + 16 = 10006"), "the message gives both counts and their sum: {err}");
+        }
     }
     // randomised evaluation episodes without a [randomise] table to draw them from
     std::fs::write(&cfg, &text).unwrap();
