@@ -38,7 +38,7 @@ pub struct EnergyGains {
     pub kp: f64,
     /// Derivative gain on the actuated joint's velocity (1/s).
     pub kd: f64,
-    /// Gain of the energy-pumping term `±Ẽ·q̇1` (1/(J·rad); the sign is the robot's).
+    /// Gain of the energy-pumping term `±Ẽ·q̇1` (1/(J·s): `ke·Ẽ·q̇1` is in rad/s²; the sign is the robot's).
     pub ke: f64,
     /// Saturation of the pumping term (rad/s²).
     pub v_max: f64,
