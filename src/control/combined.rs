@@ -24,7 +24,7 @@ use crate::{seed, State, Torque};
 pub enum ErrorWrap {
     /// `wrap_top(x) − x*` (acrobot SAC→LQR switch, TVLQR→LQR box).
     Top,
-    /// `wrap_diff(x − x*)` (pendubot SAC↔LQR switch): both angle errors into [−π, π].
+    /// `wrap_diff(x − x*)` (pendubot SAC↔LQR switch): both angle errors into (−π, π].
     Diff,
     /// `wrap_diff(x) − x*`: the wrap applied to the state, not the difference (the SAC training
     /// reward's one-sided quirk).
@@ -114,14 +114,14 @@ impl Region {
     }
 
     /// Whether `x` is in the region: `eᵀ S e < level` (strict) for a level set, `|e_i| ≤ ε_i` for
-    /// all `i` (edges included) for a box.
+    /// all `i` (edges included) for a box. A state with a NaN error is in neither.
     #[inline]
     pub fn contains(&self, x: &State) -> bool {
         match self {
             Region::CostToGo { level, .. } => self.cost_to_go(x).unwrap() < *level,
             Region::Box { goal, eps, wrap } => {
                 let e = wrap.error(x, goal);
-                (0..4).map(|i| e[i].abs() - eps[i]).fold(f64::NEG_INFINITY, f64::max) <= 0.0
+                (0..4).all(|i| e[i].abs() <= eps[i])
             }
         }
     }
@@ -316,6 +316,22 @@ mod tests {
         assert_eq!(c.switches(), 2);
         // a fresh instance starts with the first child again
         assert_eq!(spec.instance(1).active(), 0);
+    }
+
+    /// A diverged state (NaN in one error component) is inside neither a box nor a level set,
+    /// and strictly outside a box (not inside it).
+    #[test]
+    fn nan_state_is_not_inside() {
+        let goal = State::new(PI, 0.0, 0.0, 0.0);
+        let boxed = Region::Box { goal, eps: [0.05, 0.05, 0.1, 0.1], wrap: ErrorWrap::Top };
+        for i in 0..4 {
+            let mut x = goal;
+            x[i] = f64::NAN;
+            assert!(!boxed.contains(&x) && boxed.strictly_outside(&x), "NaN in component {i}");
+            assert!(!level(0.01).contains(&x), "NaN in component {i}");
+            assert!(!Condition::Inside(boxed).holds(0.0, &x) && Condition::Outside(boxed).holds(0.0, &x));
+        }
+        assert!(boxed.contains(&goal) && !boxed.strictly_outside(&goal));
     }
 
     #[test]
