@@ -215,9 +215,38 @@ pub(super) fn read_tvlqr(
     })
 }
 
-/// A one-way switch to an LQR stage inside a box around the top, as the reference's TVLQR+LQR
-/// controllers do: `max_i(|wrap_top(x)_i − x*_i| − ε_i) ≤ 0`.
+/// A one-way switch to an LQR stage inside a box around its goal `x*` (the stage's stored goal),
+/// as the reference's TVLQR+LQR controllers do: `max_i(|wrap_top(x)_i − x*_i| − ε_i) ≤ 0`.
 pub(super) fn switch_to_lqr_in_box(first: Arc<dyn ControllerSpec>, lqr: LqrSpec, eps: [f64; 4]) -> CombinedSpec {
-    let region = Region::Box { goal: UPRIGHT, eps, wrap: ErrorWrap::Top };
+    let region = Region::Box { goal: lqr.goal, eps, wrap: ErrorWrap::Top };
     CombinedSpec::one_way(first, Arc::new(lqr), Condition::Inside(region))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{ModelParams, Robot};
+    use crate::sim::Controller;
+
+    /// The switch box is centred on the LQR stage's goal, not on the upright state.
+    #[test]
+    fn switch_box_is_centred_on_the_lqr_goal() {
+        let params = ModelParams::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/models/design_C.1_model_1.0_leaderboard.toml"))
+            .unwrap();
+        let w = LqrWeights::diagonal([1.0; 4], 1.0, 1e9, 0.0);
+        let design = |goal| LqrSpec::design(&params, Robot::Acrobot, goal, &w).unwrap();
+        let eps = [0.05, 0.05, 0.1, 0.1];
+        let near = |g: State| State::new(g[0] + 0.01, g[1] - 0.01, 0.05, -0.05);
+        for goal in [State::new(0.0, 0.0, 0.0, 0.0), State::new(2.0, 0.5, 0.0, 0.0), UPRIGHT] {
+            let spec = switch_to_lqr_in_box(Arc::new(design(UPRIGHT)), design(goal), eps);
+            let mut c = spec.instance(0);
+            c.control(0.0, &near(goal));
+            assert_eq!(c.active(), 1, "switches near the goal {goal:?}");
+            if goal != UPRIGHT {
+                let mut c = spec.instance(0);
+                c.control(0.0, &near(UPRIGHT));
+                assert_eq!(c.active(), 0, "does not switch near the top for the goal {goal:?}");
+            }
+        }
+    }
 }
