@@ -51,10 +51,12 @@ pub enum LogError {
         file: String,
     },
     /// A column of [`LOG_COLUMNS`] is not in the header.
-    #[error("{file}: line 1: column `{column}` is missing (required: {required}; found: {found})")]
+    #[error("{file}: line {line}: column `{column}` is missing (required: {required}; found: {found})")]
     MissingColumn {
         /// The log file.
         file: String,
+        /// The header's line number (blank lines before it are skipped).
+        line: usize,
         /// The first required column missing.
         column: String,
         /// Every required column, comma-separated.
@@ -63,10 +65,12 @@ pub enum LogError {
         found: String,
     },
     /// A column of [`LOG_COLUMNS`] is named twice in the header.
-    #[error("{file}: line 1: column `{column}` appears twice")]
+    #[error("{file}: line {line}: column `{column}` appears twice")]
     DuplicateColumn {
         /// The log file.
         file: String,
+        /// The header's line number (blank lines before it are skipped).
+        line: usize,
         /// The column named twice.
         column: String,
     },
@@ -149,19 +153,21 @@ impl Log {
         let text =
             std::str::from_utf8(data).map_err(|e| LogError::Read { file: file(), why: format!("not UTF-8: {e}") })?;
         let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-        let Some((_, header)) = lines.next() else { return Err(LogError::Empty { file: file() }) };
+        let Some((header_index, header)) = lines.next() else { return Err(LogError::Empty { file: file() }) };
+        let header_line = header_index + 1;
         let names: Vec<&str> = header.split(',').map(str::trim).collect();
         let mut at = [0usize; 7];
         for (k, want) in LOG_COLUMNS.iter().enumerate() {
             let mut found = names.iter().enumerate().filter(|(_, n)| *n == want).map(|(i, _)| i);
             at[k] = found.next().ok_or_else(|| LogError::MissingColumn {
                 file: file(),
+                line: header_line,
                 column: want.to_string(),
                 required: LOG_COLUMNS.join(", "),
                 found: names.join(", "),
             })?;
             if found.next().is_some() {
-                return Err(LogError::DuplicateColumn { file: file(), column: want.to_string() });
+                return Err(LogError::DuplicateColumn { file: file(), line: header_line, column: want.to_string() });
             }
         }
         let mut log = Log::default();
@@ -263,6 +269,14 @@ mod tests {
             "z.csv: empty file (expected a header line and at least 2 data rows)"
         );
         assert!(Log::parse(b"time,time\n", "d.csv").unwrap_err().to_string().contains("`time` appears twice"));
+        // blank lines before the header are skipped; header errors give its real line
+        let e = Log::parse(b"\n  \ntime,pos_meas1\n0,1\n", "b.csv").unwrap_err().to_string();
+        assert!(e.starts_with("b.csv: line 3: column `pos_meas2` is missing"), "{e}");
+        let e = Log::parse(b"\n\ntime,time\n", "b.csv").unwrap_err().to_string();
+        assert_eq!(e, "b.csv: line 3: column `time` appears twice");
+        let log = format!("\n{HEADER}\n0,1,2,3,4,0,5,6\n0.1,1,x,3,4,0,5,6\n");
+        let e = Log::parse(log.as_bytes(), "b.csv").unwrap_err().to_string();
+        assert_eq!(e, "b.csv: line 4: column `pos_meas2`: `x` is not a number", "data rows count the blank lines too");
     }
 
     #[test]
