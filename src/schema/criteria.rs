@@ -188,9 +188,14 @@ impl CriterionKind {
         self.def().key
     }
 
-    /// The criterion of a key (`nominal` and `resets` included).
+    /// The criterion of a key (`nominal`, `resets` and `hardware` included).
     pub fn from_key(key: &str) -> Option<Self> {
         DEFS.iter().find(|d| d.key == key).map(|d| d.kind)
+    }
+
+    /// Every criterion key [`CriterionKind::from_key`] accepts, in the enum's order.
+    pub fn all_keys() -> impl Iterator<Item = &'static str> {
+        DEFS.iter().map(|d| d.key)
     }
 
     /// The robustness criterion of a key (one of [`CriterionKind::ROBUSTNESS`]: not `nominal`,
@@ -225,5 +230,6 @@ mod tests {
         assert_eq!(CriterionKind::robustness("resets"), None);
         assert_eq!(CriterionKind::from_key("resets"), Some(CriterionKind::Resets));
         assert_eq!(CriterionKind::robustness_keys()[4], "delay");
+        assert_eq!(CriterionKind::all_keys().count(), DEFS.len());
     }
 }

@@ -42,7 +42,7 @@ pub enum ScoreError {
     },
     #[error("runs table: unknown criterion `{criterion}` in column `criterion`; expected {expected}")]
     /// A `criterion` value that is no criterion key.
-    /// `expected`: `` `nominal` or one of … ``.
+    /// `expected`: `` one of `nominal`, `model`, … `` (every key).
     UnknownCriterion {
         /// The value found.
         criterion: String,

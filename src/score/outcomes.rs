@@ -6,9 +6,9 @@ use std::collections::BTreeMap;
 
 use polars::prelude::*;
 
-use super::runs_table::{bools, check_runs, strings};
+use super::runs_table::{bools, check_runs, require_columns, strings, unknown_criterion};
 use super::ScoreError;
-use crate::schema::{run, CriterionKind};
+use crate::schema::{run, ColumnDef, ColumnType, CriterionKind};
 
 /// One run's identity within its level, and its success.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -49,6 +49,9 @@ pub struct RunOutcomes {
 
 impl RunOutcomes {
     /// Group a run table (checked as by [`super::check_runs`]; unknown criteria are an error).
+    /// `repetition` and `seed`, optional in a run table, are required when it has robustness runs:
+    /// they identify the runs the intervals resample and the comparisons pair (every run table
+    /// dpbench writes has them).
     pub fn from_runs(runs: &DataFrame) -> Result<Self, ScoreError> {
         check_runs(runs)?;
         let [scenario, robot, controller, criterion, parameter] =
@@ -56,17 +59,20 @@ impl RunOutcomes {
         let (scenario, robot, controller, criterion, parameter) =
             (scenario?, robot?, controller?, criterion?, parameter?);
         let value_index: Vec<u32> = runs.column(run::VALUE_INDEX)?.u32()?.iter().map(|v| v.unwrap_or(0)).collect();
-        let repetition: Vec<u32> = runs.column(run::REPETITION)?.u32()?.iter().map(|v| v.unwrap_or(0)).collect();
-        let seed: Vec<u64> = runs.column(run::SEED)?.u64()?.iter().map(|v| v.unwrap_or(0)).collect();
+        let (mut repetition, mut seed) = (Vec::new(), Vec::new());
+        if criterion.iter().any(|c| CriterionKind::robustness(c).is_some()) {
+            let identity = [(run::REPETITION, ColumnType::U32), (run::SEED, ColumnType::U64)]
+                .map(|(name, ty)| ColumnDef { name, ty, required: true });
+            require_columns(runs, "runs table", &identity)?;
+            repetition = runs.column(run::REPETITION)?.u32()?.into_no_null_iter().collect();
+            seed = runs.column(run::SEED)?.u64()?.into_no_null_iter().collect();
+        }
         let success = bools(runs, run::SUCCESS)?;
         type Levels = BTreeMap<(String, u32), Vec<RunOutcome>>;
         let mut grouped: BTreeMap<(String, String, String), BTreeMap<CriterionKind, Levels>> = BTreeMap::new();
         for i in 0..runs.height() {
             let Some(kind) = CriterionKind::from_key(&criterion[i]) else {
-                return Err(ScoreError::UnknownCriterion {
-                    criterion: criterion[i].clone(),
-                    expected: format!("`nominal`, `resets` or one of {}", super::CRITERIA.join(", ")),
-                });
+                return Err(unknown_criterion(&criterion[i]));
             };
             if !CriterionKind::ROBUSTNESS.contains(&kind) {
                 continue;
@@ -116,5 +122,25 @@ impl RunOutcomes {
     /// `(scenario, robot, controller)` of every controller with robustness runs, sorted.
     pub fn keys(&self) -> impl Iterator<Item = &(String, String, String)> {
         self.runs.keys()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::score::testing::{run, runs};
+
+    #[test]
+    fn robustness_runs_need_repetition_and_seed() {
+        let table = runs(vec![run("a", "delay", "delay", 0, 1, true), run("a", "nominal", "nominal", 0, 0, true)]);
+        let levels = &RunOutcomes::from_runs(&table).unwrap().runs[&("test".into(), "acrobot".into(), "a".into())];
+        assert_eq!(levels[&CriterionKind::Delay][0].runs, [RunOutcome { repetition: 1, seed: 17, success: true }]);
+        for column in [run::REPETITION, run::SEED] {
+            let e = RunOutcomes::from_runs(&table.drop(column).unwrap()).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("runs table: column `{column}` is missing (expected u")), "{e}");
+        }
+        // a table without robustness runs does not need them
+        let nominal = runs(vec![run("a", "nominal", "nominal", 0, 0, true)]).drop(run::SEED).unwrap();
+        assert!(RunOutcomes::from_runs(&nominal.drop(run::REPETITION).unwrap()).unwrap().runs.is_empty());
     }
 }

@@ -16,7 +16,7 @@
 
 use polars::prelude::*;
 
-use super::runs_table::{check_runs, strings};
+use super::runs_table::{check_runs, strings, unknown_criterion};
 use super::{ScoreError, Weights};
 use crate::schema::{run, CriterionKind, Pooling, KEY_COLUMNS};
 
@@ -34,10 +34,7 @@ pub fn criterion_robustness(runs: &DataFrame) -> Result<DataFrame, ScoreError> {
     let criteria = runs.column(run::CRITERION)?.as_materialized_series().unique()?;
     for c in strings(&criteria.into_frame(), run::CRITERION)? {
         if CriterionKind::from_key(&c).is_none() {
-            return Err(ScoreError::UnknownCriterion {
-                criterion: c,
-                expected: format!("`{NOMINAL}` or one of {}", CRITERIA.join(", ")),
-            });
+            return Err(unknown_criterion(&c));
         }
     }
     let keys: Vec<Expr> = KEY_COLUMNS.iter().chain(&[run::CRITERION]).map(|c| col(*c)).collect();
@@ -147,6 +144,10 @@ mod tests {
     fn unknown_criterion_is_an_error_naming_it() {
         let e = criterion_robustness(&runs(vec![run("a", "dealy", "dealy", 0, 0, true)])).unwrap_err();
         assert!(e.to_string().contains("unknown criterion `dealy`"), "{e}");
+        // every accepted key is listed, the ones without a robustness score too
+        for key in CriterionKind::all_keys() {
+            assert!(e.to_string().contains(&format!("`{key}`")), "{key} missing from: {e}");
+        }
     }
 
     #[test]

@@ -51,6 +51,12 @@ pub fn check_runs(runs: &DataFrame) -> Result<()> {
     require_columns(runs, "runs table", &RUN_COLUMNS)
 }
 
+/// The error for a `criterion` value `criterion` that is no criterion key; it lists every key.
+pub(crate) fn unknown_criterion(criterion: &str) -> ScoreError {
+    let keys: Vec<String> = CriterionKind::all_keys().map(|k| format!("`{k}`")).collect();
+    ScoreError::UnknownCriterion { criterion: criterion.to_string(), expected: format!("one of {}", keys.join(", ")) }
+}
+
 /// One string column as owned values (nulls, which [`check_runs`] rejects, as empty).
 pub(crate) fn strings(df: &DataFrame, name: &str) -> Result<Vec<String>> {
     Ok(df.column(name)?.str()?.iter().map(|v| v.unwrap_or_default().to_string()).collect())
