@@ -33,15 +33,23 @@ pub enum SiteError {
         /// The listed file, relative to it.
         file: String,
     },
-    /// A file `report.toml` lists, or its scenario name (which becomes a folder of the site), is
-    /// not a plain relative path inside the report (empty, absolute, with a backslash, or with an
-    /// empty, `.` or `..` part).
+    /// A file `report.toml` lists is not a plain relative path inside the report (empty,
+    /// absolute, with a backslash, or with an empty, `.` or `..` part).
     #[error("{dir}: report.toml lists `{file}`, which is not a relative path inside the report")]
     BadFile {
         /// The report directory.
         dir: String,
-        /// The listed path or scenario name.
+        /// The listed path.
         file: String,
+    },
+    /// The scenario name in `report.toml`, which becomes a folder of the site, is not one plain
+    /// folder name (empty, `.`, `..`, or with a `/` or a backslash).
+    #[error("{dir}: report.toml: scenario `{scenario}` cannot name a folder of the site (expected a plain name, without `/`, `\\`, `.` or `..`)")]
+    BadScenario {
+        /// The report directory.
+        dir: String,
+        /// The scenario name.
+        scenario: String,
     },
     /// Two report directories are of the same scenario (they would share one folder).
     #[error("two reports of scenario `{scenario}`: {first} and {second}")]
@@ -197,7 +205,7 @@ pub fn build_site(reports: &[PathBuf], out: &Path, force: bool) -> Result<SiteSu
             });
         }
         if !safe_relative(&meta.scenario) || meta.scenario.contains('/') {
-            return Err(SiteError::BadFile { dir: dir.display().to_string(), file: meta.scenario });
+            return Err(SiteError::BadScenario { dir: dir.display().to_string(), scenario: meta.scenario });
         }
         metas.push((dir.clone(), meta));
     }
@@ -279,6 +287,14 @@ mod tests {
         let e = build_site(std::slice::from_ref(&a), &tmp.path().join("out"), false).unwrap_err();
         assert!(e.to_string().contains("report.toml lists `index.html`, which is missing"), "{e}");
         std::fs::write(a.join("index.html"), format!("<p>{SITE_NAV}</p>")).unwrap();
+        // a scenario name that is no plain folder name
+        for scenario in ["../s", "s/t", "..", ""] {
+            let bad = ReportMeta { scenario: scenario.into(), ..meta.clone() };
+            std::fs::write(a.join(REPORT_TOML), bad.to_toml()).unwrap();
+            let e = build_site(std::slice::from_ref(&a), &tmp.path().join("out"), false).unwrap_err().to_string();
+            assert!(e.ends_with(&format!("a: report.toml: scenario `{scenario}` cannot name a folder of the site (expected a plain name, without `/`, `\\`, `.` or `..`)")), "{e}");
+        }
+        std::fs::write(a.join(REPORT_TOML), meta.to_toml()).unwrap();
         let b = tmp.path().join("b");
         std::fs::create_dir(&b).unwrap();
         std::fs::copy(a.join(REPORT_TOML), b.join(REPORT_TOML)).unwrap();
