@@ -15,7 +15,9 @@ use crate::State;
 
 /// The stage's model for simulation: design C.1 / model 1.0 as identified (friction, damping and
 /// motor inertia included, `scenarios/models/design_C.1_model_1.0.toml`), with the 6 N·m limit of
-/// the competitions' hardware controllers on the actuated joint.
+/// the competitions' hardware controllers on the actuated joint. Both `tl1` and `tl2` are set to 6
+/// so that the model serves either robot; the simulation ([`System::for_robot`]) uses only the
+/// actuated joint's and clips the passive joint's torque to 0.
 pub fn stage_model() -> ModelParams {
     let text = include_str!("../../scenarios/models/design_C.1_model_1.0.toml");
     let mut m = ModelParams::from_toml_str(text, "scenarios/models/design_C.1_model_1.0.toml")

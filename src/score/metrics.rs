@@ -69,7 +69,7 @@ pub struct MetricsTracker {
     goal: State,
     rows: usize,
     prev: Option<(f64, State, Torque)>,
-    /// Row index and time of the start of the current "up" stretch among rows examined so far.
+    /// Time (s) of the start of the current "up" stretch among rows examined so far.
     up_since: Option<f64>,
     energy: f64,
     max_torque: f64,
