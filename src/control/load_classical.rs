@@ -231,8 +231,10 @@ mod tests {
     /// The switch box is centred on the LQR stage's goal, not on the upright state.
     #[test]
     fn switch_box_is_centred_on_the_lqr_goal() {
-        let params = ModelParams::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/models/design_C.1_model_1.0_leaderboard.toml"))
-            .unwrap();
+        let params = ModelParams::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/models/design_C.1_model_1.0_leaderboard.toml"),
+        )
+        .unwrap();
         let w = LqrWeights::diagonal([1.0; 4], 1.0, 1e9, 0.0);
         let design = |goal| LqrSpec::design(&params, Robot::Acrobot, goal, &w).unwrap();
         let eps = [0.05, 0.05, 0.1, 0.1];

@@ -14,6 +14,7 @@
 //! the controller's index, so coinciding points nest. Colours follow the controllers' name order
 //! per robot, the same in every figure.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
@@ -24,7 +25,7 @@ use super::leaderboard::criterion_plot_file;
 use super::svg::{font, legend, legend_width, render, series_color, Area, Mark};
 use super::{write_svgs, ReportError};
 use crate::schema::{run, CriterionKind, KEY_COLUMNS};
-use crate::score::{check_runs, CRITERIA};
+use crate::score::{check_runs, rows_where, strings, CRITERIA};
 
 type Result<T> = std::result::Result<T, ReportError>;
 
@@ -41,34 +42,27 @@ pub struct Curve {
 /// `(parameter, curves)`, controllers sorted by name within each.
 pub fn criterion_curves(runs: &DataFrame, robot: &str, criterion: &str) -> Result<Vec<(String, Vec<Curve>)>> {
     check_runs(runs)?;
-    let selected =
-        runs.clone().lazy().filter(col(run::ROBOT).eq(lit(robot)).and(col(run::CRITERION).eq(lit(criterion))));
-    let order = selected.clone().select([col(run::PARAMETER)]).collect()?;
+    let selected = rows_where(runs, &[(run::ROBOT, robot), (run::CRITERION, criterion)])?;
+    let (controller, parameter) = (strings(&selected, run::CONTROLLER)?, strings(&selected, run::PARAMETER)?);
+    let value = selected.column(run::VALUE)?.f64()?;
+    let value_index = selected.column(run::VALUE_INDEX)?.u32()?;
+    let success = selected.column(run::SUCCESS)?.bool()?;
     let mut parameters: Vec<String> = Vec::new();
-    for p in order.column(run::PARAMETER)?.str()?.iter().flatten() {
-        if !parameters.iter().any(|q| q == p) {
-            parameters.push(p.to_string());
+    for p in &parameter {
+        if !parameters.contains(p) {
+            parameters.push(p.clone());
         }
     }
-    let levels = selected
-        .group_by([col(run::CONTROLLER), col(run::PARAMETER), col(run::VALUE_INDEX)])
-        .agg([
-            col(run::VALUE).first().alias(run::VALUE),
-            col(run::SUCCESS).cast(DataType::Float64).mean().alias("fraction"),
-            len().alias("n"),
-        ])
-        .sort([run::CONTROLLER, run::PARAMETER, run::VALUE_INDEX], SortMultipleOptions::default())
-        .collect()?;
-    let controller = levels.column(run::CONTROLLER)?.str()?;
-    let parameter = levels.column(run::PARAMETER)?.str()?;
-    let value = levels.column(run::VALUE)?.f64()?;
-    let fraction = levels.column("fraction")?.f64()?;
-    let n = levels.column("n")?.cast(&DataType::UInt32)?;
-    let n = n.u32()?;
+    // (controller, parameter, value_index) → (the first row's value, successes, runs)
+    let mut levels: BTreeMap<(&str, &str, u32), (f64, u32, u32)> = BTreeMap::new();
+    for i in 0..selected.height() {
+        let key = (controller[i].as_str(), parameter[i].as_str(), value_index.get(i).unwrap_or(0));
+        let level = levels.entry(key).or_insert((value.get(i).unwrap_or(f64::NAN), 0, 0));
+        level.1 += u32::from(success.get(i).unwrap_or(false));
+        level.2 += 1;
+    }
     let mut out: Vec<(String, Vec<Curve>)> = parameters.into_iter().map(|p| (p, Vec::new())).collect();
-    for i in 0..levels.height() {
-        let (k, p) = (controller.get(i).unwrap_or_default(), parameter.get(i).unwrap_or_default());
-        let v = value.get(i).unwrap_or(f64::NAN);
+    for ((k, p, _), (v, successes, n)) in levels {
         if !v.is_finite() {
             return Err(ReportError::NonFiniteValue {
                 robot: robot.to_string(),
@@ -82,7 +76,7 @@ pub fn criterion_curves(runs: &DataFrame, robot: &str, criterion: &str) -> Resul
             curves.push(Curve { controller: k.to_string(), points: Vec::new() });
         }
         let curve = curves.last_mut().expect("pushed above");
-        curve.points.push((v, fraction.get(i).unwrap_or(0.0), n.get(i).unwrap_or(0)));
+        curve.points.push((v, f64::from(successes) / f64::from(n), n));
     }
     for (_, curves) in &mut out {
         for c in curves.iter_mut() {
@@ -225,32 +219,22 @@ pub fn criterion_plot_svg(
 /// (atomically, except perturbation: see the module doc); returns the paths written.
 pub fn write_criterion_plots(dir: &Path, runs: &DataFrame) -> Result<Vec<PathBuf>> {
     check_runs(runs)?;
-    let keys = runs
-        .clone()
-        .lazy()
-        .select(KEY_COLUMNS.iter().chain(&[run::CRITERION]).map(|c| col(*c)).collect::<Vec<_>>())
-        .unique(None, UniqueKeepStrategy::Any)
-        .collect()?;
-    let get = |name: &str| -> Result<Vec<String>> {
-        Ok(keys.column(name)?.str()?.iter().map(|v| v.unwrap_or_default().to_string()).collect())
-    };
-    let (scenario, version, robot, controller, criterion) =
-        (get(run::SCENARIO)?, get(run::VERSION)?, get(run::ROBOT)?, get(run::CONTROLLER)?, get(run::CRITERION)?);
+    let [scenario, version, robot, controller] = KEY_COLUMNS.map(|c| strings(runs, c));
+    let (scenario, version, robot, controller) = (scenario?, version?, robot?, controller?);
+    let criterion = strings(runs, run::CRITERION)?;
     let mut robots = robot.clone();
     robots.sort();
     robots.dedup();
     let mut plots = Vec::new();
     for r in &robots {
-        let mut colors: Vec<String> =
-            (0..keys.height()).filter(|i| &robot[*i] == r).map(|i| controller[i].clone()).collect();
+        let rows: Vec<usize> = (0..runs.height()).filter(|i| &robot[*i] == r).collect();
+        let mut colors: Vec<String> = rows.iter().map(|i| controller[*i].clone()).collect();
         colors.sort();
         colors.dedup();
-        let label = (0..keys.height())
-            .find(|i| &robot[*i] == r)
-            .map(|i| format!("{} ({})", scenario[i], version[i]))
-            .unwrap_or_default();
+        // the robot's first row's scenario and version (a run table is one scenario's)
+        let label = rows.first().map(|i| format!("{} ({})", scenario[*i], version[*i])).unwrap_or_default();
         for c in CRITERIA {
-            if !(0..keys.height()).any(|i| &robot[i] == r && criterion[i] == c) {
+            if !rows.iter().any(|i| criterion[*i] == c) {
                 continue;
             }
             let caption = format!("{} — {}, {label}", robot_title(r), criterion_title(c));

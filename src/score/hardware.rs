@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use polars::prelude::*;
 
 use super::realai::Performance;
-use super::runs_table::{bools, check_runs, floats, strings, NominalRun};
+use super::runs_table::{bools, check_runs, floats, rows_where, strings, NominalRun};
 use super::{ScoreError, Weights};
 use crate::schema::{run, CriterionKind, PerformanceMetric, KEY_COLUMNS};
 
@@ -72,7 +72,7 @@ impl HardwareController {
 /// each experiment scored with `weights.realai_for(robot)`.
 pub fn hardware_controllers(runs: &DataFrame, weights: &Weights) -> Result<Vec<HardwareController>> {
     check_runs(runs)?;
-    let rows = runs.clone().lazy().filter(col(run::CRITERION).eq(lit(CriterionKind::Hardware.key()))).collect()?;
+    let rows = rows_where(runs, &[(run::CRITERION, CriterionKind::Hardware.key())])?;
     let [scenario, version, robot, controller] = KEY_COLUMNS.map(|c| strings(&rows, c));
     let (scenario, version, robot, controller) = (scenario?, version?, robot?, controller?);
     let success = bools(&rows, run::SWINGUP_SUCCESS)?;

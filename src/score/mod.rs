@@ -39,6 +39,7 @@ pub use realai::{realai_v3, Performance, RealAiWeights};
 pub use robustness::{combined_score, criterion_robustness, overall_robustness, CRITERIA, NOMINAL};
 pub use run_row::{runs_dataframe, HardwareRun, RunRow};
 pub use runs_table::{check_runs, nominal_runs, NominalRun};
+pub(crate) use runs_table::{rows_where, strings};
 pub use score_table::{score_runs, ScoreTable};
 pub use seed_spread::{seed_spread, seeds_dataframe, SeedSpread, Spread, SPREAD_COLUMNS};
 pub use uptime::{Uptime, UptimeTracker, SWINGUP_DEADTIME_S, UP_HEIGHT};

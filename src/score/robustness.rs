@@ -14,6 +14,8 @@
 //! scenario runs only some criteria it is their weighted mean. Combined: `½ (RealAI + R)`, the rule
 //! inferred from the seed paper's numbers (no code in the reference combines them).
 
+use std::collections::BTreeMap;
+
 use polars::prelude::*;
 
 use super::runs_table::{check_runs, strings, unknown_criterion};
@@ -37,37 +39,46 @@ pub fn criterion_robustness(runs: &DataFrame) -> Result<DataFrame, ScoreError> {
             return Err(unknown_criterion(&c));
         }
     }
-    let keys: Vec<Expr> = KEY_COLUMNS.iter().chain(&[run::CRITERION]).map(|c| col(*c)).collect();
-    let mut level_keys = keys.clone();
-    level_keys.extend([col(run::PARAMETER), col(run::VALUE_INDEX)]);
-    let pooled = CriterionKind::ROBUSTNESS
-        .iter()
-        .filter(|c| c.def().pooling == Pooling::Pooled)
-        .fold(lit(false), |acc, c| acc.or(col(run::CRITERION).eq(lit(c.key()))));
-    let out = runs
-        .clone()
-        .lazy()
-        .filter(
-            col(run::CRITERION)
-                .neq(lit(NOMINAL))
-                .and(col(run::CRITERION).neq(lit(CriterionKind::Resets.key())))
-                .and(col(run::CRITERION).neq(lit(CriterionKind::Hardware.key()))),
-        )
-        .group_by(level_keys)
-        .agg([
-            col(run::SUCCESS).cast(DataType::Float64).sum().alias("n_success"),
-            len().cast(DataType::Float64).alias("n"),
-        ])
-        .group_by(keys)
-        .agg([
-            (col("n_success").sum() / col("n").sum()).alias("pooled"),
-            (col("n_success") * lit(2.0)).gt(col("n")).cast(DataType::Float64).mean().alias("majority"),
-        ])
-        .with_column(when(pooled).then(col("pooled")).otherwise(col("majority")).alias(run::VALUE))
-        .select(KEY_COLUMNS.iter().chain(&[run::CRITERION, run::VALUE]).map(|c| col(*c)).collect::<Vec<_>>())
-        .sort(KEY_COLUMNS.iter().chain(&[run::CRITERION]).copied().collect::<Vec<_>>(), SortMultipleOptions::default())
-        .collect()?;
-    Ok(out)
+    // (scenario, version, robot, controller, criterion) → (parameter, value_index) → (successes, runs);
+    // the sums are of 0s and 1s, so exact in any order
+    type Levels = BTreeMap<(String, u32), (u32, u32)>;
+    let mut groups: BTreeMap<[String; 5], Levels> = BTreeMap::new();
+    let [scenario, version, robot, controller] = KEY_COLUMNS.map(|c| strings(runs, c));
+    let (scenario, version, robot, controller) = (scenario?, version?, robot?, controller?);
+    let (criterion, parameter) = (strings(runs, run::CRITERION)?, strings(runs, run::PARAMETER)?);
+    let value_index = runs.column(run::VALUE_INDEX)?.u32()?;
+    let success = runs.column(run::SUCCESS)?.bool()?;
+    for i in 0..runs.height() {
+        if CriterionKind::from_key(&criterion[i]).is_none_or(|c| c.def().pooling == Pooling::None) {
+            continue;
+        }
+        let key = [&scenario[i], &version[i], &robot[i], &controller[i], &criterion[i]].map(|s| s.clone());
+        let level = (parameter[i].clone(), value_index.get(i).unwrap_or(0));
+        let counts = groups.entry(key).or_default().entry(level).or_default();
+        counts.0 += u32::from(success.get(i).unwrap_or(false));
+        counts.1 += 1;
+    }
+    let mut columns: [Vec<&str>; 5] = Default::default();
+    let mut values = Vec::with_capacity(groups.len());
+    for (key, levels) in &groups {
+        let pooled = CriterionKind::from_key(&key[4]).is_some_and(|c| c.def().pooling == Pooling::Pooled);
+        let value = if pooled {
+            let (s, n) = levels.values().fold((0, 0), |(s, n), (ls, ln)| (s + ls, n + ln));
+            f64::from(s) / f64::from(n)
+        } else {
+            let passed = levels.values().filter(|(s, n)| 2 * s > *n).count();
+            passed as f64 / levels.len() as f64
+        };
+        for (c, k) in columns.iter_mut().zip(key) {
+            c.push(k);
+        }
+        values.push(value);
+    }
+    let names = KEY_COLUMNS.iter().chain(&[run::CRITERION]);
+    let mut out: Vec<Column> = names.zip(columns).map(|(name, c)| Column::new((*name).into(), c)).collect();
+    let height = values.len();
+    out.push(Column::new(run::VALUE.into(), values));
+    Ok(DataFrame::new(height, out)?)
 }
 
 /// Overall robustness `Σ w_c R_c / Σ w_c` over the given `(criterion, R_c)` with `w_c > 0`;

@@ -57,6 +57,16 @@ pub(crate) fn unknown_criterion(criterion: &str) -> ScoreError {
     ScoreError::UnknownCriterion { criterion: criterion.to_string(), expected: format!("one of {}", keys.join(", ")) }
 }
 
+/// The rows of `df` whose string columns hold the given values (`(column, value)` pairs, all of
+/// them), in row order; a null never matches.
+pub(crate) fn rows_where(df: &DataFrame, conditions: &[(&str, &str)]) -> Result<DataFrame> {
+    let mut mask = BooleanChunked::full("mask".into(), true, df.height());
+    for (column, value) in conditions {
+        mask = &mask & &df.column(column)?.str()?.equal(*value).fill_null_with_values(false)?;
+    }
+    Ok(df.filter(&mask)?)
+}
+
 /// One string column as owned values (nulls, which [`check_runs`] rejects, as empty).
 pub(crate) fn strings(df: &DataFrame, name: &str) -> Result<Vec<String>> {
     Ok(df.column(name)?.str()?.iter().map(|v| v.unwrap_or_default().to_string()).collect())
@@ -97,7 +107,7 @@ pub struct NominalRun {
 /// scenario, robot and controller is an error.
 pub fn nominal_runs(runs: &DataFrame) -> Result<Vec<NominalRun>> {
     check_runs(runs)?;
-    let nominal = runs.clone().lazy().filter(col(run::CRITERION).eq(lit(CriterionKind::Nominal.key()))).collect()?;
+    let nominal = rows_where(runs, &[(run::CRITERION, CriterionKind::Nominal.key())])?;
     let [scenario, version, robot, controller] = KEY_COLUMNS.map(|c| strings(&nominal, c));
     let (scenario, version, robot, controller) = (scenario?, version?, robot?, controller?);
     let success = bools(&nominal, run::SWINGUP_SUCCESS)?;

@@ -18,7 +18,7 @@ use super::bootstrap::mean_of;
 use super::intervals::controller_intervals;
 use super::outcomes::RunOutcomes;
 use super::robustness::{combined_score, criterion_robustness, overall_robustness, CRITERIA};
-use super::runs_table::{check_runs, floats, nominal_runs, require_columns, strings};
+use super::runs_table::{check_runs, floats, nominal_runs, require_columns, rows_where, strings};
 use super::{ScoreError, Weights};
 use crate::schema::{
     run, score, ColumnDef, ColumnType, CriterionKind, COMBINED, EXPERIMENTS, REALAI, REALAI_AVERAGE, REALAI_BEST,
@@ -115,7 +115,7 @@ fn robustness_scores(runs: &DataFrame, weights: &Weights) -> Result<BTreeMap<Key
 /// the schedules. The resamples are drawn per robot (stream = robot name), so every controller of a
 /// robot is resampled with the same schedule indices and its three scores jointly.
 fn uptime_scores(runs: &DataFrame, weights: &Weights) -> Result<BTreeMap<Key, Vec<ScoreRow>>> {
-    let resets = runs.clone().lazy().filter(col(run::CRITERION).eq(lit(CriterionKind::Resets.key()))).collect()?;
+    let resets = rows_where(runs, &[(run::CRITERION, CriterionKind::Resets.key())])?;
     let needed =
         [(run::UPTIME_S, ColumnType::F64), (run::SWINGUPS, ColumnType::U32), (run::REALAI_V3, ColumnType::F64)]
             .map(|(name, ty)| ColumnDef { name, ty, required: true });

@@ -316,9 +316,9 @@ fn a_delay_longer_than_any_run_is_simulated_not_allocated() {
     assert_eq!(delayed.len(), 4);
     // 0.25 s already exceeds the 0.2-s run: the three long delays give the same outcome columns
     let outcome = |i: usize| -> String {
-        let names = runs.get_column_names();
-        let from = names.iter().position(|n| n.as_str() == "success").unwrap();
-        runs.get_row(i).unwrap().0[from..].iter().map(|v| v.to_string()).collect::<Vec<_>>().join("|")
+        let columns = runs.columns();
+        let from = columns.iter().position(|c| c.name().as_str() == "success").unwrap();
+        columns[from..].iter().map(|c| c.get(i).unwrap().to_string()).collect::<Vec<_>>().join("|")
     };
     let long: Vec<String> = delayed[1..].iter().map(|&i| outcome(i)).collect();
     assert!(long.windows(2).all(|w| w[0] == w[1]), "{long:#?}");

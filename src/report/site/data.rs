@@ -11,6 +11,7 @@ use serde::Serialize;
 use crate::report::leaderboard::file_safe;
 use crate::report::{write_file, write_parquet, ReportError};
 use crate::schema::run;
+use crate::score::rows_where;
 
 type Result<T> = std::result::Result<T, ReportError>;
 
@@ -218,11 +219,7 @@ pub(super) fn frame_csv(df: &DataFrame) -> String {
 
 /// The rows of one robot and controller.
 pub(super) fn controller_runs(runs: &DataFrame, robot: &str, controller: &str) -> Result<DataFrame> {
-    Ok(runs
-        .clone()
-        .lazy()
-        .filter(col(run::ROBOT).eq(lit(robot)).and(col(run::CONTROLLER).eq(lit(controller))))
-        .collect()?)
+    Ok(rows_where(runs, &[(run::ROBOT, robot), (run::CONTROLLER, controller)])?)
 }
 
 /// Write a controller's runs as CSV and Parquet into `dir` (file names above).
