@@ -181,7 +181,6 @@ impl TrainEnv {
             return;
         }
         self.obs = near_rest_start(self.cfg.reset_noise, self.cfg.reset_velocity_offset, rng);
-        self.t = 0;
         self.start_history();
     }
 

@@ -3,11 +3,11 @@
 
 use std::path::PathBuf;
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::config::TrainConfig;
-use super::env::TrainEnv;
+use super::env::{near_rest_start, unnormalise, TrainEnv};
 use super::export::{write_sb3_actor, ExportError};
 use super::mlp::{Mlp, MlpCache};
 use super::reward::{RewardConfig, RoaError};
@@ -198,12 +198,8 @@ impl SimEvaluator {
                 if k == 0 {
                     State::zeros()
                 } else {
-                    let (n, off, v) = (cfg.env.reset_noise, cfg.env.reset_velocity_offset, cfg.env.v_max);
-                    let mut o = [-1.0f64, -1.0, 0.0, 0.0];
-                    for (i, x) in o.iter_mut().enumerate() {
-                        *x += n * rng.random::<f64>() - if i >= 2 { off } else { 0.0 };
-                    }
-                    super::env::unnormalise(&o, v)
+                    let o = near_rest_start(cfg.env.reset_noise, cfg.env.reset_velocity_offset, &mut rng);
+                    unnormalise(&o, cfg.env.v_max)
                 }
             })
             .collect();
