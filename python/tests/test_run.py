@@ -82,20 +82,43 @@ def test_errors_carry_the_clis_message(tmp_path, repo, dpbench_bin):
 
 def test_ctrl_c_raises_keyboard_interrupt_and_writes_no_table(tmp_path, repo, capfd):
     out = tmp_path / "out"
-    # signal the main thread while the job runs (the robustness sweep takes far longer than 0.5 s)
-    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
-    start = time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
-        dpbench.run(repo / "scenarios" / "robustness.toml", out=out, threads=1, only=ONLY)
-    assert time.monotonic() - start < 30
-    timer.join()
+    # signal the main thread once the sweep is under way (its journal has grown past its header: a run is
+    # recorded), not after a fixed delay, which a loaded machine may overrun. SAC+LQR on both robots on one
+    # thread takes seconds, far longer than the watcher's 5-ms polls and the binding's 100-ms signal checks.
+    only = ["controller=sac_lqr"]
+    journal = out / "run.journal"
+
+    def size() -> int:
+        return journal.stat().st_size if journal.exists() else -1
+
+    def interrupt_once_started() -> None:
+        deadline = time.monotonic() + 30
+        while size() < 0 and time.monotonic() < deadline:
+            time.sleep(0.005)
+        header = size()
+        while size() <= header and time.monotonic() < deadline:
+            time.sleep(0.005)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    # Ctrl-C's handler, whatever the process inherited: a shell starts a background job (`cmd &`) with SIGINT
+    # ignored, and Python then installs no handler of its own
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        watcher = threading.Thread(target=interrupt_once_started)
+        watcher.start()
+        start = time.monotonic()
+        with pytest.raises(KeyboardInterrupt):
+            dpbench.run(repo / "scenarios" / "robustness.toml", out=out, threads=1, only=only)
+        assert time.monotonic() - start < 30
+        watcher.join()
+    finally:
+        signal.signal(signal.SIGINT, previous)
     written = sorted(p.name for p in out.iterdir()) if out.exists() else []
     assert not [n for n in written if n.endswith(".parquet") or ".tmp" in n], written
     # the finished runs are journaled: the run resumes from them
     assert "run.journal" in written
     capfd.readouterr()
-    r = dpbench.run(repo / "scenarios" / "robustness.toml", out=out, only=ONLY, resume=True)
+    r = dpbench.run(repo / "scenarios" / "robustness.toml", out=out, only=only, resume=True)
     assert len(r.runs) > 0 and (out / "runs.parquet").is_file() and not (out / "run.journal").exists()
     err = capfd.readouterr().err
     assert "resume: " in err and "runs recorded in the journal" in err, err
