@@ -16,6 +16,7 @@ use super::bootstrap::{percentile_interval, Bootstrap, CountResampler};
 use super::intervals::{groups, Sampling};
 use super::mcnemar::mcnemar_exact;
 use super::outcomes::{Level, RunOutcomes};
+use super::robustness::criterion_score;
 use super::{overall_robustness, Weights};
 use crate::schema::{CriterionKind, Pooling};
 
@@ -182,7 +183,7 @@ fn pair_cells(
 fn scores(pooling: Pooling, groups: &[[u32; 4]]) -> (f64, f64) {
     let split = |g: &[u32; 4]| ([g[0] + g[1], g[2] + g[3]], [g[0] + g[2], g[1] + g[3]]);
     let (a, b): (Vec<[u32; 2]>, Vec<[u32; 2]>) = groups.iter().map(split).unzip();
-    (super::intervals::criterion_score(pooling, &a), super::intervals::criterion_score(pooling, &b))
+    (criterion_score(pooling, &a), criterion_score(pooling, &b))
 }
 
 /// Compare controller `a` with `b` on `robot` (all robots where both ran when `None`), with the

@@ -17,8 +17,9 @@
 
 use super::bootstrap::{percentile_interval, Bootstrap, CountResampler};
 use super::outcomes::Level;
+use super::robustness::criterion_score;
 use super::{overall_robustness, Weights};
-use crate::schema::{CriterionKind, Pooling};
+use crate::schema::CriterionKind;
 
 /// What is random in a criterion's runs, and so what its bootstrap resamples.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -58,18 +59,6 @@ pub(crate) fn groups<const K: usize>(sampling: Sampling, levels: &[[u32; K]]) ->
             })]
         }
         _ => levels.to_vec(),
-    }
-}
-
-/// A criterion score from per-group `[successes, failures]`: majority → passed groups / groups;
-/// pooled → successes / runs.
-pub(crate) fn criterion_score(pooling: Pooling, groups: &[[u32; 2]]) -> f64 {
-    match pooling {
-        Pooling::Majority => groups.iter().filter(|g| 2 * g[0] > g[0] + g[1]).count() as f64 / groups.len() as f64,
-        _ => {
-            let (s, n) = groups.iter().fold((0u32, 0u32), |(s, n), g| (s + g[0], n + g[0] + g[1]));
-            s as f64 / n as f64
-        }
     }
 }
 

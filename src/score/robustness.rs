@@ -39,9 +39,8 @@ pub fn criterion_robustness(runs: &DataFrame) -> Result<DataFrame, ScoreError> {
             return Err(unknown_criterion(&c));
         }
     }
-    // (scenario, version, robot, controller, criterion) → (parameter, value_index) → (successes, runs);
-    // the sums are of 0s and 1s, so exact in any order
-    type Levels = BTreeMap<(String, u32), (u32, u32)>;
+    // (scenario, version, robot, controller, criterion) → (parameter, value_index) → [successes, failures]
+    type Levels = BTreeMap<(String, u32), [u32; 2]>;
     let mut groups: BTreeMap<[String; 5], Levels> = BTreeMap::new();
     let [scenario, version, robot, controller] = KEY_COLUMNS.map(|c| strings(runs, c));
     let (scenario, version, robot, controller) = (scenario?, version?, robot?, controller?);
@@ -55,30 +54,35 @@ pub fn criterion_robustness(runs: &DataFrame) -> Result<DataFrame, ScoreError> {
         let key = [&scenario[i], &version[i], &robot[i], &controller[i], &criterion[i]].map(|s| s.clone());
         let level = (parameter[i].clone(), value_index.get(i).unwrap_or(0));
         let counts = groups.entry(key).or_default().entry(level).or_default();
-        counts.0 += u32::from(success.get(i).unwrap_or(false));
-        counts.1 += 1;
+        counts[usize::from(!success.get(i).unwrap_or(false))] += 1;
     }
     let mut columns: [Vec<&str>; 5] = Default::default();
     let mut values = Vec::with_capacity(groups.len());
     for (key, levels) in &groups {
-        let pooled = CriterionKind::from_key(&key[4]).is_some_and(|c| c.def().pooling == Pooling::Pooled);
-        let value = if pooled {
-            let (s, n) = levels.values().fold((0, 0), |(s, n), (ls, ln)| (s + ls, n + ln));
-            f64::from(s) / f64::from(n)
-        } else {
-            let passed = levels.values().filter(|(s, n)| 2 * s > *n).count();
-            passed as f64 / levels.len() as f64
-        };
+        let pooling = CriterionKind::from_key(&key[4]).expect("grouped above").def().pooling;
+        let counts: Vec<[u32; 2]> = levels.values().copied().collect();
         for (c, k) in columns.iter_mut().zip(key) {
             c.push(k);
         }
-        values.push(value);
+        values.push(criterion_score(pooling, &counts));
     }
     let names = KEY_COLUMNS.iter().chain(&[run::CRITERION]);
     let mut out: Vec<Column> = names.zip(columns).map(|(name, c)| Column::new((*name).into(), c)).collect();
     let height = values.len();
     out.push(Column::new(run::VALUE.into(), values));
     Ok(DataFrame::new(height, out)?)
+}
+
+/// A criterion score from per-group `[successes, failures]`: majority → passed groups / groups;
+/// pooled → successes / runs.
+pub(crate) fn criterion_score(pooling: Pooling, groups: &[[u32; 2]]) -> f64 {
+    match pooling {
+        Pooling::Majority => groups.iter().filter(|g| 2 * g[0] > g[0] + g[1]).count() as f64 / groups.len() as f64,
+        _ => {
+            let (s, n) = groups.iter().fold((0u32, 0u32), |(s, n), g| (s + g[0], n + g[0] + g[1]));
+            s as f64 / n as f64
+        }
+    }
 }
 
 /// Overall robustness `Σ w_c R_c / Σ w_c` over the given `(criterion, R_c)` with `w_c > 0`;
