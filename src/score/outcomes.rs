@@ -6,9 +6,9 @@ use std::collections::BTreeMap;
 
 use polars::prelude::*;
 
-use super::runs_table::{bools, check_runs, require_columns, strings, unknown_criterion};
+use super::runs_table::{bools, check_runs, require_run_columns, strings, unknown_criterion};
 use super::ScoreError;
-use crate::schema::{run, ColumnDef, ColumnType, CriterionKind};
+use crate::schema::{run, CriterionKind};
 
 /// One run's identity within its level, and its success.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -61,9 +61,7 @@ impl RunOutcomes {
         let value_index: Vec<u32> = runs.column(run::VALUE_INDEX)?.u32()?.iter().map(|v| v.unwrap_or(0)).collect();
         let (mut repetition, mut seed) = (Vec::new(), Vec::new());
         if criterion.iter().any(|c| CriterionKind::robustness(c).is_some()) {
-            let identity = [(run::REPETITION, ColumnType::U32), (run::SEED, ColumnType::U64)]
-                .map(|(name, ty)| ColumnDef { name, ty, required: true });
-            require_columns(runs, "runs table", &identity)?;
+            require_run_columns(runs, &[run::REPETITION, run::SEED])?;
             repetition = runs.column(run::REPETITION)?.u32()?.into_no_null_iter().collect();
             seed = runs.column(run::SEED)?.u64()?.into_no_null_iter().collect();
         }

@@ -45,6 +45,15 @@ pub(crate) fn require_columns(df: &DataFrame, table: &str, columns: &[ColumnDef]
     Ok(())
 }
 
+/// Require the run-table columns `names`, optional in [`RUN_COLUMNS`], for what the caller scores:
+/// present, of their type in the schema, without nulls (errors in the schema's column order).
+pub(crate) fn require_run_columns(runs: &DataFrame, names: &[&str]) -> Result<()> {
+    let defs: Vec<ColumnDef> =
+        RUN_COLUMNS.iter().filter(|c| names.contains(&c.name)).map(|c| ColumnDef { required: true, ..*c }).collect();
+    debug_assert_eq!(defs.len(), names.len(), "every name is a run-table column");
+    require_columns(runs, "runs table", &defs)
+}
+
 /// Check the run table's columns: the required ones of [`RUN_COLUMNS`] present, typed as in
 /// `docs/formats.md`, no nulls.
 pub fn check_runs(runs: &DataFrame) -> Result<()> {

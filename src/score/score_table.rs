@@ -18,11 +18,11 @@ use super::bootstrap::mean_of;
 use super::intervals::controller_intervals;
 use super::outcomes::RunOutcomes;
 use super::robustness::{combined_score, criterion_robustness, overall_robustness, CRITERIA};
-use super::runs_table::{check_runs, floats, nominal_runs, require_columns, rows_where, strings};
+use super::runs_table::{check_runs, floats, nominal_runs, require_columns, require_run_columns, rows_where, strings};
 use super::{ScoreError, Weights};
 use crate::schema::{
-    run, score, ColumnDef, ColumnType, CriterionKind, COMBINED, EXPERIMENTS, REALAI, REALAI_AVERAGE, REALAI_BEST,
-    ROBUSTNESS, SCORE_COLUMNS, SCORE_KEYS, SWINGUPS, SWINGUP_SUCCESSES, UPTIME_S,
+    run, score, CriterionKind, COMBINED, EXPERIMENTS, REALAI, REALAI_AVERAGE, REALAI_BEST, ROBUSTNESS, SCORE_COLUMNS,
+    SCORE_KEYS, SWINGUPS, SWINGUP_SUCCESSES, UPTIME_S,
 };
 
 type Result<T> = std::result::Result<T, ScoreError>;
@@ -116,10 +116,7 @@ fn robustness_scores(runs: &DataFrame, weights: &Weights) -> Result<BTreeMap<Key
 /// robot is resampled with the same schedule indices and its three scores jointly.
 fn uptime_scores(runs: &DataFrame, weights: &Weights) -> Result<BTreeMap<Key, Vec<ScoreRow>>> {
     let resets = rows_where(runs, &[(run::CRITERION, CriterionKind::Resets.key())])?;
-    let needed =
-        [(run::UPTIME_S, ColumnType::F64), (run::SWINGUPS, ColumnType::U32), (run::REALAI_V3, ColumnType::F64)]
-            .map(|(name, ty)| ColumnDef { name, ty, required: true });
-    require_columns(&resets, "runs table", &needed)?;
+    require_run_columns(&resets, &[run::UPTIME_S, run::SWINGUPS, run::REALAI_V3])?;
     let [scenario, robot, controller] = [run::SCENARIO, run::ROBOT, run::CONTROLLER].map(|c| strings(&resets, c));
     let (scenario, robot, controller) = (scenario?, robot?, controller?);
     let uptime = floats(&resets, run::UPTIME_S)?;
