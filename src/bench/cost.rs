@@ -3,7 +3,6 @@
 
 use super::{variation, Criterion, RunSpec, Scenario};
 use crate::schema::ScoreVersion;
-use crate::sim::SimConfig;
 
 /// Bytes one kept step of a trace costs: its columns in memory (t, measured and true state, commanded
 /// and applied torque, reset flag: 105 bytes), once more for the trace table written from it.
@@ -55,7 +54,7 @@ pub enum PlanLimitError {
         file: String,
         /// Runs to do.
         runs: usize,
-        /// Steps of one run, from [`steps_estimate`].
+        /// Steps of one run, from [`crate::sim::SimConfig::steps_estimate`].
         steps_per_run: u64,
         /// `runs × steps_per_run`.
         total: f64,
@@ -73,19 +72,13 @@ pub enum PlanLimitError {
         file: String,
         /// Traces kept.
         traces: usize,
-        /// Steps of one run, from [`steps_estimate`].
+        /// Steps of one run, from [`crate::sim::SimConfig::steps_estimate`].
         steps_per_run: u64,
         /// Their estimated memory (MiB).
         mb: f64,
         /// The limit exceeded (MiB).
         max: u64,
     },
-}
-
-/// Steps of one run, from the closed form `ceil((t_final − t0)/dt)` (the loop of
-/// [`crate::sim::step_count`] may take one step more or less, and would itself take as long as the run).
-pub fn steps_estimate(sim: &SimConfig) -> f64 {
-    ((sim.t_final - sim.t0) / sim.dt).ceil().max(0.0)
 }
 
 /// The number of runs [`super::expand`] gives, counted without building the plan.
@@ -124,7 +117,7 @@ impl Limits {
 
     /// Refuse `runs` runs of `s` if their steps are beyond `max_steps`.
     pub fn check_steps(&self, s: &Scenario, runs: usize) -> Result<(), PlanLimitError> {
-        let steps = steps_estimate(&s.sim);
+        let steps = s.sim.steps_estimate();
         let total = steps * runs as f64;
         if total > self.max_steps as f64 {
             return Err(PlanLimitError::Steps {
@@ -142,7 +135,7 @@ impl Limits {
     pub fn check_runs(&self, s: &Scenario, plan: &[RunSpec], indices: &[usize]) -> Result<(), PlanLimitError> {
         self.check_steps(s, indices.len())?;
         let file = s.path.display().to_string();
-        let steps = steps_estimate(&s.sim);
+        let steps = s.sim.steps_estimate();
         let traces = indices.iter().filter(|&&i| plan[i].keeps_trace()).count();
         let mb = traces as f64 * steps * TRACE_BYTES_PER_STEP as f64 / (1024.0 * 1024.0);
         if mb > self.max_trace_mb as f64 {
@@ -155,18 +148,5 @@ impl Limits {
             });
         }
         Ok(())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn estimates_steps_in_closed_form() {
-        let sim = SimConfig::leaderboard();
-        assert_eq!(steps_estimate(&sim), 5000.0);
-        let long = SimConfig { t_final: 1e12, ..SimConfig::leaderboard() };
-        assert_eq!(steps_estimate(&long), 5e14);
     }
 }

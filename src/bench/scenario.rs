@@ -206,7 +206,7 @@ fn read_simulation(r: &mut TableReader<'_>) -> Result<(SimConfig, PassiveJoint),
             }
             sim.t_final = tf;
         }
-        let steps = super::cost::steps_estimate(&sim);
+        let steps = sim.steps_estimate();
         if steps > super::cost::MAX_STEPS_PER_RUN {
             let key = if s.has("t_final") { "t_final" } else { "dt" };
             return Err(s.error(

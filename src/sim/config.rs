@@ -96,6 +96,13 @@ impl SimConfig {
         }
     }
 
+    /// Steps of the run from the closed form `ceil((t_final − t0)/dt)`, at least 0: an estimate
+    /// ([`super::step_count`]'s loop may take one step more or less, and would itself take as long as
+    /// the run) for limits and capacities.
+    pub fn steps_estimate(&self) -> f64 {
+        ((self.t_final - self.t0) / self.dt).ceil().max(0.0)
+    }
+
     /// Delay in whole steps, `trunc(delay/dt)`, or 0 when the mode is `None`. A delay longer than the
     /// run is cut to the run's steps + 2 (more than the run can take): every measurement is then `x_0`,
     /// as it would be with the full delay, and the delay buffer stays the size of the run (fuzz
@@ -106,8 +113,21 @@ impl SimConfig {
         if imp.delay_mode == DelayMode::None || !(imp.delay_s > 0.0) {
             0
         } else {
-            let run = ((self.t_final - self.t0) / self.dt).ceil().max(0.0) + 2.0;
+            let run = self.steps_estimate() + 2.0;
             (imp.delay_s / self.dt).trunc().min(run) as usize
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn estimates_steps_in_closed_form() {
+        let sim = SimConfig::leaderboard();
+        assert_eq!(sim.steps_estimate(), 5000.0);
+        let long = SimConfig { t_final: 1e12, ..SimConfig::leaderboard() };
+        assert_eq!(long.steps_estimate(), 5e14);
     }
 }

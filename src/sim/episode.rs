@@ -48,10 +48,10 @@ pub struct Episode<'a> {
     passive_impulse: f64,
 }
 
-/// About the run's step count, capped at 10⁹: a capacity hint, without [`super::step_count`]'s loop over every
-/// step (an environment's episode may be 10⁹ steps long).
-fn approximate_steps(cfg: &SimConfig) -> usize {
-    ((cfg.t_final - cfg.t0) / cfg.dt).ceil().clamp(0.0, 1e9) as usize + 1
+/// About the run's step count, capped at 10⁹: a capacity hint from [`SimConfig::steps_estimate`], not
+/// [`super::step_count`]'s loop over every step (an environment's episode may be 10⁹ steps long).
+fn capacity_hint(cfg: &SimConfig) -> usize {
+    cfg.steps_estimate().min(1e9) as usize + 1
 }
 
 impl<'a> Episode<'a> {
@@ -79,7 +79,7 @@ impl<'a> Episode<'a> {
             u_last: Torque::zeros(),
             k: 0,
             divergence: None,
-            resets: imp.resets.as_ref().map(|r| ResetState::new(r, &system.plant.params, approximate_steps(cfg))),
+            resets: imp.resets.as_ref().map(|r| ResetState::new(r, &system.plant.params, capacity_hint(cfg))),
             reset_step: false,
             passive_impulse: 0.0,
         }
