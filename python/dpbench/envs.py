@@ -56,13 +56,16 @@ def _floats(value, what, expected):
         raise ValueError(f"{what} {_SHORT.repr(value)}: expected {expected}") from None
 
 
+def _integer(value, name, low, high):
+    """``value`` as an int in ``low..=high`` (not a bool), or ValueError naming ``name`` and the range."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
+        raise ValueError(f"{name} = {_SHORT.repr(value)}: expected an integer in {low}..={high}")
+    return int(value)
+
+
 def _seed(seed, count=1):
     """``seed`` checked: None or an integer the ``count`` environments' seeds ``seed + i`` fit in 64 bits."""
-    if seed is None:
-        return None
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= 2**64 - count:
-        raise ValueError(f"seed = {_SHORT.repr(seed)}: expected an integer in 0..={2**64 - count}")
-    return int(seed)
+    return None if seed is None else _integer(seed, "seed", 0, 2**64 - count)
 
 
 def _x0(options, expected, allowed=("x0",)):
@@ -151,10 +154,9 @@ class DoublePendulumVecEnv(VectorEnv):
         if render_mode is not None:
             raise ValueError(f"render_mode {render_mode!r}: the environment does not render")
         self._name = _NAMES.get(robot, robot)
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or not 1 <= num_envs <= _native.MAX_ENVS:
-            raise ValueError(f"num_envs = {_SHORT.repr(num_envs)}: expected an integer in 1..={_native.MAX_ENVS}")
-        self._core = _native.VecEnv(robot, _options(kwargs), self._name, int(num_envs), 0)
-        n = self.num_envs = int(num_envs)
+        n = _integer(num_envs, "num_envs", 1, _native.MAX_ENVS)
+        self._core = _native.VecEnv(robot, _options(kwargs), self._name, n, 0)
+        self.num_envs = n
         self._actions = np.zeros(n)
         self._obs = np.zeros((n, 4))
         self._rewards = np.zeros(n)
