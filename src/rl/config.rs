@@ -18,7 +18,8 @@
 //! [sac]     hidden, learning_rate, gamma, tau, batch_size, target_entropy,
 //!           actor_learning_rate, alpha_learning_rate (optional, default learning_rate; 0 keeps α fixed)
 //! [reward]  q, r, r_line, r_vel, r_lqr, v_thresh, height_links, h_line,
-//!           roa_s (16 numbers, row-major), roa_rho, roa_error, velocity_penalty
+//!           roa_s (16 numbers, row-major), roa_rho, roa_error, velocity_penalty,
+//!           roa_bonus (optional, default "flat": the reference; "graded": r_lqr (1 − eᵀSe/ρ))
 //! [eval]    episodes, t_final, controller (the SAC+LQR file, relative to this file),
 //!           robust_episodes (optional, default 0: randomised episodes from rest, needs [randomise])
 //! [eval.benchmark]  (optional: the benchmark's own estimate, `docs/training.md`, "Selection by the benchmark")
@@ -51,7 +52,7 @@ use super::env::EnvConfig;
 use super::export::sb3_actor_from_bytes;
 use super::mlp::Mlp;
 use super::randomise::{NoiseComponents, ParamRange, Randomisation, Range, BENCHMARK_DT};
-use super::reward::{RewardConfig, RoaError, VelocityPenalty};
+use super::reward::{RewardConfig, RoaBonus, RoaError, VelocityPenalty};
 use super::sac::{SacConfig, ACT_DIM};
 use crate::model::{ModelParams, Robot};
 use crate::toml_reader::{read_table, KeyError, TableReader};
@@ -397,6 +398,11 @@ pub fn read_reward(mut w: TableReader<'_>, torque_max: f64, v_max: f64) -> Resul
         "per_joint" => VelocityPenalty::PerJoint,
         other => return Err(w.error("velocity_penalty", format!("expected `once` or `per_joint`, found `{other}`"))),
     };
+    let roa_bonus = match w.opt_str("roa_bonus")? {
+        None | Some("flat") => RoaBonus::Flat,
+        Some("graded") => RoaBonus::Graded,
+        Some(other) => return Err(w.error("roa_bonus", format!("expected `flat` or `graded`, found `{other}`"))),
+    };
     let reward = RewardConfig {
         q: q.try_into().unwrap(),
         r: w.f64("r")?,
@@ -409,6 +415,7 @@ pub fn read_reward(mut w: TableReader<'_>, torque_max: f64, v_max: f64) -> Resul
         roa_s,
         roa_rho: positive_f64(&mut w, "roa_rho")?,
         roa_error,
+        roa_bonus,
         velocity_penalty,
         action_rate: match w.opt_f64("action_rate")? {
             Some(v) if v < 0.0 => return Err(w.error("action_rate", format!("expected a number >= 0, found {v}"))),

@@ -6,7 +6,8 @@
 //!
 //! `r = −(s − x*)ᵀ Q (s − x*) − R u²`
 //! `  + r_line`  if `h(y) = −l1 cos y1 − l2 cos(y1 + y2) ≥ h_line`, and then also
-//! `  + r_LQR`   if `e ᵀ S e < ρ` (RoA of the LQR, `e` per [`RoaError`]),
+//! `  + r_LQR`   if `e ᵀ S e < ρ` (RoA of the LQR, `e` per [`RoaError`]; with [`RoaBonus::Graded`]
+//!               `r_LQR (1 − eᵀSe/ρ)`),
 //! `  − r_vel`   if `|y3| > v_thresh` or `|y4| > v_thresh` (once; per joint with
 //!               [`VelocityPenalty::PerJoint`]).
 
@@ -36,6 +37,15 @@ pub enum VelocityPenalty {
     PerJoint,
 }
 
+/// How the RoA bonus depends on where in the region the state is (`docs/training.md`, `roa_bonus`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RoaBonus {
+    /// The reference: `r_LQR` anywhere inside.
+    Flat,
+    /// `r_LQR (1 − eᵀSe/ρ)`: the whole bonus at the goal, none at the region's edge.
+    Graded,
+}
+
 /// Reward constants.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RewardConfig {
@@ -61,6 +71,8 @@ pub struct RewardConfig {
     pub roa_rho: f64,
     /// How the RoA test measures the error `e` from the goal.
     pub roa_error: RoaError,
+    /// Whether the RoA bonus is flat or falls to 0 at the region's edge.
+    pub roa_bonus: RoaBonus,
     /// Whether `r_vel` counts once or per fast joint.
     pub velocity_penalty: VelocityPenalty,
     /// Weight of the action-rate term `−action_rate·(u − u_prev)²` (u in N·m, `u_prev` the episode's
@@ -99,10 +111,14 @@ impl RewardConfig {
         let y2 = wrap_diff_angle(s[1]);
         let h = -self.height_links[0] * y1.cos() - self.height_links[1] * (y1 + y2).cos();
         let above_line = h >= self.h_line;
-        let in_roa = self.in_roa(&s);
+        let v = self.roa_value(&s);
+        let in_roa = v < self.roa_rho;
         if above_line {
             if in_roa {
-                r += self.r_lqr;
+                r += match self.roa_bonus {
+                    RoaBonus::Flat => self.r_lqr,
+                    RoaBonus::Graded => self.r_lqr * (1.0 - v / self.roa_rho),
+                };
             }
             let fast = [s[2].abs() > self.v_thresh, s[3].abs() > self.v_thresh];
             match self.velocity_penalty {
@@ -124,11 +140,16 @@ impl RewardConfig {
 
     /// `eᵀ S e < ρ` for the state `s` of [`RewardConfig::evaluate`].
     pub fn in_roa(&self, s: &State) -> bool {
+        self.roa_value(s) < self.roa_rho
+    }
+
+    /// The RoA test's `eᵀ S e` for the state `s` of [`RewardConfig::evaluate`].
+    fn roa_value(&self, s: &State) -> f64 {
         let e = match self.roa_error {
             RoaError::Reference => State::new(wrap_diff_angle(s[0]) - PI, wrap_diff_angle(s[1]), s[2], s[3]),
             RoaError::TwoSided => State::new(wrap_pm_pi(s[0] - PI), wrap_pm_pi(s[1]), s[2], s[3]),
         };
-        e.dot(&(self.roa_s * e)) < self.roa_rho
+        e.dot(&(self.roa_s * e))
     }
 }
 
@@ -149,6 +170,7 @@ mod tests {
             roa_s: Matrix4::identity(),
             roa_rho: 0.1,
             roa_error: RoaError::Reference,
+            roa_bonus: RoaBonus::Flat,
             velocity_penalty: VelocityPenalty::Once,
             action_rate: 0.0,
             torque_max: 5.0,
@@ -189,6 +211,18 @@ mod tests {
         assert!(!c.in_roa(&above) && c.in_roa(&below));
         let two = RewardConfig { roa_error: RoaError::TwoSided, ..c };
         assert!(two.in_roa(&above) && two.in_roa(&below));
+    }
+
+    #[test]
+    fn graded_bonus_is_whole_at_the_goal_and_falls_linearly_to_the_edge() {
+        let c = RewardConfig { roa_error: RoaError::TwoSided, roa_bonus: RoaBonus::Graded, q: [0.0; 4], ..cfg() };
+        // S = I, ρ = 0.1: at the goal the whole 1e4 (+ r_line), at e = (0.2, 0, 0, 0) eᵀSe = 0.04 → 0.6·1e4.
+        assert!((c.evaluate(&[0.0, -1.0, 0.0, 0.0], 0.0).reward - 10500.0).abs() < 1e-9);
+        let o = [0.2 / PI, -1.0, 0.0, 0.0];
+        let t = c.evaluate(&o, 0.0);
+        assert!(t.in_roa && (t.reward - (500.0 + 0.6e4)).abs() < 1e-6, "{}", t.reward);
+        let flat = RewardConfig { roa_bonus: RoaBonus::Flat, ..c };
+        assert!((flat.evaluate(&o, 0.0).reward - 10500.0).abs() < 1e-6);
     }
 
     #[test]

@@ -262,6 +262,7 @@ mod tests {
             roa_s: nalgebra::Matrix4::identity(),
             roa_rho: 0.1,
             roa_error: crate::rl::reward::RoaError::TwoSided,
+            roa_bonus: crate::rl::reward::RoaBonus::Flat,
             velocity_penalty: crate::rl::reward::VelocityPenalty::Once,
             action_rate: 0.3,
             torque_max: cfg.torque_max,

@@ -373,6 +373,7 @@ fn bad_config_is_one_line_naming_file_and_key() {
         ("range = [0.0, 0.04], mode = \"posvel\"", "range = [0.0, 0.04], mode = \"pos\"", "randomise.delay.mode"),
         ("torque_noise = { probability", "torque_noise = { sigma = 1, probability", "randomise.torque_noise.sigma"),
         ("action_rate = 0.3", "action_rate = -1", "reward.action_rate"),
+        ("action_rate = 0.3", "action_rate = 0.3\nroa_bonus = \"steep\"", "reward.roa_bonus"),
         ("episode_steps = 25", "episode_steps = 30", "randomise"),
         ("curriculum = [3000000, 10000000]", "curriculum = [3000000, 100]", "randomise.curriculum"),
         ("learning_rate = 0.003", "learning_rate = 0.003\nalpha_learning_rate = -1", "sac.alpha_learning_rate"),
