@@ -647,4 +647,15 @@ mod tests {
             assert_eq!(c.reward.action_rate, 0.3);
         }
     }
+
+    #[test]
+    fn tried_graded_recipe_loads_with_the_graded_bonus_and_the_benchmark_selection() {
+        let s1 = TrainConfig::load(Path::new("controllers/pendubot/sac_lqr/stage1/train_graded.toml")).unwrap();
+        let s2 = TrainConfig::load(Path::new("controllers/pendubot/sac_lqr/train_graded.toml")).unwrap();
+        assert!(s1.randomise.is_none() && s1.init.is_none() && s2.init.is_some() && s2.randomise.is_some());
+        for (c, seeds) in [(&s1, 2), (&s2, 4)] {
+            assert_eq!(c.reward.roa_bonus, RoaBonus::Graded);
+            assert_eq!(c.eval.benchmark.as_ref().map(|b| b.seeds), Some(seeds));
+        }
+    }
 }
