@@ -578,11 +578,9 @@ mod tests {
         let root = env!("CARGO_MANIFEST_DIR");
         let text = std::fs::read_to_string(format!("{root}/controllers/pendubot/sac_lqr/train.toml")).unwrap();
         let text = text
-            .replace("model = \"../../../scenarios/models/", &format!("model = \"{root}/scenarios/models/"))
+            .replace("\"../../../scenarios/", &format!("\"{root}/scenarios/"))
             .replace("buffer_size = 1000000", "buffer_size = 500")
             .replace("hidden = [64, 64]", "hidden = [8, 8]");
-        // without the warm start (its policy has the shipped sizes)
-        let text = &text[..text.find("\n[init]\n").unwrap_or(text.len())];
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("train.toml");
         std::fs::write(&path, text).unwrap();

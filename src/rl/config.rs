@@ -632,30 +632,24 @@ mod tests {
         assert!(a.randomise.as_ref().is_some_and(|r| r.model.len() == 10) && a.eval.robust_episodes == 40);
         let tried = TrainConfig::load(Path::new("controllers/acrobot/sac_lqr/train_randomised.toml")).unwrap();
         assert_eq!(tried.env.reset_uniform_until, Some(8_000_000));
-        // the pendubot's policy is stage 2, warm-started from the policy of stage 1 (trained from scratch)
-        let p1 = TrainConfig::load(Path::new("controllers/pendubot/sac_lqr/stage1/train.toml")).unwrap();
-        assert!(p1.init.is_none() && p1.eval.controller.ends_with("pendubot/sac_lqr/stage1/../../sac_lqr.toml"));
-        let init = p.init.as_ref().expect("stage 2 is a warm start");
-        assert!(init.policy.ends_with("stage1/policy.safetensors"));
-        assert_eq!((init.critic_warmup, init.anchor, p.sac.lr_actor, p.sac.lr_alpha), (1_000_000, 1.0, 1e-4, 0.0));
-        assert_eq!(p.sac.init_log_alpha, 15f64.ln() as f32);
-        for (c, robust) in [(&p, 200), (&p1, 16), (&tried, 16)] {
-            let rnd = c.randomise.as_ref().expect("the pendubot's and the tried acrobot recipe randomise");
+        // the pendubot's policy is trained in one stage, nominal, with the graded bonus, kept by the benchmark's
+        // estimate; its earlier recipe from scratch randomised with a curriculum
+        assert!(p.randomise.is_none() && p.init.is_none() && p.reward.roa_bonus == RoaBonus::Graded);
+        assert_eq!(p.eval.benchmark.as_ref().map(|b| (b.seeds, b.select)), Some((2, Select::Combined)));
+        assert!(p.eval.benchmark.as_ref().is_some_and(|b| b.scenario.ends_with("scenarios/robustness.toml")));
+        assert_eq!((p.reward.action_rate, a.reward.roa_bonus), (0.3, RoaBonus::Flat));
+        let p1 = TrainConfig::load(Path::new("controllers/pendubot/sac_lqr/train_randomised.toml")).unwrap();
+        assert!(p1.init.is_none() && p1.reward.roa_bonus == RoaBonus::Flat);
+        // and the acrobot's stage 1 with the graded bonus, tried
+        let ag = TrainConfig::load(Path::new("controllers/acrobot/sac_lqr/stage1/train_graded.toml")).unwrap();
+        assert!(ag.reward.roa_bonus == RoaBonus::Graded && ag.env.reset_uniform_fraction == 0.5);
+        assert_eq!(ag.eval.benchmark.as_ref().map(|b| b.seeds), Some(2));
+        for (c, robust) in [(&p1, 16), (&tried, 16)] {
+            let rnd = c.randomise.as_ref().expect("the tried randomised recipes randomise");
             assert!(rnd.curriculum.is_some() && c.eval.robust_episodes == robust);
             assert_eq!(rnd.model.len(), 10, "every parameter the robustness benchmark varies");
             assert_eq!(rnd.delay.map(|d| (d.0.high, d.1)), Some((0.04, crate::sim::DelayMode::Posvel)));
             assert_eq!(c.reward.action_rate, 0.3);
-        }
-    }
-
-    #[test]
-    fn tried_graded_recipe_loads_with_the_graded_bonus_and_the_benchmark_selection() {
-        let s1 = TrainConfig::load(Path::new("controllers/pendubot/sac_lqr/stage1/train_graded.toml")).unwrap();
-        let s2 = TrainConfig::load(Path::new("controllers/pendubot/sac_lqr/train_graded.toml")).unwrap();
-        assert!(s1.randomise.is_none() && s1.init.is_none() && s2.init.is_some() && s2.randomise.is_some());
-        for (c, seeds) in [(&s1, 2), (&s2, 4)] {
-            assert_eq!(c.reward.roa_bonus, RoaBonus::Graded);
-            assert_eq!(c.eval.benchmark.as_ref().map(|b| b.seeds), Some(seeds));
         }
     }
 }

@@ -222,8 +222,7 @@ fn train_sac_refuses_a_huge_replay_buffer_before_allocating() {
         .unwrap()
         .replace("buffer_size = 1000000", "buffer_size = 1000000000000")
         .replace("\"../../../scenarios/", &format!("\"{}/scenarios/", root().display()))
-        .replace("\"../sac_lqr.toml\"", &format!("{:?}", root().join("controllers/pendubot/sac_lqr.toml")))
-        .replace("\"stage1/", &format!("\"{}/controllers/pendubot/sac_lqr/stage1/", root().display()));
+        .replace("\"../sac_lqr.toml\"", &format!("{:?}", root().join("controllers/pendubot/sac_lqr.toml")));
     write(dir.path(), "train.toml", &text);
     let start = Instant::now();
     let e = error_line(&dpbench_in(dir.path(), &["train-sac", "--config", "train.toml", "--out", "o"], &[]));
@@ -270,8 +269,7 @@ fn train_sac_refuses_absurd_evaluations_naming_the_key() {
     let base = std::fs::read_to_string(root().join("controllers/pendubot/sac_lqr/train.toml"))
         .unwrap()
         .replace("\"../../../scenarios/", &format!("\"{}/scenarios/", root().display()))
-        .replace("\"../sac_lqr.toml\"", &format!("{:?}", root().join("controllers/pendubot/sac_lqr.toml")))
-        .replace("\"stage1/", &format!("\"{}/controllers/pendubot/sac_lqr/stage1/", root().display()));
+        .replace("\"../sac_lqr.toml\"", &format!("{:?}", root().join("controllers/pendubot/sac_lqr.toml")));
     for (from, to, key) in [
         ("episodes = 4", "episodes = 1000000000000000000", "eval.episodes"),
         ("t_final = 10.0", "t_final = 1e12", "eval.t_final"),

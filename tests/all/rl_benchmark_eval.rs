@@ -13,24 +13,20 @@ use dpbench::bench::seeds::seed_list;
 
 const SCENARIO: &str = "scenarios/sac_estimate_small.toml";
 
-/// The shipped pendubot stage-2 `train.toml` in `dir` with absolute paths, one nominal evaluation episode,
-/// no randomised ones, and `extra` appended (an `[eval.benchmark]` table).
+/// The shipped pendubot `train.toml` in `dir` with absolute paths, one nominal evaluation episode, and its
+/// `[eval.benchmark]` table replaced by `extra`.
 fn config(dir: &Path, extra: &str) -> PathBuf {
     let sac = root().join("controllers/pendubot/sac_lqr");
     let text = std::fs::read_to_string(sac.join("train.toml")).unwrap();
-    let text = text
+    let cut = text.find("\n[eval.benchmark]\n").expect("the shipped recipe selects by the benchmark");
+    let text = text[..cut]
         .replace(
             "model = \"../../../scenarios/models/design_A.0_model_2.0_leaderboard.toml\"",
             &format!("model = {:?}", models::path(models::PENDUBOT_V1)),
         )
         .replace("controller = \"../sac_lqr.toml\"", &format!("controller = {:?}", sac.join("../sac_lqr.toml")))
-        .replace(
-            "policy = \"stage1/policy.safetensors\"",
-            &format!("policy = {:?}", sac.join("stage1/policy.safetensors")),
-        )
-        .replace("episodes = 4 ", "episodes = 1 ")
-        .replace("robust_episodes = 200", "robust_episodes = 0");
-    assert!(text.contains("robust_episodes = 0") && text.contains("episodes = 1 "));
+        .replace("episodes = 4 ", "episodes = 1 ");
+    assert!(text.contains("episodes = 1 ") && !text.contains("robust_episodes"));
     let path = dir.join("train.toml");
     std::fs::write(&path, format!("{text}\n{extra}")).unwrap();
     path
@@ -151,17 +147,15 @@ fn a_bad_benchmark_table_is_one_line_naming_file_and_key() {
 fn a_training_selecting_by_the_estimate_resumes_bit_identically() {
     let tmp = tempdir();
     let base = config(tmp.path(), &benchmark_table(&fixture(SCENARIO), "seeds = 2\nselect = \"robustness\"\n"));
-    let text = std::fs::read_to_string(&base).unwrap();
-    let cut = text.find("\n[init]\n").unwrap();
-    let end = cut + text[cut..].find("\n[eval.benchmark]").unwrap();
-    let text = format!("{}{}", &text[..cut], &text[end..])
-        .replace("total_steps = 11000000", "total_steps = 3200")
+    let text = std::fs::read_to_string(&base)
+        .unwrap()
+        .replace("total_steps = 14000000", "total_steps = 3200")
         .replace("eval_interval = 10000 ", "eval_interval = 50 ")
         .replace("episode_steps = 500 ", "episode_steps = 25 ")
         .replace("learning_starts = 2000", "learning_starts = 500")
         .replace("hidden = [64, 64]", "hidden = [16, 16]")
-        .replace("buffer_size = 1000000", "buffer_size = 20000")
-        .replace("curriculum = [1000000, 7000000]", "curriculum = [0, 1600]");
+        .replace("buffer_size = 1000000", "buffer_size = 20000");
+    assert!(text.contains("total_steps = 3200") && text.contains("eval_interval = 50 "));
     let cfg = tmp.path().join("tiny.toml");
     std::fs::write(&cfg, &text).unwrap();
     let run = |out: &Path, extra: &[&str]| {

@@ -61,14 +61,14 @@ fn sac_learns_a_small_task() {
     assert!(after > -0.05, "SAC should learn a ≈ 0.6 o1 (mean reward {after})");
 }
 
-/// A tiny pendubot training config (a few thousand steps) from the shipped policy's stage 1.
+/// A tiny pendubot training config (a few thousand steps) from the earlier pendubot recipe.
 fn tiny_config(dir: &Path, total_steps: u64) -> std::path::PathBuf {
-    // stage 1 of the shipped pendubot policy: the recipe from scratch, randomised with a curriculum
-    let text = std::fs::read_to_string(root().join("controllers/pendubot/sac_lqr/stage1/train.toml")).unwrap();
+    // the pendubot recipe from scratch, randomised with a curriculum (stage 1 of the policy shipped before)
+    let text = std::fs::read_to_string(root().join("controllers/pendubot/sac_lqr/train_randomised.toml")).unwrap();
     let model = models::path(PENDUBOT_V1);
     let text = text
         .replace(
-            "model = \"../../../../scenarios/models/design_A.0_model_2.0_leaderboard.toml\"",
+            "model = \"../../../scenarios/models/design_A.0_model_2.0_leaderboard.toml\"",
             &format!("model = {model:?}"),
         )
         .replace("total_steps = ", &format!("total_steps = {total_steps}\n# was "))
@@ -78,10 +78,10 @@ fn tiny_config(dir: &Path, total_steps: u64) -> std::path::PathBuf {
         .replace("buffer_size = 1000000", "buffer_size = 20000")
         .replace("t_final = 10.0", "t_final = 1.0")
         .replace(
-            "controller = \"../../sac_lqr.toml\"",
+            "controller = \"../sac_lqr.toml\"",
             &format!("controller = {:?}", root().join("controllers/pendubot/sac_lqr.toml")),
         );
-    // the shipped file randomises in rounds of 500 steps; here episodes of 25 (2 rounds per evaluation)
+    // the file randomises in rounds of 500 steps; here episodes of 25 (2 rounds per evaluation)
     let text = text.replace("episode_steps = 500", "episode_steps = 25");
     let path = dir.join("train.toml");
     std::fs::write(&path, text).unwrap();
@@ -92,7 +92,7 @@ fn tiny_config(dir: &Path, total_steps: u64) -> std::path::PathBuf {
 /// `keep_robust`, without the randomised evaluation episodes that need them.
 fn without_randomisation(cfg: &Path, keep_robust: bool) -> std::path::PathBuf {
     let text = std::fs::read_to_string(cfg).unwrap();
-    let cut = text.find("\n[randomise]\n").expect("the shipped config randomises");
+    let cut = text.find("\n[randomise]\n").expect("the recipe randomises");
     let mut text = text[..cut].to_string();
     if !keep_robust {
         let line = text.find("robust_episodes").unwrap();

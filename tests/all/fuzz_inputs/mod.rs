@@ -298,9 +298,10 @@ fn model() {
 fn train_config() {
     let bases = [
         "controllers/pendubot/sac_lqr/train.toml",
-        "controllers/pendubot/sac_lqr/stage1/train.toml",
+        "controllers/pendubot/sac_lqr/train_randomised.toml",
         "controllers/acrobot/sac_lqr/train.toml",
         "controllers/acrobot/sac_lqr/stage1/train.toml",
+        "controllers/acrobot/sac_lqr/stage1/train_graded.toml",
         "controllers/acrobot/sac_lqr/train_randomised.toml",
     ];
     fuzz("train_config", |seed, dir| {
