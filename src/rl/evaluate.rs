@@ -259,14 +259,19 @@ impl Observer for UpAtEnd {
 
 impl Evaluator for SimEvaluator {
     fn description(&self) -> String {
+        let robust = match self.robust.len() {
+            0 => String::new(),
+            n => format!(
+                " and {n} randomised episodes from rest (model errors and imperfections drawn from the whole \
+                 [randomise] ranges)"
+            ),
+        };
         format!(
-            "SAC+LQR (deterministic actor) in the simulator, RK4 dt {} s, {} s, {} starts (first at rest) and {} \
-             randomised episodes from rest (model errors and imperfections drawn from the whole [randomise] ranges); \
+            "SAC+LQR (deterministic actor) in the simulator, RK4 dt {} s, {} s, {} starts (first at rest){robust}; \
              success = v1 success test and the final state in the v1 goal box; return: {}",
             self.sim.dt,
             self.sim.t_final,
             self.starts.len(),
-            self.robust.len(),
             self.returns.description()
         )
     }

@@ -201,7 +201,9 @@ fn a_training_selecting_by_the_estimate_resumes_bit_identically() {
     let highest = a[1..].iter().map(|r| r[col].parse::<f64>().unwrap()).fold(f64::MIN, f64::max);
     assert_eq!(num(best, "robustness"), highest);
     assert_eq!(num(best, "selection"), num(best, "robustness"));
-    assert!(prov["evaluation"].as_str().unwrap().contains("sac_estimate_small.toml"));
+    let how = prov["evaluation"].as_str().unwrap();
+    // no randomised episodes (the shipped recipe has none), and the description does not mention them
+    assert!(how.contains("sac_estimate_small.toml") && !how.contains("randomised episodes"), "{how}");
     let prov = toml::Value::Table(prov);
     let (eval_cpu, cpu) = (num(&prov, "evaluation_cpu_time_s"), num(&prov, "cpu_time_s"));
     assert!(eval_cpu > 0.0 && eval_cpu <= cpu, "evaluations {eval_cpu} s of {cpu} s");

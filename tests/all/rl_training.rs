@@ -149,6 +149,8 @@ fn randomised_training_completes_and_resumes_bit_identically() {
     assert_eq!(prov["steps"].as_integer(), Some(3200));
     assert_eq!(prov["episodes"].as_integer(), Some(16 * 8), "8 rounds of 16 episodes");
     assert_eq!(prov["last_evaluation"]["episodes"].as_integer(), Some(4 + 16), "4 starts and 16 randomised");
+    let how = prov["evaluation"].as_str().unwrap();
+    assert!(how.contains("4 starts (first at rest) and 16 randomised episodes from rest"), "{how}");
     run(&part, &["--stop-at", "1600"]);
     run(&part, &["--resume"]);
     let bytes = |dir: &Path, name: &str| std::fs::read(dir.join(name)).unwrap();
