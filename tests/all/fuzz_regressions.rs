@@ -214,15 +214,18 @@ fn a_grid_of_a_billion_values_is_refused() {
     assert!(e.contains("criteria.delay.values") && e.contains("more than the 100000 a grid may hold"), "{e}");
 }
 
+/// The text of the shipped pendubot `train.toml` with its relative paths made absolute, to be written anywhere.
+fn shipped_pendubot_train_toml() -> String {
+    std::fs::read_to_string(root().join("controllers/pendubot/sac_lqr/train.toml"))
+        .unwrap()
+        .replace("\"../../../scenarios/", &format!("\"{}/scenarios/", root().display()))
+        .replace("\"../sac_lqr.toml\"", &format!("{:?}", root().join("controllers/pendubot/sac_lqr.toml")))
+}
+
 #[test]
 fn train_sac_refuses_a_huge_replay_buffer_before_allocating() {
     let dir = tempdir();
-    let base = root().join("controllers/pendubot/sac_lqr/train.toml");
-    let text = std::fs::read_to_string(&base)
-        .unwrap()
-        .replace("buffer_size = 1000000", "buffer_size = 1000000000000")
-        .replace("\"../../../scenarios/", &format!("\"{}/scenarios/", root().display()))
-        .replace("\"../sac_lqr.toml\"", &format!("{:?}", root().join("controllers/pendubot/sac_lqr.toml")));
+    let text = shipped_pendubot_train_toml().replace("buffer_size = 1000000", "buffer_size = 1000000000000");
     write(dir.path(), "train.toml", &text);
     let start = Instant::now();
     let e = error_line(&dpbench_in(dir.path(), &["train-sac", "--config", "train.toml", "--out", "o"], &[]));
@@ -266,10 +269,7 @@ fn a_timeout_beyond_any_duration_is_refused_naming_the_key() {
 #[test]
 fn train_sac_refuses_absurd_evaluations_naming_the_key() {
     let dir = tempdir();
-    let base = std::fs::read_to_string(root().join("controllers/pendubot/sac_lqr/train.toml"))
-        .unwrap()
-        .replace("\"../../../scenarios/", &format!("\"{}/scenarios/", root().display()))
-        .replace("\"../sac_lqr.toml\"", &format!("{:?}", root().join("controllers/pendubot/sac_lqr.toml")));
+    let base = shipped_pendubot_train_toml();
     for (from, to, key) in [
         ("episodes = 4", "episodes = 1000000000000000000", "eval.episodes"),
         ("t_final = 10.0", "t_final = 1e12", "eval.t_final"),

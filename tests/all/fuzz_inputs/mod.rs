@@ -164,10 +164,6 @@ fn scenario() {
     fuzz("scenario", |seed, dir| {
         let t = pick(seed, &bases);
         mirror(dir, &[t]);
-        // a benchmark estimate on a few 1-s runs instead of the robustness scenario's thousand 10-s ones
-        let text = std::fs::read_to_string(dir.join(t)).unwrap();
-        let tiny = text.replace("scenarios/robustness.toml\"", "tests/fixtures/fuzz/estimate_tiny.toml\"");
-        std::fs::write(dir.join(t), tiny).unwrap();
         let m = mutate_file(&dir.join(t), seed);
         (t.into(), m, os(&["run", t, "--out", "out"]), max_runs(2), vec![0])
     });
